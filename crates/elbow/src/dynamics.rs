@@ -1,0 +1,258 @@
+//! Rigid-body dynamics of the arm, in closed form (derivation: `docs/derivation.md`).
+//!
+//! ```text
+//! M(q) q̈ + C(q, q̇) q̇ + g(q) + B q̇ = τ
+//!
+//! M11 = a + 2 b c2     a = I1 + I2 + m1 lc1² + m2 (l1² + lc2²)
+//! M12 = d + b c2       b = m2 l1 lc2
+//! M22 = d              d = I2 + m2 lc2²
+//! C   = h [[−q̇2, −(q̇1 + q̇2)], [q̇1, 0]]            h = b sin q2   (Christoffel form)
+//! C q̇ = h [−(2 q̇1 q̇2 + q̇2²), q̇1²]
+//! g   = [g1 c1 + g2 c12, g2 c12]   g1 = g (m1 lc1 + m2 l1),  g2 = g m2 lc2
+//! B   = diag(b1, b2)   (viscous joint friction)
+//! ```
+//!
+//! `C` is built from the Christoffel symbols of `M`, so `Ṁ − 2C` is skew-symmetric.
+//! Energies: `T = ½ q̇ᵀ M q̇`, `V = g (m1 y_c1 + m2 y_c2)`, zero with the links level with
+//! the base. The absolute-angle form of the source notes is in [`absolute`].
+
+use crate::arm::Arm;
+use crate::error::{check_finite, Error, Result};
+use crate::kinematics::jacobian;
+use crate::linalg::{Mat2, Vec2};
+
+/// Mass (inertia) matrix `M(q)` (kg·m²), symmetric positive definite.
+#[inline]
+pub fn mass_matrix(arm: &Arm, q: Vec2) -> Mat2 {
+    let k = &arm.k;
+    let bc = k.b * q[1].cos();
+    let m12 = k.d + bc;
+    Mat2([[k.a + 2.0 * bc, m12], [m12, k.d]])
+}
+
+/// Coriolis/centrifugal matrix `C(q, q̇)` (kg·m²/s) in Christoffel form:
+/// `h [[−q̇2, −(q̇1 + q̇2)], [q̇1, 0]]` with `h = m2 l1 lc2 sin q2`, so `Ṁ − 2C` is skew.
+#[inline]
+pub fn coriolis_matrix(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
+    let h = arm.k.b * q[1].sin();
+    Mat2([[-h * qd[1], -h * (qd[0] + qd[1])], [h * qd[0], 0.0]])
+}
+
+/// Coriolis and centrifugal torques `C(q, q̇) q̇ = h [−(2 q̇1 q̇2 + q̇2²), q̇1²]` (N·m).
+#[inline]
+pub fn coriolis(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
+    let h = arm.k.b * q[1].sin();
+    [-h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), h * qd[0] * qd[0]]
+}
+
+/// Gravity torques `g(q) = ∂V/∂q = [g1 c1 + g2 c12, g2 c12]` (N·m).
+#[inline]
+pub fn gravity(arm: &Arm, q: Vec2) -> Vec2 {
+    let k = &arm.k;
+    let t2 = k.g2 * (q[0] + q[1]).cos();
+    [k.g1 * q[0].cos() + t2, t2]
+}
+
+/// Viscous friction torques `B q̇ = [b1 q̇1, b2 q̇2]` (N·m), opposing the motion.
+#[inline]
+pub fn friction(arm: &Arm, qd: Vec2) -> Vec2 {
+    let b = arm.friction();
+    [b[0] * qd[0], b[1] * qd[1]]
+}
+
+/// Bias torques `C q̇ + g + B q̇` (N·m): what `τ` must supply at `q̈ = 0`.
+///
+/// Equivalent to [`inverse_dynamics_unchecked`] with `q̈ = 0`.
+#[inline]
+pub fn bias(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
+    let k = &arm.k;
+    let b = arm.friction();
+    let (s2, _) = q[1].sin_cos();
+    let h = k.b * s2;
+    let t2 = k.g2 * (q[0] + q[1]).cos();
+    [
+        -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + k.g1 * q[0].cos() + t2 + b[0] * qd[0],
+        h * qd[0] * qd[0] + t2 + b[1] * qd[1],
+    ]
+}
+
+/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − B q̇)` (rad/s²), inputs checked.
+///
+/// Errors: [`Error::NonFinite`] for a non-finite `q`, `qd` or `tau`.
+#[inline]
+pub fn forward_dynamics(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Result<Vec2> {
+    check_finite("q", q)?;
+    check_finite("qd", qd)?;
+    check_finite("tau", tau)?;
+    Ok(forward_dynamics_unchecked(arm, q, qd, tau))
+}
+
+/// [`forward_dynamics`] without the input checks, for inner loops that check the state
+/// themselves. Non-finite inputs give non-finite outputs; a validated arm never makes `M`
+/// singular (`det M ≥ (I1 + m1 lc1²)(I2 + m2 lc2²) > 0`).
+#[inline]
+pub fn forward_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
+    let k = &arm.k;
+    let b = arm.friction();
+    let (s2, c2) = q[1].sin_cos();
+    let c1 = q[0].cos();
+    let c12 = (q[0] + q[1]).cos();
+    let h = k.b * s2;
+    let bc = k.b * c2;
+    // Right-hand side τ − C q̇ − g − B q̇.
+    let t2g = k.g2 * c12;
+    let r1 = tau[0] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) - k.g1 * c1 - t2g - b[0] * qd[0];
+    let r2 = tau[1] - h * qd[0] * qd[0] - t2g - b[1] * qd[1];
+    // M⁻¹ by Cramer: det M = (a + 2bc) d − (d + bc)² = p1 d − (b c2)².
+    let m11 = k.a + 2.0 * bc;
+    let m12 = k.d + bc;
+    let inv_det = 1.0 / (k.p1 * k.d - bc * bc);
+    [
+        (k.d * r1 - m12 * r2) * inv_det,
+        (m11 * r2 - m12 * r1) * inv_det,
+    ]
+}
+
+/// Inverse dynamics `τ = M q̈ + C q̇ + g + B q̇` (N·m), inputs checked.
+pub fn inverse_dynamics(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Result<Vec2> {
+    check_finite("q", q)?;
+    check_finite("qd", qd)?;
+    check_finite("qdd", qdd)?;
+    Ok(inverse_dynamics_unchecked(arm, q, qd, qdd))
+}
+
+/// [`inverse_dynamics`] without the input checks.
+#[inline]
+pub fn inverse_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Vec2 {
+    let m = mass_matrix(arm, q).mul_vec(qdd);
+    let n = bias(arm, q, qd);
+    [m[0] + n[0], m[1] + n[1]]
+}
+
+/// Kinetic energy `T = ½ q̇ᵀ M(q) q̇` (J).
+#[inline]
+pub fn kinetic_energy(arm: &Arm, q: Vec2, qd: Vec2) -> f64 {
+    let mqd = mass_matrix(arm, q).mul_vec(qd);
+    0.5 * (qd[0] * mqd[0] + qd[1] * mqd[1])
+}
+
+/// Potential energy `V = g (m1 y_c1 + m2 y_c2) = g1 sin q1 + g2 sin(q1 + q2)` (J), zero with
+/// both centres of mass at the base's height.
+#[inline]
+pub fn potential_energy(arm: &Arm, q: Vec2) -> f64 {
+    arm.k.g1 * q[0].sin() + arm.k.g2 * (q[0] + q[1]).sin()
+}
+
+/// Kinetic, potential and total energy (J).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Energy {
+    /// `T = ½ q̇ᵀ M q̇` (J).
+    pub kinetic: f64,
+    /// `V = g (m1 y_c1 + m2 y_c2)` (J).
+    pub potential: f64,
+    /// `T + V` (J).
+    pub total: f64,
+}
+
+/// All three energies (J) at state `(q, q̇)`.
+pub fn energy(arm: &Arm, q: Vec2, qd: Vec2) -> Energy {
+    let kinetic = kinetic_energy(arm, q, qd);
+    let potential = potential_energy(arm, q);
+    Energy {
+        kinetic,
+        potential,
+        total: kinetic + potential,
+    }
+}
+
+/// Time derivative of the mass matrix `Ṁ(q, q̇) = −b sin q2 q̇2 [[2, 1], [1, 0]]` (kg·m²/s).
+#[inline]
+pub fn mass_matrix_dot(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
+    let r = -arm.k.b * q[1].sin() * qd[1];
+    Mat2([[2.0 * r, r], [r, 0.0]])
+}
+
+/// Operational-space (Cartesian) inertia at the tip `Λ = (J M⁻¹ Jᵀ)⁻¹` (kg): the mass the
+/// tip presents to a force.
+///
+/// Errors: [`Error::Singular`] where `J` is singular (`Λ` is unbounded along the arm there),
+/// judged by `|sin q2| <` [`crate::SINGULARITY_TOLERANCE`]; [`Error::NonFinite`].
+pub fn operational_space_inertia(arm: &Arm, q: Vec2) -> Result<Mat2> {
+    let q = check_finite("q", q)?;
+    let j = jacobian(arm, q);
+    let singular = || Error::Singular {
+        what: "operational-space inertia",
+        q,
+        det: j.det(),
+    };
+    if crate::kinematics::is_singular(q) {
+        return Err(singular());
+    }
+    // Λ = J⁻ᵀ M J⁻¹: avoids inverting M and then inverting again.
+    let jinv = j.inverse().ok_or_else(singular)?;
+    Ok(jinv.transpose().mul(&mass_matrix(arm, q)).mul(&jinv))
+}
+
+/// The dynamics in the source notes' absolute angles `θ = [q1, q1 + q2]`.
+///
+/// ```text
+/// M_abs(θ) θ̈ + c_abs(θ, θ̇) + g_abs(θ) + Sᵀ B S θ̇ = τ_abs = [τ1 − τ2, τ2]
+/// M_abs = [[p1, b cos(θ2 − θ1)], [b cos(θ2 − θ1), d]]     p1 = I1 + m1 lc1² + m2 l1²
+/// c_abs = b sin(θ2 − θ1) [−θ̇2², θ̇1²]
+/// g_abs = [g1 cos θ1, g2 cos θ2]
+/// ```
+/// `M_abs = Sᵀ M S` with `q = S θ`, `S = [[1, 0], [−1, 1]]`.
+pub mod absolute {
+    use super::*;
+    use crate::angles::{to_relative, torque_to_absolute};
+
+    /// Mass matrix in absolute angles `M_abs(θ)` (kg·m²).
+    #[inline]
+    pub fn mass_matrix(arm: &Arm, theta: Vec2) -> Mat2 {
+        let k = &arm.k;
+        let m12 = k.b * (theta[1] - theta[0]).cos();
+        Mat2([[k.p1, m12], [m12, k.d]])
+    }
+
+    /// Velocity-product terms `b sin(θ2 − θ1) [−θ̇2², θ̇1²]` (N·m).
+    #[inline]
+    pub fn coriolis(arm: &Arm, theta: Vec2, thetad: Vec2) -> Vec2 {
+        let h = arm.k.b * (theta[1] - theta[0]).sin();
+        [-h * thetad[1] * thetad[1], h * thetad[0] * thetad[0]]
+    }
+
+    /// Gravity generalised forces `[g1 cos θ1, g2 cos θ2]` (N·m).
+    #[inline]
+    pub fn gravity(arm: &Arm, theta: Vec2) -> Vec2 {
+        [arm.k.g1 * theta[0].cos(), arm.k.g2 * theta[1].cos()]
+    }
+
+    /// Friction generalised forces `Sᵀ B (S θ̇)` (N·m): joint friction acts on the relative
+    /// joint rates `q̇ = [θ̇1, θ̇2 − θ̇1]`.
+    #[inline]
+    pub fn friction(arm: &Arm, thetad: Vec2) -> Vec2 {
+        torque_to_absolute(super::friction(arm, to_relative(thetad)))
+    }
+
+    /// Forward dynamics in absolute angles: `θ̈ = M_abs⁻¹ (τ_abs − c_abs − g_abs − friction)`
+    /// (rad/s²), where `tau_abs = [τ1 − τ2, τ2]` (see [`crate::angles::torque_to_absolute`]).
+    pub fn forward_dynamics(arm: &Arm, theta: Vec2, thetad: Vec2, tau_abs: Vec2) -> Result<Vec2> {
+        check_finite("theta", theta)?;
+        check_finite("thetad", thetad)?;
+        check_finite("tau", tau_abs)?;
+        let c = coriolis(arm, theta, thetad);
+        let g = gravity(arm, theta);
+        let f = friction(arm, thetad);
+        let rhs = [
+            tau_abs[0] - c[0] - g[0] - f[0],
+            tau_abs[1] - c[1] - g[1] - f[1],
+        ];
+        mass_matrix(arm, theta)
+            .solve(rhs)
+            .ok_or_else(|| Error::Singular {
+                what: "mass matrix",
+                q: to_relative(theta),
+                det: mass_matrix(arm, theta).det(),
+            })
+    }
+}

@@ -1,0 +1,152 @@
+//! The library's one error type. Each variant carries the evidence a caller needs to fix the input.
+
+use crate::linalg::Vec2;
+use std::fmt;
+
+/// `Result` with the library's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Everything that can go wrong in `elbow`, each variant with the values that caused it.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// A parameter broke its rule, e.g. `link1.mass = -1` (rule: `> 0`).
+    InvalidParameter {
+        /// Dotted name of the field, e.g. `"link2.com"`.
+        field: String,
+        /// The rejected value.
+        value: f64,
+        /// The rule it broke, e.g. `"must be > 0"`.
+        rule: &'static str,
+    },
+    /// An input was NaN or infinite.
+    NonFinite {
+        /// What the input was, e.g. `"q"`, `"tau"`, `"target"`.
+        what: &'static str,
+        /// The offending values.
+        value: Vec2,
+    },
+    /// An inverse-kinematics target outside the reachable annulus `inner ≤ r ≤ outer`.
+    Unreachable {
+        /// The target point (m).
+        target: Vec2,
+        /// Its distance from the base (m).
+        distance: f64,
+        /// Inner radius of the workspace `|l1 − l2|` (m).
+        inner: f64,
+        /// Outer radius of the workspace `l1 + l2` (m).
+        outer: f64,
+    },
+    /// The target is the base itself with `l1 = l2`: every `q1` with `q2 = π` reaches it.
+    TargetAtBase,
+    /// A matrix that must be inverted is singular at this configuration.
+    Singular {
+        /// Which quantity needed the inverse, e.g. `"jacobian"`, `"operational-space inertia"`.
+        what: &'static str,
+        /// Joint configuration (rad, relative convention).
+        q: Vec2,
+        /// The determinant found (units of the matrix squared).
+        det: f64,
+    },
+    /// A numerical setting (tolerance, step, gain) outside its domain.
+    InvalidSetting {
+        /// Name of the setting, e.g. `"rtol"`.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The rule it broke.
+        rule: &'static str,
+    },
+    /// The adaptive integrator could not meet its tolerance with a step above the floor.
+    StepSizeUnderflow {
+        /// Time reached (s).
+        time: f64,
+        /// The step it needed (s).
+        step: f64,
+    },
+    /// A simulation produced a non-finite or exploding state.
+    Diverged {
+        /// Simulated time at which it was detected (s).
+        time: f64,
+        /// Why the state counts as diverged.
+        reason: String,
+    },
+    /// A path or trajectory request that cannot be honoured, e.g. a point out of reach.
+    Trajectory {
+        /// What is wrong, with the offending time or point.
+        reason: String,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::InvalidParameter { field, value, rule } => {
+                write!(f, "invalid parameter {field} = {value}: {rule}")
+            }
+            Error::NonFinite { what, value } => {
+                write!(f, "{what} must be finite, got [{}, {}]", value[0], value[1])
+            }
+            Error::Unreachable {
+                target,
+                distance,
+                inner,
+                outer,
+            } => {
+                if distance > outer {
+                    write!(
+                        f,
+                        "target ({}, {}) is out of reach: {} m from the base, {} m beyond the reach {} m",
+                        target[0],
+                        target[1],
+                        distance,
+                        distance - outer,
+                        outer
+                    )
+                } else {
+                    write!(
+                        f,
+                        "target ({}, {}) is out of reach: {} m from the base, {} m inside the inner radius {} m",
+                        target[0],
+                        target[1],
+                        distance,
+                        inner - distance,
+                        inner
+                    )
+                }
+            }
+            Error::TargetAtBase => write!(
+                f,
+                "target is at the base and l1 = l2: every q1 with q2 = pi reaches it; give a configuration to stay near"
+            ),
+            Error::Singular { what, q, det } => write!(
+                f,
+                "{what} is singular at q = [{}, {}] (det = {det:e}); move away from q2 = 0 or pi",
+                q[0], q[1]
+            ),
+            Error::InvalidSetting { name, value, rule } => {
+                write!(f, "invalid setting {name} = {value}: {rule}")
+            }
+            Error::StepSizeUnderflow { time, step } => write!(
+                f,
+                "adaptive integrator needed a step of {step:e} s at t = {time} s to meet its tolerance; loosen rtol/atol"
+            ),
+            Error::Diverged { time, reason } => {
+                write!(f, "simulation diverged at t = {time} s: {reason}")
+            }
+            Error::Trajectory { reason } => write!(f, "trajectory: {reason}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// `Ok(v)` when both components of `v` are finite, else [`Error::NonFinite`].
+#[inline]
+pub(crate) fn check_finite(what: &'static str, v: Vec2) -> Result<Vec2> {
+    if v[0].is_finite() && v[1].is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::NonFinite { what, value: v })
+    }
+}

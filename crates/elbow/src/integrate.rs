@@ -1,0 +1,289 @@
+//! Time integrators for the second-order system `q̈ = a(t, q, q̇)`, behind one interface.
+//!
+//! | method | order | evaluations/step | energy over long runs | use it for |
+//! |---|---|---|---|---|
+//! | [`Integrator::Euler`] | 1 | 1 | grows steadily (unstable for undamped motion) | teaching; never for results |
+//! | [`Integrator::SemiImplicitEuler`] | 1 | 1 | bounded oscillation, no secular drift (symplectic) | games, RL, long cheap runs |
+//! | [`Integrator::Rk4`] | 4 | 4 | tiny drift, `O(dt⁴)` per unit time | fixed-rate control loops, default |
+//! | [`Integrator::DormandPrince45`] | 5(4) | 6 (FSAL) | set by `rtol`/`atol` | accuracy on demand, stiff-ish contact |
+//!
+//! Each is called through [`Integrator::advance`], which moves the state from `t` to
+//! `t + dt`: one step for the fixed-step methods, as many adaptive sub-steps as the
+//! tolerance needs for Dormand–Prince.
+
+use crate::error::{Error, Result};
+use crate::linalg::Vec2;
+use crate::statespace::State;
+
+/// Relative and absolute tolerances of the adaptive integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance (> 0).
+    pub rtol: f64,
+    /// Absolute tolerance (> 0), in the units of each state component.
+    pub atol: f64,
+}
+
+/// A time-stepping method. See the module table for the trade-offs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Explicit Euler: `x ← x + dt f(x)`.
+    Euler,
+    /// Semi-implicit (symplectic) Euler: `q̇ ← q̇ + dt q̈(q, q̇)`, then `q ← q + dt q̇`.
+    SemiImplicitEuler,
+    /// Classic fourth-order Runge–Kutta.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) with error control per [`Tolerances`].
+    DormandPrince45(Tolerances),
+}
+
+impl Integrator {
+    /// Dormand–Prince 5(4) with validated tolerances.
+    ///
+    /// Errors: [`Error::InvalidSetting`] unless `rtol > 0` and `atol > 0`, both finite.
+    pub fn dormand_prince(rtol: f64, atol: f64) -> Result<Integrator> {
+        for (name, v) in [("rtol", rtol), ("atol", atol)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(Error::InvalidSetting {
+                    name,
+                    value: v,
+                    rule: "tolerances must be finite and > 0",
+                });
+            }
+        }
+        Ok(Integrator::DormandPrince45(Tolerances { rtol, atol }))
+    }
+
+    /// By name: `"euler"`, `"semi_implicit_euler"`, `"rk4"`, `"dopri45"` (rtol 1e-8, atol 1e-10).
+    pub fn from_name(name: &str) -> Option<Integrator> {
+        match name {
+            "euler" => Some(Integrator::Euler),
+            "semi_implicit_euler" => Some(Integrator::SemiImplicitEuler),
+            "rk4" => Some(Integrator::Rk4),
+            "dopri45" => Some(Integrator::DormandPrince45(Tolerances {
+                rtol: 1e-8,
+                atol: 1e-10,
+            })),
+            _ => None,
+        }
+    }
+
+    /// The name [`Integrator::from_name`] accepts.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::SemiImplicitEuler => "semi_implicit_euler",
+            Integrator::Rk4 => "rk4",
+            Integrator::DormandPrince45(_) => "dopri45",
+        }
+    }
+
+    /// Advance `x` from time `t` to `t + dt` (s) under `q̈ = accel(t, x)` (rad/s²).
+    ///
+    /// `step_hint` carries the adaptive method's step size between calls (start it at
+    /// `dt`, or 0 to let the integrator choose); fixed-step methods ignore it.
+    ///
+    /// Errors: [`Error::InvalidSetting`] for `dt ≤ 0` or non-finite;
+    /// [`Error::StepSizeUnderflow`] when the adaptive step collapses.
+    pub fn advance<F>(
+        &self,
+        mut accel: F,
+        t: f64,
+        x: &State,
+        dt: f64,
+        step_hint: &mut f64,
+    ) -> Result<State>
+    where
+        F: FnMut(f64, &State) -> Vec2,
+    {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(Error::InvalidSetting {
+                name: "dt",
+                value: dt,
+                rule: "time step must be finite and > 0 (s)",
+            });
+        }
+        Ok(match self {
+            Integrator::Euler => euler(&mut accel, t, x, dt),
+            Integrator::SemiImplicitEuler => semi_implicit_euler(&mut accel, t, x, dt),
+            Integrator::Rk4 => rk4(&mut accel, t, x, dt),
+            Integrator::DormandPrince45(tol) => {
+                return dopri45(&mut accel, t, x, dt, *tol, step_hint)
+            }
+        })
+    }
+}
+
+type X4 = [f64; 4];
+
+#[inline]
+fn deriv<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &X4) -> X4 {
+    let a = f(t, &State::from_array(*x));
+    [x[2], x[3], a[0], a[1]]
+}
+
+#[inline]
+fn axpy(x: &X4, h: f64, k: &X4) -> X4 {
+    [
+        x[0] + h * k[0],
+        x[1] + h * k[1],
+        x[2] + h * k[2],
+        x[3] + h * k[3],
+    ]
+}
+
+/// One explicit Euler step.
+#[inline]
+pub fn euler<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
+    let x0 = x.to_array();
+    State::from_array(axpy(&x0, dt, &deriv(f, t, &x0)))
+}
+
+/// One semi-implicit (symplectic) Euler step.
+#[inline]
+pub fn semi_implicit_euler<F: FnMut(f64, &State) -> Vec2>(
+    f: &mut F,
+    t: f64,
+    x: &State,
+    dt: f64,
+) -> State {
+    let a = f(t, x);
+    let qd = [x.qd[0] + dt * a[0], x.qd[1] + dt * a[1]];
+    State {
+        q: [x.q[0] + dt * qd[0], x.q[1] + dt * qd[1]],
+        qd,
+    }
+}
+
+/// One classic RK4 step.
+#[inline]
+pub fn rk4<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
+    let x0 = x.to_array();
+    let h2 = 0.5 * dt;
+    let k1 = deriv(f, t, &x0);
+    let k2 = deriv(f, t + h2, &axpy(&x0, h2, &k1));
+    let k3 = deriv(f, t + h2, &axpy(&x0, h2, &k2));
+    let k4 = deriv(f, t + dt, &axpy(&x0, dt, &k3));
+    let mut out = x0;
+    for i in 0..4 {
+        out[i] += dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+    State::from_array(out)
+}
+
+// Dormand–Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Nørsett & Wanner, Table 5.2).
+const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+/// Fifth-order weights minus fourth-order weights: the embedded error estimate.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+fn dopri45<F: FnMut(f64, &State) -> Vec2>(
+    f: &mut F,
+    t0: f64,
+    x: &State,
+    dt: f64,
+    tol: Tolerances,
+    hint: &mut f64,
+) -> Result<State> {
+    let t_end = t0 + dt;
+    let mut t = t0;
+    let mut y = x.to_array();
+    // Proposed step size, carried across calls through `hint`.
+    let mut h = if *hint > 0.0 && hint.is_finite() {
+        *hint
+    } else {
+        dt
+    };
+    let mut k = [[0.0; 4]; 7];
+    k[0] = deriv(f, t, &y);
+    let mut rejected_in_row = 0u32;
+    while t < t_end {
+        let last = h >= t_end - t;
+        let h_step = if last { t_end - t } else { h };
+        let mut ys = y;
+        for s in 1..7 {
+            ys = y;
+            for (j, kj) in k.iter().enumerate().take(s) {
+                let a = A[s][j];
+                if a != 0.0 {
+                    for i in 0..4 {
+                        ys[i] += h_step * a * kj[i];
+                    }
+                }
+            }
+            k[s] = deriv(f, t + C[s] * h_step, &ys);
+        }
+        // Stage 7 was evaluated at the fifth-order solution `ys` (first same as last).
+        let mut err = 0.0;
+        for i in 0..4 {
+            let e: f64 = k.iter().zip(E).map(|(kj, ej)| ej * kj[i]).sum();
+            let sc = tol.atol + tol.rtol * y[i].abs().max(ys[i].abs());
+            let r = h_step * e / sc;
+            err += r * r;
+        }
+        let err = (err / 4.0).sqrt();
+        if err.is_finite() && err <= 1.0 {
+            t = if last { t_end } else { t + h_step };
+            y = ys;
+            k[0] = k[6];
+            rejected_in_row = 0;
+            let factor = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
+            // A last step cut short to land on t_end says little about the step size.
+            h = if last { h.max(h_step * factor) } else { h_step * factor };
+        } else {
+            rejected_in_row += 1;
+            h = if err.is_finite() {
+                h_step * (0.9 * err.powf(-0.2)).clamp(0.1, 1.0)
+            } else {
+                h_step * 0.1
+            };
+            let floor = 16.0 * f64::EPSILON * t.abs().max(dt);
+            if h < floor || rejected_in_row > 60 {
+                return Err(Error::StepSizeUnderflow { time: t, step: h });
+            }
+        }
+    }
+    *hint = h;
+    Ok(State::from_array(y))
+}

@@ -1,0 +1,35 @@
+#![doc = include_str!("../README.md")]
+//!
+//! # Conventions
+//! SI units throughout; angles in radians. The base is at the origin, x points right, y up,
+//! gravity acts along −y, and `q = (0, 0)` lays both links along +x. `q2` is relative to
+//! link 1 unless a name says `absolute`. Positive angles and torques are counter-clockwise.
+//!
+//! # Contents
+//! - [`Arm`], [`Link`]: parameters and presets.
+//! - [`angles`]: relative ↔ absolute conventions.
+//! - [`kinematics`]: forward, differential and inverse kinematics.
+//! - [`statics`]: `τ = Jᵀ F` and back.
+//! - [`dynamics`]: `M`, `C`, `g`, forward/inverse dynamics, energy, `Λ`.
+//! - [`statespace`]: `ẋ = f(x, τ)`, linearisation, equilibria.
+//! - [`integrate`]: Euler, semi-implicit Euler, RK4, Dormand–Prince 5(4).
+
+pub mod angles;
+mod arm;
+pub mod dynamics;
+mod error;
+pub mod integrate;
+pub mod kinematics;
+pub mod linalg;
+pub mod statespace;
+pub mod statics;
+
+pub use arm::{Arm, DhRow, Link};
+pub use error::{Error, Result};
+pub use integrate::{Integrator, Tolerances};
+pub use kinematics::{
+    forward_kinematics, ik, ik_all, ik_near, jacobian, ElbowBranch, IkSolution, IkSolutions,
+    Pose, Workspace, SINGULARITY_TOLERANCE,
+};
+pub use linalg::{Mat2, Vec2};
+pub use statespace::State;

@@ -93,26 +93,13 @@ impl fmt::Display for Error {
                 inner,
                 outer,
             } => {
+                let (x, y, r) = (num(target[0]), num(target[1]), num(*distance));
                 if distance > outer {
-                    write!(
-                        f,
-                        "target ({}, {}) is out of reach: {} m from the base, {} m beyond the reach {} m",
-                        target[0],
-                        target[1],
-                        distance,
-                        distance - outer,
-                        outer
-                    )
+                    let (by, reach) = (num(distance - outer), num(*outer));
+                    write!(f, "target ({x}, {y}) is out of reach: {r} m from the base, {by} m beyond the reach {reach} m")
                 } else {
-                    write!(
-                        f,
-                        "target ({}, {}) is out of reach: {} m from the base, {} m inside the inner radius {} m",
-                        target[0],
-                        target[1],
-                        distance,
-                        inner - distance,
-                        inner
-                    )
+                    let (by, inner) = (num(inner - distance), num(*inner));
+                    write!(f, "target ({x}, {y}) is out of reach: {r} m from the base, {by} m inside the inner radius {inner} m")
                 }
             }
             Error::TargetAtBase => write!(
@@ -140,6 +127,18 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// A number for a message: at most 9 significant decimals, no trailing zeros.
+pub(crate) fn num(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 || (v.abs() >= 1e-4 && v.abs() < 1e9) {
+        let s = format!("{v:.9}");
+        if s.contains('.') {
+            return s.trim_end_matches('0').trim_end_matches('.').to_string();
+        }
+        return s;
+    }
+    format!("{v:e}")
+}
 
 /// `Ok(v)` when both components of `v` are finite, else [`Error::NonFinite`].
 #[inline]

@@ -1,18 +1,33 @@
-//! Time integrators for the second-order system `q̈ = a(t, q, q̇)`, behind one interface.
+//! Time integrators for the arm under applied joint torques `τ(t, x)`, behind one interface.
 //!
 //! | method | order | evaluations/step | energy over long runs | use it for |
 //! |---|---|---|---|---|
 //! | [`Integrator::Euler`] | 1 | 1 | grows steadily (unstable for undamped motion) | teaching; never for results |
-//! | [`Integrator::SemiImplicitEuler`] | 1 | 1 | bounded oscillation, no secular drift (symplectic) | games, RL, long cheap runs |
+//! | [`Integrator::SemiImplicitEuler`] | 1 | 1 (+ a 2×2 Newton solve) | bounded oscillation, no secular drift (symplectic) | games, RL, long cheap runs |
 //! | [`Integrator::Rk4`] | 4 | 4 | tiny drift, `O(dt⁴)` per unit time | fixed-rate control loops, default |
 //! | [`Integrator::DormandPrince45`] | 5(4) | 6 (FSAL) | set by `rtol`/`atol` | accuracy on demand, stiff-ish contact |
 //!
 //! Each is called through [`Integrator::advance`], which moves the state from `t` to
 //! `t + dt`: one step for the fixed-step methods, as many adaptive sub-steps as the
 //! tolerance needs for Dormand–Prince.
+//!
+//! **Why the semi-implicit Euler works on momenta.** The textbook velocity form
+//! (`q̇ ← q̇ + dt q̈; q ← q + dt q̇`) is symplectic only when the mass matrix is constant.
+//! Here `M` depends on `q2`, and that form was measured to gain energy steadily (a few J
+//! per 10 s for the default arm swinging from `q = (0, 1.2)` at `dt = 1e-3`). So the step is
+//! the symplectic Euler method of the Hamiltonian `H = ½ pᵀ M⁻¹ p + V`, with `p = M q̇`:
+//!
+//! ```text
+//! p⁺ = p + dt (τ − B v − g(q) + ∂T/∂q(q, v)),   v = M(q)⁻¹ p⁺   (implicit in v: Newton, 2×2)
+//! q⁺ = q + dt v,                                 q̇⁺ = M(q⁺)⁻¹ p⁺
+//! ```
+//! with `∂T/∂q = [0, −m2 l1 lc2 sin q2 (v1² + v1 v2)]`. Applied torques are sampled at the
+//! start of the step.
 
+use crate::arm::Arm;
+use crate::dynamics::{forward_dynamics_unchecked, gravity, mass_matrix};
 use crate::error::{Error, Result};
-use crate::linalg::Vec2;
+use crate::linalg::{Mat2, Vec2};
 use crate::statespace::State;
 
 /// Relative and absolute tolerances of the adaptive integrator.
@@ -78,7 +93,8 @@ impl Integrator {
         }
     }
 
-    /// Advance `x` from time `t` to `t + dt` (s) under `q̈ = accel(t, x)` (rad/s²).
+    /// Advance the arm's state `x` from time `t` to `t + dt` (s) under the applied joint
+    /// torques `torque(t, x)` (N·m: motors plus any contact forces mapped through `Jᵀ`).
     ///
     /// `step_hint` carries the adaptive method's step size between calls (start it at
     /// `dt`, or 0 to let the integrator choose); fixed-step methods ignore it.
@@ -87,7 +103,8 @@ impl Integrator {
     /// [`Error::StepSizeUnderflow`] when the adaptive step collapses.
     pub fn advance<F>(
         &self,
-        mut accel: F,
+        arm: &Arm,
+        mut torque: F,
         t: f64,
         x: &State,
         dt: f64,
@@ -103,9 +120,14 @@ impl Integrator {
                 rule: "time step must be finite and > 0 (s)",
             });
         }
+        let mut accel =
+            |t: f64, s: &State| forward_dynamics_unchecked(arm, s.q, s.qd, torque(t, s));
         Ok(match self {
             Integrator::Euler => euler(&mut accel, t, x, dt),
-            Integrator::SemiImplicitEuler => semi_implicit_euler(&mut accel, t, x, dt),
+            Integrator::SemiImplicitEuler => {
+                let tau = torque(t, x);
+                semi_implicit_euler(arm, tau, x, dt)
+            }
             Integrator::Rk4 => rk4(&mut accel, t, x, dt),
             Integrator::DormandPrince45(tol) => {
                 return dopri45(&mut accel, t, x, dt, *tol, step_hint)
@@ -132,30 +154,54 @@ fn axpy(x: &X4, h: f64, k: &X4) -> X4 {
     ]
 }
 
-/// One explicit Euler step.
+/// One explicit Euler step of `q̈ = accel(t, x)`.
 #[inline]
 pub fn euler<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
     let x0 = x.to_array();
     State::from_array(axpy(&x0, dt, &deriv(f, t, &x0)))
 }
 
-/// One semi-implicit (symplectic) Euler step.
-#[inline]
-pub fn semi_implicit_euler<F: FnMut(f64, &State) -> Vec2>(
-    f: &mut F,
-    t: f64,
-    x: &State,
-    dt: f64,
-) -> State {
-    let a = f(t, x);
-    let qd = [x.qd[0] + dt * a[0], x.qd[1] + dt * a[1]];
-    State {
-        q: [x.q[0] + dt * qd[0], x.q[1] + dt * qd[1]],
-        qd,
+/// One symplectic Euler step in momentum form (see the module documentation) under the
+/// applied torques `tau` (N·m), held over the step.
+pub fn semi_implicit_euler(arm: &Arm, tau: Vec2, x: &State, dt: f64) -> State {
+    let m = mass_matrix(arm, x.q);
+    let p = m.mul_vec(x.qd);
+    let g = gravity(arm, x.q);
+    let fr = arm.friction();
+    let hb = -arm.k.b * x.q[1].sin(); // ∂T/∂q2 = hb (v1² + v1 v2)
+    // Residual R(v) = M v − p − dt (τ − B v − g + ∂T/∂q(v)); Newton from v = q̇.
+    let mut v = x.qd;
+    for _ in 0..8 {
+        let dtq2 = hb * (v[0] * v[0] + v[0] * v[1]);
+        let mv = m.mul_vec(v);
+        let r = [
+            mv[0] - p[0] - dt * (tau[0] - fr[0] * v[0] - g[0]),
+            mv[1] - p[1] - dt * (tau[1] - fr[1] * v[1] - g[1] + dtq2),
+        ];
+        let jac = Mat2([
+            [m.0[0][0] + dt * fr[0], m.0[0][1]],
+            [
+                m.0[1][0] - dt * hb * (2.0 * v[0] + v[1]),
+                m.0[1][1] + dt * fr[1] - dt * hb * v[0],
+            ],
+        ]);
+        let Some(dv) = jac.solve(r) else { break };
+        v = [v[0] - dv[0], v[1] - dv[1]];
+        if dv[0].abs() + dv[1].abs() <= 1e-15 * (1.0 + v[0].abs() + v[1].abs()) {
+            break;
+        }
     }
+    let dtq2 = hb * (v[0] * v[0] + v[0] * v[1]);
+    let p1 = [
+        p[0] + dt * (tau[0] - fr[0] * v[0] - g[0]),
+        p[1] + dt * (tau[1] - fr[1] * v[1] - g[1] + dtq2),
+    ];
+    let q1 = [x.q[0] + dt * v[0], x.q[1] + dt * v[1]];
+    let qd1 = mass_matrix(arm, q1).solve(p1).unwrap_or(v);
+    State { q: q1, qd: qd1 }
 }
 
-/// One classic RK4 step.
+/// One classic RK4 step of `q̈ = accel(t, x)`.
 #[inline]
 pub fn rk4<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
     let x0 = x.to_array();

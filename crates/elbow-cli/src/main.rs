@@ -1,1 +1,93 @@
-fn main(){}
+//! `elbow`: the command-line face of the `elbow` library.
+//!
+//! Parse, run, report: every error becomes a one-line message on stderr and an exit status
+//! here, and nowhere else (see [`error`]).
+
+mod commands;
+mod context;
+mod error;
+mod files;
+
+use clap::{Parser, Subcommand};
+use context::Context;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "elbow",
+    version,
+    about = "Model, analyse and simulate a planar two-link (2R elbow) arm",
+    long_about = "Model, analyse and simulate a planar two-link (2R elbow) arm.\n\n\
+        Units: SI; angles in radians unless --deg. q2 is relative to link 1 unless --absolute."
+)]
+struct Cli {
+    #[command(flatten)]
+    ctx: context::GlobalArgs,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Forward kinematics: elbow and tip positions.
+    #[command(allow_negative_numbers = true)]
+    Fk(commands::fk::Args),
+    /// Tip Jacobian, its determinant and the manipulability.
+    #[command(allow_negative_numbers = true)]
+    Jacobian(commands::jacobian::Args),
+    /// Closed-form inverse kinematics for a tip target.
+    #[command(allow_negative_numbers = true)]
+    Ik(commands::ik::Args),
+    /// Joint torques that hold a pose while the tip pushes with a force.
+    #[command(allow_negative_numbers = true)]
+    Statics(commands::statics::Args),
+    /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
+    Info,
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                print!("{e}");
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                eprint!("{e}");
+                return ExitCode::from(error::EXIT_INPUT);
+            }
+            // clap explains over several lines; keep what precedes the usage, on one line.
+            let rendered = e.render().to_string();
+            let said: Vec<&str> = rendered
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            let said = said.join(" ");
+            let said = said.strip_prefix("error: ").unwrap_or(&said);
+            eprintln!("elbow: {said} (see 'elbow --help')");
+            return ExitCode::from(error::EXIT_INPUT);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("elbow: {e}");
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+fn run(cli: Cli) -> error::CliResult<()> {
+    let ctx = Context::new(&cli.ctx)?;
+    match cli.command {
+        Command::Fk(a) => commands::fk::run(&ctx, &a),
+        Command::Jacobian(a) => commands::jacobian::run(&ctx, &a),
+        Command::Ik(a) => commands::ik::run(&ctx, &a),
+        Command::Statics(a) => commands::statics::run(&ctx, &a),
+        Command::Info => commands::info::run(&ctx),
+    }
+}

@@ -42,7 +42,10 @@ pub fn coriolis_matrix(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
 #[inline]
 pub fn coriolis(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
     let h = arm.k.b * q[1].sin();
-    [-h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), h * qd[0] * qd[0]]
+    [
+        -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]),
+        h * qd[0] * qd[0],
+    ]
 }
 
 /// Gravity torques `g(q) = ∂V/∂q = [g1 c1 + g2 c12, g2 c12]` (N·m).

@@ -169,7 +169,7 @@ pub fn semi_implicit_euler(arm: &Arm, tau: Vec2, x: &State, dt: f64) -> State {
     let g = gravity(arm, x.q);
     let fr = arm.friction();
     let hb = -arm.k.b * x.q[1].sin(); // ∂T/∂q2 = hb (v1² + v1 v2)
-    // Residual R(v) = M v − p − dt (τ − B v − g + ∂T/∂q(v)); Newton from v = q̇.
+                                      // Residual R(v) = M v − p − dt (τ − B v − g + ∂T/∂q(v)); Newton from v = q̇.
     let mut v = x.qd;
     for _ in 0..8 {
         let dtq2 = hb * (v[0] * v[0] + v[0] * v[1]);
@@ -316,7 +316,11 @@ fn dopri45<F: FnMut(f64, &State) -> Vec2>(
                 (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
             };
             // A last step cut short to land on t_end says little about the step size.
-            h = if last { h.max(h_step * factor) } else { h_step * factor };
+            h = if last {
+                h.max(h_step * factor)
+            } else {
+                h_step * factor
+            };
         } else {
             rejected_in_row += 1;
             h = if err.is_finite() {

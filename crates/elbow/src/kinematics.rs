@@ -330,7 +330,10 @@ pub fn ik_near(arm: &Arm, target: Vec2, q_ref: Vec2) -> Result<IkSolution> {
         Err(Error::TargetAtBase) => {
             return Ok(IkSolution {
                 branch: ElbowBranch::Up,
-                q: [q_ref[0], q_ref[1] + wrap_angle(std::f64::consts::PI - q_ref[1])],
+                q: [
+                    q_ref[0],
+                    q_ref[1] + wrap_angle(std::f64::consts::PI - q_ref[1]),
+                ],
             })
         }
         other => other?,
@@ -381,9 +384,7 @@ pub fn velocity_ik(arm: &Arm, q: Vec2, xd: Vec2) -> Result<Vec2> {
     if is_singular(q) {
         return Err(singular(arm, q));
     }
-    jacobian(arm, q)
-        .solve(xd)
-        .ok_or_else(|| singular(arm, q))
+    jacobian(arm, q).solve(xd).ok_or_else(|| singular(arm, q))
 }
 
 /// Damped-least-squares velocity inverse kinematics (rad/s), usable through singularities:
@@ -394,13 +395,7 @@ pub fn velocity_ik(arm: &Arm, q: Vec2, xd: Vec2) -> Result<Vec2> {
 /// `lambda_max` (m, ≥ 0) bounds the damping; `w0` (m², > 0) is where it starts. Away from
 /// singularities the result equals [`velocity_ik`]; at one it trades tracking accuracy for
 /// bounded joint speeds.
-pub fn velocity_ik_damped(
-    arm: &Arm,
-    q: Vec2,
-    xd: Vec2,
-    lambda_max: f64,
-    w0: f64,
-) -> Result<Vec2> {
+pub fn velocity_ik_damped(arm: &Arm, q: Vec2, xd: Vec2, lambda_max: f64, w0: f64) -> Result<Vec2> {
     let q = check_finite("q", q)?;
     let xd = check_finite("tip velocity", xd)?;
     if !(lambda_max >= 0.0 && lambda_max.is_finite()) {

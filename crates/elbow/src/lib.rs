@@ -28,8 +28,8 @@ pub use arm::{Arm, DhRow, Link};
 pub use error::{Error, Result};
 pub use integrate::{Integrator, Tolerances};
 pub use kinematics::{
-    forward_kinematics, ik, ik_all, ik_near, jacobian, ElbowBranch, IkSolution, IkSolutions,
-    Pose, Workspace, SINGULARITY_TOLERANCE,
+    forward_kinematics, ik, ik_all, ik_near, jacobian, ElbowBranch, IkSolution, IkSolutions, Pose,
+    Workspace, SINGULARITY_TOLERANCE,
 };
 pub use linalg::{Mat2, Vec2};
 pub use statespace::State;

@@ -32,14 +32,20 @@ impl Mat2 {
     #[inline]
     pub fn mul_vec(&self, v: Vec2) -> Vec2 {
         let a = &self.0;
-        [a[0][0] * v[0] + a[0][1] * v[1], a[1][0] * v[0] + a[1][1] * v[1]]
+        [
+            a[0][0] * v[0] + a[0][1] * v[1],
+            a[1][0] * v[0] + a[1][1] * v[1],
+        ]
     }
 
     /// Transposed product `Aᵀ v`, without forming `Aᵀ`.
     #[inline]
     pub fn tr_mul_vec(&self, v: Vec2) -> Vec2 {
         let a = &self.0;
-        [a[0][0] * v[0] + a[1][0] * v[1], a[0][1] * v[0] + a[1][1] * v[1]]
+        [
+            a[0][0] * v[0] + a[1][0] * v[1],
+            a[0][1] * v[0] + a[1][1] * v[1],
+        ]
     }
 
     /// Matrix product `A B`.

@@ -1,4 +1,5 @@
 //! Parameter validation: every rule, with the field, the value and the rule in the error.
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::{Arm, Error, Link};
 
@@ -17,14 +18,64 @@ fn field_of(e: Error) -> String {
 fn every_rule_names_its_field() {
     let cases: Vec<(Link, Link, f64, &str)> = vec![
         (Link { mass: 0.0, ..rod() }, rod(), 9.81, "link1.mass"),
-        (rod(), Link { mass: -2.0, ..rod() }, 9.81, "link2.mass"),
-        (Link { length: 0.0, com: 0.0, ..rod() }, rod(), 9.81, "link1.length"),
+        (
+            rod(),
+            Link {
+                mass: -2.0,
+                ..rod()
+            },
+            9.81,
+            "link2.mass",
+        ),
+        (
+            Link {
+                length: 0.0,
+                com: 0.0,
+                ..rod()
+            },
+            rod(),
+            9.81,
+            "link1.length",
+        ),
         (rod(), Link { com: 1.5, ..rod() }, 9.81, "link2.com"),
         (rod(), Link { com: -0.1, ..rod() }, 9.81, "link2.com"),
-        (Link { inertia: -1e-3, ..rod() }, rod(), 9.81, "link1.inertia"),
-        (rod(), Link { com: 0.0, inertia: 0.0, ..rod() }, 9.81, "link2.inertia"),
-        (Link { mass: f64::NAN, ..rod() }, rod(), 9.81, "link1.mass"),
-        (rod(), Link { inertia: f64::INFINITY, ..rod() }, 9.81, "link2.inertia"),
+        (
+            Link {
+                inertia: -1e-3,
+                ..rod()
+            },
+            rod(),
+            9.81,
+            "link1.inertia",
+        ),
+        (
+            rod(),
+            Link {
+                com: 0.0,
+                inertia: 0.0,
+                ..rod()
+            },
+            9.81,
+            "link2.inertia",
+        ),
+        (
+            Link {
+                mass: f64::NAN,
+                ..rod()
+            },
+            rod(),
+            9.81,
+            "link1.mass",
+        ),
+        (
+            rod(),
+            Link {
+                inertia: f64::INFINITY,
+                ..rod()
+            },
+            9.81,
+            "link2.inertia",
+        ),
         (rod(), rod(), -9.81, "gravity"),
         (rod(), rod(), f64::NAN, "gravity"),
     ];
@@ -39,8 +90,18 @@ fn every_rule_names_its_field() {
 #[test]
 fn friction_and_torque_limits_are_validated() {
     let arm = Arm::default();
-    assert_eq!(field_of(arm.clone().with_friction([0.1, -0.1]).unwrap_err()), "friction[1]");
-    assert_eq!(field_of(arm.clone().with_torque_limits(Some([0.0, 1.0])).unwrap_err()), "torque_limit[0]");
+    assert_eq!(
+        field_of(arm.clone().with_friction([0.1, -0.1]).unwrap_err()),
+        "friction[1]"
+    );
+    assert_eq!(
+        field_of(
+            arm.clone()
+                .with_torque_limits(Some([0.0, 1.0]))
+                .unwrap_err()
+        ),
+        "torque_limit[0]"
+    );
     let limited = arm.with_torque_limits(Some([2.0, 1.0])).unwrap();
     assert_eq!(limited.saturate([5.0, -3.0]), [2.0, -1.0]);
 }
@@ -48,10 +109,21 @@ fn friction_and_torque_limits_are_validated() {
 #[test]
 fn defaults_are_uniform_rods() {
     let arm = Arm::default();
-    assert_eq!(*arm.link1(), Link { mass: 1.0, length: 1.0, com: 0.5, inertia: 1.0 / 12.0 });
+    assert_eq!(
+        *arm.link1(),
+        Link {
+            mass: 1.0,
+            length: 1.0,
+            com: 0.5,
+            inertia: 1.0 / 12.0
+        }
+    );
     assert_eq!(arm.gravity(), 9.81);
     let s = Arm::spong_acrobot();
-    assert_eq!((s.link2().length, s.link2().com, s.link2().inertia), (2.0, 1.0, 0.33));
+    assert_eq!(
+        (s.link2().length, s.link2().com, s.link2().inertia),
+        (2.0, 1.0, 0.33)
+    );
     let g = Arm::gymnasium_acrobot();
     assert_eq!((g.link1().inertia, g.gravity()), (1.0, 9.8));
     for name in Arm::PRESET_NAMES {

@@ -1,4 +1,5 @@
 //! Structural properties of the dynamics, the absolute-angle form, linearisation and Λ.
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;
@@ -48,7 +49,7 @@ proptest! {
     }
 
     #[test]
-    fn power_balance_dE_dt_equals_tau_dot_qd_minus_friction(arm in arm(), q in q(), qd in rate(), tau in rate()) {
+    fn power_balance_energy_rate_equals_tau_dot_qd_minus_friction(arm in arm(), q in q(), qd in rate(), tau in rate()) {
         // Independent of C's form: d(T + V)/dt = q̇ᵀ(τ − B q̇) along the true motion.
         let arm = arm.with_friction([0.2, 0.4]).unwrap();
         let qdd = forward_dynamics(&arm, q, qd, tau).unwrap();
@@ -139,16 +140,31 @@ fn equilibria_have_zero_gravity_torque_and_the_hanging_one_is_stable() {
         assert!(g[0].abs() < 1e-12 && g[1].abs() < 1e-12, "{q:?}: {g:?}");
     }
     // Hanging: A's lower-left block is −M⁻¹ ∂g/∂q, negative definite ⇒ pure oscillation.
-    let lin = linearize(&arm, &State::new(gravity_equilibria()[0], [0.0, 0.0]), [0.0, 0.0]).unwrap();
+    let lin = linearize(
+        &arm,
+        &State::new(gravity_equilibria()[0], [0.0, 0.0]),
+        [0.0, 0.0],
+    )
+    .unwrap();
     let k = Mat2([[lin.a[2][0], lin.a[2][1]], [lin.a[3][0], lin.a[3][1]]]);
     assert!(k.det() > 0.0 && k.0[0][0] + k.0[1][1] < 0.0);
     // Upright: −∂g/∂q is positive definite there, so both eigenvalues of the block are
     // positive: two unstable modes.
-    let lin = linearize(&arm, &State::new(gravity_equilibria()[3], [0.0, 0.0]), [0.0, 0.0]).unwrap();
+    let lin = linearize(
+        &arm,
+        &State::new(gravity_equilibria()[3], [0.0, 0.0]),
+        [0.0, 0.0],
+    )
+    .unwrap();
     let k = Mat2([[lin.a[2][0], lin.a[2][1]], [lin.a[3][0], lin.a[3][1]]]);
     assert!(k.det() > 0.0 && k.0[0][0] + k.0[1][1] > 0.0);
     // Link 1 down, link 2 up: mixed signs, a saddle.
-    let lin = linearize(&arm, &State::new(gravity_equilibria()[1], [0.0, 0.0]), [0.0, 0.0]).unwrap();
+    let lin = linearize(
+        &arm,
+        &State::new(gravity_equilibria()[1], [0.0, 0.0]),
+        [0.0, 0.0],
+    )
+    .unwrap();
     let k = Mat2([[lin.a[2][0], lin.a[2][1]], [lin.a[3][0], lin.a[3][1]]]);
     assert!(k.det() < 0.0);
 }
@@ -162,9 +178,16 @@ fn absolute_and_relative_forms_produce_the_same_motion() {
     let dt = 1e-3;
     for n in 0..5000 {
         let t = n as f64 * dt;
-        x = rk4(&mut |t, s: &State| forward_dynamics(&arm, s.q, s.qd, tau(t)).unwrap(), t, &x, dt);
+        x = rk4(
+            &mut |t, s: &State| forward_dynamics(&arm, s.q, s.qd, tau(t)).unwrap(),
+            t,
+            &x,
+            dt,
+        );
         xa = rk4(
-            &mut |t, s: &State| absolute::forward_dynamics(&arm, s.q, s.qd, torque_to_absolute(tau(t))).unwrap(),
+            &mut |t, s: &State| {
+                absolute::forward_dynamics(&arm, s.q, s.qd, torque_to_absolute(tau(t))).unwrap()
+            },
             t,
             &xa,
             dt,
@@ -178,11 +201,32 @@ fn absolute_and_relative_forms_produce_the_same_motion() {
 fn bad_inputs_are_typed_errors() {
     let arm = Arm::default();
     let nan = f64::NAN;
-    assert!(matches!(forward_dynamics(&arm, [nan, 0.0], [0.0, 0.0], [0.0, 0.0]), Err(Error::NonFinite { what: "q", .. })));
-    assert!(matches!(forward_dynamics(&arm, [0.0, 0.0], [0.0, f64::INFINITY], [0.0, 0.0]), Err(Error::NonFinite { what: "qd", .. })));
-    assert!(matches!(forward_dynamics(&arm, [0.0, 0.0], [0.0, 0.0], [nan, 0.0]), Err(Error::NonFinite { what: "tau", .. })));
-    assert!(matches!(inverse_dynamics(&arm, [0.0, 0.0], [0.0, 0.0], [nan, 0.0]), Err(Error::NonFinite { .. })));
-    assert!(matches!(operational_space_inertia(&arm, [0.3, 0.0]), Err(Error::Singular { .. })));
-    assert!(matches!(operational_space_inertia(&arm, [0.3, std::f64::consts::PI]), Err(Error::Singular { .. })));
-    assert!(matches!(linearize(&arm, &State::new([nan, 0.0], [0.0, 0.0]), [0.0, 0.0]), Err(Error::NonFinite { .. })));
+    assert!(matches!(
+        forward_dynamics(&arm, [nan, 0.0], [0.0, 0.0], [0.0, 0.0]),
+        Err(Error::NonFinite { what: "q", .. })
+    ));
+    assert!(matches!(
+        forward_dynamics(&arm, [0.0, 0.0], [0.0, f64::INFINITY], [0.0, 0.0]),
+        Err(Error::NonFinite { what: "qd", .. })
+    ));
+    assert!(matches!(
+        forward_dynamics(&arm, [0.0, 0.0], [0.0, 0.0], [nan, 0.0]),
+        Err(Error::NonFinite { what: "tau", .. })
+    ));
+    assert!(matches!(
+        inverse_dynamics(&arm, [0.0, 0.0], [0.0, 0.0], [nan, 0.0]),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        operational_space_inertia(&arm, [0.3, 0.0]),
+        Err(Error::Singular { .. })
+    ));
+    assert!(matches!(
+        operational_space_inertia(&arm, [0.3, std::f64::consts::PI]),
+        Err(Error::Singular { .. })
+    ));
+    assert!(matches!(
+        linearize(&arm, &State::new([nan, 0.0], [0.0, 0.0]), [0.0, 0.0]),
+        Err(Error::NonFinite { .. })
+    ));
 }

@@ -1,10 +1,17 @@
 //! Integrators: energy conservation of a torque-free, frictionless swing from a large angle.
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::dynamics::energy;
 use elbow::statespace::State;
 use elbow::{Arm, Error, Integrator};
 
-fn swing(arm: &Arm, integrator: Integrator, dt: f64, duration: f64, mut each: impl FnMut(&State)) -> State {
+fn swing(
+    arm: &Arm,
+    integrator: Integrator,
+    dt: f64,
+    duration: f64,
+    mut each: impl FnMut(&State),
+) -> State {
     let mut x = State::new([0.0, 1.2], [0.0, 0.0]); // both links high up, released from rest
     let mut hint = dt;
     let steps = (duration / dt).round() as usize;
@@ -66,7 +73,11 @@ fn semi_implicit_euler_energy_stays_bounded_over_100_s() {
     let mut n = 0usize;
     swing(&arm, Integrator::SemiImplicitEuler, dt, 100.0, |x| {
         let d = rel_drift(&arm, &x0, x);
-        if n < 10_000 { first = first.max(d) } else if n >= 90_000 { last = last.max(d) }
+        if n < 10_000 {
+            first = first.max(d)
+        } else if n >= 90_000 {
+            last = last.max(d)
+        }
         n += 1;
     });
     // No secular drift: the error band of the last 10 s is no wider than twice the first 10 s,
@@ -88,13 +99,29 @@ fn explicit_euler_gains_energy_which_is_why_it_is_not_the_default() {
 
 #[test]
 fn bad_settings_are_typed_errors() {
-    for (r, a) in [(0.0, 1e-9), (-1.0, 1e-9), (1e-6, 0.0), (f64::NAN, 1e-9), (1e-6, f64::INFINITY)] {
-        assert!(matches!(Integrator::dormand_prince(r, a), Err(Error::InvalidSetting { .. })));
+    for (r, a) in [
+        (0.0, 1e-9),
+        (-1.0, 1e-9),
+        (1e-6, 0.0),
+        (f64::NAN, 1e-9),
+        (1e-6, f64::INFINITY),
+    ] {
+        assert!(matches!(
+            Integrator::dormand_prince(r, a),
+            Err(Error::InvalidSetting { .. })
+        ));
     }
     let x = State::default();
     let mut h = 0.0;
     for dt in [0.0, -1e-3, f64::NAN] {
-        let r = Integrator::Rk4.advance(&Arm::default(), |_, _: &State| [0.0, 0.0], 0.0, &x, dt, &mut h);
+        let r = Integrator::Rk4.advance(
+            &Arm::default(),
+            |_, _: &State| [0.0, 0.0],
+            0.0,
+            &x,
+            dt,
+            &mut h,
+        );
         assert!(matches!(r, Err(Error::InvalidSetting { name: "dt", .. })));
     }
     assert_eq!(Integrator::from_name("rk4"), Some(Integrator::Rk4));

@@ -1,4 +1,5 @@
 //! Kinematics cross-checks: IK against FK, Jacobians against finite differences,
+#![allow(clippy::unwrap_used, clippy::panic)]
 //! convention round trips, bad inputs.
 
 mod common;
@@ -133,7 +134,12 @@ fn ik_quadrants_are_correct_behind_the_base() {
 
 #[test]
 fn boundary_gives_one_solution() {
-    let arm = Arm::new(Link::uniform_rod(1.0, 1.0), Link::uniform_rod(1.0, 0.6), 9.81).unwrap();
+    let arm = Arm::new(
+        Link::uniform_rod(1.0, 1.0),
+        Link::uniform_rod(1.0, 0.6),
+        9.81,
+    )
+    .unwrap();
     match ik_all(&arm, [0.0, 1.6]).unwrap() {
         IkSolutions::One(s) => assert_close2(s.q, [PI / 2.0, 0.0], 1e-15, "stretched"),
         other => panic!("expected one solution, got {other:?}"),
@@ -153,12 +159,21 @@ fn boundary_gives_one_solution() {
 
 #[test]
 fn unreachable_targets_say_how_far_out() {
-    let arm = Arm::new(Link::uniform_rod(1.0, 1.0), Link::uniform_rod(1.0, 0.6), 9.81).unwrap();
+    let arm = Arm::new(
+        Link::uniform_rod(1.0, 1.0),
+        Link::uniform_rod(1.0, 0.6),
+        9.81,
+    )
+    .unwrap();
     match ik(&arm, [2.0, 0.0], ElbowBranch::Up) {
-        Err(Error::Unreachable { distance, outer, .. }) => {
+        Err(Error::Unreachable {
+            distance, outer, ..
+        }) => {
             assert_eq!(distance, 2.0);
             assert!((outer - 1.6).abs() < 1e-15);
-            let msg = ik(&arm, [2.0, 0.0], ElbowBranch::Up).unwrap_err().to_string();
+            let msg = ik(&arm, [2.0, 0.0], ElbowBranch::Up)
+                .unwrap_err()
+                .to_string();
             assert!(msg.contains("0.4") && msg.contains("beyond"), "{msg}");
         }
         other => panic!("{other:?}"),
@@ -182,10 +197,22 @@ fn base_target_with_equal_links_is_an_explicit_error_or_nearest_choice() {
 fn non_finite_inputs_are_typed_errors() {
     let arm = Arm::default();
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        assert!(matches!(ik(&arm, [bad, 0.0], ElbowBranch::Up), Err(Error::NonFinite { .. })));
-        assert!(matches!(velocity_ik(&arm, [0.1, bad], [0.0, 0.0]), Err(Error::NonFinite { .. })));
-        assert!(matches!(velocity_ik(&arm, [0.1, 0.5], [bad, 0.0]), Err(Error::NonFinite { .. })));
-        assert!(matches!(ik_near(&arm, [1.0, 0.0], [bad, 0.0]), Err(Error::NonFinite { .. })));
+        assert!(matches!(
+            ik(&arm, [bad, 0.0], ElbowBranch::Up),
+            Err(Error::NonFinite { .. })
+        ));
+        assert!(matches!(
+            velocity_ik(&arm, [0.1, bad], [0.0, 0.0]),
+            Err(Error::NonFinite { .. })
+        ));
+        assert!(matches!(
+            velocity_ik(&arm, [0.1, 0.5], [bad, 0.0]),
+            Err(Error::NonFinite { .. })
+        ));
+        assert!(matches!(
+            ik_near(&arm, [1.0, 0.0], [bad, 0.0]),
+            Err(Error::NonFinite { .. })
+        ));
     }
 }
 
@@ -193,10 +220,16 @@ fn non_finite_inputs_are_typed_errors() {
 fn singular_configurations_are_typed_errors_and_dls_stays_bounded() {
     let arm = Arm::default();
     for q in [[0.3, 0.0], [0.3, PI], [1.0, 1e-12]] {
-        assert!(matches!(velocity_ik(&arm, q, [0.1, 0.0]), Err(Error::Singular { .. })));
+        assert!(matches!(
+            velocity_ik(&arm, q, [0.1, 0.0]),
+            Err(Error::Singular { .. })
+        ));
         assert!(condition_number(&arm, q) > 1e9);
         let qd = velocity_ik_damped(&arm, q, [1.0, 1.0], 0.1, 0.05).unwrap();
-        assert!(qd.iter().all(|v| v.is_finite() && v.abs() < 100.0), "{qd:?}");
+        assert!(
+            qd.iter().all(|v| v.is_finite() && v.abs() < 100.0),
+            "{qd:?}"
+        );
     }
     assert!(velocity_ik_damped(&arm, [0.0, 0.5], [1.0, 0.0], -1.0, 0.1).is_err());
     assert!(velocity_ik_damped(&arm, [0.0, 0.5], [1.0, 0.0], 0.1, 0.0).is_err());
@@ -205,7 +238,12 @@ fn singular_configurations_are_typed_errors_and_dls_stays_bounded() {
 
 #[test]
 fn workspace_is_the_annulus() {
-    let arm = Arm::new(Link::uniform_rod(1.0, 1.0), Link::uniform_rod(1.0, 0.6), 9.81).unwrap();
+    let arm = Arm::new(
+        Link::uniform_rod(1.0, 1.0),
+        Link::uniform_rod(1.0, 0.6),
+        9.81,
+    )
+    .unwrap();
     let w = Workspace::of(&arm);
     assert!(w.contains([1.0, 0.0]) && !w.contains([0.3, 0.0]) && !w.contains([1.7, 0.0]));
     assert!((w.area() - 4.0 * PI * 0.6).abs() < 1e-12);

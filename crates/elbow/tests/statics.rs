@@ -1,4 +1,5 @@
 //! Statics against virtual work, and its inverse.
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 mod common;
 use common::*;
@@ -62,8 +63,20 @@ fn pushing_right_with_the_arm_straight_up_needs_the_full_lever() {
 #[test]
 fn singular_and_non_finite_inputs_are_errors() {
     let arm = Arm::default();
-    assert!(matches!(tip_force(&arm, [0.2, 0.0], [1.0, 1.0], false), Err(Error::Singular { .. })));
-    assert!(matches!(joint_torques(&arm, [f64::NAN, 0.0], [1.0, 1.0], false), Err(Error::NonFinite { .. })));
-    assert!(matches!(joint_torques(&arm, [0.0, 0.0], [1.0, f64::INFINITY], true), Err(Error::NonFinite { .. })));
-    assert!(matches!(tip_force(&arm, [0.2, 1.0], [f64::NAN, 1.0], false), Err(Error::NonFinite { .. })));
+    assert!(matches!(
+        tip_force(&arm, [0.2, 0.0], [1.0, 1.0], false),
+        Err(Error::Singular { .. })
+    ));
+    assert!(matches!(
+        joint_torques(&arm, [f64::NAN, 0.0], [1.0, 1.0], false),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        joint_torques(&arm, [0.0, 0.0], [1.0, f64::INFINITY], true),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        tip_force(&arm, [0.2, 1.0], [f64::NAN, 1.0], false),
+        Err(Error::NonFinite { .. })
+    ));
 }

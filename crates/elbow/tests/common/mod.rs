@@ -1,4 +1,5 @@
 //! Shared test helpers: random arms and states, finite differences.
+#![allow(clippy::unwrap_used, clippy::panic)]
 #![allow(dead_code)]
 
 use elbow::{Arm, Link};
@@ -47,6 +48,11 @@ pub fn close(a: f64, b: f64, tol: f64) -> bool {
 
 pub fn assert_close2(a: [f64; 2], b: [f64; 2], tol: f64, what: &str) {
     for i in 0..2 {
-        assert!(close(a[i], b[i], tol), "{what}[{i}]: {} vs {} (tol {tol})", a[i], b[i]);
+        assert!(
+            close(a[i], b[i], tol),
+            "{what}[{i}]: {} vs {} (tol {tol})",
+            a[i],
+            b[i]
+        );
     }
 }

@@ -1,0 +1,61 @@
+//! `elbow info`: the arm's parameters, reach, workspace and DH table.
+
+use crate::context::{num, Context};
+use crate::error::CliResult;
+use elbow::Workspace;
+use serde_json::json;
+
+pub fn run(ctx: &Context) -> CliResult<()> {
+    let arm = &ctx.arm;
+    let w = Workspace::of(arm);
+    let dh = arm.dh_table();
+    if ctx.json {
+        let link = |l: &elbow::Link| json!({"mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia});
+        ctx.print_json(&json!({
+            "link1": link(arm.link1()),
+            "link2": link(arm.link2()),
+            "gravity": arm.gravity(),
+            "friction": arm.friction(),
+            "torque_limit": arm.torque_limit(),
+            "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()},
+            "dh": dh.iter().map(|r| json!({"a": r.a, "alpha": r.alpha, "d": r.d, "theta": r.theta})).collect::<Vec<_>>(),
+        }));
+        return Ok(());
+    }
+    println!("link   mass(kg)  length(m)  com(m)  inertia(kg m^2, about com)");
+    for (name, l) in [("1", arm.link1()), ("2", arm.link2())] {
+        println!(
+            "{name:<6} {:<9} {:<10} {:<7} {}",
+            num(l.mass),
+            num(l.length),
+            num(l.com),
+            num(l.inertia)
+        );
+    }
+    println!("gravity {} m/s^2 along -y", num(arm.gravity()));
+    let f = arm.friction();
+    println!("friction [{}, {}] N m s/rad", num(f[0]), num(f[1]));
+    match arm.torque_limit() {
+        Some(t) => println!("torque limits [{}, {}] N m", num(t[0]), num(t[1])),
+        None => println!("torque limits none"),
+    }
+    println!(
+        "reach: {} m (outer), {} m (inner); workspace area {} m^2",
+        num(w.outer),
+        num(w.inner),
+        num(w.area())
+    );
+    println!("Denavit-Hartenberg (standard):");
+    println!("joint  a(m)   alpha(rad)  d(m)  theta");
+    for (i, r) in dh.iter().enumerate() {
+        println!(
+            "{:<6} {:<6} {:<11} {:<5} {}",
+            i + 1,
+            num(r.a),
+            num(r.alpha),
+            num(r.d),
+            r.theta
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! `elbow jacobian Q1 Q2` → `{"jacobian":[[j11,j12],[j21,j22]],"det":d,"manipulability":w}`.
+//!
+//! With `--absolute` the Jacobian is `∂p/∂θ` of the absolute angles; its determinant equals
+//! the relative one. With `--deg` the entries stay in m/rad.
+
+use crate::context::{num, Context, Joints};
+use crate::error::CliResult;
+use elbow::kinematics::{condition_number, jacobian, jacobian_absolute, manipulability};
+use serde_json::json;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub q: Joints,
+}
+
+pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
+    let q = ctx.q_in(a.q.get());
+    let j = if ctx.absolute {
+        jacobian_absolute(&ctx.arm, elbow::angles::to_absolute(q))
+    } else {
+        jacobian(&ctx.arm, q)
+    };
+    let w = manipulability(&ctx.arm, q);
+    if ctx.json {
+        ctx.print_json(&json!({"jacobian": j.0, "det": j.det(), "manipulability": w}));
+    } else {
+        let m = j.0;
+        println!("J = [{:>12} {:>12}]  m/rad", num(m[0][0]), num(m[0][1]));
+        println!("    [{:>12} {:>12}]", num(m[1][0]), num(m[1][1]));
+        println!("det J = {} m^2", num(j.det()));
+        println!("manipulability = {} m^2", num(w));
+        println!("condition number = {}", num(condition_number(&ctx.arm, q)));
+        if elbow::kinematics::is_singular(q) {
+            println!("singular: the arm is fully stretched or folded (sin q2 = 0)");
+        }
+    }
+    Ok(())
+}

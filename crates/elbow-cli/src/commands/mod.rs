@@ -1,0 +1,7 @@
+//! One file per subcommand: its arguments and what it prints.
+
+pub mod fk;
+pub mod ik;
+pub mod info;
+pub mod jacobian;
+pub mod statics;

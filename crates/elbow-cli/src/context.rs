@@ -1,0 +1,124 @@
+//! Options every command takes, and the unit and convention conversions they imply.
+
+use crate::error::CliResult;
+use crate::files::resolve_arm;
+use elbow::angles::{rad_to_deg, to_absolute, to_relative};
+use elbow::{Arm, Vec2};
+
+#[derive(clap::Args)]
+pub struct GlobalArgs {
+    /// Arm file (TOML) or preset name: default, spong, gymnasium.
+    #[arg(long, global = true, value_name = "FILE|PRESET")]
+    pub arm: Option<String>,
+    /// Read and write angles in degrees (rates in deg/s).
+    #[arg(long, global = true)]
+    pub deg: bool,
+    /// Read and write q2 as link 2's absolute angle from +x (the source notes' convention).
+    #[arg(long, global = true)]
+    pub absolute: bool,
+    /// Print JSON instead of text.
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+/// The resolved arm and the user's units.
+pub struct Context {
+    pub arm: Arm,
+    pub deg: bool,
+    pub absolute: bool,
+    pub json: bool,
+}
+
+impl Context {
+    pub fn new(g: &GlobalArgs) -> CliResult<Context> {
+        Ok(Context {
+            arm: resolve_arm(g.arm.as_deref())?,
+            deg: g.deg,
+            absolute: g.absolute,
+            json: g.json,
+        })
+    }
+
+    /// Angles as typed → radians, relative convention.
+    pub fn q_in(&self, q: Vec2) -> Vec2 {
+        let q = if self.deg {
+            [q[0].to_radians(), q[1].to_radians()]
+        } else {
+            q
+        };
+        if self.absolute {
+            to_relative(q)
+        } else {
+            q
+        }
+    }
+
+    /// Radians, relative convention → the user's units and convention.
+    pub fn q_out(&self, q: Vec2) -> Vec2 {
+        let q = if self.absolute { to_absolute(q) } else { q };
+        if self.deg {
+            [rad_to_deg(q[0]), rad_to_deg(q[1])]
+        } else {
+            q
+        }
+    }
+
+    /// Name of the angle unit for text output.
+    pub fn angle_unit(&self) -> &'static str {
+        if self.deg {
+            "deg"
+        } else {
+            "rad"
+        }
+    }
+
+    /// Print a JSON value on one line.
+    pub fn print_json(&self, v: &serde_json::Value) {
+        println!("{v}");
+    }
+}
+
+/// The two joint angles every pose command starts with.
+#[derive(clap::Args)]
+pub struct Joints {
+    /// Joint 1 angle from +x.
+    #[arg(value_parser = finite, allow_hyphen_values = true)]
+    pub q1: f64,
+    /// Joint 2 angle (relative to link 1; absolute with --absolute).
+    #[arg(value_parser = finite, allow_hyphen_values = true)]
+    pub q2: f64,
+}
+
+impl Joints {
+    /// `[q1, q2]` as typed.
+    pub fn get(&self) -> Vec2 {
+        [self.q1, self.q2]
+    }
+}
+
+/// A finite `f64` from the command line.
+pub fn finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' is not finite; give a finite number"))
+    }
+}
+
+/// Round-trip safe text for a number: shortest digits, like JSON.
+pub fn num(v: f64) -> String {
+    let s = format!("{v}");
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+pub fn pair(v: Vec2) -> String {
+    format!("({}, {})", num(v[0]), num(v[1]))
+}

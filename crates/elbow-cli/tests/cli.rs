@@ -1,0 +1,261 @@
+//! End to end through the built `elbow` binary: JSON shapes, units, conventions, exit codes.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn elbow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Run, expect success, parse stdout as JSON.
+fn json(args: &[&str]) -> Value {
+    let out = elbow(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{args:?}: not JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+/// Run, expect failure with `code`, return the one-line stderr.
+fn fails(args: &[&str], code: i32) -> String {
+    let out = elbow(args);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {:?}", out);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err:?}");
+    assert!(out.stdout.is_empty(), "nothing on stdout: {:?}", out.stdout);
+    err
+}
+
+fn v2(v: &Value) -> [f64; 2] {
+    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]
+}
+
+fn keys(v: &Value) -> Vec<&str> {
+    v.as_object().unwrap().keys().map(String::as_str).collect()
+}
+
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("elbow-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn close(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
+    (a[0] - b[0]).abs() <= tol && (a[1] - b[1]).abs() <= tol
+}
+
+#[test]
+fn fk_shape_and_negative_numbers() {
+    let v = json(&["fk", "-0.5", "1.2", "--json"]);
+    assert_eq!(keys(&v), ["elbow", "tip"]);
+    let arm = elbow::Arm::default();
+    let p = elbow::forward_kinematics(&arm, [-0.5, 1.2]);
+    assert!(close(v2(&v["elbow"]), p.elbow, 1e-15));
+    assert!(close(v2(&v["tip"]), p.tip, 1e-15));
+}
+
+#[test]
+fn degrees_and_absolute_angles() {
+    let rad = json(&["fk", "0.5", "0.7", "--json"]);
+    let deg = json(&[
+        "fk",
+        &0.5f64.to_degrees().to_string(),
+        &0.7f64.to_degrees().to_string(),
+        "--deg",
+        "--json",
+    ]);
+    assert!(close(v2(&rad["tip"]), v2(&deg["tip"]), 1e-14));
+    // Absolute θ2 = q1 + q2 names the same pose.
+    let abs = json(&["fk", "0.5", "1.2", "--absolute", "--json"]);
+    assert!(close(v2(&rad["tip"]), v2(&abs["tip"]), 1e-15));
+    // IK answers in the same convention it reads.
+    let s = json(&[
+        "ik",
+        "1.2",
+        "0.4",
+        "--absolute",
+        "--deg",
+        "--branch",
+        "down",
+        "--json",
+    ]);
+    let q = v2(&s["solutions"][0]["q"]);
+    let back = json(&[
+        "fk",
+        &q[0].to_string(),
+        &q[1].to_string(),
+        "--absolute",
+        "--deg",
+        "--json",
+    ]);
+    assert!(close(v2(&back["tip"]), [1.2, 0.4], 1e-12));
+}
+
+#[test]
+fn jacobian_shape() {
+    let v = json(&["jacobian", "0.3", "-0.5", "--json"]);
+    assert_eq!(keys(&v), ["jacobian", "det", "manipulability"]);
+    let j = elbow::jacobian(&elbow::Arm::default(), [0.3, -0.5]);
+    // Equal to the last bits or so: the binary and this test may be built at different
+    // optimisation levels, and sin/cos may round differently.
+    assert!(close(v2(&v["jacobian"][0]), j.0[0], 1e-15));
+    assert!(close(v2(&v["jacobian"][1]), j.0[1], 1e-15));
+    assert!((v["det"].as_f64().unwrap() - j.det()).abs() < 1e-15);
+    assert!((v["manipulability"].as_f64().unwrap() - j.det().abs()).abs() < 1e-15);
+}
+
+#[test]
+fn ik_solutions_reach_the_target() {
+    let v = json(&["ik", "1.2", "-0.5", "--json"]);
+    assert_eq!(keys(&v), ["solutions"]);
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols.len(), 2);
+    assert_eq!(keys(&sols[0]), ["branch", "q"]);
+    assert_eq!(
+        (sols[0]["branch"].as_str(), sols[1]["branch"].as_str()),
+        (Some("up"), Some("down"))
+    );
+    for s in sols {
+        let q = v2(&s["q"]);
+        let tip = json(&["fk", &q[0].to_string(), &q[1].to_string(), "--json"]);
+        assert!(close(v2(&tip["tip"]), [1.2, -0.5], 1e-12));
+    }
+    let up = json(&["ik", "1.2", "-0.5", "--branch", "up", "--json"]);
+    assert_eq!(up["solutions"].as_array().unwrap().len(), 1);
+    assert!(v2(&up["solutions"][0]["q"])[1] < 0.0);
+    // --near picks the closer branch.
+    let near = json(&["ik", "1.2", "-0.5", "--near", "-1", "1", "--json"]);
+    assert_eq!(near["solutions"][0]["branch"], "down");
+}
+
+#[test]
+fn unreachable_target_exits_2_with_one_line() {
+    let err = fails(&["ik", "3", "0"], 2);
+    assert!(
+        err.contains("out of reach") && err.contains("1 m beyond"),
+        "{err}"
+    );
+    let err = fails(&["ik", "0", "0"], 2);
+    assert!(err.contains("--near"), "{err}");
+    // At the base with --near, a documented choice.
+    let v = json(&["ik", "0", "0", "--near", "0.3", "0", "--json"]);
+    assert_eq!(v2(&v["solutions"][0]["q"])[0], 0.3);
+}
+
+#[test]
+fn statics_shape_and_values() {
+    let v = json(&["statics", "0.3", "0.6", "--force", "10", "-5", "--json"]);
+    assert_eq!(keys(&v), ["tau"]);
+    let arm = elbow::Arm::default();
+    let want = elbow::statics::joint_torques(&arm, [0.3, 0.6], [10.0, -5.0], false).unwrap();
+    assert!(close(v2(&v["tau"]), want, 1e-13));
+    let g = json(&[
+        "statics",
+        "0.3",
+        "0.6",
+        "--force",
+        "10",
+        "-5",
+        "--with-gravity",
+        "--json",
+    ]);
+    let want = elbow::statics::joint_torques(&arm, [0.3, 0.6], [10.0, -5.0], true).unwrap();
+    assert!(close(v2(&g["tau"]), want, 1e-13));
+    // Absolute convention: [τ1 − τ2, τ2].
+    let rel = v2(&v["tau"]);
+    let a = json(&[
+        "statics",
+        "0.3",
+        "0.9",
+        "--force",
+        "10",
+        "-5",
+        "--absolute",
+        "--json",
+    ]);
+    assert!(close(v2(&a["tau"]), [rel[0] - rel[1], rel[1]], 1e-12));
+}
+
+#[test]
+fn arm_files_and_presets() {
+    let f = temp("arm.toml", "gravity = 9.81\n[link1]\nmass = 1.0\nlength = 1.0\ncom = 0.5\ninertia = 0.0833\n[link2]\nmass = 0.8\nlength = 0.7\n");
+    let v = json(&["info", "--arm", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["link2"]["length"], 0.7);
+    assert!((v["link2"]["inertia"].as_f64().unwrap() - 0.8 * 0.49 / 12.0).abs() < 1e-15);
+    assert!((v["reach"]["outer"].as_f64().unwrap() - 1.7).abs() < 1e-15);
+    let tip = json(&["fk", "0", "0", "--arm", f.to_str().unwrap(), "--json"]);
+    assert!(close(v2(&tip["tip"]), [1.7, 0.0], 1e-15));
+    let s = json(&["info", "--arm", "spong", "--json"]);
+    assert_eq!(s["link2"]["length"], 2.0);
+    let g = json(&["info", "--arm", "gymnasium", "--json"]);
+    assert_eq!(g["gravity"], 9.8);
+}
+
+#[test]
+fn bad_arm_files_name_line_and_column() {
+    let typo = temp(
+        "typo.toml",
+        "[link1]\nmass = 1\nlenght = 1\n[link2]\nmass = 1\nlength = 1\n",
+    );
+    let err = fails(&["fk", "0", "0", "--arm", typo.to_str().unwrap()], 2);
+    assert!(
+        err.contains("typo.toml:3:1") && err.contains("lenght"),
+        "{err}"
+    );
+    let bad = temp(
+        "neg.toml",
+        "[link1]\nmass = 1\nlength = 1\n[link2]\nmass = -1\nlength = 1\n",
+    );
+    let err = fails(&["fk", "0", "0", "--arm", bad.to_str().unwrap()], 2);
+    assert!(
+        err.contains("neg.toml:5:8") && err.contains("link2.mass") && err.contains("> 0"),
+        "{err}"
+    );
+    let com = temp(
+        "com.toml",
+        "[link1]\nmass = 1\nlength = 1\ncom = 2\n[link2]\nmass = 1\nlength = 1\n",
+    );
+    let err = fails(&["fk", "0", "0", "--arm", com.to_str().unwrap()], 2);
+    assert!(
+        err.contains("com.toml:4:7") && err.contains("link1.com"),
+        "{err}"
+    );
+    let broken = temp("broken.toml", "[link1]\nmass = 1\nlength = \n");
+    let err = fails(&["fk", "0", "0", "--arm", broken.to_str().unwrap()], 2);
+    assert!(err.contains("broken.toml:3:"), "{err}");
+    let missing = temp("missing.toml", "[link1]\nmass = 1\nlength = 1\n");
+    let err = fails(&["fk", "0", "0", "--arm", missing.to_str().unwrap()], 2);
+    assert!(err.contains("link2"), "{err}");
+    let err = fails(&["fk", "0", "0", "--arm", "no-such-arm"], 2);
+    assert!(err.contains("preset"), "{err}");
+}
+
+#[test]
+fn non_finite_and_malformed_arguments() {
+    for args in [
+        &["fk", "nan", "0"][..],
+        &["fk", "0", "inf"],
+        &["ik", "1", "-inf"],
+        &["statics", "0", "1", "--force", "NaN", "1"],
+        &["fk", "abc", "0"],
+        &["fk", "0"],
+        &["ik", "1", "0", "--branch", "sideways"],
+    ] {
+        let err = fails(args, 2);
+        assert!(err.starts_with("elbow: "), "{err}");
+    }
+}

@@ -5,7 +5,6 @@ use std::fmt;
 /// Exit status for bad input: arguments, files, unreachable targets, singular poses.
 pub const EXIT_INPUT: u8 = 2;
 /// Exit status for a failure to read or write a file.
-#[allow(dead_code)]
 pub const EXIT_IO: u8 = 1;
 /// Exit status for a simulation that diverged (what was computed up to then is kept).
 pub const EXIT_DIVERGED: u8 = 3;
@@ -24,7 +23,6 @@ impl CliError {
             code: EXIT_INPUT,
         }
     }
-    #[allow(dead_code)] // used by the commands that write files
     pub fn io(message: impl Into<String>) -> CliError {
         CliError {
             message: message.into(),

@@ -6,6 +6,7 @@
 mod commands;
 mod context;
 mod error;
+mod export;
 mod files;
 
 use clap::{Parser, Subcommand};
@@ -41,6 +42,11 @@ enum Command {
     /// Joint torques that hold a pose while the tip pushes with a force.
     #[command(allow_negative_numbers = true)]
     Statics(commands::statics::Args),
+    /// Mass matrix, Coriolis and gravity torques, accelerations and energy at a state.
+    #[command(allow_negative_numbers = true)]
+    Dynamics(commands::dynamics::Args),
+    /// Write the arm as a URDF or MuJoCo MJCF model.
+    Export(commands::export::Args),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
     Info,
 }
@@ -88,6 +94,8 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Jacobian(a) => commands::jacobian::run(&ctx, &a),
         Command::Ik(a) => commands::ik::run(&ctx, &a),
         Command::Statics(a) => commands::statics::run(&ctx, &a),
+        Command::Dynamics(a) => commands::dynamics::run(&ctx, &a),
+        Command::Export(a) => commands::export::run(&ctx, &a),
         Command::Info => commands::info::run(&ctx),
     }
 }

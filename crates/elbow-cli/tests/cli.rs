@@ -259,3 +259,83 @@ fn non_finite_and_malformed_arguments() {
         assert!(err.starts_with("elbow: "), "{err}");
     }
 }
+
+#[test]
+fn dynamics_shape_and_values() {
+    let v = json(&[
+        "dynamics", "0.3", "-0.4", "1", "-2", "--tau", "1", "2", "--json",
+    ]);
+    assert_eq!(
+        keys(&v),
+        ["mass_matrix", "coriolis", "gravity", "qdd", "energy"]
+    );
+    assert_eq!(keys(&v["energy"]), ["kinetic", "potential", "total"]);
+    let arm = elbow::Arm::default();
+    let (q, qd) = ([0.3, -0.4], [1.0, -2.0]);
+    let m = elbow::dynamics::mass_matrix(&arm, q);
+    assert!(close(v2(&v["mass_matrix"][0]), m.0[0], 1e-14));
+    assert!(close(v2(&v["mass_matrix"][1]), m.0[1], 1e-14));
+    let c = elbow::dynamics::coriolis(&arm, q, qd);
+    assert!(close(v2(&v["coriolis"]), c, 1e-13));
+    let qdd = elbow::dynamics::forward_dynamics(&arm, q, qd, [1.0, 2.0]).unwrap();
+    assert!(close(v2(&v["qdd"]), qdd, 1e-12));
+    // M q̈ + C q̇ + g = τ, from the printed numbers alone.
+    let (mm, g, a) = (v["mass_matrix"].clone(), v2(&v["gravity"]), v2(&v["qdd"]));
+    for i in 0..2 {
+        let row = v2(&mm[i]);
+        let tau = row[0] * a[0] + row[1] * a[1] + v2(&v["coriolis"])[i] + g[i];
+        assert!((tau - [1.0, 2.0][i]).abs() < 1e-11, "{tau}");
+    }
+    let e = &v["energy"];
+    let sum = e["kinetic"].as_f64().unwrap() + e["potential"].as_f64().unwrap();
+    assert!((sum - e["total"].as_f64().unwrap()).abs() < 1e-14);
+    // Without --tau, τ = 0; the absolute form gives the same motion.
+    let free = json(&["dynamics", "0.3", "-0.4", "1", "-2", "--json"]);
+    let abs = json(&["dynamics", "0.3", "-0.1", "1", "-1", "--absolute", "--json"]);
+    let (rel, ab) = (v2(&free["qdd"]), v2(&abs["qdd"]));
+    assert!(
+        close([ab[0], ab[1] - ab[0]], rel, 1e-12),
+        "{ab:?} vs {rel:?}"
+    );
+    fails(&["dynamics", "0", "0", "nan", "0"], 2);
+    fails(&["dynamics", "0", "0", "0"], 2);
+}
+
+#[test]
+fn export_writes_the_arm_parameters() {
+    let f = temp("lumpy.toml", "friction = [0.3, 0.1]\n[link1]\nmass = 2.3\nlength = 0.9\ncom = 0.21\ninertia = 0.031\n[link2]\nmass = 0.7\nlength = 1.4\ncom = 1.05\ninertia = 0.46\n");
+    let urdf = elbow(&["export", "urdf", "--arm", f.to_str().unwrap()]);
+    assert!(urdf.status.success());
+    let u = String::from_utf8(urdf.stdout).unwrap();
+    for needle in [
+        r#"<mass value="2.3"/>"#,
+        r#"<origin xyz="1.05 0 0""#,
+        r#"iyy="0.46""#,
+        r#"<origin xyz="0.9 0 0""#,
+        r#"damping="0.3""#,
+        r#"<axis xyz="0 -1 0"/>"#,
+    ] {
+        assert!(u.contains(needle), "URDF lacks {needle}:\n{u}");
+    }
+    let out = std::env::temp_dir().join(format!("elbow-cli-test-{}/arm.xml", std::process::id()));
+    let r = elbow(&[
+        "export",
+        "mjcf",
+        "--arm",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success() && r.stdout.is_empty());
+    let m = std::fs::read_to_string(&out).unwrap();
+    for needle in [
+        r#"gravity="0 0 -9.81""#,
+        r#"<inertial pos="0.21 0 0" mass="2.3""#,
+        r#"<body name="link2" pos="0.9 0 0">"#,
+        r#"damping="0.1""#,
+    ] {
+        assert!(m.contains(needle), "MJCF lacks {needle}:\n{m}");
+    }
+    let err = fails(&["export", "mjcf", "--out", "/nonexistent-dir/x.xml"], 1);
+    assert!(err.contains("cannot write"), "{err}");
+}

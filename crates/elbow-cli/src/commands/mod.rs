@@ -1,5 +1,7 @@
 //! One file per subcommand: its arguments and what it prints.
 
+pub mod dynamics;
+pub mod export;
 pub mod fk;
 pub mod ik;
 pub mod info;

@@ -1,0 +1,75 @@
+//! `elbow dynamics Q1 Q2 QD1 QD2 [--tau T1 T2]` →
+//! `{"mass_matrix":[[m11,m12],[m21,m22]],"coriolis":[c1,c2],"gravity":[g1,g2],"qdd":[a1,a2],
+//!   "energy":{"kinetic":k,"potential":v,"total":e}}`.
+//!
+//! `coriolis` is the vector `C(q, q̇) q̇`; `qdd` uses `τ` (zero without `--tau`) and includes
+//! the arm's friction. With `--absolute` every quantity is the absolute-angle form
+//! (`M_abs`, `c_abs`, `g_abs`, `θ̈`) and `--tau` gives the generalised forces `[τ1 − τ2, τ2]`.
+
+use crate::context::{finite, pair, Context, Joints};
+use crate::error::CliResult;
+use elbow::angles::{to_absolute, to_relative};
+use elbow::dynamics::{self, absolute};
+use serde_json::json;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub q: Joints,
+    /// Joint 1 rate (rad/s, or deg/s with --deg).
+    #[arg(value_parser = finite, allow_hyphen_values = true)]
+    pub qd1: f64,
+    /// Joint 2 rate.
+    #[arg(value_parser = finite, allow_hyphen_values = true)]
+    pub qd2: f64,
+    /// Applied joint torques (N m).
+    #[arg(long, num_args = 2, value_names = ["T1", "T2"], value_parser = finite, allow_hyphen_values = true)]
+    pub tau: Option<Vec<f64>>,
+}
+
+pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
+    let arm = &ctx.arm;
+    let q = ctx.q_in(a.q.get());
+    // Rates convert like angles: the map between conventions is linear.
+    let qd = ctx.q_in([a.qd1, a.qd2]);
+    let tau = a.tau.as_ref().map_or([0.0, 0.0], |t| [t[0], t[1]]);
+    let (m, c, g, qdd) = if ctx.absolute {
+        let (th, thd) = (to_absolute(q), to_absolute(qd));
+        let qdd_abs = absolute::forward_dynamics(arm, th, thd, tau)?;
+        (
+            absolute::mass_matrix(arm, th),
+            absolute::coriolis(arm, th, thd),
+            absolute::gravity(arm, th),
+            to_relative(qdd_abs),
+        )
+    } else {
+        (
+            dynamics::mass_matrix(arm, q),
+            dynamics::coriolis(arm, q, qd),
+            dynamics::gravity(arm, q),
+            dynamics::forward_dynamics(arm, q, qd, tau)?,
+        )
+    };
+    let qdd = ctx.q_out(qdd);
+    let e = dynamics::energy(arm, q, qd);
+    if ctx.json {
+        ctx.print_json(&json!({
+            "mass_matrix": m.0,
+            "coriolis": c,
+            "gravity": g,
+            "qdd": qdd,
+            "energy": {"kinetic": e.kinetic, "potential": e.potential, "total": e.total},
+        }));
+    } else {
+        let u = ctx.angle_unit();
+        println!("M    = [{}, {}] kg m^2", pair(m.0[0]), pair(m.0[1]));
+        println!("C qd = {} N m", pair(c));
+        println!("g    = {} N m", pair(g));
+        println!("qdd  = {} {u}/s^2", pair(qdd));
+        println!(
+            "energy: kinetic {} J, potential {} J, total {} J",
+            e.kinetic, e.potential, e.total
+        );
+    }
+    Ok(())
+}

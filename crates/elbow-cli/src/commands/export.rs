@@ -1,0 +1,36 @@
+//! `elbow export urdf|mjcf [--out FILE]`: the arm as a URDF or a MuJoCo MJCF model.
+
+use crate::context::Context;
+use crate::error::{CliError, CliResult};
+use crate::export::{mjcf::Mjcf, urdf::Urdf, Exporter};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Format {
+    Urdf,
+    Mjcf,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The model format.
+    #[arg(value_enum)]
+    pub format: Format,
+    /// Write here instead of standard output.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
+    let exporter: &dyn Exporter = match a.format {
+        Format::Urdf => &Urdf,
+        Format::Mjcf => &Mjcf,
+    };
+    let text = exporter.export(&ctx.arm);
+    match &a.out {
+        None => print!("{text}"),
+        Some(p) => crate::files::write_atomically(p, text.as_bytes())
+            .map_err(|e| CliError::io(format!("cannot write {}: {e}", p.display())))?,
+    }
+    Ok(())
+}

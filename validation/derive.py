@@ -101,6 +101,50 @@ notes_statics = sp.Matrix([[-l1 * sp.sin(th1), l2 * sp.cos(th1)], [-l2 * sp.sin(
 print("  statics matrix, J_abs^T minus notes:", (Jabs.T.applyfunc(sp.simplify) - notes_statics).applyfunc(sp.simplify))
 print("  joint torques J^T F (relative):", (J.T * sp.Matrix([Fx, Fy])).subs(to_abs).applyfunc(sp.simplify).T)
 
+# The corrected uniform-rod equations as printed in docs/derivation.md, section 6.
+doc1 = ((m1 / 3 + m2) * l1**2 * thdd1 + m2 * l1 * l2 / 2 * sp.cos(th2 - th1) * thdd2
+        - m2 * l1 * l2 / 2 * sp.sin(th2 - th1) * thd2**2 + (m1 / 2 + m2) * g * l1 * sp.cos(th1))
+doc2 = (m2 * l2**2 / 3 * thdd2 + m2 * l1 * l2 / 2 * sp.cos(th2 - th1) * thdd1
+        + m2 * l1 * l2 / 2 * sp.sin(th2 - th1) * thd1**2 + m2 * g * l2 / 2 * sp.cos(th2))
+assert sp.simplify(sp.expand_trig(eom_abs[0] - doc1)) == 0, "doc eq. 6 joint 1"
+assert sp.simplify(sp.expand_trig(eom_abs[1] - doc2)) == 0, "doc eq. 6 joint 2"
+# Spring law of section 7: tau = J^T (-k E) with x0 at the base.
+k = sp.symbols("k", positive=True)
+tau_spring = (J.T * (-k * tipp)).applyfunc(lambda e: sp.simplify(sp.expand_trig(e)))
+assert sp.simplify(tau_spring[0]) == 0 and sp.simplify(tau_spring[1] - k * l1 * l2 * sp.sin(q2)) == 0
+print("  docs/derivation.md section 6 (uniform rods) and section 7 (spring) check out")
+
+# Energy confirmation: integrate the notes' equations (tau = 0) and watch T + V (the notes' own
+# energy, which their equations should conserve if they were Lagrange's) change, while the
+# corrected equations keep it.
+def energy_drift(eqs, energy, vals, x0, dt=1e-3, steps=2000):
+    acc = sp.solve([e.subs(vals) for e in eqs], [thdd1, thdd2], dict=True)[0]
+    fa = sp.lambdify((th1, th2, thd1, thd2), [acc[thdd1], acc[thdd2]], "math")
+    fe = sp.lambdify((th1, th2, thd1, thd2), energy.subs(vals), "math")
+
+    def f(x):
+        a = fa(*x)
+        return [x[2], x[3], a[0], a[1]]
+
+    x, e0, worst = list(x0), fe(*x0), 0.0
+    for _ in range(steps):
+        k1 = f(x)
+        k2 = f([x[i] + dt / 2 * k1[i] for i in range(4)])
+        k3 = f([x[i] + dt / 2 * k2[i] for i in range(4)])
+        k4 = f([x[i] + dt * k3[i] for i in range(4)])
+        x = [x[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(4)]
+        worst = max(worst, abs(fe(*x) - e0))
+    return worst
+
+
+vals = {m1: 1.0, m2: 1.0, l1: 1.0, l2: 1.0, g: 9.81}
+Vabs = plain(V).subs(uniform).subs(to_abs)
+x0 = [0.3, 1.0, 0.0, 0.0]
+notes_drift = energy_drift([notes1, notes2], Knotes + Vabs, vals, x0)
+true_drift = energy_drift(list(eom_abs.subs({tau1: 0, tau2: 0})), Kabs + Vabs, vals, x0)
+print(f"  energy change over 2 s: notes' equations {notes_drift:.3g} J, corrected {true_drift:.3g} J")
+assert notes_drift > 1e3 * true_drift
+
 # ------------------------------------------------------------------------------------------
 # Reference vectors.
 syms = (m1, m2, l1, l2, lc1, lc2, I1, I2, g, q1, q2, qd1, qd2)

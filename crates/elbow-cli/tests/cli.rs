@@ -339,3 +339,42 @@ fn export_writes_the_arm_parameters() {
     let err = fails(&["export", "mjcf", "--out", "/nonexistent-dir/x.xml"], 1);
     assert!(err.contains("cannot write"), "{err}");
 }
+
+#[test]
+fn mangled_arm_files_never_panic() {
+    // Deterministic mutations of a valid file: deletions, swaps and junk bytes.
+    let base = "gravity = 9.81\nfriction = [0.1, 0.2]\n[link1]\nmass = 1.0\nlength = 1.0\ncom = 0.5\n[link2]\nmass = 0.8\nlength = 0.7\ninertia = 0.03\n";
+    let junk = [
+        '=', '[', ']', '"', '-', '.', 'e', '\n', '#', '0', 'x', ',', ' ',
+    ];
+    let mut seed: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut next = |n: usize| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % n as u64) as usize
+    };
+    for i in 0..150 {
+        let mut chars: Vec<char> = base.chars().collect();
+        for _ in 0..1 + next(3) {
+            let at = next(chars.len());
+            match next(3) {
+                0 => {
+                    chars.remove(at);
+                }
+                1 => chars[at] = junk[next(junk.len())],
+                _ => chars.insert(at, junk[next(junk.len())]),
+            }
+        }
+        let text: String = chars.into_iter().collect();
+        let f = temp(&format!("mangled-{i}.toml"), &text);
+        let out = elbow(&["info", "--arm", f.to_str().unwrap(), "--json"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "panic on:\n{text}\n{err}");
+        match out.status.code() {
+            Some(0) => assert!(err.is_empty()),
+            Some(2) => assert_eq!(err.trim_end().lines().count(), 1, "{err}"),
+            other => panic!("exit {other:?} on:\n{text}\n{err}"),
+        }
+    }
+}

@@ -280,7 +280,13 @@ fn dopri45<F: FnMut(f64, &State) -> Vec2>(
     let mut k = [[0.0; 4]; 7];
     k[0] = deriv(f, t, &y);
     let mut rejected_in_row = 0u32;
+    // A bound on the work of one call: far more sub-steps than any sane tolerance needs.
+    let mut budget = 1_000_000u32;
     while t < t_end {
+        budget = budget.saturating_sub(1);
+        if budget == 0 {
+            return Err(Error::StepSizeUnderflow { time: t, step: h });
+        }
         let last = h >= t_end - t;
         let h_step = if last { t_end - t } else { h };
         let mut ys = y;
@@ -306,7 +312,15 @@ fn dopri45<F: FnMut(f64, &State) -> Vec2>(
         }
         let err = (err / 4.0).sqrt();
         if err.is_finite() && err <= 1.0 {
-            t = if last { t_end } else { t + h_step };
+            let t_next = if last { t_end } else { t + h_step };
+            if t_next == t {
+                // The step is below the resolution of t: no progress is possible.
+                return Err(Error::StepSizeUnderflow {
+                    time: t,
+                    step: h_step,
+                });
+            }
+            t = t_next;
             y = ys;
             k[0] = k[6];
             rejected_in_row = 0;

@@ -13,18 +13,28 @@
 //! - [`dynamics`]: `M`, `C`, `g`, forward/inverse dynamics, energy, `Λ`.
 //! - [`statespace`]: `ẋ = f(x, τ)`, linearisation, equilibria.
 //! - [`integrate`]: Euler, semi-implicit Euler, RK4, Dormand–Prince 5(4).
+//! - [`control`]: the [`Controller`] trait and the controllers.
+//! - [`environment`]: a wall with penalty contact.
+//! - [`trajectory`]: joint polynomials, Cartesian lines and circles.
+//! - [`sim`]: the simulation loop and its recorder.
 
 pub mod angles;
 mod arm;
+pub mod control;
 pub mod dynamics;
+pub mod environment;
 mod error;
 pub mod integrate;
 pub mod kinematics;
 pub mod linalg;
+pub mod sim;
 pub mod statespace;
 pub mod statics;
+pub mod trajectory;
 
 pub use arm::{Arm, DhRow, Link};
+pub use control::Controller;
+pub use environment::Wall;
 pub use error::{Error, Result};
 pub use integrate::{Integrator, Tolerances};
 pub use kinematics::{
@@ -32,4 +42,5 @@ pub use kinematics::{
     Workspace, SINGULARITY_TOLERANCE,
 };
 pub use linalg::{Mat2, Vec2};
+pub use sim::{simulate, RunSummary, Sample, SimConfig};
 pub use statespace::State;

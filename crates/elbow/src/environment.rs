@@ -1,0 +1,102 @@
+//! A rigid wall to push on: a half-plane with penalty contact.
+//!
+//! The wall is the half-plane behind the line through `point` with unit normal `n`
+//! (pointing out of the wall, towards the arm). With the tip at `p`, penetration
+//! `δ = −(p − point)·n` and tip velocity `ṗ`:
+//!
+//! ```text
+//! normal   f_n = max(0, k δ − c (ṗ·n))             only when δ > 0; never pulls
+//! tangent  f_t = −μ f_n tanh(v_t / v_s),  v_t = ṗ·t  (Coulomb, smoothed over v_s)
+//! force on the tip  N = f_n n + f_t t;   force the tip exerts on the wall  F = −N
+//! ```
+//! The joints feel `Jᵀ N`. `elbow` records `F`, the quantity statics uses (`τ = Jᵀ F + g`).
+
+use crate::error::{Error, Result};
+use crate::linalg::{dot, Vec2};
+
+/// Tangential speed (m/s) over which Coulomb friction is smoothed; below it the friction
+/// force grows linearly with slip, which keeps the contact ODE non-stiff.
+pub const FRICTION_SMOOTHING_SPEED: f64 = 1e-3;
+
+/// A rigid wall with penalty contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wall {
+    point: Vec2,
+    normal: Vec2,
+    stiffness: f64,
+    damping: f64,
+    friction: f64,
+}
+
+impl Wall {
+    /// A wall through `point` (m) with `normal` pointing out of the wall towards the arm
+    /// (normalised here; must be non-zero), penalty `stiffness` (N/m, > 0), `damping`
+    /// (N·s/m, ≥ 0) and Coulomb friction coefficient `friction` (≥ 0, 0 for frictionless).
+    pub fn new(
+        point: Vec2,
+        normal: Vec2,
+        stiffness: f64,
+        damping: f64,
+        friction: f64,
+    ) -> Result<Wall> {
+        let bad = |name, value, rule| Err(Error::InvalidSetting { name, value, rule });
+        if !(point[0].is_finite() && point[1].is_finite()) {
+            return bad("wall.point", point[0] + point[1], "must be finite (m)");
+        }
+        let len = normal[0].hypot(normal[1]);
+        if !(len.is_finite() && len > 0.0) {
+            return bad("wall.normal", len, "must be a finite, non-zero vector");
+        }
+        if !(stiffness.is_finite() && stiffness > 0.0) {
+            return bad("wall.stiffness", stiffness, "must be finite and > 0 (N/m)");
+        }
+        if !(damping.is_finite() && damping >= 0.0) {
+            return bad("wall.damping", damping, "must be finite and >= 0 (N s/m)");
+        }
+        if !(friction.is_finite() && friction >= 0.0) {
+            return bad("wall.friction", friction, "must be finite and >= 0");
+        }
+        Ok(Wall {
+            point,
+            normal: [normal[0] / len, normal[1] / len],
+            stiffness,
+            damping,
+            friction,
+        })
+    }
+
+    /// A point on the wall's surface (m).
+    pub fn point(&self) -> Vec2 {
+        self.point
+    }
+    /// Unit normal, out of the wall towards the arm.
+    pub fn normal(&self) -> Vec2 {
+        self.normal
+    }
+
+    /// Signed distance of `p` from the surface (m): positive on the arm's side.
+    #[inline]
+    pub fn distance(&self, p: Vec2) -> f64 {
+        dot([p[0] - self.point[0], p[1] - self.point[1]], self.normal)
+    }
+
+    /// The force the tip exerts on the wall, `F = −N` (N), for tip position `p` (m) and
+    /// velocity `v` (m/s). Zero when not touching.
+    #[inline]
+    pub fn contact_force(&self, p: Vec2, v: Vec2) -> Vec2 {
+        let depth = -self.distance(p);
+        if depth <= 0.0 {
+            return [0.0, 0.0];
+        }
+        let n = self.normal;
+        let fn_ = (self.stiffness * depth - self.damping * dot(v, n)).max(0.0);
+        let t = [-n[1], n[0]];
+        let ft = if self.friction > 0.0 {
+            -self.friction * fn_ * (dot(v, t) / FRICTION_SMOOTHING_SPEED).tanh()
+        } else {
+            0.0
+        };
+        // N = f_n n + f_t t is the wall's push on the tip; the tip pushes back with −N.
+        [-(fn_ * n[0] + ft * t[0]), -(fn_ * n[1] + ft * t[1])]
+    }
+}

@@ -8,6 +8,7 @@ mod context;
 mod error;
 mod export;
 mod files;
+mod scenario;
 
 use clap::{Parser, Subcommand};
 use context::Context;
@@ -49,6 +50,8 @@ enum Command {
     Export(commands::export::Args),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
     Info,
+    /// Run a scenario (default: the built-in wall push) and write its time series and summary.
+    Simulate(commands::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -97,5 +100,6 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Dynamics(a) => commands::dynamics::run(&ctx, &a),
         Command::Export(a) => commands::export::run(&ctx, &a),
         Command::Info => commands::info::run(&ctx),
+        Command::Simulate(a) => commands::simulate::run(&ctx, &a),
     }
 }

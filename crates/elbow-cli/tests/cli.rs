@@ -378,3 +378,235 @@ fn mangled_arm_files_never_panic() {
         }
     }
 }
+
+fn scenarios_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("elbow-cli-test-{}/{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn elbow_in(dir: &PathBuf, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+fn read_summary(dir: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn csv_rows(dir: &std::path::Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,q1,q2,qd1,qd2,tau1,tau2,x,y,xd,yd,fx,fy,energy")
+    );
+    lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn default_simulation_runs_from_any_folder_and_matches_statics() {
+    let dir = fresh_dir("default");
+    let out = elbow_in(&dir, &["simulate"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("wall-push") && text.contains("statics"),
+        "{text}"
+    );
+    let o = dir.join("out");
+    let s = read_summary(&o);
+    assert_eq!(
+        keys(&s),
+        [
+            "scenario",
+            "status",
+            "message",
+            "controller",
+            "integrator",
+            "dt",
+            "steps",
+            "rows",
+            "final_state",
+            "tracking_error",
+            "energy",
+            "contact",
+            "run_time_s"
+        ]
+    );
+    assert_eq!(s["status"], "completed");
+    let c = &s["contact"];
+    let f = v2(&c["force"]);
+    assert!((f[0] - 20.0).abs() < 0.2 && f[1].abs() < 0.2, "{f:?}");
+    assert!(c["statics_relative_error"].as_f64().unwrap() < 0.01);
+    assert!(c["force_relative_error"].as_f64().unwrap() < 0.01);
+    let rows = csv_rows(&o);
+    assert_eq!(rows.len(), 3001);
+    assert!(rows.iter().all(|r| r.len() == 14));
+    assert_eq!(rows.len() as u64, s["rows"].as_u64().unwrap());
+    // The CSV's last row is the summary's final state.
+    let last = rows.last().unwrap();
+    assert_eq!(last[1], s["final_state"]["q"][0].as_f64().unwrap());
+    assert!(!o.join("timeseries.csv.partial").exists());
+}
+
+#[test]
+fn shipped_scenarios_do_what_their_comments_say() {
+    let dir = scenarios_dir();
+    let run = |name: &str| {
+        let out_dir = fresh_dir(name);
+        let r = elbow(&[
+            "simulate",
+            dir.join(format!("{name}.toml")).to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(
+            r.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        let printed: Value = serde_json::from_slice(&r.stdout).unwrap();
+        let s = read_summary(&out_dir);
+        assert_eq!(printed, s);
+        (s, csv_rows(&out_dir))
+    };
+    let (s, _) = run("passive-swing");
+    assert!(
+        s["energy"]["relative_drift"].as_f64().unwrap().abs() < 1e-6,
+        "{}",
+        s["energy"]
+    );
+    let (s, _) = run("spring-damped");
+    assert!(s["tracking_error"]["tip_final"].as_f64().unwrap() < 1e-4);
+    let (s, rows) = run("spring-undamped");
+    // Closed-loop energy T + ½ eᵀ K e from the CSV alone: V = E − T is gravity's share.
+    let arm = elbow::Arm::default();
+    let e = |r: &Vec<f64>| {
+        let t = elbow::dynamics::kinetic_energy(&arm, [r[1], r[2]], [r[3], r[4]]);
+        let (ex, ey) = (r[7] - 1.2, r[8] - 0.3);
+        t + 0.5 * (60.0 * ex * ex + 40.0 * ey * ey)
+    };
+    let e0 = e(&rows[0]);
+    assert!(rows.iter().all(|r| (e(r) - e0).abs() < 1e-6 * e0));
+    assert!(
+        s["tracking_error"]["tip_max"].as_f64().unwrap() > 0.1,
+        "it oscillates"
+    );
+    let (s, _) = run("circle-tracking");
+    assert!(
+        s["tracking_error"]["tip_max"].as_f64().unwrap() < 1e-6,
+        "{}",
+        s["tracking_error"]
+    );
+    let (s, _) = run("wall-push");
+    assert!(s["contact"]["force_relative_error"].as_f64().unwrap() < 0.01);
+}
+
+#[test]
+fn a_diverging_scenario_stops_names_the_time_and_keeps_its_csv() {
+    let sc = temp("diverge.toml", "name = \"boom\"\nduration = 5.0\ndt = 0.02\n[initial]\nq = [0.0, 0.0]\n[controller]\nkind = \"pd\"\nkp = 1e7\nkd = 0.0\ntarget = [1.0, 0.0]\n");
+    let out_dir = fresh_dir("diverge");
+    let out = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("diverged at t = ") && err.contains("timeseries.csv"),
+        "{err}"
+    );
+    // The human summary still says what happened.
+    assert!(String::from_utf8_lossy(&out.stdout).contains("diverged"));
+    let s = read_summary(&out_dir);
+    assert_eq!(s["status"], "diverged");
+    assert!(s["message"].as_str().unwrap().contains("t = "));
+    let rows = csv_rows(&out_dir);
+    assert!(rows.len() >= 2 && rows.iter().all(|r| r.iter().all(|v| v.is_finite())));
+    assert_eq!(rows.len() as u64, s["rows"].as_u64().unwrap());
+}
+
+#[test]
+fn malformed_scenarios_say_where_and_write_nothing() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("unknown key", "duration = 1.0\ndt = 1e-3\ndurration = 2.0\n[initial]\nq = [0, 0]\n", ":3:1:"),
+        ("kind key", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"stiffness\"\nx0 = [1, 0]\nstiffness = 10.0\nkp = 3.0\n", ":9:6: controller.kp does not apply"),
+        ("bad kind", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"magic\"\n", ":6:8:"),
+        ("missing gains", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"pd\"\nkp = 1.0\n", "needs kp, kd and target"),
+        ("integrator", "duration = 1.0\ndt = 1e-3\nintegrator = \"rk5\"\n[initial]\nq = [0, 0]\n", ":3:14:"),
+        ("dt", "duration = 1.0\ndt = -1e-3\n[initial]\nq = [0, 0]\n", ":2:6: dt = -0.001"),
+        ("no initial", "duration = 1.0\ndt = 1e-3\n", "add an [initial] table"),
+        ("unreachable tip", "duration = 1.0\ndt = 1e-3\n[initial]\ntip = [3.0, 0.0]\n", ":4:7: target (3, 0) is out of reach"),
+        ("wall", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[wall]\npoint = [1, 0]\nnormal = [0, 0]\nstiffness = 1e5\n", "wall.normal"),
+        ("arm inline", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[arm]\n[arm.link1]\nmass = -1.0\nlength = 1.0\n[arm.link2]\nmass = 1.0\nlength = 1.0\n", ":7:8: invalid parameter link1.mass"),
+        ("arm name", "duration = 1.0\ndt = 1e-3\narm = \"nope\"\n[initial]\nq = [0, 0]\n", ":3:7:"),
+        ("path out", "duration = 1.0\ndt = 1e-3\n[controller]\nkind = \"computed_torque\"\nkp = 1.0\nkd = 1.0\n[controller.trajectory]\nkind = \"circle\"\ncenter = [1.8, 0.0]\nradius = 0.5\nperiod = 1.0\n", "outside the workspace"),
+        ("syntax", "duration = 1.0\ndt = \n", ":2:"),
+    ];
+    for (what, text, want) in cases {
+        let sc = temp(&format!("bad-{}.toml", what.replace(' ', "-")), text);
+        let out_dir = std::env::temp_dir().join(format!(
+            "elbow-cli-test-{}/never-{}",
+            std::process::id(),
+            what.replace(' ', "-")
+        ));
+        let err = fails(
+            &[
+                "simulate",
+                sc.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+            2,
+        );
+        assert!(err.contains(want), "{what}: {err}");
+        assert!(!out_dir.exists(), "{what}: wrote {out_dir:?}");
+    }
+}
+
+#[test]
+fn scenario_arms_by_path_preset_or_inline_table() {
+    let dir = fresh_dir("arms");
+    std::fs::write(
+        dir.join("long.toml"),
+        "[link1]\nmass = 1.0\nlength = 1.5\n[link2]\nmass = 1.0\nlength = 1.0\n",
+    )
+    .unwrap();
+    let body = "duration = 0.01\ndt = 1e-3\n[initial]\nq = [0.0, 0.0]\n";
+    for (arm, reach) in [("arm = \"long.toml\"\n", 2.5), ("arm = \"spong\"\n", 3.0), ("[arm]\ngravity = 0.0\n[arm.link1]\nmass = 1.0\nlength = 0.5\n[arm.link2]\nmass = 1.0\nlength = 0.25\n", 0.75)] {
+        // An inline [arm] table has to come after the top-level keys.
+        let text = if arm.starts_with('[') { format!("{body}{arm}") } else { format!("{arm}{body}") };
+        std::fs::write(dir.join("sc.toml"), text).unwrap();
+        let out = elbow_in(&dir, &["simulate", "sc.toml", "--out", "o", "--json"]);
+        assert!(out.status.success(), "{arm}: {}", String::from_utf8_lossy(&out.stderr));
+        let s = read_summary(&dir.join("o"));
+        let tip = v2(&s["final_state"]["tip"]);
+        // Released level from rest for 10 ms: the tip is still almost at full reach.
+        assert!((tip[0] - reach).abs() < 1e-2, "{arm}: {tip:?}");
+    }
+}
+
+#[test]
+fn unwritable_output_folder_is_an_error() {
+    let err = fails(&["simulate", "--out", "/proc/elbow-cannot-write-here"], 1);
+    assert!(err.contains("cannot write"), "{err}");
+}

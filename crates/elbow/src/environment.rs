@@ -97,6 +97,10 @@ impl Wall {
             0.0
         };
         // N = f_n n + f_t t is the wall's push on the tip; the tip pushes back with −N.
-        [-(fn_ * n[0] + ft * t[0]), -(fn_ * n[1] + ft * t[1])]
+        // (+ 0.0 turns a −0 into 0 for printing.)
+        [
+            0.0 - (fn_ * n[0] + ft * t[0]),
+            0.0 - (fn_ * n[1] + ft * t[1]),
+        ]
     }
 }

@@ -6,4 +6,5 @@ pub mod fk;
 pub mod ik;
 pub mod info;
 pub mod jacobian;
+pub mod simulate;
 pub mod statics;

@@ -48,6 +48,9 @@ enum Command {
     Dynamics(commands::dynamics::Args),
     /// Write the arm as a URDF or MuJoCo MJCF model.
     Export(commands::export::Args),
+    /// Draw a figure: free-body diagrams, a pose, the workspace, IK branches.
+    #[command(subcommand)]
+    Draw(commands::draw::What),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
     Info,
     /// Run a scenario (default: the built-in wall push) and write its time series and summary.
@@ -99,6 +102,7 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Statics(a) => commands::statics::run(&ctx, &a),
         Command::Dynamics(a) => commands::dynamics::run(&ctx, &a),
         Command::Export(a) => commands::export::run(&ctx, &a),
+        Command::Draw(w) => commands::draw::run(&ctx, &w),
         Command::Info => commands::info::run(&ctx),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
     }

@@ -475,6 +475,7 @@ fn shipped_scenarios_do_what_their_comments_say() {
             "--out",
             out_dir.to_str().unwrap(),
             "--json",
+            "--no-plots",
         ]);
         assert!(
             r.status.success(),
@@ -609,4 +610,119 @@ fn scenario_arms_by_path_preset_or_inline_table() {
 fn unwritable_output_folder_is_an_error() {
     let err = fails(&["simulate", "--out", "/proc/elbow-cannot-write-here"], 1);
     assert!(err.contains("cannot write"), "{err}");
+}
+
+#[test]
+fn simulate_writes_pictures_unless_told_not_to() {
+    let dir = fresh_dir("pictures");
+    let sc = scenarios_dir().join("wall-push.toml");
+    let r = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.join("with").to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let with = dir.join("with");
+    for stem in [
+        "joint_angles",
+        "joint_velocities",
+        "joint_torques",
+        "tip_path",
+        "energy",
+        "contact_force",
+    ] {
+        for ext in ["png", "svg"] {
+            let p = with.join(format!("plots/{stem}.{ext}"));
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{p:?}"
+            );
+        }
+    }
+    assert!(with.join("animation.gif").exists() && with.join("player.html").exists());
+    let leftovers: Vec<_> = walk(&with)
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let r = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.join("without").to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(r.status.success());
+    assert!(!dir.join("without/plots").exists() && !dir.join("without/animation.gif").exists());
+    assert!(dir.join("without/summary.json").exists());
+}
+
+fn walk(d: &std::path::Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(d).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[test]
+fn draw_commands_write_svg_or_png() {
+    let dir = fresh_dir("draw");
+    for (args, file) in [
+        (
+            vec!["draw", "fbd", "0.5", "1.0", "--force", "10", "-5"],
+            "fbd.svg",
+        ),
+        (
+            vec!["draw", "fbd", "30", "60", "--deg", "--force", "0", "-20"],
+            "fbd.png",
+        ),
+        (vec!["draw", "pose", "0.6", "-1.1"], "pose.svg"),
+        (vec!["draw", "workspace", "--arm", "spong"], "ws.png"),
+        (vec!["draw", "ik", "1.2", "0.5"], "ik.svg"),
+    ] {
+        let mut a: Vec<&str> = args.clone();
+        a.extend(["--out", file]);
+        let r = elbow_in(&dir, &a);
+        assert!(
+            r.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        let bytes = std::fs::read(dir.join(file)).unwrap();
+        if file.ends_with(".png") {
+            assert_eq!(&bytes[..4], b"\x89PNG");
+        } else {
+            assert!(bytes.starts_with(b"<svg"));
+        }
+    }
+    // The diagram's labels carry the statics values.
+    let svg = std::fs::read_to_string(dir.join("fbd.svg")).unwrap();
+    let tau = elbow::statics::joint_torques(&elbow::Arm::default(), [0.5, 1.0], [10.0, -5.0], true)
+        .unwrap();
+    assert!(svg.contains(&format!("τ1 = {:.3} N·m", tau[0])), "{svg}");
+    assert!(svg.contains(&format!("τ2 = {:.3} N·m", tau[1])));
+    let err = fails(&["draw", "pose", "0", "0", "--out", "pose.jpg"], 2);
+    assert!(err.contains(".svg or .png"), "{err}");
+    fails(
+        &[
+            "draw",
+            "ik",
+            "5",
+            "0",
+            "--out",
+            dir.join("x.svg").to_str().unwrap(),
+        ],
+        2,
+    );
+    assert!(!dir.join("x.svg").exists());
+    fails(&["draw", "workspace", "--out", "/proc/nope/ws.svg"], 1);
 }

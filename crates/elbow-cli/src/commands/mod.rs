@@ -1,5 +1,6 @@
 //! One file per subcommand: its arguments and what it prints.
 
+pub mod draw;
 pub mod dynamics;
 pub mod export;
 pub mod fk;

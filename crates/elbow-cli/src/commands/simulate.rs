@@ -36,6 +36,57 @@ pub struct Args {
     /// Print no progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Skip the pictures (plots, animation.gif, player.html).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// At most this many samples are kept in memory for the pictures, however long the run.
+const KEEP_FOR_PICTURES: usize = 20_000;
+
+/// Keeps an evenly thinned copy of the run: every sample until the buffer is full, then every
+/// 2nd, 4th, ... (halving what it holds each time), plus always the latest sample.
+struct Thinned {
+    kept: Vec<Sample>,
+    stride: u64,
+    seen: u64,
+    latest: Option<Sample>,
+}
+
+impl Thinned {
+    fn new() -> Thinned {
+        Thinned {
+            kept: Vec::new(),
+            stride: 1,
+            seen: 0,
+            latest: None,
+        }
+    }
+    fn record(&mut self, s: &Sample) {
+        if self.seen % self.stride == 0 {
+            if self.kept.len() == KEEP_FOR_PICTURES {
+                let mut i = 0;
+                self.kept.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                self.stride *= 2;
+            }
+            if self.seen % self.stride == 0 {
+                self.kept.push(*s);
+            }
+        }
+        self.seen += 1;
+        self.latest = Some(*s);
+    }
+    fn into_samples(mut self) -> Vec<Sample> {
+        if let Some(l) = self.latest {
+            if self.kept.last().map(|k| k.t) != Some(l.t) {
+                self.kept.push(l);
+            }
+        }
+        self.kept
+    }
 }
 
 /// Streams samples as CSV rows; keeps the first I/O error to report after the run.
@@ -76,16 +127,17 @@ impl Recorder for CsvRecorder {
     }
 }
 
-/// Also remembers the last sample, for the summary of a run that stopped early.
+/// The CSV stream plus a thinned copy for the pictures (and the last sample, for the
+/// summary of a run that stopped early).
 struct Tee<'a> {
     csv: &'a mut CsvRecorder,
-    last: Option<Sample>,
+    thinned: Thinned,
 }
 
 impl Recorder for Tee<'_> {
     fn record(&mut self, s: &Sample) {
         self.csv.record(s);
-        self.last = Some(*s);
+        self.thinned.record(s);
     }
 }
 
@@ -137,7 +189,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let started = Instant::now();
     let mut tee = Tee {
         csv: &mut csv,
-        last: None,
+        thinned: Thinned::new(),
     };
     let result = simulate(
         &sc.arm,
@@ -148,7 +200,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         &mut tee,
         &mut progress,
     );
-    let last = tee.last;
+    let last = tee.thinned.latest;
+    let kept = tee.thinned.into_samples();
     let run_time = started.elapsed().as_secs_f64();
     if show_progress {
         eprintln!();
@@ -179,6 +232,11 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         run_time,
         csv.rows,
     );
+    let pictures = if a.no_plots {
+        None
+    } else {
+        Some(write_pictures(&sc, &kept, &a.out))
+    };
     let summary_path = a.out.join("summary.json");
     let pretty = serde_json::to_string_pretty(&report).unwrap_or_default() + "\n";
     write_atomically(&summary_path, pretty.as_bytes()).map_err(|e| io_err(&summary_path, e))?;
@@ -187,6 +245,17 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         ctx.print_json(&report);
     } else {
         print_human(&sc, &report, &a.out);
+        if let Some(Ok(n)) = &pictures {
+            println!(
+                "  pictures: {n} files in {}/plots, animation.gif, player.html",
+                a.out.display()
+            );
+        }
+    }
+    if let Some(Err(e)) = pictures {
+        if result.is_ok() {
+            return Err(e);
+        }
     }
     match result {
         Ok(_) => Ok(()),
@@ -202,6 +271,24 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             Err(err)
         }
     }
+}
+
+/// Render and write the pictures, each file whole or not at all. Returns how many.
+fn write_pictures(sc: &Scenario, samples: &[Sample], out: &Path) -> CliResult<usize> {
+    let files = elbow_draw::render_run(
+        &sc.arm,
+        sc.wall.as_ref(),
+        samples,
+        sc.force_command,
+        &sc.name,
+    )
+    .map_err(|e| CliError::input(format!("cannot draw the run: {e}")))?;
+    std::fs::create_dir_all(out.join("plots")).map_err(|e| io_err(&out.join("plots"), e))?;
+    for f in &files {
+        let p = out.join(&f.path);
+        write_atomically(&p, &f.bytes).map_err(|e| io_err(&p, e))?;
+    }
+    Ok(files.len())
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -1,0 +1,124 @@
+//! `elbow draw fbd|pose|workspace|ik`: figures of a pose, as SVG or PNG by the `--out`
+//! extension.
+
+use crate::context::{finite, Context, Joints};
+use crate::error::{CliError, CliResult};
+use crate::files::write_atomically;
+use elbow_draw::{arm_view, fbd, render, Format};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Subcommand)]
+pub enum What {
+    /// Free-body diagrams of both links in a static pose with a tip force.
+    #[command(allow_negative_numbers = true)]
+    Fbd {
+        #[command(flatten)]
+        q: Joints,
+        /// Force the tip exerts on its surroundings (N).
+        #[arg(long, num_args = 2, value_names = ["FX", "FY"], value_parser = finite, allow_hyphen_values = true, default_values_t = [0.0, 0.0])]
+        force: Vec<f64>,
+        /// Output file, .svg or .png.
+        #[arg(long, default_value = "fbd.svg")]
+        out: PathBuf,
+    },
+    /// The arm in one pose, with its joint angles marked.
+    #[command(allow_negative_numbers = true)]
+    Pose {
+        #[command(flatten)]
+        q: Joints,
+        /// Output file, .svg or .png.
+        #[arg(long, default_value = "pose.svg")]
+        out: PathBuf,
+    },
+    /// The reachable annulus with a manipulability heat map.
+    Workspace {
+        /// Output file, .svg or .png.
+        #[arg(long, default_value = "workspace.svg")]
+        out: PathBuf,
+    },
+    /// Both elbow branches reaching a target.
+    #[command(allow_negative_numbers = true)]
+    Ik {
+        /// Target x (m).
+        #[arg(value_parser = finite, allow_hyphen_values = true)]
+        x: f64,
+        /// Target y (m).
+        #[arg(value_parser = finite, allow_hyphen_values = true)]
+        y: f64,
+        /// Output file, .svg or .png.
+        #[arg(long, default_value = "ik.svg")]
+        out: PathBuf,
+    },
+}
+
+fn format_of(p: &Path) -> CliResult<Format> {
+    Format::from_path(p).ok_or_else(|| {
+        CliError::input(format!(
+            "--out {}: use a .svg or .png file name",
+            p.display()
+        ))
+    })
+}
+
+fn write(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> CliResult<()> {
+    write_atomically(out, bytes)
+        .map_err(|e| CliError::io(format!("cannot write {}: {e}", out.display())))?;
+    if ctx.json {
+        let mut v = json!({ "out": out.display().to_string() });
+        if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
+            o.extend(e.clone());
+        }
+        ctx.print_json(&v);
+    } else {
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
+    let arm = &ctx.arm;
+    match what {
+        What::Fbd { q, force, out } => {
+            let fmt = format_of(out)?;
+            let q = ctx.q_in(q.get());
+            let f = [force[0], force[1]];
+            let bodies = fbd::free_bodies(arm, q, f)?;
+            let bytes = render(fmt, 1100, 640, &|c| fbd::draw_fbd(c, arm, q, f, &bodies))
+                .map_err(draw_err)?;
+            let tau = elbow::statics::joint_torques(arm, q, f, true)?;
+            write(ctx, out, &bytes, json!({ "tau": tau }))
+        }
+        What::Pose { q, out } => {
+            let fmt = format_of(out)?;
+            let q = ctx.q_in(q.get());
+            let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, "Pose"))
+                .map_err(draw_err)?;
+            write(ctx, out, &bytes, json!({}))
+        }
+        What::Workspace { out } => {
+            let fmt = format_of(out)?;
+            let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, None))
+                .map_err(draw_err)?;
+            write(ctx, out, &bytes, json!({}))
+        }
+        What::Ik { x, y, out } => {
+            let fmt = format_of(out)?;
+            let sols = elbow::ik_all(arm, [*x, *y])?;
+            let named: Vec<(String, [f64; 2])> = sols
+                .as_slice()
+                .iter()
+                .map(|s| (s.branch.name().to_string(), s.q))
+                .collect();
+            let bytes = render(fmt, 640, 640, &|c| {
+                arm_view::draw_ik(c, arm, [*x, *y], &named)
+            })
+            .map_err(draw_err)?;
+            write(ctx, out, &bytes, json!({}))
+        }
+    }
+}
+
+fn draw_err(e: elbow_draw::DrawError) -> CliError {
+    CliError::input(format!("cannot draw: {e}"))
+}

@@ -1,0 +1,335 @@
+//! Pictures of the arm in its plane: a pose, the workspace with a manipulability map, the two
+//! inverse-kinematics branches, and the frames of the animation.
+
+use crate::canvas::{Anchor, Canvas, Color, Stroke};
+use crate::theme;
+use elbow::kinematics::{forward_kinematics, manipulability};
+use elbow::{Arm, Vec2, Wall};
+
+/// Maps metres to pixels: a square view centred on the base, `reach·margin` to each side.
+#[derive(Debug, Clone, Copy)]
+pub struct View {
+    /// Pixels per metre.
+    pub scale: f64,
+    /// Pixel position of the base.
+    pub origin: [f64; 2],
+}
+
+impl View {
+    /// Fit a disc of `radius` (m) about the base into a `w × h` canvas, leaving `pad` px.
+    pub fn fit(w: f64, h: f64, radius: f64, pad: f64) -> View {
+        let scale = ((w.min(h) - 2.0 * pad) / (2.0 * radius)).max(1e-6);
+        View {
+            scale,
+            origin: [w / 2.0, h / 2.0],
+        }
+    }
+    /// Metres → pixels (y flips).
+    pub fn px(&self, p: Vec2) -> [f64; 2] {
+        [
+            self.origin[0] + self.scale * p[0],
+            self.origin[1] - self.scale * p[1],
+        ]
+    }
+}
+
+/// The links, joints and tip at `q`.
+pub fn draw_arm(c: &mut dyn Canvas, v: &View, arm: &Arm, q: Vec2, alpha: u8) {
+    let pose = forward_kinematics(arm, q);
+    let (o, e, t) = (v.px([0.0, 0.0]), v.px(pose.elbow), v.px(pose.tip));
+    let width = (v.scale * 0.05).clamp(4.0, 12.0);
+    c.line(o, e, Stroke::solid(theme::LINKS[0].alpha(alpha), width));
+    c.line(e, t, Stroke::solid(theme::LINKS[1].alpha(alpha), width));
+    for p in [o, e] {
+        c.circle(
+            p,
+            width * 0.7,
+            Some(theme::BACKGROUND),
+            Some(Stroke::solid(theme::INK.alpha(alpha), 2.0)),
+        );
+    }
+    c.circle(t, width * 0.45, Some(theme::INK.alpha(alpha)), None);
+}
+
+/// A hatched base mount under the origin.
+pub fn draw_base(c: &mut dyn Canvas, v: &View) {
+    let o = v.px([0.0, 0.0]);
+    c.polygon(
+        &[
+            [o[0] - 14.0, o[1] + 22.0],
+            [o[0] + 14.0, o[1] + 22.0],
+            [o[0], o[1]],
+        ],
+        Some(Color::rgb(200, 200, 200)),
+        Some(Stroke::solid(theme::INK, 1.5)),
+    );
+    c.line(
+        [o[0] - 20.0, o[1] + 22.0],
+        [o[0] + 20.0, o[1] + 22.0],
+        Stroke::solid(theme::INK, 2.0),
+    );
+}
+
+/// The wall as a thick line with hatching on its solid side.
+pub fn draw_wall(c: &mut dyn Canvas, v: &View, wall: &Wall, half_length: f64) {
+    let (p, n) = (wall.point(), wall.normal());
+    let t = [-n[1], n[0]];
+    let a = [p[0] - half_length * t[0], p[1] - half_length * t[1]];
+    let b = [p[0] + half_length * t[0], p[1] + half_length * t[1]];
+    let (pa, pb) = (v.px(a), v.px(b));
+    c.line(pa, pb, Stroke::solid(theme::WALL, 4.0));
+    let k = 14;
+    for i in 0..=k {
+        let s = i as f64 / k as f64;
+        let q = [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])];
+        let d = 0.06;
+        let r = [q[0] - d * n[0] - d * t[0], q[1] - d * n[1] - d * t[1]];
+        c.line(v.px(q), v.px(r), Stroke::solid(theme::WALL, 1.5));
+    }
+}
+
+/// Viridis-like colour map on `[0, 1]`.
+pub fn colormap(x: f64) -> Color {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.25, [59.0, 82.0, 139.0]),
+        (0.5, [33.0, 145.0, 140.0]),
+        (0.75, [94.0, 201.0, 98.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let i = STOPS.iter().position(|s| s.0 >= x).unwrap_or(4).max(1);
+    let (a, b) = (STOPS[i - 1], STOPS[i]);
+    let f = (x - a.0) / (b.0 - a.0);
+    let m = |k: usize| (a.1[k] + f * (b.1[k] - a.1[k])).round() as u8;
+    Color::rgb(m(0), m(1), m(2))
+}
+
+/// The reachable annulus coloured by manipulability `w = l1 l2 |sin q2|`, which depends only
+/// on the distance from the base, with a colour bar; and the arm at `q` if given.
+pub fn draw_workspace(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) {
+    let (w, h) = c.size();
+    let reach = arm.reach();
+    let v = View::fit(w - 90.0, h - 40.0, reach * 1.05, 10.0);
+    let v = View {
+        origin: [v.origin[0], v.origin[1] + 30.0],
+        ..v
+    };
+    let [l1, l2] = arm.lengths();
+    let wmax = l1 * l2;
+    let (inner, outer) = (arm.inner_reach(), reach);
+    let rings = 120;
+    let dr = (outer - inner) / rings as f64;
+    for i in 0..rings {
+        let r = inner + (i as f64 + 0.5) * dr;
+        let c2 = ((r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+        let m = manipulability(arm, [0.0, c2.acos()]) / wmax;
+        let ring_px = dr * v.scale + 0.8; // overlap a little: no gaps between rings
+        c.circle(
+            v.px([0.0, 0.0]),
+            r * v.scale,
+            None,
+            Some(Stroke::solid(colormap(m), ring_px)),
+        );
+    }
+    c.circle(
+        v.px([0.0, 0.0]),
+        outer * v.scale,
+        None,
+        Some(Stroke::solid(theme::INK, 1.0)),
+    );
+    if inner > 0.0 {
+        c.circle(
+            v.px([0.0, 0.0]),
+            inner * v.scale,
+            None,
+            Some(Stroke::solid(theme::INK, 1.0)),
+        );
+    }
+    draw_base(c, &v);
+    if let Some(q) = q {
+        draw_arm(c, &v, arm, q, 255);
+    }
+    c.text(
+        [12.0, 26.0],
+        "Workspace and manipulability w = l1 l2 |sin q2|",
+        theme::TITLE,
+        theme::INK,
+        Anchor::Start,
+    );
+    c.text(
+        [12.0, 46.0],
+        &format!(
+            "reach {:.3} m outside, {:.3} m inside; w max = {:.3} m² on r = √(l1² + l2²)",
+            outer, inner, wmax
+        ),
+        theme::TICK,
+        theme::MUTED,
+        Anchor::Start,
+    );
+    // Colour bar.
+    let (bx, by, bh) = (w - 60.0, 70.0, h - 130.0);
+    let steps = 50;
+    for i in 0..steps {
+        let f = i as f64 / steps as f64;
+        c.rect(
+            bx,
+            by + bh * (1.0 - f) - bh / steps as f64,
+            18.0,
+            bh / steps as f64 + 0.6,
+            Some(colormap(f)),
+            None,
+        );
+    }
+    c.rect(bx, by, 18.0, bh, None, Some(Stroke::solid(theme::INK, 1.0)));
+    c.text(
+        [bx + 9.0, by - 8.0],
+        "w/w max",
+        theme::TICK,
+        theme::INK,
+        Anchor::Middle,
+    );
+    c.text(
+        [bx + 24.0, by + 10.0],
+        "1",
+        theme::TICK,
+        theme::INK,
+        Anchor::Start,
+    );
+    c.text(
+        [bx + 24.0, by + bh],
+        "0",
+        theme::TICK,
+        theme::INK,
+        Anchor::Start,
+    );
+}
+
+/// A pose with its joint angles marked.
+pub fn draw_pose(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) {
+    let (w, h) = c.size();
+    let v = View::fit(w, h, arm.reach() * 1.15, 20.0);
+    c.circle(
+        v.px([0.0, 0.0]),
+        arm.reach() * v.scale,
+        None,
+        Some(Stroke::dashed(theme::GRID, 1.0)),
+    );
+    let ax = Stroke::solid(theme::MUTED, 1.0);
+    c.arrow(v.px([0.0, 0.0]), v.px([arm.reach() * 0.5, 0.0]), ax, 8.0);
+    c.text(
+        v.px([arm.reach() * 0.5, -0.08]),
+        "x",
+        theme::TICK,
+        theme::MUTED,
+        Anchor::Middle,
+    );
+    draw_base(c, &v);
+    let pose = forward_kinematics(arm, q);
+    // Angle arcs: q1 from +x at the base, q2 from link 1's direction at the elbow.
+    arc(
+        c,
+        &v,
+        [0.0, 0.0],
+        0.0,
+        q[0],
+        0.25 * arm.link1().length,
+        "q1",
+    );
+    let e = pose.elbow;
+    let ext = [
+        e[0] + 0.3 * arm.link2().length * q[0].cos(),
+        e[1] + 0.3 * arm.link2().length * q[0].sin(),
+    ];
+    c.line(v.px(e), v.px(ext), Stroke::dashed(theme::MUTED, 1.0));
+    arc(c, &v, e, q[0], q[0] + q[1], 0.22 * arm.link2().length, "q2");
+    draw_arm(c, &v, arm, q, 255);
+    c.text([12.0, 26.0], title, theme::TITLE, theme::INK, Anchor::Start);
+    c.text(
+        [12.0, 46.0],
+        &format!(
+            "q = ({:.4}, {:.4}) rad; tip ({:.4}, {:.4}) m",
+            q[0], q[1], pose.tip[0], pose.tip[1]
+        ),
+        theme::TICK,
+        theme::MUTED,
+        Anchor::Start,
+    );
+}
+
+/// An arc from angle `a0` to `a1` (rad) about `center` (m), radius `r` (m), labelled.
+pub fn arc(c: &mut dyn Canvas, v: &View, center: Vec2, a0: f64, a1: f64, r: f64, label: &str) {
+    let n = 32;
+    let pts: Vec<[f64; 2]> = (0..=n)
+        .map(|i| {
+            let a = a0 + (a1 - a0) * i as f64 / n as f64;
+            v.px([center[0] + r * a.cos(), center[1] + r * a.sin()])
+        })
+        .collect();
+    c.polyline(&pts, Stroke::solid(theme::TORQUE, 1.5));
+    let am = 0.5 * (a0 + a1);
+    c.text(
+        v.px([
+            center[0] + 1.35 * r * am.cos(),
+            center[1] + 1.35 * r * am.sin(),
+        ]),
+        label,
+        theme::LABEL,
+        theme::TORQUE,
+        Anchor::Middle,
+    );
+}
+
+/// Both inverse-kinematics branches reaching `target` (their `q` given), labelled.
+pub fn draw_ik(c: &mut dyn Canvas, arm: &Arm, target: Vec2, solutions: &[(String, Vec2)]) {
+    let (w, h) = c.size();
+    let v = View::fit(w, h, arm.reach() * 1.15, 20.0);
+    c.circle(
+        v.px([0.0, 0.0]),
+        arm.reach() * v.scale,
+        None,
+        Some(Stroke::dashed(theme::GRID, 1.0)),
+    );
+    if arm.inner_reach() > 0.0 {
+        c.circle(
+            v.px([0.0, 0.0]),
+            arm.inner_reach() * v.scale,
+            None,
+            Some(Stroke::dashed(theme::GRID, 1.0)),
+        );
+    }
+    draw_base(c, &v);
+    c.line(
+        v.px([0.0, 0.0]),
+        v.px(target),
+        Stroke::dashed(theme::MUTED, 1.0),
+    );
+    for (i, (name, q)) in solutions.iter().enumerate() {
+        draw_arm(c, &v, arm, *q, if i == 0 { 255 } else { 150 });
+        let e = forward_kinematics(arm, *q).elbow;
+        let p = v.px(e);
+        c.text(
+            [p[0] + 10.0, p[1] - 10.0],
+            &format!("elbow {name}: q = ({:.3}, {:.3})", q[0], q[1]),
+            theme::TICK,
+            theme::INK,
+            Anchor::Start,
+        );
+    }
+    let t = v.px(target);
+    c.circle(t, 6.0, None, Some(Stroke::solid(theme::FORCE, 2.0)));
+    c.text(
+        [12.0, 26.0],
+        &format!(
+            "Inverse kinematics to ({:.3}, {:.3}) m",
+            target[0], target[1]
+        ),
+        theme::TITLE,
+        theme::INK,
+        Anchor::Start,
+    );
+}

@@ -1,0 +1,304 @@
+//! Free-body diagrams of each link in a static pose with a tip force.
+//!
+//! All forces act **on** the link drawn. With `F` the force the tip exerts on the wall and
+//! `τ = Jᵀ F + g(q)` the joint torques (both from `elbow::statics`, never typed by hand):
+//!
+//! ```text
+//! link 2: N = −F at the tip, W2 = m2 (0, −g) at its COM, R2 = −(N + W2) at the elbow (from
+//!         link 1), motor torque +τ2 about the elbow
+//! link 1: −R2 at the elbow (from link 2), reaction torque −τ2 there, W1 at its COM,
+//!         R1 = R2 − W1 at the base, motor torque +τ1 about the base
+//! ```
+//! Each diagram balances: `ΣF = 0` and `ΣM = 0` (checked by the tests).
+
+use crate::canvas::{Anchor, Canvas, Stroke};
+use crate::theme;
+use elbow::kinematics::forward_kinematics;
+use elbow::statics::joint_torques;
+use elbow::{Arm, Result, Vec2};
+
+/// A force on a link: where, what, and its name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppliedForce {
+    /// Label, e.g. `"R2 (from link 1)"`.
+    pub name: String,
+    /// Point of application (m, base frame).
+    pub at: Vec2,
+    /// The force (N).
+    pub force: Vec2,
+    /// Kind, for colour: weight, reaction or contact.
+    pub kind: ForceKind,
+}
+
+/// What a force is, for drawing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceKind {
+    /// Gravity.
+    Weight,
+    /// A joint reaction.
+    Reaction,
+    /// The wall's push on the tip.
+    Contact,
+}
+
+/// A pure moment on a link (N·m, counter-clockwise positive).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppliedTorque {
+    /// Label.
+    pub name: String,
+    /// The joint it acts at (m).
+    pub at: Vec2,
+    /// Value (N·m), CCW positive.
+    pub torque: f64,
+}
+
+/// One link cut free.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkBody {
+    /// `"link 1"` or `"link 2"`.
+    pub name: String,
+    /// Its two ends (m): joint and far end.
+    pub ends: [Vec2; 2],
+    /// Forces on it.
+    pub forces: Vec<AppliedForce>,
+    /// Torques on it.
+    pub torques: Vec<AppliedTorque>,
+}
+
+impl LinkBody {
+    /// `ΣF` (N).
+    pub fn net_force(&self) -> Vec2 {
+        self.forces
+            .iter()
+            .fold([0.0, 0.0], |a, f| [a[0] + f.force[0], a[1] + f.force[1]])
+    }
+    /// `ΣM` about `p` (N·m): pure torques plus `(r − p) × F`.
+    pub fn net_moment(&self, p: Vec2) -> f64 {
+        let m: f64 = self
+            .forces
+            .iter()
+            .map(|f| (f.at[0] - p[0]) * f.force[1] - (f.at[1] - p[1]) * f.force[0])
+            .sum();
+        m + self.torques.iter().map(|t| t.torque).sum::<f64>()
+    }
+}
+
+/// Both links' free bodies for pose `q` (rad) and tip force `force` (N, tip on wall).
+pub fn free_bodies(arm: &Arm, q: Vec2, force: Vec2) -> Result<[LinkBody; 2]> {
+    let tau = joint_torques(arm, q, force, true)?;
+    let pose = forward_kinematics(arm, q);
+    let (e, t) = (pose.elbow, pose.tip);
+    let g = arm.gravity();
+    let (c1, c2) = (
+        [arm.link1().com * q[0].cos(), arm.link1().com * q[0].sin()],
+        [
+            e[0] + arm.link2().com * (q[0] + q[1]).cos(),
+            e[1] + arm.link2().com * (q[0] + q[1]).sin(),
+        ],
+    );
+    let w1 = [0.0, -arm.link1().mass * g];
+    let w2 = [0.0, -arm.link2().mass * g];
+    let n = [-force[0], -force[1]];
+    let r2 = [-(n[0] + w2[0]), -(n[1] + w2[1])];
+    let r1 = [r2[0] - w1[0], r2[1] - w1[1]];
+    let f = |name: &str, at, force, kind| AppliedForce {
+        name: name.into(),
+        at,
+        force,
+        kind,
+    };
+    let link2 = LinkBody {
+        name: "link 2".into(),
+        ends: [e, t],
+        forces: vec![
+            f("R2 (link 1 on link 2)", e, r2, ForceKind::Reaction),
+            f("m2 g", c2, w2, ForceKind::Weight),
+            f("N = -F (wall on tip)", t, n, ForceKind::Contact),
+        ],
+        torques: vec![AppliedTorque {
+            name: "τ2".into(),
+            at: e,
+            torque: tau[1],
+        }],
+    };
+    let link1 = LinkBody {
+        name: "link 1".into(),
+        ends: [[0.0, 0.0], e],
+        forces: vec![
+            f("R1 (base on link 1)", [0.0, 0.0], r1, ForceKind::Reaction),
+            f("m1 g", c1, w1, ForceKind::Weight),
+            f(
+                "-R2 (link 2 on link 1)",
+                e,
+                [-r2[0], -r2[1]],
+                ForceKind::Reaction,
+            ),
+        ],
+        torques: vec![
+            AppliedTorque {
+                name: "τ1".into(),
+                at: [0.0, 0.0],
+                torque: tau[0],
+            },
+            AppliedTorque {
+                name: "-τ2".into(),
+                at: e,
+                torque: -tau[1],
+            },
+        ],
+    };
+    Ok([link1, link2])
+}
+
+fn draw_body(
+    c: &mut dyn Canvas,
+    body: &LinkBody,
+    x0: f64,
+    w: f64,
+    h: f64,
+    fmax: f64,
+    color: crate::canvas::Color,
+) {
+    // Fit the link and room for arrows into the panel.
+    let (a, b) = (body.ends[0], body.ends[1]);
+    let len = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
+    let scale = (w.min(h) * 0.42) / len;
+    let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+    let px = |p: Vec2| {
+        [
+            x0 + w / 2.0 + scale * (p[0] - mid[0]),
+            70.0 + h / 2.0 - scale * (p[1] - mid[1]),
+        ]
+    };
+    c.text(
+        [x0 + 16.0, 64.0],
+        &format!("Free body: {}", body.name),
+        theme::LABEL,
+        theme::INK,
+        Anchor::Start,
+    );
+    c.line(px(a), px(b), Stroke::solid(color, 10.0));
+    for p in [a, b] {
+        c.circle(
+            px(p),
+            6.0,
+            Some(theme::BACKGROUND),
+            Some(Stroke::solid(theme::INK, 2.0)),
+        );
+    }
+    let arrow_len = |f: Vec2| 30.0 + 110.0 * (f[0].hypot(f[1]) / fmax.max(1e-300));
+    let mut label_y = 70.0 + h - 14.0 * (body.forces.len() + body.torques.len()) as f64 - 6.0;
+    for f in &body.forces {
+        let mag = f.force[0].hypot(f.force[1]);
+        let col = match f.kind {
+            ForceKind::Weight => theme::WEIGHT,
+            ForceKind::Reaction => theme::INK,
+            ForceKind::Contact => theme::FORCE,
+        };
+        let p = px(f.at);
+        if mag > 1e-12 {
+            let l = arrow_len(f.force);
+            let d = [f.force[0] / mag, -f.force[1] / mag];
+            let tip = [p[0] + l * d[0], p[1] + l * d[1]];
+            c.arrow(p, tip, Stroke::solid(col, 2.5), 12.0);
+            let anchor = if d[0] >= 0.0 {
+                Anchor::Start
+            } else {
+                Anchor::End
+            };
+            c.text(
+                [
+                    tip[0] + 6.0 * d[0].signum(),
+                    tip[1] + if d[1] > 0.0 { 14.0 } else { -4.0 },
+                ],
+                f.name.split(' ').next().unwrap_or(""),
+                theme::TICK,
+                col,
+                anchor,
+            );
+        }
+        c.text(
+            [x0 + 16.0, label_y],
+            &format!("{} = ({:.3}, {:.3}) N", f.name, f.force[0], f.force[1]),
+            theme::TICK,
+            col,
+            Anchor::Start,
+        );
+        label_y += 14.0;
+    }
+    for t in &body.torques {
+        let p = px(t.at);
+        let r = 24.0;
+        let n = 28;
+        // A 270° arc; counter-clockwise on paper for positive (CCW) torques.
+        let sgn = if t.torque >= 0.0 { 1.0 } else { -1.0 };
+        let pts: Vec<[f64; 2]> = (0..=n)
+            .map(|i| {
+                let a = -0.75 * std::f64::consts::PI
+                    + sgn * 1.5 * std::f64::consts::PI * i as f64 / n as f64;
+                [p[0] + r * a.cos(), p[1] - r * a.sin()]
+            })
+            .collect();
+        c.polyline(&pts, Stroke::solid(theme::TORQUE, 2.5));
+        if let [.., before, last] = pts.as_slice() {
+            let ext = [
+                last[0] + 3.0 * (last[0] - before[0]),
+                last[1] + 3.0 * (last[1] - before[1]),
+            ];
+            c.arrow(*before, ext, Stroke::solid(theme::TORQUE, 2.5), 10.0);
+        }
+        c.text(
+            [p[0] + r + 4.0, p[1] - r],
+            &t.name,
+            theme::TICK,
+            theme::TORQUE,
+            Anchor::Start,
+        );
+        let dir = if t.torque >= 0.0 { "CCW" } else { "CW" };
+        c.text(
+            [x0 + 16.0, label_y],
+            &format!("{} = {:.3} N·m ({dir})", t.name, t.torque),
+            theme::TICK,
+            theme::TORQUE,
+            Anchor::Start,
+        );
+        label_y += 14.0;
+    }
+}
+
+/// Both free-body diagrams side by side, with the values in the labels.
+pub fn draw_fbd(c: &mut dyn Canvas, arm: &Arm, q: Vec2, force: Vec2, bodies: &[LinkBody; 2]) {
+    let (w, h) = c.size();
+    let fmax = bodies
+        .iter()
+        .flat_map(|b| b.forces.iter())
+        .map(|f| f.force[0].hypot(f.force[1]))
+        .fold(0.0, f64::max);
+    let title = format!(
+        "Free-body diagrams: q = ({:.3}, {:.3}) rad, tip pushes F = ({:.2}, {:.2}) N",
+        q[0], q[1], force[0], force[1]
+    );
+    c.text(
+        [16.0, 28.0],
+        &title,
+        theme::TITLE,
+        theme::INK,
+        Anchor::Start,
+    );
+    let note = format!(
+        "g = {} m/s² along -y; forces act on the link drawn; ΣF = 0 and ΣM = 0 on each",
+        arm.gravity()
+    );
+    c.text(
+        [16.0, 46.0],
+        &note,
+        theme::TICK,
+        theme::MUTED,
+        Anchor::Start,
+    );
+    let pw = w / 2.0;
+    for (i, b) in bodies.iter().enumerate() {
+        draw_body(c, b, i as f64 * pw, pw, h - 80.0, fmax, theme::LINKS[i]);
+    }
+    c.line([pw, 60.0], [pw, h - 10.0], Stroke::dashed(theme::GRID, 1.0));
+}

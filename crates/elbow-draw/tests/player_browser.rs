@@ -1,0 +1,159 @@
+//! The HTML player in headless Chromium: it loads with no console errors, draws frames, and
+//! the scrubber moves the arm. A screenshot is written to `target/test-artifacts/`.
+//!
+//! Needs Debian's `chromium` (`.ci/run` installs it). Set `ELBOW_SKIP_BROWSER=1` to skip
+//! on a machine without it; otherwise a missing browser fails the test.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use elbow::control::ForceControl;
+use elbow::{simulate, Arm, Mat2, SimConfig, State, Wall};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn chromium() -> Option<PathBuf> {
+    ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .find_map(|name| {
+            let out = Command::new("which").arg(name).output().ok()?;
+            out.status
+                .success()
+                .then(|| PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()))
+        })
+}
+
+fn headless(browser: &PathBuf, profile: &std::path::Path) -> Command {
+    let mut c = Command::new(browser);
+    c.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--hide-scrollbars",
+        "--window-size=1100,800",
+        "--virtual-time-budget=4000",
+    ]);
+    c.arg(format!("--user-data-dir={}", profile.display()));
+    c
+}
+
+#[test]
+fn player_runs_in_headless_chromium() {
+    let Some(browser) = chromium() else {
+        if std::env::var("ELBOW_SKIP_BROWSER").as_deref() == Ok("1") {
+            eprintln!("skipping: no chromium and ELBOW_SKIP_BROWSER=1");
+            return;
+        }
+        panic!("chromium not found: install Debian's chromium (as .ci/run does) or set ELBOW_SKIP_BROWSER=1");
+    };
+    let arm = Arm::default();
+    let wall = Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.0).unwrap();
+    let mut ctl = ForceControl::new([20.0, 0.0], Mat2::diag(30.0, 30.0), 0.0, true).unwrap();
+    let q0 = elbow::ik(&arm, [1.1, 0.4], elbow::ElbowBranch::Up).unwrap();
+    let mut rec = Vec::new();
+    let cfg = SimConfig {
+        duration: 2.0,
+        ..SimConfig::default()
+    };
+    simulate(
+        &arm,
+        &cfg,
+        &mut ctl,
+        Some(&wall),
+        State::new(q0, [0.0, 0.0]),
+        &mut rec,
+        &mut |_| {},
+    )
+    .unwrap();
+    let html = elbow_draw::player::html(&arm, Some(&wall), &rec, "browser test");
+
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("player-test");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("player.html");
+    std::fs::write(&page, html).unwrap();
+    let url = format!("file://{}#selftest", page.display());
+
+    let out = headless(&browser, &dir.join("profile"))
+        .arg("--dump-dom")
+        .arg(&url)
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let start = dom.find("<pre id=\"selftest\">").unwrap_or_else(|| {
+        panic!(
+            "no self-test output; chromium said: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let rest = &dom[start + "<pre id=\"selftest\">".len()..];
+    let json = &rest[..rest.find("</pre>").unwrap()];
+    let json = json
+        .replace("&quot;", "\"")
+        .replace("&amp;", "&")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">");
+    let v: serde_json_lite::Value = serde_json_lite::parse(&json);
+    assert_eq!(v.get("errors"), "[]", "console errors: {json}");
+    assert_eq!(v.get("ok"), "true", "{json}");
+    assert!(v.get("drawn").parse::<u32>().unwrap() > 1, "{json}");
+    assert!(
+        v.get("moved").parse::<f64>().unwrap() > 1e-3,
+        "the scrubber moved the arm: {json}"
+    );
+
+    // A screenshot as a test artefact, for a person to look at.
+    let shots = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-artifacts");
+    std::fs::create_dir_all(&shots).unwrap();
+    let shot = shots.join("player.png");
+    let _ = std::fs::remove_file(&shot);
+    let out = headless(&browser, &dir.join("profile2"))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .unwrap();
+    assert!(
+        shot.exists(),
+        "no screenshot: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::metadata(&shot).unwrap().len() > 10_000);
+}
+
+/// Just enough JSON reading for one flat object of numbers, booleans and strings.
+mod serde_json_lite {
+    pub struct Value(String);
+    pub fn parse(s: &str) -> Value {
+        Value(s.to_string())
+    }
+    impl Value {
+        /// The raw text of a top-level field's value.
+        pub fn get(&self, key: &str) -> String {
+            let pat = format!("\"{key}\":");
+            let Some(i) = self.0.find(&pat) else {
+                return String::new();
+            };
+            let rest = &self.0[i + pat.len()..];
+            let mut depth = 0i32;
+            let mut in_str = false;
+            for (j, ch) in rest.char_indices() {
+                match ch {
+                    '"' => in_str = !in_str,
+                    '[' | '{' if !in_str => depth += 1,
+                    ']' | '}' if !in_str => {
+                        if depth == 0 {
+                            return rest[..j].to_string();
+                        }
+                        depth -= 1;
+                    }
+                    ',' if !in_str && depth == 0 => return rest[..j].to_string(),
+                    _ => {}
+                }
+            }
+            rest.to_string()
+        }
+    }
+}

@@ -1,8 +1,9 @@
 //! The HTML player in headless Chromium: it loads with no console errors, draws frames, and
 //! the scrubber moves the arm. A screenshot is written to `target/test-artifacts/`.
 //!
-//! Needs Debian's `chromium` (`.ci/run` installs it). Set `ELBOW_SKIP_BROWSER=1` to skip
-//! on a machine without it; otherwise a missing browser fails the test.
+//! Needs Debian's `chromium`; `.ci/run` installs it. Under CI (`CI` set) a missing browser
+//! fails the test; elsewhere the test says it was skipped and passes, so that the README's
+//! test command works on a fresh machine with only Rust.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::ForceControl;
@@ -43,11 +44,11 @@ fn headless(browser: &PathBuf, profile: &std::path::Path) -> Command {
 #[test]
 fn player_runs_in_headless_chromium() {
     let Some(browser) = chromium() else {
-        if std::env::var("ELBOW_SKIP_BROWSER").as_deref() == Ok("1") {
-            eprintln!("skipping: no chromium and ELBOW_SKIP_BROWSER=1");
+        if std::env::var_os("CI").is_none() {
+            eprintln!("SKIPPED player_runs_in_headless_chromium: no chromium (apt-get install chromium)");
             return;
         }
-        panic!("chromium not found: install Debian's chromium (as .ci/run does) or set ELBOW_SKIP_BROWSER=1");
+        panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
     };
     let arm = Arm::default();
     let wall = Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.0).unwrap();

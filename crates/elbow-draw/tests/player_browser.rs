@@ -45,7 +45,9 @@ fn headless(browser: &PathBuf, profile: &std::path::Path) -> Command {
 fn player_runs_in_headless_chromium() {
     let Some(browser) = chromium() else {
         if std::env::var_os("CI").is_none() {
-            eprintln!("SKIPPED player_runs_in_headless_chromium: no chromium (apt-get install chromium)");
+            eprintln!(
+                "SKIPPED player_runs_in_headless_chromium: no chromium (apt-get install chromium)"
+            );
             return;
         }
         panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");

@@ -20,12 +20,13 @@ use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
 use crate::kinematics::jacobian;
 use crate::linalg::{Mat2, Vec2};
+use crate::trig::sin_cos;
 
 /// Mass (inertia) matrix `M(q)` (kg·m²), symmetric positive definite.
 #[inline]
 pub fn mass_matrix(arm: &Arm, q: Vec2) -> Mat2 {
     let k = &arm.k;
-    let bc = k.b * q[1].cos();
+    let bc = k.b * sin_cos(q[1]).1;
     let m12 = k.d + bc;
     Mat2([[k.a + 2.0 * bc, m12], [m12, k.d]])
 }
@@ -34,14 +35,14 @@ pub fn mass_matrix(arm: &Arm, q: Vec2) -> Mat2 {
 /// `h [[−q̇2, −(q̇1 + q̇2)], [q̇1, 0]]` with `h = m2 l1 lc2 sin q2`, so `Ṁ − 2C` is skew.
 #[inline]
 pub fn coriolis_matrix(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
-    let h = arm.k.b * q[1].sin();
+    let h = arm.k.b * sin_cos(q[1]).0;
     Mat2([[-h * qd[1], -h * (qd[0] + qd[1])], [h * qd[0], 0.0]])
 }
 
 /// Coriolis and centrifugal torques `C(q, q̇) q̇ = h [−(2 q̇1 q̇2 + q̇2²), q̇1²]` (N·m).
 #[inline]
 pub fn coriolis(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
-    let h = arm.k.b * q[1].sin();
+    let h = arm.k.b * sin_cos(q[1]).0;
     [
         -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]),
         h * qd[0] * qd[0],
@@ -52,8 +53,8 @@ pub fn coriolis(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
 #[inline]
 pub fn gravity(arm: &Arm, q: Vec2) -> Vec2 {
     let k = &arm.k;
-    let t2 = k.g2 * (q[0] + q[1]).cos();
-    [k.g1 * q[0].cos() + t2, t2]
+    let t2 = k.g2 * sin_cos(q[0] + q[1]).1;
+    [k.g1 * sin_cos(q[0]).1 + t2, t2]
 }
 
 /// Viscous friction torques `B q̇ = [b1 q̇1, b2 q̇2]` (N·m), opposing the motion.
@@ -70,11 +71,10 @@ pub fn friction(arm: &Arm, qd: Vec2) -> Vec2 {
 pub fn bias(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
     let k = &arm.k;
     let b = arm.friction();
-    let (s2, _) = q[1].sin_cos();
-    let h = k.b * s2;
-    let t2 = k.g2 * (q[0] + q[1]).cos();
+    let h = k.b * sin_cos(q[1]).0;
+    let t2 = k.g2 * sin_cos(q[0] + q[1]).1;
     [
-        -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + k.g1 * q[0].cos() + t2 + b[0] * qd[0],
+        -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + k.g1 * sin_cos(q[0]).1 + t2 + b[0] * qd[0],
         h * qd[0] * qd[0] + t2 + b[1] * qd[1],
     ]
 }
@@ -97,9 +97,10 @@ pub fn forward_dynamics(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Result<Vec2>
 pub fn forward_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
     let k = &arm.k;
     let b = arm.friction();
-    let (s2, c2) = q[1].sin_cos();
-    let c1 = q[0].cos();
-    let c12 = (q[0] + q[1]).cos();
+    let (s1, c1) = sin_cos(q[0]);
+    let (s2, c2) = sin_cos(q[1]);
+    // cos(q1 + q2) from the two pairs: one trigonometric evaluation fewer.
+    let c12 = c1 * c2 - s1 * s2;
     let h = k.b * s2;
     let bc = k.b * c2;
     // Right-hand side τ − C q̇ − g − B q̇.
@@ -143,7 +144,7 @@ pub fn kinetic_energy(arm: &Arm, q: Vec2, qd: Vec2) -> f64 {
 /// both centres of mass at the base's height.
 #[inline]
 pub fn potential_energy(arm: &Arm, q: Vec2) -> f64 {
-    arm.k.g1 * q[0].sin() + arm.k.g2 * (q[0] + q[1]).sin()
+    arm.k.g1 * sin_cos(q[0]).0 + arm.k.g2 * sin_cos(q[0] + q[1]).0
 }
 
 /// Kinetic, potential and total energy (J).
@@ -171,7 +172,7 @@ pub fn energy(arm: &Arm, q: Vec2, qd: Vec2) -> Energy {
 /// Time derivative of the mass matrix `Ṁ(q, q̇) = −b sin q2 q̇2 [[2, 1], [1, 0]]` (kg·m²/s).
 #[inline]
 pub fn mass_matrix_dot(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
-    let r = -arm.k.b * q[1].sin() * qd[1];
+    let r = -arm.k.b * sin_cos(q[1]).0 * qd[1];
     Mat2([[2.0 * r, r], [r, 0.0]])
 }
 

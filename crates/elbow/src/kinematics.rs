@@ -20,6 +20,7 @@ use crate::angles::{to_absolute, wrap_angle};
 use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
 use crate::linalg::{norm, Mat2, Vec2};
+use crate::trig::sin_cos;
 
 /// `|sin q2|` below which the Jacobian counts as singular for the inverting functions.
 ///
@@ -30,7 +31,7 @@ pub const SINGULARITY_TOLERANCE: f64 = 1e-9;
 #[inline]
 pub fn elbow_position(arm: &Arm, q: Vec2) -> Vec2 {
     let l1 = arm.link1().length;
-    let (s1, c1) = q[0].sin_cos();
+    let (s1, c1) = sin_cos(q[0]);
     [l1 * c1, l1 * s1]
 }
 
@@ -38,8 +39,8 @@ pub fn elbow_position(arm: &Arm, q: Vec2) -> Vec2 {
 #[inline]
 pub fn tip_position(arm: &Arm, q: Vec2) -> Vec2 {
     let [l1, l2] = arm.lengths();
-    let (s1, c1) = q[0].sin_cos();
-    let (s12, c12) = (q[0] + q[1]).sin_cos();
+    let (s1, c1) = sin_cos(q[0]);
+    let (s12, c12) = sin_cos(q[0] + q[1]);
     [l1 * c1 + l2 * c12, l1 * s1 + l2 * s12]
 }
 
@@ -56,8 +57,8 @@ pub struct Pose {
 #[inline]
 pub fn forward_kinematics(arm: &Arm, q: Vec2) -> Pose {
     let [l1, l2] = arm.lengths();
-    let (s1, c1) = q[0].sin_cos();
-    let (s12, c12) = (q[0] + q[1]).sin_cos();
+    let (s1, c1) = sin_cos(q[0]);
+    let (s12, c12) = sin_cos(q[0] + q[1]);
     let elbow = [l1 * c1, l1 * s1];
     Pose {
         elbow,
@@ -122,8 +123,8 @@ pub fn link_frames(arm: &Arm, q: Vec2) -> [Frame; 3] {
 #[inline]
 pub fn jacobian(arm: &Arm, q: Vec2) -> Mat2 {
     let [l1, l2] = arm.lengths();
-    let (s1, c1) = q[0].sin_cos();
-    let (s12, c12) = (q[0] + q[1]).sin_cos();
+    let (s1, c1) = sin_cos(q[0]);
+    let (s12, c12) = sin_cos(q[0] + q[1]);
     Mat2([
         [-l1 * s1 - l2 * s12, -l2 * s12],
         [l1 * c1 + l2 * c12, l2 * c12],
@@ -135,8 +136,8 @@ pub fn jacobian(arm: &Arm, q: Vec2) -> Mat2 {
 #[inline]
 pub fn jacobian_absolute(arm: &Arm, theta: Vec2) -> Mat2 {
     let [l1, l2] = arm.lengths();
-    let (s1, c1) = theta[0].sin_cos();
-    let (s2, c2) = theta[1].sin_cos();
+    let (s1, c1) = sin_cos(theta[0]);
+    let (s2, c2) = sin_cos(theta[1]);
     Mat2([[-l1 * s1, -l2 * s2], [l1 * c1, l2 * c2]])
 }
 
@@ -145,8 +146,8 @@ pub fn jacobian_absolute(arm: &Arm, theta: Vec2) -> Mat2 {
 #[inline]
 pub fn jacobian_dot(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
     let [l1, l2] = arm.lengths();
-    let (s1, c1) = q[0].sin_cos();
-    let (s12, c12) = (q[0] + q[1]).sin_cos();
+    let (s1, c1) = sin_cos(q[0]);
+    let (s12, c12) = sin_cos(q[0] + q[1]);
     let w12 = qd[0] + qd[1];
     Mat2([
         [-l1 * c1 * qd[0] - l2 * c12 * w12, -l2 * c12 * w12],
@@ -159,8 +160,8 @@ pub fn jacobian_dot(arm: &Arm, q: Vec2, qd: Vec2) -> Mat2 {
 #[inline]
 pub fn jacobian_dot_absolute(arm: &Arm, theta: Vec2, thetad: Vec2) -> Mat2 {
     let [l1, l2] = arm.lengths();
-    let (s1, c1) = theta[0].sin_cos();
-    let (s2, c2) = theta[1].sin_cos();
+    let (s1, c1) = sin_cos(theta[0]);
+    let (s2, c2) = sin_cos(theta[1]);
     Mat2([
         [-l1 * c1 * thetad[0], -l2 * c2 * thetad[1]],
         [-l1 * s1 * thetad[0], -l2 * s2 * thetad[1]],

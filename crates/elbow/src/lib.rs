@@ -17,9 +17,12 @@
 //! - [`environment`]: a wall with penalty contact.
 //! - [`trajectory`]: joint polynomials, Cartesian lines and circles.
 //! - [`sim`]: the simulation loop and its recorder.
+//! - [`batch`]: forward dynamics and RK4 over many states at once (struct of arrays).
+//! - [`trig`]: the branch-free `sin_cos` the hot paths use.
 
 pub mod angles;
 mod arm;
+pub mod batch;
 pub mod control;
 pub mod dynamics;
 pub mod environment;
@@ -31,6 +34,7 @@ pub mod sim;
 pub mod statespace;
 pub mod statics;
 pub mod trajectory;
+pub mod trig;
 
 pub use arm::{Arm, DhRow, Link};
 pub use control::Controller;

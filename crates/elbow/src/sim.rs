@@ -137,6 +137,19 @@ fn measure(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2, Vec2) {
     (p, v, f)
 }
 
+/// The contact force (tip on wall) and the joint torques it causes, `−Jᵀ F`; zero without a
+/// wall, at no cost.
+#[inline]
+fn contact(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2) {
+    let Some(w) = wall else {
+        return ([0.0, 0.0], [0.0, 0.0]);
+    };
+    let j = jacobian(arm, x.q);
+    let f = w.contact_force(tip_position(arm, x.q), j.mul_vec(x.qd));
+    let jf = j.tr_mul_vec(f);
+    (f, [-jf[0], -jf[1]])
+}
+
 /// Run from `x0` for `config.duration`, sending samples to `recorder` and the fraction done
 /// (0 to 1) to `progress` about a hundred times.
 ///
@@ -186,7 +199,7 @@ pub fn simulate(
     };
 
     // The torque the motors apply at the start of the current step (and held, with a ZOH).
-    let (_, _, f0) = measure(arm, wall, &x);
+    let (f0, _) = contact(arm, wall, &x);
     let mut held = arm.saturate(controller.torque(arm, t, &x, f0)?);
     let mut next_control = config.control_period;
     let report_every = (steps / 100).max(1);
@@ -215,7 +228,7 @@ pub fn simulate(
             let ctl: &dyn Controller = controller;
             let continuous = config.control_period.is_none();
             let torque = |ts: f64, s: &State| {
-                let (_, _, f) = measure(arm, wall, s);
+                let (f, tau_contact) = contact(arm, wall, s);
                 let tau = if continuous {
                     match ctl.torque(arm, ts, s, f) {
                         Ok(tau) => arm.saturate(tau),
@@ -228,8 +241,7 @@ pub fn simulate(
                     held
                 };
                 // The wall pushes on the tip with −F: Jᵀ(−F).
-                let jf = jacobian(arm, s.q).tr_mul_vec(f);
-                [tau[0] - jf[0], tau[1] - jf[1]]
+                [tau[0] + tau_contact[0], tau[1] + tau_contact[1]]
             };
             config.integrator.advance(arm, torque, t, &x, dt, &mut hint)
         };
@@ -259,7 +271,7 @@ pub fn simulate(
         let exploding = rate > config.max_rate;
         x = x_new;
         t = t_next;
-        let (_, _, f) = measure(arm, wall, &x);
+        let (f, _) = contact(arm, wall, &x);
         // Controller bookkeeping and, with a zero-order hold, a new torque when due.
         match (config.control_period, next_control) {
             (None, _) => {

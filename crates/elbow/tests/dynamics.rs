@@ -53,13 +53,16 @@ proptest! {
         // Independent of C's form: d(T + V)/dt = q̇ᵀ(τ − B q̇) along the true motion.
         let arm = arm.with_friction([0.2, 0.4]).unwrap();
         let qdd = forward_dynamics(&arm, q, qd, tau).unwrap();
-        let h = 1e-6;
         let e = |s: f64| {
             let qs = [q[0] + s * qd[0] + 0.5 * s * s * qdd[0], q[1] + s * qd[1] + 0.5 * s * s * qdd[1]];
             let qds = [qd[0] + s * qdd[0], qd[1] + s * qdd[1]];
             [energy(&arm, qs, qds).total, 0.0]
         };
-        let de = fd(e, h)[0];
+        // Richardson-extrapolated central difference (error O(h⁴)), with the step scaled to
+        // the motion so that light arms with huge accelerations are resolved too.
+        let speed = 1.0 + qd[0].abs() + qd[1].abs() + (qdd[0].abs() + qdd[1].abs()).sqrt();
+        let h = 1e-3 / speed;
+        let de = (4.0 * fd(e, h / 2.0)[0] - fd(e, h)[0]) / 3.0;
         let fr = friction(&arm, qd);
         let p = qd[0] * (tau[0] - fr[0]) + qd[1] * (tau[1] - fr[1]);
         prop_assert!(close(de, p, 1e-6), "{} vs {}", de, p);

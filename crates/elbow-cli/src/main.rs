@@ -53,6 +53,10 @@ enum Command {
     Draw(commands::draw::What),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
     Info,
+    /// Time the hot operations on this machine (ns per call).
+    Bench(commands::bench::Args),
+    /// Run many variations of a scenario in parallel (or merge shard outputs).
+    Sweep(commands::sweep::Args),
     /// Run a scenario (default: the built-in wall push) and write its time series and summary.
     Simulate(commands::simulate::Args),
 }
@@ -104,6 +108,8 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Export(a) => commands::export::run(&ctx, &a),
         Command::Draw(w) => commands::draw::run(&ctx, &w),
         Command::Info => commands::info::run(&ctx),
+        Command::Bench(a) => commands::bench::run(&ctx, &a),
+        Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
     }
 }

@@ -445,7 +445,8 @@ fn default_simulation_runs_from_any_folder_and_matches_statics() {
             "tracking_error",
             "energy",
             "contact",
-            "run_time_s"
+            "run_time_s",
+            "peak_memory_mb"
         ]
     );
     assert_eq!(s["status"], "completed");
@@ -725,4 +726,180 @@ fn draw_commands_write_svg_or_png() {
     );
     assert!(!dir.join("x.svg").exists());
     fails(&["draw", "workspace", "--out", "/proc/nope/ws.svg"], 1);
+}
+
+#[test]
+fn an_hour_at_1khz_streams_with_flat_memory() {
+    let dir = fresh_dir("hour");
+    let sc = temp("hour.toml", "name = \"hour\"\nduration = 3600.0\ndt = 1e-3\n[initial]\nq = [0.0, 1.2]\n[controller]\nkind = \"none\"\n");
+    let r = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--record-every",
+        "1000",
+        "--json",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let s = read_summary(&dir);
+    assert_eq!(s["steps"], 3_600_000);
+    assert_eq!(s["rows"], 3601);
+    let peak = s["peak_memory_mb"]
+        .as_f64()
+        .expect("Linux reports peak memory");
+    assert!(peak < 50.0, "peak memory {peak} MB");
+    // The pictures were drawn from the thinned copy.
+    assert!(dir.join("plots/energy.png").exists());
+    fails(
+        &[
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--record-every",
+            "0",
+        ],
+        2,
+    );
+}
+
+#[test]
+fn sweeps_run_shard_and_merge() {
+    let dir = fresh_dir("sweep");
+    let spec = scenarios_dir().join("sweeps/spring-gains.toml");
+    let all = dir.join("all.csv");
+    let r = elbow(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        all.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = std::fs::read_to_string(&all).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_drift,fx,fy,run_time_s");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 12);
+    assert!(rows.iter().all(|r| r.len() == 18 && r[3] == "completed"));
+    // Grid order: the last key varies fastest.
+    assert_eq!(
+        (rows[0][1], rows[0][2], rows[1][2], rows[3][1]),
+        ("25", "5", "15", "50")
+    );
+    // Each run is the scenario with those values: stiffer springs settle closer to x0.
+    let err = |r: &Vec<&str>| r[13].parse::<f64>().unwrap();
+    assert!(err(&rows[11]) < err(&rows[0]));
+    // Shards, merged, give the same rows (but the run times).
+    let mut parts = Vec::new();
+    for k in 1..=3 {
+        let p = dir.join(format!("part{k}.csv"));
+        let r = elbow(&[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            p.to_str().unwrap(),
+            "--shard",
+            &format!("{k}/3"),
+        ]);
+        assert!(r.status.success());
+        parts.push(p);
+    }
+    let merged = dir.join("merged.csv");
+    let mut args = vec!["sweep", "merge"];
+    args.extend(parts.iter().map(|p| p.to_str().unwrap()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    assert!(elbow(&args).status.success());
+    let strip = |t: &str| {
+        t.lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        strip(&std::fs::read_to_string(&merged).unwrap()),
+        strip(&text)
+    );
+    // A shard given twice is refused; so is a foreign file.
+    let err = fails(
+        &[
+            "sweep",
+            "merge",
+            parts[0].to_str().unwrap(),
+            parts[0].to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        2,
+    );
+    assert!(err.contains("twice"), "{err}");
+    let other = temp("other.csv", "index,x\n0,1\n");
+    let err = fails(
+        &[
+            "sweep",
+            "merge",
+            parts[0].to_str().unwrap(),
+            other.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        2,
+    );
+    assert!(err.contains("header"), "{err}");
+    fails(&["sweep", spec.to_str().unwrap(), "--shard", "4/3"], 2);
+}
+
+#[test]
+fn random_sweeps_do_not_depend_on_sharding_and_bad_specs_say_where() {
+    let dir = fresh_dir("sweep-random");
+    let spec = scenarios_dir().join("sweeps/swing-starts.toml");
+    let one = dir.join("one.csv");
+    assert!(elbow(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "--threads",
+        "2"
+    ])
+    .status
+    .success());
+    let part = dir.join("part.csv");
+    assert!(elbow(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        part.to_str().unwrap(),
+        "--shard",
+        "2/5"
+    ])
+    .status
+    .success());
+    let whole = std::fs::read_to_string(&one).unwrap();
+    let whole: Vec<&str> = whole.lines().collect();
+    let part = std::fs::read_to_string(&part).unwrap();
+    for line in part.lines().skip(1) {
+        let idx: usize = line.split(',').next().unwrap().parse().unwrap();
+        assert_eq!(idx % 5, 1);
+        // Same inputs and results; only the run time differs.
+        assert_eq!(
+            line.rsplit_once(',').unwrap().0,
+            whole[idx + 1].rsplit_once(',').unwrap().0
+        );
+    }
+    assert_eq!(whole.len(), 1001);
+    let base = scenarios_dir().join("passive-swing.toml");
+    let base = base.to_str().unwrap();
+    for (text, want) in [
+        (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [0.1]\nbogus = 1\n"), ":5:1:"),
+        (format!("scenario = \"{base}\"\nmode = \"spiral\"\n[[vary]]\nkey = \"dt\"\nvalues = [1e-3]\n"), ":2:8:"),
+        (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"initial.q[5]\"\nvalues = [0.1]\n"), "past the end"),
+        (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"controller.kp\"\nvalues = [0.1]\n"), "controller.kp does not apply"),
+        (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"dt\"\nrange = [1e-3, 2e-3]\n"), "steps"),
+        ("scenario = \"nope.toml\"\n[[vary]]\nkey = \"dt\"\nvalues = [1e-3]\n".to_string(), ":1:12: cannot read scenario"),
+    ] {
+        let f = temp("badsweep.toml", &text);
+        let err = fails(&["sweep", f.to_str().unwrap(), "--out", dir.join("never.csv").to_str().unwrap()], 2);
+        assert!(err.contains(want), "{text}: {err}");
+        assert!(!dir.join("never.csv").exists());
+    }
 }

@@ -1,5 +1,6 @@
 //! One file per subcommand: its arguments and what it prints.
 
+pub mod bench;
 pub mod draw;
 pub mod dynamics;
 pub mod export;
@@ -9,3 +10,4 @@ pub mod info;
 pub mod jacobian;
 pub mod simulate;
 pub mod statics;
+pub mod sweep;

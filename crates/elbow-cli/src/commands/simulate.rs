@@ -39,6 +39,17 @@ pub struct Args {
     /// Skip the pictures (plots, animation.gif, player.html).
     #[arg(long)]
     pub no_plots: bool,
+    /// Write every N-th step to the CSV (overrides the scenario's [output] record_every).
+    #[arg(long, value_name = "N")]
+    pub record_every: Option<usize>,
+}
+
+/// Peak resident memory of this process (MB), where the system tells it (Linux).
+fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 /// At most this many samples are kept in memory for the pictures, however long the run.
@@ -162,6 +173,12 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         ),
     };
     let mut sc = scenario::parse(&label, &text, &base)?;
+    if let Some(n) = a.record_every {
+        if n == 0 {
+            return Err(CliError::input("--record-every must be >= 1"));
+        }
+        sc.config.record_every = n;
+    }
     // Only now, with everything valid, touch the file system.
     std::fs::create_dir_all(&a.out).map_err(|e| io_err(&a.out, e))?;
     let csv_path = a.out.join("timeseries.csv");
@@ -353,6 +370,7 @@ fn summary_json(
         "energy": {"initial": e0, "final": last.energy, "drift": drift, "relative_drift": drift / scale},
         "contact": contact,
         "run_time_s": run_time,
+        "peak_memory_mb": peak_memory_mb(),
     })
 }
 

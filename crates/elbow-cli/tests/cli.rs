@@ -903,3 +903,34 @@ fn random_sweeps_do_not_depend_on_sharding_and_bad_specs_say_where() {
         assert!(!dir.join("never.csv").exists());
     }
 }
+
+#[test]
+fn bench_reports_every_operation() {
+    let v = json(&["bench", "--json", "--rounds", "1"]);
+    assert_eq!(keys(&v), ["results"]);
+    let ops: Vec<&str> = v["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["op"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        ops,
+        [
+            "fk",
+            "jacobian",
+            "ik",
+            "mass_matrix",
+            "inverse_dynamics",
+            "forward_dynamics",
+            "step_rk4",
+            "step_semi_implicit_euler"
+        ]
+    );
+    for r in v["results"].as_array().unwrap() {
+        assert_eq!(keys(r), ["op", "ns_per_call"]);
+        let ns = r["ns_per_call"].as_f64().unwrap();
+        assert!(ns > 0.0 && ns < 1e6, "{r}");
+    }
+    fails(&["bench", "--rounds", "0"], 2);
+}

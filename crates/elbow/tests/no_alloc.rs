@@ -166,6 +166,6 @@ fn hot_paths_allocate_nothing() {
     assert!(sink.is_finite());
     // And the counter does count.
     let before = ALLOCATIONS.with(Cell::get);
-    let v = vec![1u8; 10];
-    assert!(ALLOCATIONS.with(Cell::get) > before && v.len() == 10);
+    let v: Vec<u8> = Vec::with_capacity(10);
+    assert!(ALLOCATIONS.with(Cell::get) > before && v.capacity() >= 10);
 }

@@ -70,7 +70,7 @@ pub fn draw_frame(
     let mag = f[0].hypot(f[1]);
     if mag > 1e-9 && fmax > 0.0 {
         // The wall's push on the tip, −F, drawn from the tip.
-        let l = 0.35 * arm.reach() * mag / fmax;
+        let l = 0.35 * arm.reach() * (mag / fmax).min(1.5);
         let p = s.tip;
         c.arrow(
             v.px(p),
@@ -95,6 +95,21 @@ pub fn draw_frame(
             Anchor::End,
         );
     }
+}
+
+/// The force drawn at full arrow length: the 95th percentile of the non-zero contact forces,
+/// so that one impact spike does not shrink every other arrow to nothing.
+pub fn force_scale(samples: &[Sample]) -> f64 {
+    let mut m: Vec<f64> = samples
+        .iter()
+        .map(|s| s.contact_force[0].hypot(s.contact_force[1]))
+        .filter(|f| *f > 1e-9)
+        .collect();
+    if m.is_empty() {
+        return 0.0;
+    }
+    m.sort_by(f64::total_cmp);
+    m[(m.len() - 1) * 95 / 100]
 }
 
 /// A fixed 256-colour palette: the 6×6×6 colour cube and 40 greys.
@@ -133,10 +148,7 @@ pub fn gif(
     size: u16,
 ) -> Result<Vec<u8>, String> {
     let (frames, delay) = frame_plan(samples);
-    let fmax = samples
-        .iter()
-        .map(|s| s.contact_force[0].hypot(s.contact_force[1]))
-        .fold(0.0, f64::max);
+    let fmax = force_scale(samples);
     let mut out = Vec::new();
     {
         let mut enc =

@@ -113,8 +113,11 @@ const N = D.t.length, reach = D.l1 + D.l2;
 scrub.max = N - 1;
 const scale = (cv.width / 2 - 20) / (reach * 1.1);
 const px = p => [cv.width / 2 + scale * p[0], cv.height / 2 - scale * p[1]];
-let fmax = 0;
-for (let i = 0; i < N; i++) fmax = Math.max(fmax, Math.hypot(D.fx[i], D.fy[i]));
+// Full arrow length at the 95th percentile of the non-zero forces (impact spikes are capped).
+const mags = [];
+for (let i = 0; i < N; i++) { const m = Math.hypot(D.fx[i], D.fy[i]); if (m > 1e-9) mags.push(m); }
+mags.sort((a, b) => a - b);
+const fmax = mags.length ? mags[Math.floor((mags.length - 1) * 0.95)] : 0;
 const fk = i => {
   const a = D.q1[i], b = D.q1[i] + D.q2[i];
   const e = [D.l1 * Math.cos(a), D.l1 * Math.sin(a)];
@@ -160,7 +163,7 @@ function draw(i) {
   }
   const F = Math.hypot(D.fx[i], D.fy[i]);
   if (F > 1e-9 && fmax > 0) {
-    const l = 0.35 * reach * F / fmax;
+    const l = 0.35 * reach * Math.min(F / fmax, 1.5);
     arrow(f.tip, [f.tip[0] - l * D.fx[i] / F, f.tip[1] - l * D.fy[i] / F], "#c81e1e");
   }
   timeEl.textContent = `t = ${D.t[i].toFixed(3)} s`;

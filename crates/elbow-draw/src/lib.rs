@@ -124,22 +124,7 @@ pub fn check_samples(samples: &[Sample]) -> Result<()> {
         return Err(DrawError::TooFewSamples { got: samples.len() });
     }
     for (i, s) in samples.iter().enumerate() {
-        let vals = [
-            s.t,
-            s.state.q[0],
-            s.state.q[1],
-            s.state.qd[0],
-            s.state.qd[1],
-            s.tau[0],
-            s.tau[1],
-            s.tip[0],
-            s.tip[1],
-            s.tip_velocity[0],
-            s.tip_velocity[1],
-            s.contact_force[0],
-            s.contact_force[1],
-            s.energy,
-        ];
+        let vals = s.to_row();
         if vals.iter().any(|v| !v.is_finite()) {
             return Err(DrawError::NonFinite { index: i, t: s.t });
         }

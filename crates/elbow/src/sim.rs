@@ -98,6 +98,30 @@ pub struct Sample {
     pub energy: f64,
 }
 
+impl Sample {
+    /// The sample as one flat row, in the order of `elbow simulate`'s CSV columns:
+    /// `t, q1, q2, qd1, qd2, tau1, tau2, x, y, xd, yd, fx, fy, energy`.
+    pub fn to_row(&self) -> [f64; 14] {
+        let (q, qd) = (self.state.q, self.state.qd);
+        [
+            self.t,
+            q[0],
+            q[1],
+            qd[0],
+            qd[1],
+            self.tau[0],
+            self.tau[1],
+            self.tip[0],
+            self.tip[1],
+            self.tip_velocity[0],
+            self.tip_velocity[1],
+            self.contact_force[0],
+            self.contact_force[1],
+            self.energy,
+        ]
+    }
+}
+
 /// Where samples go: a `Vec`, a CSV stream, a decimating summary, ...
 pub trait Recorder {
     /// Take one sample.

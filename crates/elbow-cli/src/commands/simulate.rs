@@ -15,6 +15,7 @@ use elbow::kinematics::jacobian;
 use elbow::sim::{Recorder, Sample};
 use elbow::{dynamics, simulate};
 use serde_json::{json, Value};
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -105,6 +106,8 @@ struct CsvRecorder {
     w: BufWriter<File>,
     error: Option<std::io::Error>,
     rows: u64,
+    /// Reused for every row.
+    line: String,
 }
 
 impl Recorder for CsvRecorder {
@@ -112,25 +115,15 @@ impl Recorder for CsvRecorder {
         if self.error.is_some() {
             return;
         }
-        let (q, qd) = (s.state.q, s.state.qd);
-        let r = writeln!(
-            self.w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.t,
-            q[0],
-            q[1],
-            qd[0],
-            qd[1],
-            s.tau[0],
-            s.tau[1],
-            s.tip[0],
-            s.tip[1],
-            s.tip_velocity[0],
-            s.tip_velocity[1],
-            s.contact_force[0],
-            s.contact_force[1],
-            s.energy
-        );
+        let line = &mut self.line;
+        line.clear();
+        for (i, v) in s.to_row().iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            let _ = write!(line, "{v}");
+        }
+        let r = writeln!(self.w, "{line}");
         match r {
             Ok(()) => self.rows += 1,
             Err(e) => self.error = Some(e),
@@ -188,6 +181,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         w: BufWriter::new(file),
         error: None,
         rows: 0,
+        line: String::with_capacity(256),
     };
     writeln!(csv.w, "{CSV_HEADER}").map_err(|e| io_err(&partial, e))?;
 

@@ -139,7 +139,7 @@ impl Recorder for Vec<Sample> {
 pub struct RunSummary {
     /// Steps taken.
     pub steps: u64,
-    /// The last sample.
+    /// The last recorded sample: the final state when the run completes.
     pub last: Sample,
     /// Energy `T + V` at the start (J).
     pub initial_energy: f64,
@@ -209,14 +209,16 @@ pub fn simulate(
         max_tip_error: None,
         final_tip_error: None,
     };
-    let track = |s: &mut RunSummary, ctl: &dyn Controller, t: f64, x: &State, p: Vec2| {
+    // Tracking errors, every step; the tip is computed only for controllers with a tip
+    // reference.
+    let track = |s: &mut RunSummary, ctl: &dyn Controller, t: f64, x: &State| {
         if let Some(qr) = ctl.joint_reference(arm, t) {
             let e = norm(sub(x.q, qr));
             s.max_joint_error = Some(s.max_joint_error.map_or(e, |m| m.max(e)));
             s.final_joint_error = Some(e);
         }
         if let Some(pr) = ctl.tip_reference(t) {
-            let e = norm(sub(p, pr));
+            let e = norm(sub(tip_position(arm, x.q), pr));
             s.max_tip_error = Some(s.max_tip_error.map_or(e, |m| m.max(e)));
             s.final_tip_error = Some(e);
         }
@@ -242,7 +244,7 @@ pub fn simulate(
     };
     let first = sample_at(t, &x, held);
     recorder.record(&first);
-    track(&mut summary, controller, t, &x, first.tip);
+    track(&mut summary, controller, t, &x);
     summary.last = first;
 
     for n in 1..=steps {
@@ -310,10 +312,11 @@ pub fn simulate(
             _ => {}
         }
         summary.steps = n;
-        let s = sample_at(t, &x, held);
-        track(&mut summary, controller, t, &x, s.tip);
-        summary.last = s;
+        track(&mut summary, controller, t, &x);
+        // A full sample (kinematics, contact, energy) only when it is recorded.
         if n % config.record_every as u64 == 0 || n == steps || exploding {
+            let s = sample_at(t, &x, held);
+            summary.last = s;
             recorder.record(&s);
         }
         if exploding {

@@ -206,12 +206,14 @@ fn draw_body(
             } else {
                 Anchor::End
             };
+            // Name and magnitude just beyond the arrowhead, on its far side.
+            let short = format!("{} {:.1} N", f.name.split(' ').next().unwrap_or(""), mag);
             c.text(
                 [
-                    tip[0] + 6.0 * d[0].signum(),
-                    tip[1] + if d[1] > 0.0 { 14.0 } else { -4.0 },
+                    tip[0] + 8.0 * d[0],
+                    tip[1] + 8.0 * d[1] + if d[1] > 0.0 { 12.0 } else { -2.0 },
                 ],
-                f.name.split(' ').next().unwrap_or(""),
+                &short,
                 theme::TICK,
                 col,
                 anchor,
@@ -248,11 +250,11 @@ fn draw_body(
             c.arrow(*before, ext, Stroke::solid(theme::TORQUE, 2.5), 10.0);
         }
         c.text(
-            [p[0] + r + 4.0, p[1] - r],
-            &t.name,
+            [p[0] - r - 4.0, p[1] - r],
+            &format!("{} {:.2} N·m", t.name, t.torque.abs()),
             theme::TICK,
             theme::TORQUE,
-            Anchor::Start,
+            Anchor::End,
         );
         let dir = if t.torque >= 0.0 { "CCW" } else { "CW" };
         c.text(

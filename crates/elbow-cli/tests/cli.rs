@@ -934,3 +934,43 @@ fn bench_reports_every_operation() {
     }
     fails(&["bench", "--rounds", "0"], 2);
 }
+
+#[test]
+fn sweeps_over_arm_parameters_materialise_the_arm() {
+    let dir = fresh_dir("sweep-arm");
+    let spec = scenarios_dir().join("sweeps/arm-masses.toml");
+    let out = dir.join("arm.csv");
+    let r = elbow(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            assert_eq!(c[3], "completed", "{l}");
+            vec![
+                c[1].parse().unwrap(),
+                c[2].parse().unwrap(),
+                c[5].parse().unwrap(),
+                c[9].parse().unwrap(),
+                c[15].parse().unwrap(),
+            ]
+        })
+        .collect();
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        // Every arm ends pressed on the wall at x = 1.2 with the commanded 20 N.
+        assert!(
+            (r[3] - 1.2).abs() < 1e-3 && (r[4] - 20.0).abs() < 0.2,
+            "{r:?}"
+        );
+    }
+    // A shorter link 2 needs another pose: the parameters really changed.
+    assert!((rows[0][2] - rows[1][2]).abs() > 1e-3);
+}

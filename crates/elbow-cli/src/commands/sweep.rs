@@ -160,6 +160,17 @@ pub fn run(_ctx: &Context, a: &Args) -> CliResult<()> {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
+    // Varying arm parameters needs the arm as an inline table: materialise a file, preset or
+    // default arm from the values it resolves to.
+    if spec
+        .vary
+        .iter()
+        .any(|v| v.get_ref().key.get_ref().starts_with("arm."))
+        && !matches!(base.get("arm"), Some(toml::Value::Table(_)))
+    {
+        let scenario = scenario::parse(&scenario_name, &scenario_text, &scenario_dir)?;
+        base.insert("arm".into(), toml::Value::Table(arm_table(&scenario.arm)));
+    }
     if spec.vary.is_empty() {
         return Err(CliError::input(format!(
             "{name}: add at least one [[vary]] table with key and values or range"
@@ -388,6 +399,33 @@ pub fn run(_ctx: &Context, a: &Args) -> CliResult<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// An arm in the arm-file format, as a TOML table.
+fn arm_table(arm: &elbow::Arm) -> toml::Table {
+    let link = |l: &elbow::Link| {
+        let mut t = toml::Table::new();
+        for (k, v) in [
+            ("mass", l.mass),
+            ("length", l.length),
+            ("com", l.com),
+            ("inertia", l.inertia),
+        ] {
+            t.insert(k.into(), toml::Value::Float(v));
+        }
+        toml::Value::Table(t)
+    };
+    let pair =
+        |v: [f64; 2]| toml::Value::Array(vec![toml::Value::Float(v[0]), toml::Value::Float(v[1])]);
+    let mut t = toml::Table::new();
+    t.insert("gravity".into(), toml::Value::Float(arm.gravity()));
+    t.insert("friction".into(), pair(arm.friction()));
+    if let Some(l) = arm.torque_limit() {
+        t.insert("torque_limit".into(), pair(l));
+    }
+    t.insert("link1".into(), link(arm.link1()));
+    t.insert("link2".into(), link(arm.link2()));
+    t
 }
 
 /// Combine shard outputs: same header, rows sorted by index, no duplicates.

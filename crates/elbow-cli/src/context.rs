@@ -24,6 +24,8 @@ pub struct GlobalArgs {
 /// The resolved arm and the user's units.
 pub struct Context {
     pub arm: Arm,
+    /// Whether `--arm` was given (it then overrides a scenario's own arm).
+    pub arm_given: bool,
     pub deg: bool,
     pub absolute: bool,
     pub json: bool,
@@ -33,6 +35,7 @@ impl Context {
     pub fn new(g: &GlobalArgs) -> CliResult<Context> {
         Ok(Context {
             arm: resolve_arm(g.arm.as_deref())?,
+            arm_given: g.arm.is_some(),
             deg: g.deg,
             absolute: g.absolute,
             json: g.json,

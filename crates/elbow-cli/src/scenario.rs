@@ -190,8 +190,14 @@ fn branch(loc: &Locator, b: &Option<Spanned<String>>) -> CliResult<ElbowBranch> 
     }
 }
 
-/// Parse and build a scenario from its text. `base` is the folder relative paths start from.
-pub fn parse(name: &str, text: &str, base: &Path) -> CliResult<Scenario> {
+/// Parse and build a scenario from its text. `base` is the folder relative paths start from;
+/// `arm_override` (the command line's `--arm`) replaces the scenario's own arm.
+pub fn parse(
+    name: &str,
+    text: &str,
+    base: &Path,
+    arm_override: Option<&Arm>,
+) -> CliResult<Scenario> {
     let loc = Locator { name, text };
     // First pass: is `arm` a path/preset string or an inline table?
     let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(name, text, &e))?;
@@ -233,7 +239,7 @@ pub fn parse(name: &str, text: &str, base: &Path) -> CliResult<Scenario> {
             (strip(s), arm)
         }
     };
-    build(&loc, spec, arm)
+    build(&loc, spec, arm_override.cloned().unwrap_or(arm))
 }
 
 fn strip<A>(s: ScenarioSpec<A>) -> ScenarioSpec<()> {

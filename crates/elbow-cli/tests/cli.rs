@@ -974,3 +974,27 @@ fn sweeps_over_arm_parameters_materialise_the_arm() {
     // A shorter link 2 needs another pose: the parameters really changed.
     assert!((rows[0][2] - rows[1][2]).abs() > 1e-3);
 }
+
+#[test]
+fn arm_flag_overrides_the_scenarios_arm() {
+    let dir = fresh_dir("arm-override");
+    let sc = scenarios_dir().join("passive-swing.toml");
+    let r = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--no-plots",
+        "--arm",
+        "spong",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let s = read_summary(&dir);
+    let spong = elbow::Arm::spong_acrobot();
+    let e0 = elbow::dynamics::energy(&spong, [0.0, 1.2], [0.0, 0.0]).total;
+    assert!(
+        (s["energy"]["initial"].as_f64().unwrap() - e0).abs() < 1e-12,
+        "{}",
+        s["energy"]
+    );
+}

@@ -165,7 +165,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             p.parent().map(Path::to_path_buf).unwrap_or_default(),
         ),
     };
-    let mut sc = scenario::parse(&label, &text, &base)?;
+    let mut sc = scenario::parse(&label, &text, &base, ctx.arm_given.then_some(&ctx.arm))?;
     if let Some(n) = a.record_every {
         if n == 0 {
             return Err(CliError::input("--record-every must be >= 1"));

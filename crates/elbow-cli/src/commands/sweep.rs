@@ -128,7 +128,7 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
 }
 
-pub fn run(_ctx: &Context, a: &Args) -> CliResult<()> {
+pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     if a.spec.as_os_str() == "merge" {
         return merge(&a.files, &a.out);
     }
@@ -162,13 +162,16 @@ pub fn run(_ctx: &Context, a: &Args) -> CliResult<()> {
         .unwrap_or_default();
     // Varying arm parameters needs the arm as an inline table: materialise a file, preset or
     // default arm from the values it resolves to.
-    if spec
+    let arm_override = ctx.arm_given.then_some(&ctx.arm);
+    let varies_arm = spec
         .vary
         .iter()
-        .any(|v| v.get_ref().key.get_ref().starts_with("arm."))
-        && !matches!(base.get("arm"), Some(toml::Value::Table(_)))
+        .any(|v| v.get_ref().key.get_ref().starts_with("arm."));
+    if varies_arm
+        && (arm_override.is_some() || !matches!(base.get("arm"), Some(toml::Value::Table(_))))
     {
-        let scenario = scenario::parse(&scenario_name, &scenario_text, &scenario_dir)?;
+        let scenario =
+            scenario::parse(&scenario_name, &scenario_text, &scenario_dir, arm_override)?;
         base.insert("arm".into(), toml::Value::Table(arm_table(&scenario.arm)));
     }
     if spec.vary.is_empty() {
@@ -306,7 +309,9 @@ pub fn run(_ctx: &Context, a: &Args) -> CliResult<()> {
         }
         let text = toml::to_string(&t)
             .map_err(|e| CliError::input(format!("sweep point {}: {e}", p.index)))?;
-        scenario::parse(&format!("sweep point {}", p.index), &text, &scenario_dir)
+        // Once materialised, the (varied) inline arm is the one to use.
+        let o = if varies_arm { None } else { arm_override };
+        scenario::parse(&format!("sweep point {}", p.index), &text, &scenario_dir, o)
     };
     if total > 0 {
         build(&point(0))?;

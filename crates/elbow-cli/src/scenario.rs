@@ -122,6 +122,7 @@ pub struct ScenarioSpec<A> {
     atol: Option<Spanned<f64>>,
     control_rate: Option<Spanned<f64>>,
     max_rate: Option<Spanned<f64>>,
+    angles: Option<Spanned<String>>,
     arm: Option<A>,
     initial: Option<Spanned<InitialSpec>>,
     controller: Option<Spanned<ControllerSpec>>,
@@ -147,6 +148,8 @@ pub struct Scenario {
 struct Locator<'a> {
     name: &'a str,
     text: &'a str,
+    /// Radians per unit of the angles written in the file (1, or π/180 with `angles = "deg"`).
+    angle: f64,
 }
 
 impl Locator<'_> {
@@ -175,6 +178,12 @@ fn finite2(loc: &Locator, what: &str, v: &Spanned<[f64; 2]>) -> CliResult<Vec2> 
     }
 }
 
+/// An angle pair (or rate pair) as written, in radians.
+fn angles2(loc: &Locator, what: &str, v: &Spanned<[f64; 2]>) -> CliResult<Vec2> {
+    let x = finite2(loc, what, v)?;
+    Ok([x[0] * loc.angle, x[1] * loc.angle])
+}
+
 fn branch(loc: &Locator, b: &Option<Spanned<String>>) -> CliResult<ElbowBranch> {
     match b {
         None => Ok(ElbowBranch::Up),
@@ -198,7 +207,11 @@ pub fn parse(
     base: &Path,
     arm_override: Option<&Arm>,
 ) -> CliResult<Scenario> {
-    let loc = Locator { name, text };
+    let loc = Locator {
+        name,
+        text,
+        angle: 1.0,
+    };
     // First pass: is `arm` a path/preset string or an inline table?
     let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(name, text, &e))?;
     let (spec, arm): (ScenarioSpec<()>, Arm) = match table.get("arm") {
@@ -253,6 +266,7 @@ fn strip<A>(s: ScenarioSpec<A>) -> ScenarioSpec<()> {
         atol: s.atol,
         control_rate: s.control_rate,
         max_rate: s.max_rate,
+        angles: s.angles,
         arm: None,
         initial: s.initial,
         controller: s.controller,
@@ -262,6 +276,19 @@ fn strip<A>(s: ScenarioSpec<A>) -> ScenarioSpec<()> {
 }
 
 fn build(loc: &Locator, s: ScenarioSpec<()>, arm: Arm) -> CliResult<Scenario> {
+    // Angle unit of the file: radians unless `angles = "deg"`.
+    let angle = match &s.angles {
+        None => 1.0,
+        Some(a) if a.get_ref() == "rad" => 1.0,
+        Some(a) if a.get_ref() == "deg" => std::f64::consts::PI / 180.0,
+        Some(a) => {
+            return loc.at(
+                a.span(),
+                format!("angles = \"{}\": use \"rad\" or \"deg\"", a.get_ref()),
+            )
+        }
+    };
+    let loc = &Locator { angle, ..*loc };
     // Integrator.
     let integrator = match &s.integrator {
         None => Integrator::Rk4,
@@ -365,7 +392,7 @@ fn build(loc: &Locator, s: ScenarioSpec<()>, arm: Arm) -> CliResult<Scenario> {
                     if i.branch.is_some() {
                         return loc.at(init.span(), "branch goes with tip, not with q");
                     }
-                    finite2(loc, "initial.q", q)?
+                    angles2(loc, "initial.q", q)?
                 }
                 (None, Some(tip)) => {
                     let b = branch(loc, &i.branch)?;
@@ -386,7 +413,7 @@ fn build(loc: &Locator, s: ScenarioSpec<()>, arm: Arm) -> CliResult<Scenario> {
             };
             let qd =
                 i.qd.as_ref()
-                    .map(|v| finite2(loc, "initial.qd", v))
+                    .map(|v| angles2(loc, "initial.qd", v))
                     .transpose()?
                     .unwrap_or([0.0, 0.0]);
             State::new(q, qd)
@@ -506,7 +533,7 @@ fn controller(loc: &Locator, c: &Spanned<ControllerSpec>, arm: &Arm) -> CliResul
             let (Some(kp), Some(kd), Some(t)) = (&spec.kp, &spec.kd, &spec.target) else {
                 return Err(need("kp, kd and target"));
             };
-            let target = finite2(loc, "controller.target", t)?;
+            let target = angles2(loc, "controller.target", t)?;
             let pd = loc.lib(
                 kp.span(),
                 JointPd::new(kp.get_ref().get(), kd.get_ref().get(), target, gc(false)),
@@ -519,7 +546,7 @@ fn controller(loc: &Locator, c: &Spanned<ControllerSpec>, arm: &Arm) -> CliResul
             };
             let reference = match (&spec.trajectory, &spec.target) {
                 (Some(t), None) => trajectory(loc, t, arm)?,
-                (None, Some(q)) => Reference::Setpoint(finite2(loc, "controller.target", q)?),
+                (None, Some(q)) => Reference::Setpoint(angles2(loc, "controller.target", q)?),
                 _ => return Err(need("either a [controller.trajectory] table or target")),
             };
             // Without an [initial] table the arm starts on the reference, moving with it.
@@ -621,7 +648,15 @@ fn trajectory(loc: &Locator, t: &Spanned<TrajectorySpec>, arm: &Arm) -> CliResul
             };
             let j = loc.lib(
                 points.span(),
-                JointTrajectory::new(times.get_ref().clone(), points.get_ref().clone(), interp),
+                JointTrajectory::new(
+                    times.get_ref().clone(),
+                    points
+                        .get_ref()
+                        .iter()
+                        .map(|p| [p[0] * loc.angle, p[1] * loc.angle])
+                        .collect(),
+                    interp,
+                ),
             )?;
             Ok(Reference::Joint(j))
         }
@@ -655,7 +690,7 @@ fn trajectory(loc: &Locator, t: &Spanned<TrajectorySpec>, arm: &Arm) -> CliResul
                     center: finite2(loc, "center", c)?,
                     radius: *r.get_ref(),
                     period: *p.get_ref(),
-                    phase: s.phase.as_ref().map_or(0.0, |v| *v.get_ref()),
+                    phase: s.phase.as_ref().map_or(0.0, |v| *v.get_ref() * loc.angle),
                 }
             };
             let b = branch(loc, &s.branch)?;

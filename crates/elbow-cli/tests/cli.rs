@@ -998,3 +998,39 @@ fn arm_flag_overrides_the_scenarios_arm() {
         s["energy"]
     );
 }
+
+#[test]
+fn scenarios_may_be_written_in_degrees() {
+    let dir = fresh_dir("degrees");
+    let q2 = 1.2f64.to_degrees();
+    let text = format!("angles = \"deg\"\nduration = 0.5\ndt = 1e-3\n[initial]\nq = [0.0, {q2}]\nqd = [0.0, 0.0]\n[controller]\nkind = \"pd\"\nkp = 50.0\nkd = 5.0\ntarget = [30.0, 20.0]\ngravity_compensation = true\n");
+    let sc = temp("deg.toml", &text);
+    let r = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let s = read_summary(&dir);
+    let e0 = elbow::dynamics::energy(&elbow::Arm::default(), [0.0, 1.2], [0.0, 0.0]).total;
+    assert!((s["energy"]["initial"].as_f64().unwrap() - e0).abs() < 1e-12);
+    // The CSV stays in radians; the PD target was read in degrees.
+    let rows = csv_rows(&dir);
+    assert!((rows[0][2] - 1.2).abs() < 1e-12);
+    let bad = temp(
+        "deg-bad.toml",
+        "angles = \"grad\"\nduration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n",
+    );
+    let err = fails(
+        &[
+            "simulate",
+            bad.to_str().unwrap(),
+            "--out",
+            dir.join("x").to_str().unwrap(),
+        ],
+        2,
+    );
+    assert!(err.contains(":1:10:") && err.contains("\"deg\""), "{err}");
+}

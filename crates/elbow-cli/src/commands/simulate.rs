@@ -40,7 +40,7 @@ pub struct Args {
     /// Skip the pictures (plots, animation.gif, player.html).
     #[arg(long)]
     pub no_plots: bool,
-    /// Write every N-th step to the CSV (overrides the scenario's [output] record_every).
+    /// Write every N-th step to the CSV (overrides the scenario's `[output] record_every`).
     #[arg(long, value_name = "N")]
     pub record_every: Option<usize>,
 }

@@ -94,6 +94,16 @@ fn in_fast_range(xs: &[f64]) -> bool {
     xs.iter().fold(true, |ok, x| ok & (x.abs() < FAST_RANGE))
 }
 
+/// Which vector instructions the batch loops may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simd {
+    /// The widest the CPU has, found at run time (AVX2 on most x86-64 today).
+    Best,
+    /// Only what the build target guarantees (SSE2 on x86-64): the baseline, and what the
+    /// tests compare the dispatched code with.
+    Portable,
+}
+
 /// Forward dynamics for every arm of the batch: `qdd1[i], qdd2[i]` (rad/s²) from state `i`
 /// and torques `tau1[i], tau2[i]` (N·m). Same equation as
 /// [`crate::dynamics::forward_dynamics_unchecked`].
@@ -101,6 +111,19 @@ fn in_fast_range(xs: &[f64]) -> bool {
 /// Errors: arrays of different lengths. Angles beyond the fast range or non-finite values
 /// are handled by the scalar code (non-finite in, non-finite out).
 pub fn forward_dynamics(
+    arm: &Arm,
+    x: &Batch,
+    tau1: &[f64],
+    tau2: &[f64],
+    qdd1: &mut [f64],
+    qdd2: &mut [f64],
+) -> Result<()> {
+    forward_dynamics_with(Simd::Best, arm, x, tau1, tau2, qdd1, qdd2)
+}
+
+/// [`forward_dynamics`] with a choice of instruction set.
+pub fn forward_dynamics_with(
+    simd: Simd,
     arm: &Arm,
     x: &Batch,
     tau1: &[f64],
@@ -123,7 +146,7 @@ pub fn forward_dynamics(
         return Ok(());
     }
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if simd == Simd::Best && std::is_x86_feature_detected!("avx2") {
         // SAFETY: `fd_loop_avx2` only needs AVX2, which the CPU was just found to have.
         #[allow(unsafe_code)]
         unsafe {
@@ -170,6 +193,18 @@ const CHUNK: usize = 64;
 /// Equal to [`crate::integrate::rk4`] with [`crate::dynamics::forward_dynamics_unchecked`]
 /// per arm. Works in chunks on the stack: allocates nothing.
 pub fn step_rk4(arm: &Arm, x: &mut Batch, tau1: &[f64], tau2: &[f64], dt: f64) -> Result<()> {
+    step_rk4_with(Simd::Best, arm, x, tau1, tau2, dt)
+}
+
+/// [`step_rk4`] with a choice of instruction set.
+pub fn step_rk4_with(
+    simd: Simd,
+    arm: &Arm,
+    x: &mut Batch,
+    tau1: &[f64],
+    tau2: &[f64],
+    dt: f64,
+) -> Result<()> {
     let n = x.check(&[tau1.len(), tau2.len()])?;
     if !(dt.is_finite() && dt > 0.0) {
         return Err(Error::InvalidSetting {
@@ -188,7 +223,7 @@ pub fn step_rk4(arm: &Arm, x: &mut Batch, tau1: &[f64], tau2: &[f64], dt: f64) -
         let (t1, t2) = (&tau1[r.clone()], &tau2[r]);
         if fast {
             #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
+            if simd == Simd::Best && std::is_x86_feature_detected!("avx2") {
                 // SAFETY: `rk4_chunk_avx2` only needs AVX2, which the CPU was just found to have.
                 #[allow(unsafe_code)]
                 unsafe {

@@ -1,7 +1,7 @@
 //! The batch (struct-of-arrays) code gives the scalar code's answers.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use elbow::batch::{self, Batch};
+use elbow::batch::{self, Batch, Simd};
 use elbow::dynamics::forward_dynamics_unchecked;
 use elbow::integrate::rk4;
 use elbow::{Arm, Error, State};
@@ -30,10 +30,13 @@ fn close(a: f64, b: f64) -> bool {
 #[test]
 fn batch_forward_dynamics_equals_scalar() {
     let arm = Arm::spong_acrobot().with_friction([0.1, 0.2]).unwrap();
-    for n in [0, 1, 3, 64, 65, 1000] {
+    for (n, simd) in [0, 1, 3, 64, 65, 1000]
+        .into_iter()
+        .flat_map(|n| [(n, Simd::Best), (n, Simd::Portable)])
+    {
         let (x, t1, t2) = sample(n);
         let (mut a1, mut a2) = (vec![0.0; n], vec![0.0; n]);
-        batch::forward_dynamics(&arm, &x, &t1, &t2, &mut a1, &mut a2).unwrap();
+        batch::forward_dynamics_with(simd, &arm, &x, &t1, &t2, &mut a1, &mut a2).unwrap();
         for i in 0..n {
             let s = forward_dynamics_unchecked(
                 &arm,
@@ -52,11 +55,17 @@ fn batch_forward_dynamics_equals_scalar() {
 
 #[test]
 fn batch_rk4_equals_scalar_rk4() {
+    for simd in [Simd::Best, Simd::Portable] {
+        rk4_case(simd);
+    }
+}
+
+fn rk4_case(simd: Simd) {
     let arm = Arm::default();
     let (mut x, t1, t2) = sample(200);
     let x0 = x.clone();
     for _ in 0..10 {
-        batch::step_rk4(&arm, &mut x, &t1, &t2, 1e-3).unwrap();
+        batch::step_rk4_with(simd, &arm, &mut x, &t1, &t2, 1e-3).unwrap();
     }
     for i in 0..200 {
         let mut s = State::new([x0.q1[i], x0.q2[i]], [x0.qd1[i], x0.qd2[i]]);

@@ -71,11 +71,11 @@ const TEMPLATE: &str = r##"<!doctype html>
 <title>__TITLE__ · elbow player</title>
 <style>
   body { font: 14px "DejaVu Sans", Verdana, sans-serif; color: #282828; margin: 16px; background: #fff; }
-  #wrap { display: flex; gap: 18px; align-items: flex-start; flex-wrap: wrap; }
+  #wrap { display: flex; gap: 18px; align-items: flex-start; }
   canvas { border: 1px solid #ddd; }
   #controls { margin: 10px 0; display: flex; gap: 10px; align-items: center; }
   #scrub { width: 420px; }
-  #readout { font: 13px "DejaVu Sans Mono", monospace; background: #f6f6f6; padding: 10px; min-width: 300px; }
+  #readout { font: 13px "DejaVu Sans Mono", monospace; background: #f6f6f6; padding: 10px; margin-top: 0; }
   button { font: inherit; padding: 3px 12px; }
 </style>
 </head>
@@ -94,7 +94,10 @@ const TEMPLATE: &str = r##"<!doctype html>
       <span id="time"></span>
     </div>
   </div>
-  <pre id="readout"></pre>
+  <div>
+    <pre id="readout"></pre>
+    <canvas id="plot" width="360" height="180"></canvas>
+  </div>
 </div>
 <pre id="selftest" hidden></pre>
 <script>
@@ -109,6 +112,7 @@ const cv = document.getElementById("view"), ctx = cv.getContext("2d");
 const scrub = document.getElementById("scrub"), playBtn = document.getElementById("play");
 const speedSel = document.getElementById("speed"), timeEl = document.getElementById("time");
 const readout = document.getElementById("readout");
+const pl = document.getElementById("plot"), pctx = pl.getContext("2d");
 const N = D.t.length, reach = D.l1 + D.l2;
 scrub.max = N - 1;
 const scale = (cv.width / 2 - 20) / (reach * 1.1);
@@ -154,6 +158,10 @@ function draw(i) {
     if (k === i) ctx.moveTo(...p); else ctx.lineTo(...p);
   }
   ctx.stroke();
+  // The base mount.
+  const [bx, by] = px([0, 0]);
+  ctx.fillStyle = "#c8c8c8"; ctx.strokeStyle = "#282828"; ctx.lineWidth = 1.5;
+  ctx.beginPath(); ctx.moveTo(bx, by); ctx.lineTo(bx - 14, by + 22); ctx.lineTo(bx + 14, by + 22); ctx.closePath(); ctx.fill(); ctx.stroke();
   const f = fk(i);
   line([0, 0], f.elbow, "#0072b2", 9);
   line(f.elbow, f.tip, "#d55e00", 9);
@@ -166,6 +174,7 @@ function draw(i) {
     const l = 0.35 * reach * Math.min(F / fmax, 1.5);
     arrow(f.tip, [f.tip[0] - l * D.fx[i] / F, f.tip[1] - l * D.fy[i] / F], "#c81e1e");
   }
+  drawPlot(i);
   timeEl.textContent = `t = ${D.t[i].toFixed(3)} s`;
   readout.textContent =
     `t      ${D.t[i].toFixed(4)} s\n` +
@@ -174,6 +183,28 @@ function draw(i) {
     `F      (${D.fx[i].toFixed(3)}, ${D.fy[i].toFixed(3)}) N  (tip on wall)\n` +
     `tip    (${f.tip[0].toFixed(4)}, ${f.tip[1].toFixed(4)}) m`;
   framesDrawn++;
+}
+// Joint angles against time, with a cursor at the current frame.
+let qlo = Infinity, qhi = -Infinity;
+for (let k = 0; k < N; k++) { qlo = Math.min(qlo, D.q1[k], D.q2[k]); qhi = Math.max(qhi, D.q1[k], D.q2[k]); }
+if (!(qhi > qlo)) { qlo -= 1; qhi += 1; }
+function drawPlot(i) {
+  const W = pl.width, H = pl.height, L = 44, R = 8, T = 18, B = 24;
+  const X = t => L + (t - D.t[0]) / Math.max(D.t[N - 1] - D.t[0], 1e-12) * (W - L - R);
+  const Y = q => T + (qhi - q) / (qhi - qlo) * (H - T - B);
+  pctx.fillStyle = "#fff"; pctx.fillRect(0, 0, W, H);
+  pctx.strokeStyle = "#282828"; pctx.lineWidth = 1; pctx.strokeRect(L, T, W - L - R, H - T - B);
+  pctx.fillStyle = "#282828"; pctx.font = "11px sans-serif";
+  pctx.fillText("angle (rad)", 4, 12); pctx.fillText("t (s)", W - 34, H - 6);
+  pctx.fillText(qhi.toFixed(2), 4, T + 8); pctx.fillText(qlo.toFixed(2), 4, H - B);
+  for (const [key, color] of [["q1", "#0072b2"], ["q2", "#d55e00"]]) {
+    pctx.strokeStyle = color; pctx.lineWidth = 1.5; pctx.beginPath();
+    const step = Math.max(1, Math.floor(N / 600));
+    for (let k = 0; k < N; k += step) { const x = X(D.t[k]), y = Y(D[key][k]); if (k === 0) pctx.moveTo(x, y); else pctx.lineTo(x, y); }
+    pctx.stroke();
+  }
+  pctx.fillStyle = "#0072b2"; pctx.fillText("q1", W - 60, 12); pctx.fillStyle = "#d55e00"; pctx.fillText("q2", W - 36, 12);
+  pctx.strokeStyle = "#888"; pctx.beginPath(); pctx.moveTo(X(D.t[i]), T); pctx.lineTo(X(D.t[i]), H - B); pctx.stroke();
 }
 function seek(i) { index = Math.max(0, Math.min(N - 1, i)); simTime = D.t[index]; scrub.value = index; draw(index); }
 function tick(now) {

@@ -34,7 +34,7 @@ fn headless(browser: &PathBuf, profile: &std::path::Path) -> Command {
         "--disable-component-update",
         "--disable-sync",
         "--hide-scrollbars",
-        "--window-size=1100,800",
+        "--window-size=1200,820",
         "--virtual-time-budget=4000",
     ]);
     c.arg(format!("--user-data-dir={}", profile.display()));

@@ -269,19 +269,24 @@ fn divergence_stops_names_the_time_and_keeps_the_record() {
         }
         other => panic!("expected divergence, got {other:?}"),
     }
-    // The same with the adaptive integrator.
+    // The system itself is a stiff but undamped oscillator (ω ≈ 5500 rad/s): RK4 at 10 ms
+    // blows up, while the adaptive integrator resolves it over a short run and stays bounded.
     let cfg = SimConfig {
         integrator: Integrator::dormand_prince(1e-6, 1e-9).unwrap(),
+        duration: 0.2,
         ..cfg
     };
-    let (_, r) = run(
+    let (rec, r) = run(
         &arm,
         &cfg,
         &mut ctl,
         None,
         State::new([0.0, 0.0], [0.0, 0.0]),
     );
-    assert!(matches!(r, Err(Error::Diverged { .. }) | Ok(_)), "{r:?}");
+    r.unwrap();
+    let peak = rec.iter().map(|s| s.state.q[0].abs()).fold(0.0, f64::max);
+    // Undamped about the target q1 = 1: it swings between 0 and about 2, never beyond.
+    assert!(peak > 1.5 && peak < 2.2, "{peak}");
 }
 
 #[test]

@@ -157,7 +157,7 @@ pub fn gif(
             .map_err(|e| e.to_string())?;
         let mut indices = vec![0u8; size as usize * size as usize];
         for &i in &frames {
-            let mut r = Raster::new(size as u32, size as u32);
+            let mut r = Raster::new(size as u32, size as u32).ok_or("GIF frame too large")?;
             draw_frame(&mut r, arm, wall, samples, i, fmax);
             for (k, px) in r.rgba().chunks_exact(4).enumerate() {
                 indices[k] = index_of(px[0], px[1], px[2]);

@@ -290,13 +290,13 @@ pub struct Raster {
 }
 
 impl Raster {
-    /// A blank white image of `w × h` pixels (each at least 1).
-    pub fn new(w: u32, h: u32) -> Raster {
-        let pixmap = tiny_skia::Pixmap::new(w.max(1), h.max(1))
-            .unwrap_or_else(|| unreachable!("non-zero size"));
+    /// A blank white image of `w × h` pixels (each at least 1), or `None` when the image would
+    /// be too large to address.
+    pub fn new(w: u32, h: u32) -> Option<Raster> {
+        let pixmap = tiny_skia::Pixmap::new(w.max(1), h.max(1))?;
         let mut r = Raster { pixmap };
         r.pixmap.fill(tiny_skia::Color::WHITE);
-        r
+        Some(r)
     }
 
     /// Encode as PNG.

@@ -111,7 +111,8 @@ pub fn render(format: Format, w: u32, h: u32, draw: &dyn Fn(&mut dyn Canvas)) ->
             Ok(c.finish().into_bytes())
         }
         Format::Png => {
-            let mut c = Raster::new(w, h);
+            let mut c = Raster::new(w, h)
+                .ok_or_else(|| DrawError::Encode(format!("a {w} x {h} image is too large")))?;
             draw(&mut c);
             c.png().map_err(DrawError::Encode)
         }

@@ -221,3 +221,13 @@ fn long_runs_are_time_lapsed_to_a_bounded_number_of_frames() {
     // 100 s in 250 frames: 0.4 s of simulated time per frame, shown for 4/100 s.
     assert_eq!(delay, 40);
 }
+
+#[test]
+fn an_impossible_image_size_is_an_error_not_a_panic() {
+    let r = render(Format::Png, u32::MAX, u32::MAX, &|_| {});
+    assert!(matches!(r, Err(DrawError::Encode(_))), "{r:?}");
+    assert!(
+        render(Format::Png, 0, 0, &|_| {}).is_ok(),
+        "zero is clamped to one pixel"
+    );
+}

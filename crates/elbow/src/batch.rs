@@ -68,6 +68,10 @@ impl Batch {
 
 /// One state's forward dynamics, for the vectorised loops: `sin_cos_reduced` requires
 /// `|q| < FAST_RANGE`, which the callers check once per batch.
+///
+/// This repeats the closed form of [`crate::dynamics::forward_dynamics_unchecked`] on purpose:
+/// sharing one body between the two (measured) slowed the scalar RK4 loop from 61 to 81 µs per
+/// 1024 states. `batch_forward_dynamics_equals_scalar` keeps the copies equal to 1e-13.
 #[inline(always)]
 fn fd_one(arm: &Arm, q1: f64, q2: f64, w1: f64, w2: f64, t1: f64, t2: f64) -> (f64, f64) {
     let k = &arm.k;
@@ -87,6 +91,13 @@ fn fd_one(arm: &Arm, q1: f64, q2: f64, w1: f64, w2: f64, t1: f64, t2: f64) -> (f
         (k.d * r1 - m12 * r2) * inv_det,
         (m11 * r2 - m12 * r1) * inv_det,
     )
+}
+
+/// Whether to run the AVX2 build of a loop: asked for, and the CPU has it.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn use_avx2(simd: Simd) -> bool {
+    simd == Simd::Best && std::is_x86_feature_detected!("avx2")
 }
 
 fn in_fast_range(xs: &[f64]) -> bool {
@@ -146,7 +157,7 @@ pub fn forward_dynamics_with(
         return Ok(());
     }
     #[cfg(target_arch = "x86_64")]
-    if simd == Simd::Best && std::is_x86_feature_detected!("avx2") {
+    if use_avx2(simd) {
         // SAFETY: `fd_loop_avx2` only needs AVX2, which the CPU was just found to have.
         #[allow(unsafe_code)]
         unsafe {
@@ -223,7 +234,7 @@ pub fn step_rk4_with(
         let (t1, t2) = (&tau1[r.clone()], &tau2[r]);
         if fast {
             #[cfg(target_arch = "x86_64")]
-            if simd == Simd::Best && std::is_x86_feature_detected!("avx2") {
+            if use_avx2(simd) {
                 // SAFETY: `rk4_chunk_avx2` only needs AVX2, which the CPU was just found to have.
                 #[allow(unsafe_code)]
                 unsafe {

@@ -69,14 +69,8 @@ pub fn friction(arm: &Arm, qd: Vec2) -> Vec2 {
 /// Equivalent to [`inverse_dynamics_unchecked`] with `q̈ = 0`.
 #[inline]
 pub fn bias(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
-    let k = &arm.k;
-    let b = arm.friction();
-    let h = k.b * sin_cos(q[1]).0;
-    let t2 = k.g2 * sin_cos(q[0] + q[1]).1;
-    [
-        -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + k.g1 * sin_cos(q[0]).1 + t2 + b[0] * qd[0],
-        h * qd[0] * qd[0] + t2 + b[1] * qd[1],
-    ]
+    let (c, g, f) = (coriolis(arm, q, qd), gravity(arm, q), friction(arm, qd));
+    [c[0] + g[0] + f[0], c[1] + g[1] + f[1]]
 }
 
 /// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − B q̇)` (rad/s²), inputs checked.

@@ -18,7 +18,7 @@ use crate::environment::Wall;
 use crate::error::{Error, Result};
 use crate::integrate::Integrator;
 use crate::kinematics::{jacobian, tip_position};
-use crate::linalg::{norm, sub, Vec2};
+use crate::linalg::{norm, sub, Mat2, Vec2};
 use crate::statespace::State;
 use std::cell::Cell;
 
@@ -153,23 +153,23 @@ pub struct RunSummary {
     pub final_tip_error: Option<f64>,
 }
 
-fn measure(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2, Vec2) {
+/// Tip position and velocity, contact force (tip on wall) and the Jacobian they came from.
+fn measure(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2, Vec2, Mat2) {
     let j = jacobian(arm, x.q);
     let p = tip_position(arm, x.q);
     let v = j.mul_vec(x.qd);
     let f = wall.map_or([0.0, 0.0], |w| w.contact_force(p, v));
-    (p, v, f)
+    (p, v, f, j)
 }
 
 /// The contact force (tip on wall) and the joint torques it causes, `−Jᵀ F`; zero without a
 /// wall, at no cost.
 #[inline]
 fn contact(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2) {
-    let Some(w) = wall else {
+    if wall.is_none() {
         return ([0.0, 0.0], [0.0, 0.0]);
-    };
-    let j = jacobian(arm, x.q);
-    let f = w.contact_force(tip_position(arm, x.q), j.mul_vec(x.qd));
+    }
+    let (_, _, f, j) = measure(arm, wall, x);
     let jf = j.tr_mul_vec(f);
     (f, [-jf[0], -jf[1]])
 }
@@ -231,7 +231,7 @@ pub fn simulate(
     let report_every = (steps / 100).max(1);
 
     let sample_at = |t: f64, x: &State, tau: Vec2| {
-        let (p, v, f) = measure(arm, wall, x);
+        let (p, v, f, _) = measure(arm, wall, x);
         Sample {
             t,
             state: *x,

@@ -314,16 +314,10 @@ fn summary_json(
     rows: u64,
 ) -> Value {
     let arm = &sc.arm;
-    let e0 = dynamics::energy(arm, sc.initial.q, sc.initial.qd).total;
+    let start = dynamics::energy(arm, sc.initial.q, sc.initial.qd);
+    let e0 = start.total;
     let drift = last.energy - e0;
-    let scale = e0
-        .abs()
-        .max(
-            dynamics::energy(arm, sc.initial.q, sc.initial.qd)
-                .kinetic
-                .abs(),
-        )
-        .max(1e-300);
+    let scale = e0.abs().max(start.kinetic.abs()).max(1e-300);
     let contact = sc.wall.as_ref().map(|_| {
         let q = last.state.q;
         let f = last.contact_force;

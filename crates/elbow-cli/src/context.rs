@@ -75,8 +75,10 @@ impl Context {
         }
     }
 
-    /// Print a JSON value on one line.
+    /// Print a JSON value on one line (with any `-0` written as `0`).
     pub fn print_json(&self, v: &serde_json::Value) {
+        let mut v = v.clone();
+        no_negative_zero(&mut v);
         println!("{v}");
     }
 }
@@ -124,4 +126,37 @@ pub fn num(v: f64) -> String {
 
 pub fn pair(v: Vec2) -> String {
     format!("({}, {})", num(v[0]), num(v[1]))
+}
+
+/// Replace every `-0.0` in a JSON value by `0.0` (people read "-0" as a sign error).
+pub fn no_negative_zero(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Number(n)
+            if n.as_f64() == Some(0.0) && n.to_string().starts_with('-') =>
+        {
+            *v = serde_json::json!(0.0);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(no_negative_zero),
+        serde_json::Value::Object(o) => o.values_mut().for_each(no_negative_zero),
+        _ => {}
+    }
+}
+
+/// A whole number ≥ 1 from the command line.
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<i128>() {
+        Ok(n) if n >= 1 => usize::try_from(n).map_err(|_| format!("{s} is too large")),
+        Ok(_) => Err(format!("must be >= 1, got {s}")),
+        Err(_) => Err(format!("'{s}' is not a whole number; give one >= 1")),
+    }
+}
+
+/// A finite number > 0 from the command line.
+pub fn positive(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be > 0, got {s}"))
+    }
 }

@@ -16,28 +16,59 @@
 //! Unknown keys are errors; every error names the file, line and column.
 
 use crate::error::{CliError, CliResult};
-use elbow::{Arm, Link};
+use elbow::{Arm, Link, Vec2};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
 
+/// Exactly two numbers `[a, b]` in a file; three or one is an error, never cut or padded.
+#[derive(Debug, Clone, Copy)]
+pub struct Pair(pub Vec2);
+
+impl<'de> Deserialize<'de> for Pair {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Pair, D::Error> {
+        use serde::de::Error;
+        let v: Vec<f64> =
+            Vec::deserialize(d).map_err(|_| D::Error::custom("expected two numbers [a, b]"))?;
+        match v[..] {
+            [a, b] => Ok(Pair([a, b])),
+            _ => Err(D::Error::custom(format!(
+                "expected two numbers [a, b], got {} number{}",
+                v.len(),
+                if v.len() == 1 { "" } else { "s" }
+            ))),
+        }
+    }
+}
+
+/// One link as written in an arm file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
+    /// kg, > 0.
     pub mass: Spanned<f64>,
+    /// m, > 0.
     pub length: Spanned<f64>,
+    /// Centre of mass from the link's joint (m), default `length / 2`.
     pub com: Option<Spanned<f64>>,
+    /// About the centre of mass (kg·m²), default `mass · length² / 12`.
     pub inertia: Option<Spanned<f64>>,
 }
 
+/// An arm file as written, every value with its position.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSpec {
+    /// m/s², default 9.81.
     pub gravity: Option<Spanned<f64>>,
-    pub friction: Option<Spanned<[f64; 2]>>,
-    pub torque_limit: Option<Spanned<[f64; 2]>>,
+    /// Viscous joint friction (N·m·s/rad).
+    pub friction: Option<Spanned<Pair>>,
+    /// Symmetric joint torque limits (N·m).
+    pub torque_limit: Option<Spanned<Pair>>,
+    /// The first link (base to elbow).
     pub link1: Spanned<LinkSpec>,
+    /// The second link (elbow to tip).
     pub link2: Spanned<LinkSpec>,
 }
 
@@ -77,10 +108,10 @@ impl ArmSpec {
         let g = self.gravity.as_ref().map_or(9.81, |v| *v.get_ref());
         let built = Arm::new(link(self.link1.get_ref()), link(self.link2.get_ref()), g)
             .and_then(|a| match &self.friction {
-                Some(f) => a.with_friction(*f.get_ref()),
+                Some(f) => a.with_friction(f.get_ref().0),
                 None => Ok(a),
             })
-            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| *t.get_ref())));
+            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| t.get_ref().0)));
         built.map_err(|e| {
             let span = match &e {
                 elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
@@ -142,25 +173,28 @@ pub fn resolve_arm(arg: Option<&str>) -> CliResult<Arm> {
     parse_arm(arg, &text)
 }
 
-/// Read a whole text file, with a one-line error naming it.
-pub fn read_text(path: &Path) -> CliResult<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))
-}
+/// The most bytes an arm, scenario or sweep file may have (8 MiB): such files are a few
+/// kB; a larger one, or an endless one (`/dev/zero`), is refused without reading it all.
+pub const MAX_INPUT_BYTES: u64 = 8 << 20;
 
-/// Write a file whole or not at all: into a temporary sibling, then rename over the target.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
+/// Read a whole text file (at most [`MAX_INPUT_BYTES`]), with a one-line error naming it.
+pub fn read_text(path: &Path) -> CliResult<String> {
+    use std::io::Read;
+    let cannot =
+        |e: &dyn std::fmt::Display| CliError::input(format!("cannot read {}: {e}", path.display()));
+    if path.is_dir() {
+        return Err(cannot(&"it is a directory; give a file"));
+    }
+    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| cannot(&e))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(cannot(&format!(
+            "it is larger than {} MiB; an arm or scenario file is a few kB",
+            MAX_INPUT_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| cannot(&format!("it is not UTF-8 text ({e})")))
 }

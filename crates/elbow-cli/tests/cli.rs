@@ -441,6 +441,7 @@ fn default_simulation_runs_from_any_folder_and_matches_statics() {
             "dt",
             "steps",
             "rows",
+            "initial_state",
             "final_state",
             "tracking_error",
             "energy",
@@ -551,7 +552,7 @@ fn a_diverging_scenario_stops_names_the_time_and_keeps_its_csv() {
 fn malformed_scenarios_say_where_and_write_nothing() {
     let cases: &[(&str, &str, &str)] = &[
         ("unknown key", "duration = 1.0\ndt = 1e-3\ndurration = 2.0\n[initial]\nq = [0, 0]\n", ":3:1:"),
-        ("kind key", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"stiffness\"\nx0 = [1, 0]\nstiffness = 10.0\nkp = 3.0\n", ":9:6: controller.kp does not apply"),
+        ("kind key", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"stiffness\"\nx0 = [1, 0]\nstiffness = 10.0\nkp = 3.0\n", ":9:1: controller.kp does not apply"),
         ("bad kind", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"magic\"\n", ":6:8:"),
         ("missing gains", "duration = 1.0\ndt = 1e-3\n[initial]\nq = [0, 0]\n[controller]\nkind = \"pd\"\nkp = 1.0\n", "needs kp, kd and target"),
         ("integrator", "duration = 1.0\ndt = 1e-3\nintegrator = \"rk5\"\n[initial]\nq = [0, 0]\n", ":3:14:"),
@@ -778,17 +779,19 @@ fn sweeps_run_shard_and_merge() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let text = std::fs::read_to_string(&all).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_drift,fx,fy,run_time_s");
+    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,reason,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_drift,fx,fy,run_time_s");
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 12);
-    assert!(rows.iter().all(|r| r.len() == 18 && r[3] == "completed"));
+    assert!(rows
+        .iter()
+        .all(|r| r.len() == 19 && r[3] == "completed" && r[4].is_empty()));
     // Grid order: the last key varies fastest.
     assert_eq!(
         (rows[0][1], rows[0][2], rows[1][2], rows[3][1]),
         ("25", "5", "15", "50")
     );
     // Each run is the scenario with those values: stiffer springs settle closer to x0.
-    let err = |r: &Vec<&str>| r[13].parse::<f64>().unwrap();
+    let err = |r: &Vec<&str>| r[14].parse::<f64>().unwrap();
     assert!(err(&rows[11]) < err(&rows[0]));
     // Shards, merged, give the same rows (but the run times).
     let mut parts = Vec::new();
@@ -895,7 +898,7 @@ fn random_sweeps_do_not_depend_on_sharding_and_bad_specs_say_where() {
         (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"initial.q[5]\"\nvalues = [0.1]\n"), "past the end"),
         (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"controller.kp\"\nvalues = [0.1]\n"), "controller.kp does not apply"),
         (format!("scenario = \"{base}\"\n[[vary]]\nkey = \"dt\"\nrange = [1e-3, 2e-3]\n"), "steps"),
-        ("scenario = \"nope.toml\"\n[[vary]]\nkey = \"dt\"\nvalues = [1e-3]\n".to_string(), ":1:12: cannot read scenario"),
+        ("scenario = \"nope.toml\"\n[[vary]]\nkey = \"dt\"\nvalues = [1e-3]\n".to_string(), ":1:12: scenario = \"nope.toml\": cannot read"),
     ] {
         let f = temp("badsweep.toml", &text);
         let err = fails(&["sweep", f.to_str().unwrap(), "--out", dir.join("never.csv").to_str().unwrap()], 2);
@@ -957,9 +960,9 @@ fn sweeps_over_arm_parameters_materialise_the_arm() {
             vec![
                 c[1].parse().unwrap(),
                 c[2].parse().unwrap(),
-                c[5].parse().unwrap(),
-                c[9].parse().unwrap(),
-                c[15].parse().unwrap(),
+                c[6].parse().unwrap(),
+                c[10].parse().unwrap(),
+                c[16].parse().unwrap(),
             ]
         })
         .collect();

@@ -11,7 +11,7 @@ fn main() {
 
 fn run_10s_1khz() -> (Arm, Vec<elbow::Sample>) {
     let arm = Arm::default();
-    let mut ctl = CartesianStiffness::new(
+    let ctl = CartesianStiffness::new(
         Mat2::diag(60.0, 40.0),
         Mat2::diag(2.0, 2.0),
         [1.2, 0.3],
@@ -25,16 +25,15 @@ fn run_10s_1khz() -> (Arm, Vec<elbow::Sample>) {
         dt: 1e-3,
         ..SimConfig::default()
     };
-    simulate(
-        &arm,
-        &cfg,
-        &mut ctl,
-        None,
-        State::new(q0, [0.0, 0.0]),
-        &mut rec,
-        &mut |_| {},
-    )
-    .unwrap();
+    let setup = elbow::SimSetup {
+        arm: arm.clone(),
+        config: cfg,
+        controller: Box::new(ctl),
+        environments: vec![],
+        initial: State::new(q0, [0.0, 0.0]),
+    };
+    let run = simulate(setup, &mut rec, elbow::RunOptions::default()).unwrap();
+    assert_eq!(run.outcome, elbow::Outcome::Completed);
     (arm, rec)
 }
 

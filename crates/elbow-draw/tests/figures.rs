@@ -67,7 +67,7 @@ fn every_free_body_diagram_balances() {
 fn short_run(with_wall: bool) -> (Arm, Option<Wall>, Vec<Sample>) {
     let arm = Arm::default();
     let wall = with_wall.then(|| Wall::new([1.3, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.0).unwrap());
-    let mut ctl = CartesianStiffness::new(
+    let ctl = CartesianStiffness::new(
         Mat2::diag(80.0, 80.0),
         Mat2::diag(5.0, 5.0),
         [1.5, 0.3],
@@ -80,16 +80,18 @@ fn short_run(with_wall: bool) -> (Arm, Option<Wall>, Vec<Sample>) {
         duration: 2.0,
         ..SimConfig::default()
     };
-    simulate(
-        &arm,
-        &cfg,
-        &mut ctl,
-        wall.as_ref(),
-        State::new(q0, [0.0, 0.0]),
-        &mut rec,
-        &mut |_| {},
-    )
-    .unwrap();
+    let setup = elbow::SimSetup {
+        arm: arm.clone(),
+        config: cfg,
+        controller: Box::new(ctl),
+        environments: wall
+            .iter()
+            .map(|w| Box::new(*w) as Box<dyn elbow::Environment>)
+            .collect(),
+        initial: State::new(q0, [0.0, 0.0]),
+    };
+    let run = simulate(setup, &mut rec, elbow::RunOptions::default()).unwrap();
+    assert_eq!(run.outcome, elbow::Outcome::Completed);
     (arm, wall, rec)
 }
 

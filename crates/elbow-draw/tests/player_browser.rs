@@ -54,23 +54,22 @@ fn player_runs_in_headless_chromium() {
     };
     let arm = Arm::default();
     let wall = Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.0).unwrap();
-    let mut ctl = ForceControl::new([20.0, 0.0], Mat2::diag(30.0, 30.0), 0.0, true).unwrap();
+    let ctl = ForceControl::new([20.0, 0.0], Mat2::diag(30.0, 30.0), 0.0, true).unwrap();
     let q0 = elbow::ik(&arm, [1.1, 0.4], elbow::ElbowBranch::Up).unwrap();
     let mut rec = Vec::new();
     let cfg = SimConfig {
         duration: 2.0,
         ..SimConfig::default()
     };
-    simulate(
-        &arm,
-        &cfg,
-        &mut ctl,
-        Some(&wall),
-        State::new(q0, [0.0, 0.0]),
-        &mut rec,
-        &mut |_| {},
-    )
-    .unwrap();
+    let setup = elbow::SimSetup {
+        arm: arm.clone(),
+        config: cfg,
+        controller: Box::new(ctl),
+        environments: vec![Box::new(wall)],
+        initial: State::new(q0, [0.0, 0.0]),
+    };
+    let run = simulate(setup, &mut rec, elbow::RunOptions::default()).unwrap();
+    assert_eq!(run.outcome, elbow::Outcome::Completed);
     let html = elbow_draw::player::html(&arm, Some(&wall), &rec, "browser test");
 
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("player-test");

@@ -170,7 +170,7 @@ fn step_dopri45(b: divan::Bencher) {
         let mut h = 1e-3;
         dp.advance(
             &arm,
-            |_, _: &State| x.2,
+            |_, _: &State| Ok(x.2),
             0.0,
             &State::new(x.0, x.1),
             1e-3,
@@ -182,12 +182,6 @@ fn step_dopri45(b: divan::Bencher) {
 /// 10 s at 1 kHz under a Cartesian spring, recording nothing: the loop's own cost.
 #[divan::bench(sample_count = 20)]
 fn simulate_10s(b: divan::Bencher) {
-    struct Discard;
-    impl elbow::sim::Recorder for Discard {
-        fn record(&mut self, s: &elbow::Sample) {
-            black_box(s);
-        }
-    }
     let arm = Arm::default();
     let q0 = elbow::ik(&arm, [0.9, 0.8], ElbowBranch::Up).unwrap();
     let cfg = SimConfig {
@@ -195,18 +189,51 @@ fn simulate_10s(b: divan::Bencher) {
         ..SimConfig::default()
     };
     b.bench_local(|| {
-        let mut ctl =
+        let ctl =
             CartesianStiffness::new(Mat2::diag(60.0, 40.0), Mat2::ZERO, [1.2, 0.3], true).unwrap();
+        let setup = elbow::SimSetup {
+            arm: arm.clone(),
+            config: cfg,
+            controller: Box::new(ctl),
+            environments: vec![],
+            initial: State::new(q0, [0.0, 0.0]),
+        };
         simulate(
-            &arm,
-            &cfg,
-            &mut ctl,
-            None,
-            State::new(q0, [0.0, 0.0]),
-            &mut Discard,
-            &mut |_| {},
+            setup,
+            &mut elbow::sim::Discard,
+            elbow::RunOptions::default(),
         )
         .unwrap()
+    });
+}
+
+/// The same with a wall in contact, stepped by hand through `Simulation::step`.
+#[divan::bench(sample_count = 20)]
+fn simulation_step_wall_10s(b: divan::Bencher) {
+    let arm = Arm::default();
+    let q0 = elbow::ik(&arm, [1.15, 0.4], ElbowBranch::Up).unwrap();
+    let wall = elbow::Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.3).unwrap();
+    b.bench_local(|| {
+        let ctl = CartesianStiffness::new(
+            Mat2::diag(200.0, 200.0),
+            Mat2::diag(20.0, 20.0),
+            [1.4, 0.4],
+            true,
+        )
+        .unwrap();
+        let mut sim = elbow::Simulation::new(elbow::SimSetup {
+            arm: arm.clone(),
+            config: SimConfig {
+                duration: 10.0,
+                ..SimConfig::default()
+            },
+            controller: Box::new(ctl),
+            environments: vec![Box::new(wall)],
+            initial: State::new(q0, [0.0, 0.0]),
+        })
+        .unwrap();
+        while sim.step().is_none() {}
+        black_box(sim.state())
     });
 }
 

@@ -47,6 +47,23 @@ pub trait Controller {
     }
 }
 
+/// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
+/// [`crate::sim::Simulation`] and read the controller's state after the run.
+impl<C: Controller + ?Sized> Controller for &mut C {
+    fn torque(&self, arm: &Arm, t: f64, x: &State, contact: Vec2) -> Result<Vec2> {
+        (**self).torque(arm, t, x, contact)
+    }
+    fn update(&mut self, arm: &Arm, t: f64, x: &State, contact: Vec2, dt: f64) -> Result<()> {
+        (**self).update(arm, t, x, contact, dt)
+    }
+    fn joint_reference(&self, arm: &Arm, t: f64) -> Option<Vec2> {
+        (**self).joint_reference(arm, t)
+    }
+    fn tip_reference(&self, t: f64) -> Option<Vec2> {
+        (**self).tip_reference(t)
+    }
+}
+
 fn gain(name: &'static str, v: f64) -> Result<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)

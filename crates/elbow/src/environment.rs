@@ -10,6 +10,10 @@
 //! force on the tip  N = f_n n + f_t t;   force the tip exerts on the wall  F = −N
 //! ```
 //! The joints feel `Jᵀ N`. `elbow` records `F`, the quantity statics uses (`τ = Jᵀ F + g`).
+//!
+//! Every obstacle implements [`Environment`]; the simulator sums the forces of all of them,
+//! so a floor or a second wall is one more value in [`crate::sim::SimSetup::environments`],
+//! with no change to the loop.
 
 use crate::error::{Error, Result};
 use crate::linalg::{dot, Vec2};
@@ -17,6 +21,22 @@ use crate::linalg::{dot, Vec2};
 /// Tangential speed (m/s) over which Coulomb friction is smoothed; below it the friction
 /// force grows linearly with slip, which keeps the contact ODE non-stiff.
 pub const FRICTION_SMOOTHING_SPEED: f64 = 1e-3;
+
+/// Something the tip can touch: given the tip's position and velocity, the force the tip
+/// exerts on it (N), zero when not touching. Implementations must be pure functions of their
+/// inputs (the simulator calls them at every integrator stage) and cheap.
+pub trait Environment: Send + std::fmt::Debug {
+    /// The force `F` (N) the tip exerts on this obstacle at tip position `tip` (m) and
+    /// velocity `tip_velocity` (m/s); the obstacle pushes back on the tip with `−F`.
+    fn contact_force(&self, tip: Vec2, tip_velocity: Vec2) -> Vec2;
+}
+
+impl Environment for Wall {
+    #[inline]
+    fn contact_force(&self, tip: Vec2, tip_velocity: Vec2) -> Vec2 {
+        Wall::contact_force(self, tip, tip_velocity)
+    }
+}
 
 /// A rigid wall with penalty contact.
 #[derive(Debug, Clone, Copy, PartialEq)]

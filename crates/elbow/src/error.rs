@@ -64,11 +64,11 @@ pub enum Error {
         /// The step it needed (s).
         step: f64,
     },
-    /// A simulation produced a non-finite or exploding state.
-    Diverged {
-        /// Simulated time at which it was detected (s).
-        time: f64,
-        /// Why the state counts as diverged.
+    /// A controller could not produce a torque for a reason of its own (for example a
+    /// user-written controller that raised). Library controllers report [`Error::Singular`]
+    /// and the like instead.
+    Controller {
+        /// What the controller said.
         reason: String,
     },
     /// A path or trajectory request that cannot be honoured, e.g. a point out of reach.
@@ -118,9 +118,7 @@ impl fmt::Display for Error {
                 f,
                 "adaptive integrator needed a step of {step:e} s at t = {time} s to meet its tolerance; loosen rtol/atol"
             ),
-            Error::Diverged { time, reason } => {
-                write!(f, "simulation diverged at t = {time} s: {reason}")
-            }
+            Error::Controller { reason } => write!(f, "controller failed: {reason}"),
             Error::Trajectory { reason } => write!(f, "trajectory: {reason}"),
         }
     }

@@ -39,6 +39,13 @@ pub struct Tolerances {
     pub atol: f64,
 }
 
+impl Tolerances {
+    /// The smallest relative tolerance accepted, `1e-13` (about 450 ε): a tighter one is
+    /// below the rounding error of the step itself (SciPy's `solve_ivp` likewise raises
+    /// `rtol` to `100 ε`).
+    pub const MIN_RTOL: f64 = 1e-13;
+}
+
 /// A time-stepping method. See the module table for the trade-offs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Integrator {
@@ -55,7 +62,9 @@ pub enum Integrator {
 impl Integrator {
     /// Dormand–Prince 5(4) with validated tolerances.
     ///
-    /// Errors: [`Error::InvalidSetting`] unless `rtol > 0` and `atol > 0`, both finite.
+    /// Errors: [`Error::InvalidSetting`] unless `rtol` and `atol` are finite and > 0, and
+    /// `rtol ≥` [`Tolerances::MIN_RTOL`]: below it rounding error alone exceeds the
+    /// tolerance, so no step size could meet it (the integrator would stall at the first step).
     pub fn dormand_prince(rtol: f64, atol: f64) -> Result<Integrator> {
         for (name, v) in [("rtol", rtol), ("atol", atol)] {
             if !(v > 0.0 && v.is_finite()) {
@@ -65,6 +74,13 @@ impl Integrator {
                     rule: "tolerances must be finite and > 0",
                 });
             }
+        }
+        if rtol < Tolerances::MIN_RTOL {
+            return Err(Error::InvalidSetting {
+                name: "rtol",
+                value: rtol,
+                rule: "cannot be met in double precision: use rtol >= 1e-13",
+            });
         }
         Ok(Integrator::DormandPrince45(Tolerances { rtol, atol }))
     }
@@ -96,11 +112,14 @@ impl Integrator {
     /// Advance the arm's state `x` from time `t` to `t + dt` (s) under the applied joint
     /// torques `torque(t, x)` (N·m: motors plus any contact forces mapped through `Jᵀ`).
     ///
+    /// `torque` may fail (a controller at a singular pose, a user's callback that raised):
+    /// its error is returned unchanged, with the step abandoned and `x` untouched.
     /// `step_hint` carries the adaptive method's step size between calls (start it at
     /// `dt`, or 0 to let the integrator choose); fixed-step methods ignore it.
     ///
     /// Errors: [`Error::InvalidSetting`] for `dt ≤ 0` or non-finite;
-    /// [`Error::StepSizeUnderflow`] when the adaptive step collapses.
+    /// [`Error::StepSizeUnderflow`] when the adaptive step collapses; whatever `torque`
+    /// returned.
     pub fn advance<F>(
         &self,
         arm: &Arm,
@@ -111,7 +130,7 @@ impl Integrator {
         step_hint: &mut f64,
     ) -> Result<State>
     where
-        F: FnMut(f64, &State) -> Vec2,
+        F: FnMut(f64, &State) -> Result<Vec2>,
     {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(Error::InvalidSetting {
@@ -121,27 +140,29 @@ impl Integrator {
             });
         }
         let mut accel =
-            |t: f64, s: &State| forward_dynamics_unchecked(arm, s.q, s.qd, torque(t, s));
-        Ok(match self {
-            Integrator::Euler => euler(&mut accel, t, x, dt),
+            |t: f64, s: &State| Ok(forward_dynamics_unchecked(arm, s.q, s.qd, torque(t, s)?));
+        match self {
+            Integrator::Euler => try_euler(&mut accel, t, x, dt),
             Integrator::SemiImplicitEuler => {
-                let tau = torque(t, x);
-                semi_implicit_euler(arm, tau, x, dt)
+                let tau = torque(t, x)?;
+                Ok(semi_implicit_euler(arm, tau, x, dt))
             }
-            Integrator::Rk4 => rk4(&mut accel, t, x, dt),
-            Integrator::DormandPrince45(tol) => {
-                return dopri45(&mut accel, t, x, dt, *tol, step_hint)
-            }
-        })
+            Integrator::Rk4 => try_rk4(&mut accel, t, x, dt),
+            Integrator::DormandPrince45(tol) => dopri45(&mut accel, t, x, dt, *tol, step_hint),
+        }
     }
 }
 
 type X4 = [f64; 4];
 
 #[inline]
-fn deriv<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &X4) -> X4 {
-    let a = f(t, &State::from_array(*x));
-    [x[2], x[3], a[0], a[1]]
+fn deriv<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
+    f: &mut F,
+    t: f64,
+    x: &X4,
+) -> std::result::Result<X4, E> {
+    let a = f(t, &State::from_array(*x))?;
+    Ok([x[2], x[3], a[0], a[1]])
 }
 
 #[inline]
@@ -154,11 +175,31 @@ fn axpy(x: &X4, h: f64, k: &X4) -> X4 {
     ]
 }
 
+/// An infallible closure as a fallible one, and its result back: the error type
+/// `Infallible` has no values, so this costs nothing.
+#[inline]
+fn never_fails<T>(r: std::result::Result<T, std::convert::Infallible>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(never) => match never {},
+    }
+}
+
 /// One explicit Euler step of `q̈ = accel(t, x)`.
 #[inline]
 pub fn euler<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
+    never_fails(try_euler(&mut |t, s: &State| Ok(f(t, s)), t, x, dt))
+}
+
+#[inline]
+fn try_euler<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
+    f: &mut F,
+    t: f64,
+    x: &State,
+    dt: f64,
+) -> std::result::Result<State, E> {
     let x0 = x.to_array();
-    State::from_array(axpy(&x0, dt, &deriv(f, t, &x0)))
+    Ok(State::from_array(axpy(&x0, dt, &deriv(f, t, &x0)?)))
 }
 
 /// One symplectic Euler step in momentum form (see the module documentation) under the
@@ -204,17 +245,27 @@ pub fn semi_implicit_euler(arm: &Arm, tau: Vec2, x: &State, dt: f64) -> State {
 /// One classic RK4 step of `q̈ = accel(t, x)`.
 #[inline]
 pub fn rk4<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
+    never_fails(try_rk4(&mut |t, s: &State| Ok(f(t, s)), t, x, dt))
+}
+
+#[inline]
+fn try_rk4<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
+    f: &mut F,
+    t: f64,
+    x: &State,
+    dt: f64,
+) -> std::result::Result<State, E> {
     let x0 = x.to_array();
     let h2 = 0.5 * dt;
-    let k1 = deriv(f, t, &x0);
-    let k2 = deriv(f, t + h2, &axpy(&x0, h2, &k1));
-    let k3 = deriv(f, t + h2, &axpy(&x0, h2, &k2));
-    let k4 = deriv(f, t + dt, &axpy(&x0, dt, &k3));
+    let k1 = deriv(f, t, &x0)?;
+    let k2 = deriv(f, t + h2, &axpy(&x0, h2, &k1))?;
+    let k3 = deriv(f, t + h2, &axpy(&x0, h2, &k2))?;
+    let k4 = deriv(f, t + dt, &axpy(&x0, dt, &k3))?;
     let mut out = x0;
     for i in 0..4 {
         out[i] += dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     }
-    State::from_array(out)
+    Ok(State::from_array(out))
 }
 
 // Dormand–Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Nørsett & Wanner, Table 5.2).
@@ -260,7 +311,7 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
-fn dopri45<F: FnMut(f64, &State) -> Vec2>(
+fn dopri45<F: FnMut(f64, &State) -> Result<Vec2>>(
     f: &mut F,
     t0: f64,
     x: &State,
@@ -278,7 +329,7 @@ fn dopri45<F: FnMut(f64, &State) -> Vec2>(
         dt
     };
     let mut k = [[0.0; 4]; 7];
-    k[0] = deriv(f, t, &y);
+    k[0] = deriv(f, t, &y)?;
     let mut rejected_in_row = 0u32;
     // A bound on the work of one call: far more sub-steps than any sane tolerance needs.
     let mut budget = 1_000_000u32;
@@ -300,7 +351,7 @@ fn dopri45<F: FnMut(f64, &State) -> Vec2>(
                     }
                 }
             }
-            k[s] = deriv(f, t + C[s] * h_step, &ys);
+            k[s] = deriv(f, t + C[s] * h_step, &ys)?;
         }
         // Stage 7 was evaluated at the fifth-order solution `ys` (first same as last).
         let mut err = 0.0;

@@ -14,9 +14,9 @@
 //! - [`statespace`]: `ẋ = f(x, τ)`, linearisation, equilibria.
 //! - [`integrate`]: Euler, semi-implicit Euler, RK4, Dormand–Prince 5(4).
 //! - [`control`]: the [`Controller`] trait and the controllers.
-//! - [`environment`]: a wall with penalty contact.
+//! - [`environment`]: the [`Environment`] trait and a wall with penalty contact.
 //! - [`trajectory`]: joint polynomials, Cartesian lines and circles.
-//! - [`sim`]: the simulation loop and its recorder.
+//! - [`sim`]: the stepping [`Simulation`], [`simulate`], outcomes and recorders.
 //! - [`batch`]: forward dynamics and RK4 over many states at once (struct of arrays).
 //! - [`trig`]: the branch-free `sin_cos` the hot paths use.
 
@@ -38,7 +38,7 @@ pub mod trig;
 
 pub use arm::{Arm, DhRow, Link};
 pub use control::Controller;
-pub use environment::Wall;
+pub use environment::{Environment, Wall};
 pub use error::{Error, Result};
 pub use integrate::{Integrator, Tolerances};
 pub use kinematics::{
@@ -46,5 +46,8 @@ pub use kinematics::{
     Workspace, SINGULARITY_TOLERANCE,
 };
 pub use linalg::{Mat2, Vec2};
-pub use sim::{simulate, RunSummary, Sample, SimConfig};
+pub use sim::{
+    simulate, Divergence, Outcome, Recorder, Run, RunOptions, RunSummary, Sample, SimConfig,
+    SimSetup, Simulation,
+};
 pub use statespace::State;

@@ -1,26 +1,35 @@
-//! The simulation loop: integrator, controller (continuous or sampled with a zero-order
-//! hold), torque limits, the wall, divergence detection, and a recorder.
+//! The simulator: a stepping [`Simulation`] that owns arm, controller, obstacles, integrator
+//! and state, and [`simulate`], a loop over it that records samples.
 //!
 //! ```text
-//! τ_applied = sat(τ_controller) − Jᵀ F_contact         F_contact: tip on wall
+//! τ_applied = sat(τ_controller) + Jᵀ (F_push − Σ F_contact)
 //! M q̈ + C q̇ + g + B q̇ = τ_applied
 //! ```
+//! `F_contact` is the force the tip exerts on each obstacle ([`Environment`]), `F_push` an
+//! external force on the tip ([`Simulation::apply_tip_force`]).
 //!
 //! With no control period the controller is part of the ODE: it is evaluated at every
 //! integrator stage, so a smooth control law keeps the integrator's order (needed to conserve
 //! a spring's energy to 1e-6). With a control period `T_c` the torque is computed every `T_c`
 //! seconds and held in between, as a digital controller would.
+//!
+//! A run ends in exactly one [`Outcome`]: it completed at `duration` (the last step is
+//! shortened to land on it), it diverged (a typed [`Divergence`]), the controller failed, or
+//! it was interrupted. Only settings that are invalid before the first step are an `Err`;
+//! every run that starts returns a [`Run`] whose [`RunSummary`] is filled, whatever the
+//! outcome, with everything computed up to the end.
 
 use crate::arm::Arm;
 use crate::control::Controller;
 use crate::dynamics::energy;
-use crate::environment::Wall;
-use crate::error::{Error, Result};
+use crate::environment::Environment;
+use crate::error::{check_finite, Error, Result};
 use crate::integrate::Integrator;
 use crate::kinematics::{jacobian, tip_position};
 use crate::linalg::{norm, sub, Mat2, Vec2};
 use crate::statespace::State;
-use std::cell::Cell;
+use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How to run a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +38,7 @@ pub struct SimConfig {
     pub integrator: Integrator,
     /// Step (s), > 0; also the recording interval before decimation.
     pub dt: f64,
-    /// Simulated time (s), > 0.
+    /// Simulated time (s), > 0; `f64::INFINITY` for an open-ended (interactive) run.
     pub duration: f64,
     /// Controller period `T_c` (s) with a zero-order hold, or `None` for continuous control.
     pub control_period: Option<f64>,
@@ -39,6 +48,14 @@ pub struct SimConfig {
     pub record_every: usize,
 }
 
+impl SimConfig {
+    /// The default joint-rate limit (rad/s): far above any physical motion of an arm, low
+    /// enough to stop an exploding integration long before it overflows.
+    pub const DEFAULT_MAX_RATE: f64 = 1e4;
+    /// The most steps one run may take, `1e11` (days of work at 60 ns a step).
+    pub const MAX_STEPS: f64 = 1e11;
+}
+
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
@@ -46,22 +63,23 @@ impl Default for SimConfig {
             dt: 1e-3,
             duration: 5.0,
             control_period: None,
-            max_rate: 1e4,
+            max_rate: SimConfig::DEFAULT_MAX_RATE,
             record_every: 1,
         }
     }
 }
 
 impl SimConfig {
-    fn validate(&self) -> Result<()> {
+    /// Check every setting; the error names the setting and its rule.
+    pub fn validate(&self) -> Result<()> {
         let bad = |name, value, rule| Err(Error::InvalidSetting { name, value, rule });
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return bad("dt", self.dt, "must be finite and > 0 (s)");
         }
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            return bad("duration", self.duration, "must be finite and > 0 (s)");
+        if self.duration.is_nan() || self.duration <= 0.0 {
+            return bad("duration", self.duration, "must be > 0 (s)");
         }
-        if self.duration / self.dt > 1e11 {
+        if self.duration.is_finite() && self.duration / self.dt > SimConfig::MAX_STEPS {
             return bad("dt", self.dt, "gives more than 1e11 steps; use a larger dt");
         }
         if let Some(tc) = self.control_period {
@@ -76,6 +94,23 @@ impl SimConfig {
             return bad("record_every", 0.0, "must be >= 1");
         }
         Ok(())
+    }
+
+    /// The number of steps to `duration`: `⌈duration / dt⌉`, where a ratio within 1e-9 of
+    /// a whole number counts as that number (so `1.0 / 1e-3` is 1000 steps, not 1001);
+    /// `u64::MAX` for an open-ended run.
+    pub fn steps(&self) -> u64 {
+        if !self.duration.is_finite() {
+            return u64::MAX;
+        }
+        let r = self.duration / self.dt;
+        let whole = r.round();
+        let n = if (r - whole).abs() <= 1e-9 * whole.max(1.0) {
+            whole
+        } else {
+            r.ceil()
+        };
+        n.max(1.0) as u64
     }
 }
 
@@ -92,15 +127,20 @@ pub struct Sample {
     pub tip: Vec2,
     /// Tip velocity (m/s).
     pub tip_velocity: Vec2,
-    /// Force the tip exerts on the wall (N); zero without contact.
+    /// Force the tip exerts on the obstacles (N), summed; zero without contact.
     pub contact_force: Vec2,
     /// Mechanical energy `T + V` of the arm (J).
     pub energy: f64,
 }
 
 impl Sample {
-    /// The sample as one flat row, in the order of `elbow simulate`'s CSV columns:
-    /// `t, q1, q2, qd1, qd2, tau1, tau2, x, y, xd, yd, fx, fy, energy`.
+    /// The names of [`Sample::to_row`]'s values, in order: the header of `elbow simulate`'s
+    /// CSV (a file-format contract: SI units, radians, relative `q2`).
+    pub const COLUMNS: [&'static str; 14] = [
+        "t", "q1", "q2", "qd1", "qd2", "tau1", "tau2", "x", "y", "xd", "yd", "fx", "fy", "energy",
+    ];
+
+    /// The sample as one flat row, in the order of [`Sample::COLUMNS`].
     pub fn to_row(&self) -> [f64; 14] {
         let (q, qd) = (self.state.q, self.state.qd);
         [
@@ -134,15 +174,123 @@ impl Recorder for Vec<Sample> {
     }
 }
 
-/// What a finished run reports.
+/// A recorder that keeps nothing (when only the [`RunSummary`] is wanted).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Discard;
+
+impl Recorder for Discard {
+    fn record(&mut self, _: &Sample) {}
+}
+
+/// Why a run counts as diverged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Divergence {
+    /// The integrator produced a non-finite state; the last finite one is kept.
+    NonFinite {
+        /// The non-finite angles (rad).
+        q: Vec2,
+        /// The non-finite rates (rad/s).
+        qd: Vec2,
+    },
+    /// A joint rate exceeded [`SimConfig::max_rate`].
+    RateLimit {
+        /// The largest `|q̇_i|` reached (rad/s).
+        rate: f64,
+        /// The limit (rad/s).
+        limit: f64,
+    },
+    /// The adaptive integrator's step collapsed below what double precision resolves.
+    StepSizeCollapse {
+        /// The step it needed (s).
+        step: f64,
+    },
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Divergence::NonFinite { q, qd } => write!(
+                f,
+                "the state became non-finite (q = [{}, {}], qd = [{}, {}]); reduce dt or the gains",
+                q[0], q[1], qd[0], qd[1]
+            ),
+            Divergence::RateLimit { rate, limit } => write!(
+                f,
+                "a joint rate reached {rate:.3e} rad/s (max_rate {limit:e}); reduce dt or the gains"
+            ),
+            Divergence::StepSizeCollapse { step } => write!(
+                f,
+                "the adaptive integrator needed a step of {step:e} s; the motion is exploding or too stiff"
+            ),
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// It reached `duration`.
+    Completed,
+    /// The motion diverged at `time` (s); the state is the last finite one.
+    Diverged {
+        /// Simulated time of the step that diverged (s).
+        time: f64,
+        /// What happened.
+        cause: Divergence,
+    },
+    /// The controller returned an error at `time` (s), e.g. a singular Jacobian.
+    ControllerFailed {
+        /// Simulated time (s).
+        time: f64,
+        /// The controller's error.
+        error: Error,
+    },
+    /// Stopped from outside ([`RunOptions::stop`] or [`Simulation::interrupt`]) at `time` (s).
+    Interrupted {
+        /// Simulated time reached (s).
+        time: f64,
+    },
+}
+
+impl Outcome {
+    /// One word for files and scripts: `completed`, `diverged`, `controller_failed`,
+    /// `interrupted`.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Diverged { .. } => "diverged",
+            Outcome::ControllerFailed { .. } => "controller_failed",
+            Outcome::Interrupted { .. } => "interrupted",
+        }
+    }
+}
+
+impl fmt::Display for Outcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Outcome::Completed => f.write_str("completed"),
+            Outcome::Diverged { time, cause } => {
+                write!(f, "simulation diverged at t = {time} s: {cause}")
+            }
+            Outcome::ControllerFailed { time, error } => {
+                write!(f, "the controller failed at t = {time} s: {error}")
+            }
+            Outcome::Interrupted { time } => write!(f, "interrupted at t = {time} s"),
+        }
+    }
+}
+
+/// What a run reports, filled for every outcome.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
     /// Steps taken.
     pub steps: u64,
-    /// The last recorded sample: the final state when the run completes.
+    /// Samples handed to the recorder by [`Simulation::run`].
+    pub rows: u64,
+    /// The state at `t = 0`.
+    pub initial: Sample,
+    /// The final sample once the run has ended; while it runs, the present one.
     pub last: Sample,
-    /// Energy `T + V` at the start (J).
-    pub initial_energy: f64,
     /// Largest joint tracking error `max_t ‖q − q_d(t)‖` (rad), if the controller has a reference.
     pub max_joint_error: Option<f64>,
     /// Final joint tracking error (rad).
@@ -151,67 +299,265 @@ pub struct RunSummary {
     pub max_tip_error: Option<f64>,
     /// Final tip error (m).
     pub final_tip_error: Option<f64>,
+    /// Largest contact force magnitude `max_t ‖F‖` over the steps (N); 0 without contact.
+    pub peak_contact_force: f64,
 }
 
-/// Tip position and velocity, contact force (tip on wall) and the Jacobian they came from.
-fn measure(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2, Vec2, Mat2) {
+/// A finished run: its summary and how it ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Everything computed up to the end.
+    pub summary: RunSummary,
+    /// How it ended.
+    pub outcome: Outcome,
+}
+
+/// Everything a simulation needs.
+pub struct SimSetup<'a> {
+    /// The arm (its torque limits saturate the controller).
+    pub arm: Arm,
+    /// Integrator, step, duration, control period, limits.
+    pub config: SimConfig,
+    /// The feedback law; `Box::new(&mut ctl)` lends one and keeps it readable afterwards.
+    pub controller: Box<dyn Controller + Send + 'a>,
+    /// Obstacles the tip can touch (none, a wall, a wall and a floor, ...).
+    pub environments: Vec<Box<dyn Environment + 'a>>,
+    /// The state at `t = 0`.
+    pub initial: State,
+}
+
+/// Optional parts of a [`Simulation::run`].
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Called with the fraction done (0 to 1) about a hundred times (finite runs only).
+    pub progress: Option<&'a mut dyn FnMut(f64)>,
+    /// When set (by a signal handler, another thread), the run stops before its next step
+    /// with [`Outcome::Interrupted`].
+    pub stop: Option<&'a AtomicBool>,
+}
+
+/// A simulation in progress: constants (arm, settings, obstacles), the controller, and the
+/// state, advanced one step at a time.
+///
+/// `step` and `run_until` allocate nothing; `run` adds a recorder and options.
+pub struct Simulation<'a> {
+    arm: Arm,
+    config: SimConfig,
+    controller: Box<dyn Controller + Send + 'a>,
+    environments: Vec<Box<dyn Environment + 'a>>,
+    // The state and its clock.
+    x: State,
+    t: f64,
+    steps: u64,
+    total_steps: u64,
+    /// The adaptive integrator's step size, carried between steps.
+    hint: f64,
+    /// The motor torque (saturated) at the present state; with a zero-order hold, the one
+    /// held until `next_control`.
+    tau: Vec2,
+    next_control: Option<f64>,
+    /// External force on the tip (N).
+    push: Vec2,
+    summary: RunSummary,
+    /// The step of the last sample given to a recorder.
+    recorded_step: Option<u64>,
+    outcome: Option<Outcome>,
+}
+
+/// Tip position and velocity, total contact force (tip on obstacles) and the Jacobian they
+/// came from.
+#[inline]
+fn measure(arm: &Arm, envs: &[Box<dyn Environment + '_>], x: &State) -> (Vec2, Vec2, Vec2, Mat2) {
     let j = jacobian(arm, x.q);
     let p = tip_position(arm, x.q);
     let v = j.mul_vec(x.qd);
-    let f = wall.map_or([0.0, 0.0], |w| w.contact_force(p, v));
+    let mut f = [0.0, 0.0];
+    for e in envs {
+        let fe = e.contact_force(p, v);
+        f = [f[0] + fe[0], f[1] + fe[1]];
+    }
     (p, v, f, j)
 }
 
-/// The contact force (tip on wall) and the joint torques it causes, `−Jᵀ F`; zero without a
-/// wall, at no cost.
+/// The contact force (tip on obstacles) and the joint torques of the external forces,
+/// `Jᵀ (F_push − F)`; zero without obstacles or a push, at no cost.
 #[inline]
-fn contact(arm: &Arm, wall: Option<&Wall>, x: &State) -> (Vec2, Vec2) {
-    if wall.is_none() {
+fn external(arm: &Arm, envs: &[Box<dyn Environment + '_>], push: Vec2, x: &State) -> (Vec2, Vec2) {
+    if envs.is_empty() && push == [0.0, 0.0] {
         return ([0.0, 0.0], [0.0, 0.0]);
     }
-    let (_, _, f, j) = measure(arm, wall, x);
-    let jf = j.tr_mul_vec(f);
-    (f, [-jf[0], -jf[1]])
+    let (_, _, f, j) = measure(arm, envs, x);
+    (f, j.tr_mul_vec([push[0] - f[0], push[1] - f[1]]))
 }
 
-/// Run from `x0` for `config.duration`, sending samples to `recorder` and the fraction done
-/// (0 to 1) to `progress` about a hundred times.
-///
-/// Errors: invalid settings (before anything runs); [`Error::NonFinite`] for `x0`;
-/// [`Error::Diverged`] naming the time, when the state becomes non-finite or a joint rate
-/// exceeds `max_rate` (everything up to the last finite state has been recorded); a
-/// controller's error, likewise after recording what came before.
-pub fn simulate(
-    arm: &Arm,
-    config: &SimConfig,
-    controller: &mut dyn Controller,
-    wall: Option<&Wall>,
-    x0: State,
-    recorder: &mut dyn Recorder,
-    progress: &mut dyn FnMut(f64),
-) -> Result<RunSummary> {
-    config.validate()?;
-    crate::error::check_finite("initial q", x0.q)?;
-    crate::error::check_finite("initial qd", x0.qd)?;
-    let steps = (config.duration / config.dt).round().max(1.0) as u64;
-    let dt = config.dt;
-    let mut x = x0;
-    let mut t = 0.0;
-    let mut hint = dt;
-    let initial_energy = energy(arm, x.q, x.qd).total;
+impl<'a> Simulation<'a> {
+    /// Check the set-up and compute the controller's torque at `t = 0`.
+    ///
+    /// Errors (nothing has run): invalid settings; [`Error::NonFinite`] for the initial
+    /// state; [`Error::InvalidSetting`] for an initial rate above `max_rate`; the
+    /// controller's own error at `t = 0` (e.g. [`Error::Singular`]).
+    pub fn new(setup: SimSetup<'a>) -> Result<Simulation<'a>> {
+        let SimSetup {
+            arm,
+            config,
+            controller,
+            environments,
+            initial,
+        } = setup;
+        config.validate()?;
+        check_finite("initial q", initial.q)?;
+        check_finite("initial qd", initial.qd)?;
+        let rate = initial.qd[0].abs().max(initial.qd[1].abs());
+        if rate > config.max_rate {
+            return Err(Error::InvalidSetting {
+                name: "initial qd",
+                value: rate,
+                rule: "is above max_rate (rad/s): lower the initial rates or raise max_rate",
+            });
+        }
+        let (f0, _) = external(&arm, &environments, [0.0, 0.0], &initial);
+        let tau = arm.saturate(controller.torque(&arm, 0.0, &initial, f0)?);
+        let mut sim = Simulation {
+            hint: config.dt,
+            next_control: config.control_period,
+            total_steps: config.steps(),
+            arm,
+            config,
+            controller,
+            environments,
+            x: initial,
+            t: 0.0,
+            steps: 0,
+            tau,
+            push: [0.0, 0.0],
+            summary: RunSummary {
+                steps: 0,
+                rows: 0,
+                initial: Sample::default(),
+                last: Sample::default(),
+                max_joint_error: None,
+                final_joint_error: None,
+                max_tip_error: None,
+                final_tip_error: None,
+                peak_contact_force: 0.0,
+            },
+            recorded_step: None,
+            outcome: None,
+        };
+        let s = sim.sample();
+        sim.summary.initial = s;
+        sim.summary.last = s;
+        sim.summary.peak_contact_force = norm(f0);
+        sim.track();
+        Ok(sim)
+    }
 
-    let mut summary = RunSummary {
-        steps: 0,
-        last: Sample::default(),
-        initial_energy,
-        max_joint_error: None,
-        final_joint_error: None,
-        max_tip_error: None,
-        final_tip_error: None,
-    };
-    // Tracking errors, every step; the tip is computed only for controllers with a tip
-    // reference.
-    let track = |s: &mut RunSummary, ctl: &dyn Controller, t: f64, x: &State| {
+    /// The arm.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+    /// The settings.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+    /// The controller.
+    pub fn controller(&self) -> &(dyn Controller + Send + 'a) {
+        self.controller.as_ref()
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+    /// The present state.
+    pub fn state(&self) -> State {
+        self.x
+    }
+    /// Steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// How the run ended, or `None` while it goes on.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+    /// The external force on the tip (N) set by [`Simulation::apply_tip_force`].
+    pub fn tip_force(&self) -> Vec2 {
+        self.push
+    }
+
+    /// The summary so far; `last` is the present sample while the run goes on.
+    pub fn summary(&self) -> RunSummary {
+        let mut s = self.summary;
+        s.steps = self.steps;
+        if self.outcome.is_none() {
+            s.last = self.sample();
+        }
+        s
+    }
+
+    /// The present instant: time, state, motor torque, tip, contact force, energy.
+    pub fn sample(&self) -> Sample {
+        let x = &self.x;
+        let (p, v, f, _) = measure(&self.arm, &self.environments, x);
+        Sample {
+            t: self.t,
+            state: *x,
+            tau: self.tau,
+            tip: p,
+            tip_velocity: v,
+            contact_force: f,
+            energy: energy(&self.arm, x.q, x.qd).total,
+        }
+    }
+
+    /// Replace the state (the clock keeps running); the controller's torque is computed
+    /// afresh for it.
+    ///
+    /// Errors: [`Error::NonFinite`]; the controller's error at the new state (the old state
+    /// is then kept).
+    pub fn set_state(&mut self, x: State) -> Result<()> {
+        check_finite("q", x.q)?;
+        check_finite("qd", x.qd)?;
+        let (f, _) = external(&self.arm, &self.environments, self.push, &x);
+        self.tau = self
+            .arm
+            .saturate(self.controller.torque(&self.arm, self.t, &x, f)?);
+        self.x = x;
+        Ok(())
+    }
+
+    /// Push on the tip with `force` (N, the force on the tip from outside, e.g. a hand) for
+    /// the following steps, until changed; `[0, 0]` releases it. The joints feel `Jᵀ F`.
+    ///
+    /// Errors: [`Error::NonFinite`].
+    pub fn apply_tip_force(&mut self, force: Vec2) -> Result<()> {
+        self.push = check_finite("tip force", force)?;
+        Ok(())
+    }
+
+    /// End the run now with [`Outcome::Interrupted`] (no effect once it has ended).
+    pub fn interrupt(&mut self) {
+        if self.outcome.is_none() {
+            self.end(Outcome::Interrupted { time: self.t });
+        }
+    }
+
+    fn end(&mut self, outcome: Outcome) {
+        self.summary.last = self.sample();
+        self.summary.steps = self.steps;
+        self.outcome = Some(outcome);
+    }
+
+    /// Tracking errors at the present state (every step; the tip only for controllers
+    /// with a tip reference).
+    fn track(&mut self) {
+        let (arm, ctl, x, t, s) = (
+            &self.arm,
+            &self.controller,
+            &self.x,
+            self.t,
+            &mut self.summary,
+        );
         if let Some(qr) = ctl.joint_reference(arm, t) {
             let e = norm(sub(x.q, qr));
             s.max_joint_error = Some(s.max_joint_error.map_or(e, |m| m.max(e)));
@@ -222,115 +568,188 @@ pub fn simulate(
             s.max_tip_error = Some(s.max_tip_error.map_or(e, |m| m.max(e)));
             s.final_tip_error = Some(e);
         }
-    };
+    }
 
-    // The torque the motors apply at the start of the current step (and held, with a ZOH).
-    let (f0, _) = contact(arm, wall, &x);
-    let mut held = arm.saturate(controller.torque(arm, t, &x, f0)?);
-    let mut next_control = config.control_period;
-    let report_every = (steps / 100).max(1);
-
-    let sample_at = |t: f64, x: &State, tau: Vec2| {
-        let (p, v, f, _) = measure(arm, wall, x);
-        Sample {
-            t,
-            state: *x,
-            tau,
-            tip: p,
-            tip_velocity: v,
-            contact_force: f,
-            energy: energy(arm, x.q, x.qd).total,
+    /// Time at the end of step `k`: `k dt`, and exactly `duration` for the last step.
+    #[inline]
+    fn time_of(&self, k: u64) -> f64 {
+        if k == self.total_steps {
+            self.config.duration
+        } else {
+            k as f64 * self.config.dt
         }
-    };
-    let first = sample_at(t, &x, held);
-    recorder.record(&first);
-    track(&mut summary, controller, t, &x);
-    summary.last = first;
+    }
 
-    for n in 1..=steps {
-        let t_next = n as f64 * dt;
-        let stage_error: Cell<Option<Error>> = Cell::new(None);
-        let x_new = {
-            let ctl: &dyn Controller = controller;
-            let continuous = config.control_period.is_none();
-            let torque = |ts: f64, s: &State| {
-                let (f, tau_contact) = contact(arm, wall, s);
+    /// Take one step (the last one shortened to land on `duration`). Returns the outcome
+    /// once the run has ended (and then takes no more steps), `None` while it goes on.
+    pub fn step(&mut self) -> Option<&Outcome> {
+        if self.outcome.is_none() {
+            self.advance();
+        }
+        self.outcome.as_ref()
+    }
+
+    /// Step until the clock reaches `t` (s) (within a millionth of a step) or the run ends.
+    /// Steps keep their size: the clock stops at the first step end at or past `t`.
+    pub fn run_until(&mut self, t: f64) -> Option<&Outcome> {
+        let slack = 1e-6 * self.config.dt;
+        while self.outcome.is_none() && self.t < t - slack {
+            self.advance();
+        }
+        self.outcome.as_ref()
+    }
+
+    fn advance(&mut self) {
+        let k = self.steps + 1;
+        let t_next = self.time_of(k);
+        let h = t_next - self.t;
+        let continuous = self.config.control_period.is_none();
+        let result = {
+            let (arm, ctl, envs, push, held) = (
+                &self.arm,
+                &self.controller,
+                &self.environments[..],
+                self.push,
+                self.tau,
+            );
+            let torque = |ts: f64, s: &State| -> Result<Vec2> {
+                let (f, tau_ext) = external(arm, envs, push, s);
                 let tau = if continuous {
-                    match ctl.torque(arm, ts, s, f) {
-                        Ok(tau) => arm.saturate(tau),
-                        Err(e) => {
-                            stage_error.set(Some(e));
-                            [0.0, 0.0]
-                        }
-                    }
+                    arm.saturate(ctl.torque(arm, ts, s, f)?)
                 } else {
                     held
                 };
-                // The wall pushes on the tip with −F: Jᵀ(−F).
-                [tau[0] + tau_contact[0], tau[1] + tau_contact[1]]
+                Ok([tau[0] + tau_ext[0], tau[1] + tau_ext[1]])
             };
-            config.integrator.advance(arm, torque, t, &x, dt, &mut hint)
+            self.config
+                .integrator
+                .advance(arm, torque, self.t, &self.x, h, &mut self.hint)
         };
-        if let Some(e) = stage_error.take() {
-            return Err(e);
-        }
-        let x_new = match x_new {
-            Ok(s) => s,
+        let x_new = match result {
+            Ok(x) => x,
             Err(Error::StepSizeUnderflow { time, step }) => {
-                return Err(Error::Diverged {
+                return self.end(Outcome::Diverged {
                     time,
-                    reason: format!("the adaptive integrator needed a step of {step:e} s; the motion is exploding or too stiff"),
+                    cause: Divergence::StepSizeCollapse { step },
                 })
             }
-            Err(e) => return Err(e),
+            Err(error) => {
+                return self.end(Outcome::ControllerFailed {
+                    time: self.t,
+                    error,
+                })
+            }
         };
         if !x_new.is_finite() {
-            return Err(Error::Diverged {
+            return self.end(Outcome::Diverged {
                 time: t_next,
-                reason: format!(
-                    "the state became non-finite (q = [{}, {}], qd = [{}, {}]); reduce dt or the gains",
-                    x_new.q[0], x_new.q[1], x_new.qd[0], x_new.qd[1]
-                ),
+                cause: Divergence::NonFinite {
+                    q: x_new.q,
+                    qd: x_new.qd,
+                },
             });
         }
         let rate = x_new.qd[0].abs().max(x_new.qd[1].abs());
-        let exploding = rate > config.max_rate;
-        x = x_new;
-        t = t_next;
-        let (f, _) = contact(arm, wall, &x);
+        self.x = x_new;
+        self.t = t_next;
+        self.steps = k;
+        let (f, _) = external(&self.arm, &self.environments, self.push, &self.x);
+        self.summary.peak_contact_force = self.summary.peak_contact_force.max(norm(f));
         // Controller bookkeeping and, with a zero-order hold, a new torque when due.
-        match (config.control_period, next_control) {
-            (None, _) => {
-                controller.update(arm, t, &x, f, dt)?;
-                held = arm.saturate(controller.torque(arm, t, &x, f)?);
+        let updated = match (self.config.control_period, self.next_control) {
+            (None, _) => self.control(f, h),
+            (Some(tc), Some(due)) if self.t >= due - 1e-9 * self.config.dt => {
+                self.next_control = Some(due + tc);
+                self.control(f, tc)
             }
-            (Some(tc), Some(due)) if t >= due - 1e-9 * dt => {
-                controller.update(arm, t, &x, f, tc)?;
-                held = arm.saturate(controller.torque(arm, t, &x, f)?);
-                next_control = Some(due + tc);
-            }
-            _ => {}
-        }
-        summary.steps = n;
-        track(&mut summary, controller, t, &x);
-        // A full sample (kinematics, contact, energy) only when it is recorded.
-        if n % config.record_every as u64 == 0 || n == steps || exploding {
-            let s = sample_at(t, &x, held);
-            summary.last = s;
-            recorder.record(&s);
-        }
-        if exploding {
-            return Err(Error::Diverged {
-                time: t,
-                reason: format!(
-                    "a joint rate reached {rate:.3e} rad/s (limit {:.0e}); reduce dt or the gains",
-                    config.max_rate
-                ),
+            _ => Ok(()),
+        };
+        if let Err(error) = updated {
+            return self.end(Outcome::ControllerFailed {
+                time: self.t,
+                error,
             });
         }
-        if n % report_every == 0 {
-            progress(n as f64 / steps as f64);
+        self.track();
+        if rate > self.config.max_rate {
+            self.end(Outcome::Diverged {
+                time: self.t,
+                cause: Divergence::RateLimit {
+                    rate,
+                    limit: self.config.max_rate,
+                },
+            });
+        } else if k == self.total_steps {
+            self.end(Outcome::Completed);
         }
     }
-    Ok(summary)
+
+    /// The controller's update over `period` and its new (saturated) torque.
+    fn control(&mut self, contact: Vec2, period: f64) -> Result<()> {
+        let (arm, t, x) = (&self.arm, self.t, &self.x);
+        self.controller.update(arm, t, x, contact, period)?;
+        self.tau = arm.saturate(self.controller.torque(arm, t, x, contact)?);
+        Ok(())
+    }
+
+    fn record(&mut self, recorder: &mut dyn Recorder) {
+        if self.recorded_step == Some(self.steps) {
+            return;
+        }
+        let s = if self.outcome.is_some() {
+            self.summary.last
+        } else {
+            self.sample()
+        };
+        recorder.record(&s);
+        self.recorded_step = Some(self.steps);
+        self.summary.rows += 1;
+    }
+
+    /// Run to the end, sending the first sample, every `record_every`-th one and the last
+    /// to `recorder`. Returns the summary and the outcome (also when the run had already
+    /// ended).
+    pub fn run(&mut self, recorder: &mut dyn Recorder, options: RunOptions<'_>) -> Run {
+        let RunOptions { mut progress, stop } = options;
+        let every = self.config.record_every as u64;
+        let report_every = (self.total_steps / 100).max(1);
+        let finite = self.config.duration.is_finite();
+        if self.outcome.is_none() {
+            self.record(recorder);
+        }
+        while self.outcome.is_none() {
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                self.interrupt();
+                break;
+            }
+            self.advance();
+            if self.outcome.is_some() || self.steps.is_multiple_of(every) {
+                self.record(recorder);
+            }
+            if finite && self.steps.is_multiple_of(report_every) {
+                if let Some(p) = progress.as_mut() {
+                    p(self.steps as f64 / self.total_steps as f64);
+                }
+            }
+        }
+        if self.recorded_step != Some(self.steps) {
+            self.record(recorder);
+        }
+        Run {
+            summary: self.summary(),
+            outcome: self.outcome.clone().unwrap_or(Outcome::Completed),
+        }
+    }
+}
+
+/// Build a [`Simulation`] and run it to the end: the common case in one call.
+///
+/// Errors: only invalid settings, found before the first step (see [`Simulation::new`]).
+/// A run that starts always returns its [`Run`], whatever the outcome.
+pub fn simulate(
+    setup: SimSetup<'_>,
+    recorder: &mut dyn Recorder,
+    options: RunOptions<'_>,
+) -> Result<Run> {
+    Ok(Simulation::new(setup)?.run(recorder, options))
 }

@@ -18,7 +18,7 @@ fn swing(
     for n in 0..steps {
         let t = n as f64 * dt;
         x = integrator
-            .advance(arm, |_, _: &State| [0.0, 0.0], t, &x, dt, &mut hint)
+            .advance(arm, |_, _: &State| Ok([0.0, 0.0]), t, &x, dt, &mut hint)
             .unwrap();
         each(&x);
     }
@@ -53,7 +53,14 @@ fn dormand_prince_conserves_energy_to_1e_8_at_rtol_1e_10() {
     let mut hint = 0.0;
     // One call over the whole 10 s: the integrator picks its own steps.
     let x = dp
-        .advance(&arm, |_, _: &State| [0.0, 0.0], 0.0, &x0, 10.0, &mut hint)
+        .advance(
+            &arm,
+            |_, _: &State| Ok([0.0, 0.0]),
+            0.0,
+            &x0,
+            10.0,
+            &mut hint,
+        )
         .unwrap();
     let d = rel_drift(&arm, &x0, &x);
     assert!(d < 1e-8, "DP45 drift {d:e}");
@@ -116,7 +123,7 @@ fn bad_settings_are_typed_errors() {
     for dt in [0.0, -1e-3, f64::NAN] {
         let r = Integrator::Rk4.advance(
             &Arm::default(),
-            |_, _: &State| [0.0, 0.0],
+            |_, _: &State| Ok([0.0, 0.0]),
             0.0,
             &x,
             dt,

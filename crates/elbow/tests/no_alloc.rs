@@ -2,7 +2,9 @@
 //! hot operation runs, including a whole simulation with a wall and a controller.
 #![allow(unsafe_code, clippy::unwrap_used)]
 
-use elbow::control::{CartesianStiffness, ComputedTorque, Controller, ForceControl, Reference};
+use elbow::control::{
+    CartesianStiffness, ComputedTorque, Controller, ForceControl, Passive, Reference,
+};
 use elbow::sim::{Recorder, Sample};
 use elbow::trajectory::{CartesianPath, CartesianTrajectory};
 use elbow::*;
@@ -112,7 +114,7 @@ fn hot_paths_allocate_nothing() {
         ] {
             let mut h = 1e-3;
             sink += integrator
-                .advance(&arm, |_, _: &State| [0.5, 0.1], 0.0, &x, 1e-3, &mut h)
+                .advance(&arm, |_, _: &State| Ok([0.5, 0.1]), 0.0, &x, 1e-3, &mut h)
                 .unwrap()
                 .q[0];
         }
@@ -129,39 +131,54 @@ fn hot_paths_allocate_nothing() {
         batch::forward_dynamics(&arm, &batch, &t1, &t2, &mut o1, &mut o2).unwrap();
         batch::step_rk4(&arm, &mut batch, &t1, &t2, 1e-3).unwrap();
     });
+    // Simulations: built (boxing the controller and the wall) outside, stepped inside.
+    let q0 = kinematics::ik(&arm, [1.3, 0.5], ElbowBranch::Up).unwrap();
+    let cfg = SimConfig {
+        duration: 1.0,
+        ..SimConfig::default()
+    };
+    fn setup<'a>(
+        arm: &Arm,
+        wall: Wall,
+        q0: Vec2,
+        controller: Box<dyn Controller + Send + 'a>,
+        config: SimConfig,
+    ) -> SimSetup<'a> {
+        SimSetup {
+            arm: arm.clone(),
+            config,
+            controller,
+            environments: vec![Box::new(wall)],
+            initial: State::new(q0, [0.0, 0.0]),
+        }
+    }
+    let mut continuous =
+        Simulation::new(setup(&arm, wall, q0, Box::new(&mut spring), cfg)).unwrap();
+    let sampled_cfg = SimConfig {
+        control_period: Some(0.01),
+        ..cfg
+    };
+    let mut sampled =
+        Simulation::new(setup(&arm, wall, q0, Box::new(&mut force), sampled_cfg)).unwrap();
+    let mut stepped = Simulation::new(setup(&arm, wall, q0, Box::new(Passive), cfg)).unwrap();
+    let stop = std::sync::atomic::AtomicBool::new(false);
     allocations_in("a whole simulation", || {
-        let cfg = SimConfig {
-            duration: 1.0,
-            ..SimConfig::default()
-        };
         let mut rec = Discard(0.0);
-        let q0 = kinematics::ik(&arm, [1.3, 0.5], ElbowBranch::Up).unwrap();
-        let s = simulate(
-            &arm,
-            &cfg,
-            &mut spring,
-            Some(&wall),
-            State::new(q0, [0.0, 0.0]),
+        let mut progress = |f: f64| sink += f;
+        let r = continuous.run(
             &mut rec,
-            &mut |_| {},
-        )
-        .unwrap();
-        sink += s.last.energy + rec.0;
-        let cfg = SimConfig {
-            control_period: Some(0.01),
-            ..cfg
-        };
-        let s = simulate(
-            &arm,
-            &cfg,
-            &mut force,
-            Some(&wall),
-            State::new(q0, [0.0, 0.0]),
-            &mut rec,
-            &mut |_| {},
-        )
-        .unwrap();
-        sink += s.last.energy;
+            RunOptions {
+                progress: Some(&mut progress),
+                stop: Some(&stop),
+            },
+        );
+        sink += r.summary.last.energy + rec.0;
+        let r = sampled.run(&mut rec, RunOptions::default());
+        sink += r.summary.last.energy;
+        stepped.apply_tip_force([1.0, -2.0]).unwrap();
+        stepped.step();
+        stepped.run_until(0.5);
+        sink += stepped.sample().energy + stepped.summary().last.t;
     });
     assert!(sink.is_finite());
     // And the counter does count.

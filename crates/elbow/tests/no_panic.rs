@@ -45,8 +45,8 @@ proptest! {
         let _ = arm.clone().with_torque_limits(Some(v));
         let mut h = p[2];
         if let Ok(dp) = Integrator::dormand_prince(p[0].abs(), 1e-9) {
-            let _ = dp.advance(&arm, |_, _: &State| v, 0.0, &State::new(q, qd), 1e-3, &mut h);
+            let _ = dp.advance(&arm, |_, _: &State| Ok(v), 0.0, &State::new(q, qd), 1e-3, &mut h);
         }
-        let _ = Integrator::SemiImplicitEuler.advance(&arm, |_, _: &State| v, 0.0, &State::new(q, qd), p[3], &mut h);
+        let _ = Integrator::SemiImplicitEuler.advance(&arm, |_, _: &State| Ok(v), 0.0, &State::new(q, qd), p[3], &mut h);
     }
 }

@@ -3,7 +3,6 @@
 
 use crate::context::{finite, Context, Joints};
 use crate::error::{CliError, CliResult};
-use crate::files::write_atomically;
 use elbow_draw::{arm_view, fbd, render, Format};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -62,8 +61,8 @@ fn format_of(p: &Path) -> CliResult<Format> {
 }
 
 fn write(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> CliResult<()> {
-    write_atomically(out, bytes)
-        .map_err(|e| CliError::io(format!("cannot write {}: {e}", out.display())))?;
+    let _lock = crate::output::Lock::for_file(out)?;
+    crate::output::write_file(out, bytes)?;
     if ctx.json {
         let mut v = json!({ "out": out.display().to_string() });
         if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {

@@ -1,7 +1,7 @@
 //! `elbow export urdf|mjcf [--out FILE]`: the arm as a URDF or a MuJoCo MJCF model.
 
 use crate::context::Context;
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use crate::export::{mjcf::Mjcf, urdf::Urdf, Exporter};
 use std::path::PathBuf;
 
@@ -29,8 +29,10 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let text = exporter.export(&ctx.arm);
     match &a.out {
         None => print!("{text}"),
-        Some(p) => crate::files::write_atomically(p, text.as_bytes())
-            .map_err(|e| CliError::io(format!("cannot write {}: {e}", p.display())))?,
+        Some(p) => {
+            let _lock = crate::output::Lock::for_file(p)?;
+            crate::output::write_file(p, text.as_bytes())?
+        }
     }
     Ok(())
 }

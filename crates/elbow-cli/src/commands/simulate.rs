@@ -2,30 +2,25 @@
 //! `DIR/summary.json`, print a short summary.
 //!
 //! Without SCENARIO it runs the built-in default (embedded, so it works from any folder).
-//! Files are written whole or not at all: the CSV streams into `timeseries.csv.partial` and
-//! is renamed when the run ends; `summary.json` is written last. A run that diverges keeps
-//! its CSV up to the last finite state, says `"status": "diverged"` in the summary, and
-//! exits with status 3.
+//! The output folder is claimed for the run (a lock) and its files appear together at the
+//! end, replacing the previous run's set (see `output`). Every run that starts writes its
+//! summary: a run that diverges exits with 3, one whose controller fails with 2, one stopped
+//! by SIGINT/SIGTERM with 130, each keeping the rows computed up to then.
 
 use crate::context::Context;
-use crate::error::{CliError, CliResult, EXIT_DIVERGED};
-use crate::files::{read_text, write_atomically};
+use crate::error::{CliError, CliResult, EXIT_DIVERGED, EXIT_INPUT, EXIT_INTERRUPTED};
+use crate::files::read_text;
+use crate::output::{OutFile, OutputDir};
+use crate::report::RunReport;
 use crate::scenario::{self, Scenario};
-use elbow::kinematics::jacobian;
-use elbow::sim::{Recorder, Sample};
-use elbow::{dynamics, simulate};
-use serde_json::{json, Value};
+use elbow::sim::{Outcome, Recorder, RunOptions, Sample, Simulation};
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The built-in default scenario: the source notes' free-body case, pushing on a wall.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../../../scenarios/wall-push.toml");
-
-/// The CSV header: a file-format contract.
-pub const CSV_HEADER: &str = "t,q1,q2,qd1,qd2,tau1,tau2,x,y,xd,yd,fx,fy,energy";
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -41,8 +36,11 @@ pub struct Args {
     #[arg(long)]
     pub no_plots: bool,
     /// Write every N-th step to the CSV (overrides the scenario's `[output] record_every`).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::context::at_least_one, allow_hyphen_values = true)]
     pub record_every: Option<usize>,
+    /// Allow a CSV larger than 4 GB (its size is estimated before the run).
+    #[arg(long, value_name = "GB", value_parser = crate::context::positive, allow_hyphen_values = true)]
+    pub max_output_gb: Option<f64>,
 }
 
 /// Peak resident memory of this process (MB), where the system tells it (Linux).
@@ -75,7 +73,7 @@ impl Thinned {
         }
     }
     fn record(&mut self, s: &Sample) {
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             if self.kept.len() == KEEP_FOR_PICTURES {
                 let mut i = 0;
                 self.kept.retain(|_| {
@@ -84,7 +82,7 @@ impl Thinned {
                 });
                 self.stride *= 2;
             }
-            if self.seen % self.stride == 0 {
+            if self.seen.is_multiple_of(self.stride) {
                 self.kept.push(*s);
             }
         }
@@ -101,18 +99,16 @@ impl Thinned {
     }
 }
 
-/// Streams samples as CSV rows; keeps the first I/O error to report after the run.
-struct CsvRecorder {
-    w: BufWriter<File>,
-    error: Option<std::io::Error>,
-    rows: u64,
+/// Streams samples as CSV rows into the output file (which keeps the first I/O error).
+struct CsvRecorder<'a> {
+    out: &'a mut OutFile,
     /// Reused for every row.
     line: String,
 }
 
-impl Recorder for CsvRecorder {
+impl Recorder for CsvRecorder<'_> {
     fn record(&mut self, s: &Sample) {
-        if self.error.is_some() {
+        if self.out.failed() {
             return;
         }
         let line = &mut self.line;
@@ -121,20 +117,17 @@ impl Recorder for CsvRecorder {
             if i > 0 {
                 line.push(',');
             }
-            let _ = write!(line, "{v}");
+            // + 0.0 turns −0 into 0: no "-0" in the file.
+            let _ = write!(line, "{}", v + 0.0);
         }
-        let r = writeln!(self.w, "{line}");
-        match r {
-            Ok(()) => self.rows += 1,
-            Err(e) => self.error = Some(e),
-        }
+        line.push('\n');
+        self.out.write(line.as_bytes());
     }
 }
 
-/// The CSV stream plus a thinned copy for the pictures (and the last sample, for the
-/// summary of a run that stopped early).
+/// The CSV stream plus a thinned copy for the pictures.
 struct Tee<'a> {
-    csv: &'a mut CsvRecorder,
+    csv: CsvRecorder<'a>,
     thinned: Thinned,
 }
 
@@ -145,12 +138,10 @@ impl Recorder for Tee<'_> {
     }
 }
 
-fn io_err(path: &Path, e: std::io::Error) -> CliError {
-    CliError::io(format!(
-        "cannot write {}: {e}; choose another --out folder",
-        path.display()
-    ))
-}
+/// The CSV is refused beyond this size (GB) unless `--max-output-gb` says otherwise.
+const DEFAULT_MAX_OUTPUT_GB: f64 = 4.0;
+/// Bytes per CSV row, at most (14 shortest-round-trip numbers and commas).
+const MAX_ROW_BYTES: f64 = 14.0 * 25.0;
 
 pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let (label, text, base) = match &a.scenario {
@@ -167,29 +158,33 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     };
     let mut sc = scenario::parse(&label, &text, &base, ctx.arm_given.then_some(&ctx.arm))?;
     if let Some(n) = a.record_every {
-        if n == 0 {
-            return Err(CliError::input("--record-every must be >= 1"));
-        }
         sc.config.record_every = n;
     }
-    // Only now, with everything valid, touch the file system.
-    std::fs::create_dir_all(&a.out).map_err(|e| io_err(&a.out, e))?;
-    let csv_path = a.out.join("timeseries.csv");
-    let partial = a.out.join("timeseries.csv.partial");
-    let file = File::create(&partial).map_err(|e| io_err(&partial, e))?;
-    let mut csv = CsvRecorder {
-        w: BufWriter::new(file),
-        error: None,
-        rows: 0,
-        line: String::with_capacity(256),
-    };
-    writeln!(csv.w, "{CSV_HEADER}").map_err(|e| io_err(&partial, e))?;
+    let rows = (sc.config.steps() / sc.config.record_every as u64).saturating_add(2);
+    let gb = rows as f64 * MAX_ROW_BYTES / 1e9;
+    let limit = a.max_output_gb.unwrap_or(DEFAULT_MAX_OUTPUT_GB);
+    if gb > limit {
+        return Err(CliError::input(format!(
+            "{label}: the CSV would hold {rows} rows (up to {gb:.1} GB, more than {limit} GB); \
+             write fewer rows with --record-every N, or allow it with --max-output-gb"
+        )));
+    }
+    // Settings the simulator rejects before the first step (a controller singular at t = 0,
+    // an initial rate above max_rate) are bad input, and nothing is written.
+    let stop = crate::signals::stop_flag();
+    let mut sim =
+        Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
 
+    // Only now, with everything valid, touch the file system.
+    let mut out = OutputDir::claim(&a.out)?;
+    let csv_index = out.create("timeseries.csv")?;
     let show_progress = !a.quiet && std::io::stderr().is_terminal();
     let mut progress = |f: f64| {
         if show_progress {
             let n = (f * 40.0) as usize;
-            eprint!(
+            let mut e = std::io::stderr().lock();
+            let _ = write!(
+                e,
                 "\r[{}{}] {:3.0}%",
                 "#".repeat(n),
                 " ".repeat(40 - n),
@@ -198,94 +193,85 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         }
     };
     let started = Instant::now();
+    let csv = out.file(csv_index);
+    csv.write(Sample::COLUMNS.join(",").as_bytes());
+    csv.write(b"\n");
     let mut tee = Tee {
-        csv: &mut csv,
+        csv: CsvRecorder {
+            out: csv,
+            line: String::with_capacity(256),
+        },
         thinned: Thinned::new(),
     };
-    let result = simulate(
-        &sc.arm,
-        &sc.config,
-        sc.controller.as_mut(),
-        sc.wall.as_ref(),
-        sc.initial,
+    let run = sim.run(
         &mut tee,
-        &mut progress,
+        RunOptions {
+            progress: Some(&mut progress),
+            stop: Some(stop),
+        },
     );
-    let last = tee.thinned.latest;
+    drop(sim);
     let kept = tee.thinned.into_samples();
     let run_time = started.elapsed().as_secs_f64();
     if show_progress {
-        eprintln!();
+        let _ = writeln!(std::io::stderr());
     }
-    csv.w.flush().map_err(|e| io_err(&partial, e))?;
-    if let Some(e) = csv.error.take() {
-        let _ = std::fs::remove_file(&partial);
-        return Err(io_err(&partial, e));
+    let csv = out.file(csv_index);
+    csv.flush();
+    if csv.failed() {
+        // Commit reports the first write error (and removes every temporary).
+        out.commit()?;
+        return Err(CliError::io("cannot write timeseries.csv"));
     }
-    std::fs::rename(&partial, &csv_path).map_err(|e| io_err(&csv_path, e))?;
-
-    let (status, message, summary) = match &result {
-        Ok(s) => ("completed", None, Some(*s)),
-        Err(e) => ("diverged", Some(e.to_string()), None),
-    };
-    let Some(last) = summary.map(|s| s.last).or(last) else {
-        return Err(result
-            .err()
-            .map_or_else(|| CliError::input("nothing was simulated"), CliError::from));
-    };
-    let report = summary_json(
-        ctx,
-        &sc,
-        status,
-        message.as_deref(),
-        summary.as_ref(),
-        &last,
-        run_time,
-        csv.rows,
-    );
-    let pictures = if a.no_plots {
-        None
-    } else {
-        Some(write_pictures(&sc, &kept, &a.out))
-    };
-    let summary_path = a.out.join("summary.json");
-    let pretty = serde_json::to_string_pretty(&report).unwrap_or_default() + "\n";
-    write_atomically(&summary_path, pretty.as_bytes()).map_err(|e| io_err(&summary_path, e))?;
+    let mut pictures = 0;
+    if !a.no_plots {
+        pictures = put_pictures(&sc, &kept, &mut out)?;
+    }
+    let mut report = RunReport::new(&sc, &run, run_time);
+    report.peak_memory_mb = peak_memory_mb();
+    let summary = serde_json::to_string_pretty(&report).unwrap_or_default() + "\n";
+    out.put("summary.json", summary.as_bytes())?;
+    out.commit()?;
 
     if ctx.json {
-        ctx.print_json(&report);
+        ctx.print_json(&serde_json::to_value(&report).unwrap_or_default());
     } else {
-        print_human(&sc, &report, &a.out);
-        if let Some(Ok(n)) = &pictures {
+        println!("{}", report.human(sc.description.as_deref()));
+        println!(
+            "  wrote {}/timeseries.csv and summary.json",
+            a.out.display()
+        );
+        if pictures > 0 {
             println!(
-                "  pictures: {n} files in {}/plots, animation.gif, player.html",
+                "  pictures: {pictures} files in {}/plots, animation.gif, player.html",
                 a.out.display()
             );
         }
     }
-    if let Some(Err(e)) = pictures {
-        if result.is_ok() {
-            return Err(e);
-        }
-    }
-    match result {
-        Ok(_) => Ok(()),
-        Err(e) => {
-            let mut err = CliError::from(e);
-            err.message = format!(
-                "{}; kept {} rows in {} up to that point",
-                err.message,
-                csv.rows,
-                csv_path.display()
-            );
-            err.code = EXIT_DIVERGED;
-            Err(err)
-        }
+    let kept_rows = format!(
+        "kept {} rows in {} up to that point",
+        run.summary.rows,
+        a.out.join("timeseries.csv").display()
+    );
+    match &run.outcome {
+        Outcome::Completed => Ok(()),
+        Outcome::Diverged { .. } => Err(CliError {
+            message: format!("{}; {kept_rows}", run.outcome),
+            code: EXIT_DIVERGED,
+        }),
+        Outcome::ControllerFailed { .. } => Err(CliError {
+            message: format!("{label}: {}; {kept_rows}", run.outcome),
+            code: EXIT_INPUT,
+        }),
+        Outcome::Interrupted { .. } => Err(CliError {
+            message: format!("{}; {kept_rows}", run.outcome),
+            code: EXIT_INTERRUPTED,
+        }),
     }
 }
 
-/// Render and write the pictures, each file whole or not at all. Returns how many.
-fn write_pictures(sc: &Scenario, samples: &[Sample], out: &Path) -> CliResult<usize> {
+/// Render the pictures into the output folder (visible at its commit). Returns how many.
+fn put_pictures(sc: &Scenario, samples: &[Sample], out: &mut OutputDir) -> CliResult<usize> {
     let files = elbow_draw::render_run(
         &sc.arm,
         sc.wall.as_ref(),
@@ -294,133 +280,8 @@ fn write_pictures(sc: &Scenario, samples: &[Sample], out: &Path) -> CliResult<us
         &sc.name,
     )
     .map_err(|e| CliError::input(format!("cannot draw the run: {e}")))?;
-    std::fs::create_dir_all(out.join("plots")).map_err(|e| io_err(&out.join("plots"), e))?;
     for f in &files {
-        let p = out.join(&f.path);
-        write_atomically(&p, &f.bytes).map_err(|e| io_err(&p, e))?;
+        out.put(&f.path, &f.bytes)?;
     }
     Ok(files.len())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn summary_json(
-    _ctx: &Context,
-    sc: &Scenario,
-    status: &str,
-    message: Option<&str>,
-    s: Option<&elbow::RunSummary>,
-    last: &Sample,
-    run_time: f64,
-    rows: u64,
-) -> Value {
-    let arm = &sc.arm;
-    let start = dynamics::energy(arm, sc.initial.q, sc.initial.qd);
-    let e0 = start.total;
-    let drift = last.energy - e0;
-    let scale = e0.abs().max(start.kinetic.abs()).max(1e-300);
-    let contact = sc.wall.as_ref().map(|_| {
-        let q = last.state.q;
-        let f = last.contact_force;
-        let jt = jacobian(arm, q).tr_mul_vec(f);
-        let g = dynamics::gravity(arm, q);
-        let statics = [jt[0] + g[0], jt[1] + g[1]];
-        let err = ((last.tau[0] - statics[0]).hypot(last.tau[1] - statics[1]))
-            / statics[0].hypot(statics[1]).max(1e-300);
-        let mut c = json!({
-            "force": f,
-            "command": sc.force_command,
-            "tau": last.tau,
-            "statics_tau": statics,
-            "statics_relative_error": err,
-        });
-        if let Some(fd) = sc.force_command {
-            c["force_relative_error"] =
-                json!((f[0] - fd[0]).hypot(f[1] - fd[1]) / fd[0].hypot(fd[1]).max(1e-300));
-        }
-        c
-    });
-    json!({
-        "scenario": sc.name,
-        "status": status,
-        "message": message,
-        "controller": sc.controller_kind,
-        "integrator": sc.config.integrator.name(),
-        "dt": sc.config.dt,
-        "steps": s.map_or((last.t / sc.config.dt).round() as u64, |s| s.steps),
-        "rows": rows,
-        "final_state": {"t": last.t, "q": last.state.q, "qd": last.state.qd, "tip": last.tip},
-        "tracking_error": {
-            "joint_max": s.and_then(|s| s.max_joint_error),
-            "joint_final": s.and_then(|s| s.final_joint_error),
-            "tip_max": s.and_then(|s| s.max_tip_error),
-            "tip_final": s.and_then(|s| s.final_tip_error),
-        },
-        "energy": {"initial": e0, "final": last.energy, "drift": drift, "relative_drift": drift / scale},
-        "contact": contact,
-        "run_time_s": run_time,
-        "peak_memory_mb": peak_memory_mb(),
-    })
-}
-
-fn print_human(sc: &Scenario, r: &Value, out: &Path) {
-    let f = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.6}"));
-    let fs = &r["final_state"];
-    println!(
-        "{} ({}, {}): {}",
-        sc.name,
-        sc.controller_kind,
-        sc.config.integrator.name(),
-        r["status"].as_str().unwrap_or("")
-    );
-    if let Some(d) = &sc.description {
-        println!("  {d}");
-    }
-    println!(
-        "  t = {} s, q = [{}, {}] rad, tip = ({}, {}) m",
-        f(&fs["t"]),
-        f(&fs["q"][0]),
-        f(&fs["q"][1]),
-        f(&fs["tip"][0]),
-        f(&fs["tip"][1])
-    );
-    let te = &r["tracking_error"];
-    if !te["joint_max"].is_null() {
-        println!(
-            "  joint tracking error: max {} rad, final {} rad",
-            f(&te["joint_max"]),
-            f(&te["joint_final"])
-        );
-    }
-    if !te["tip_max"].is_null() {
-        println!(
-            "  tip error: max {} m, final {} m",
-            f(&te["tip_max"]),
-            f(&te["tip_final"])
-        );
-    }
-    let e = &r["energy"];
-    println!(
-        "  energy: {} J -> {} J (drift {} J)",
-        f(&e["initial"]),
-        f(&e["final"]),
-        f(&e["drift"])
-    );
-    let c = &r["contact"];
-    if !c.is_null() {
-        println!(
-            "  contact force ({}, {}) N; tau = ({}, {}) N m vs statics J^T F + g = ({}, {}) N m",
-            f(&c["force"][0]),
-            f(&c["force"][1]),
-            f(&c["tau"][0]),
-            f(&c["tau"][1]),
-            f(&c["statics_tau"][0]),
-            f(&c["statics_tau"][1])
-        );
-    }
-    println!(
-        "  {} steps in {:.3} s; wrote {}/timeseries.csv and summary.json",
-        r["steps"],
-        r["run_time_s"].as_f64().unwrap_or(0.0),
-        out.display()
-    );
 }

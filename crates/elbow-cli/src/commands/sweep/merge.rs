@@ -1,0 +1,96 @@
+//! Stage 3 of a sweep: merging shard files.
+
+use crate::error::{CliError, CliResult};
+use crate::files::read_text;
+use std::path::{Path, PathBuf};
+
+/// Combine shard outputs: same header, rows sorted by index, no duplicates.
+pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool) -> CliResult<()> {
+    if files.is_empty() {
+        return Err(CliError::input(
+            "elbow sweep merge needs the shard files: elbow sweep merge a.csv b.csv --out all.csv",
+        ));
+    }
+    let mut header: Option<String> = None;
+    let mut rows: Vec<(u64, String)> = Vec::new();
+    for f in files {
+        let text = read_text(f)?;
+        let mut lines = text.lines();
+        let Some(h) = lines
+            .next()
+            .filter(|h| h.starts_with("index,"))
+            .map(str::to_string)
+        else {
+            return Err(CliError::input(format!(
+                "{}: not a sweep CSV (its first line must be the header index,...)",
+                f.display()
+            )));
+        };
+        match &header {
+            None => header = Some(h),
+            Some(first) if *first != h => {
+                return Err(CliError::input(format!(
+                    "{}: its header differs from {}'s; these shards are from different sweeps",
+                    f.display(),
+                    files[0].display()
+                )))
+            }
+            _ => {}
+        }
+        for (n, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
+            let idx = line
+                .split(',')
+                .next()
+                .and_then(|s| s.parse::<u64>().ok())
+                .ok_or_else(|| {
+                    CliError::input(format!(
+                        "{}:{}:1: a row must start with its index",
+                        f.display(),
+                        n + 2
+                    ))
+                })?;
+            rows.push((idx, line.to_string()));
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    if let Some(w) = rows.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(CliError::input(format!(
+            "point {} appears twice; was a shard given twice?",
+            w[0].0
+        )));
+    }
+    let gaps = rows.windows(2).filter(|w| w[1].0 != w[0].0 + 1).count()
+        + rows.first().map_or(0, |r| usize::from(r.0 != 0));
+    if rows.is_empty() {
+        return Err(CliError::input(
+            "the shard files hold no rows; run the sweep first",
+        ));
+    }
+    if gaps > 0 && !allow_gaps {
+        let first = rows
+            .windows(2)
+            .find(|w| w[1].0 != w[0].0 + 1)
+            .map_or(0, |w| w[0].0 + 1);
+        return Err(CliError::input(format!(
+            "{gaps} gaps in the indices (the first missing point is {first}): a shard is missing or unfinished; add it, finish it with --resume, or accept gaps with --allow-gaps"
+        )));
+    }
+    let mut text = header.unwrap_or_default();
+    text.push('\n');
+    for (_, r) in &rows {
+        text.push_str(r);
+        text.push('\n');
+    }
+    let _lock = crate::output::Lock::for_file(out)?;
+    crate::output::write_file(out, text.as_bytes())?;
+    if gaps > 0 {
+        println!(
+            "merged {} rows into {} ({gaps} gaps in the indices: some shards are missing)",
+            rows.len(),
+            out.display()
+        );
+    } else {
+        println!("merged {} rows into {}", rows.len(), out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,444 @@
+//! Stage 1 of a sweep: the spec, its axes and the numbering of its points.
+
+use crate::context::Context;
+use crate::error::{CliError, CliResult};
+use crate::files::{line_col, read_text, toml_error};
+use crate::scenario::{self, Scenario};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The most points one sweep may have (all shards together).
+pub const MAX_POINTS: u64 = 100_000_000;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Vary {
+    key: Spanned<String>,
+    values: Option<Vec<toml::Value>>,
+    range: Option<Spanned<crate::files::Pair>>,
+    steps: Option<Spanned<i64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepSpec {
+    scenario: Spanned<String>,
+    mode: Option<Spanned<String>>,
+    samples: Option<Spanned<i64>>,
+    seed: Option<Spanned<i64>>,
+    duration: Option<Spanned<f64>>,
+    vary: Vec<Spanned<Vary>>,
+}
+
+/// One axis of a grid: explicit values, or `steps` evenly spaced ones over a range
+/// (computed on demand, never stored).
+enum Axis {
+    Values(Vec<toml::Value>),
+    Range { lo: f64, hi: f64, steps: u64 },
+}
+
+impl Axis {
+    fn len(&self) -> u64 {
+        match self {
+            Axis::Values(v) => v.len() as u64,
+            Axis::Range { steps, .. } => *steps,
+        }
+    }
+    fn value(&self, i: u64) -> toml::Value {
+        match self {
+            Axis::Values(v) => v[i as usize].clone(),
+            Axis::Range { lo, hi, steps } => toml::Value::Float(if *steps == 1 {
+                *lo
+            } else {
+                lo + (hi - lo) * i as f64 / (steps - 1) as f64
+            }),
+        }
+    }
+}
+
+/// A sweep, read and checked: its keys, how to make point `i`, and how many there are.
+pub struct Plan {
+    /// The spec's name as given (for messages).
+    pub name: String,
+    /// The varied keys, in the spec's order (the CSV's columns after `index`).
+    pub keys: Vec<String>,
+    /// All points of all shards.
+    pub total: u64,
+    axes: Vec<Axis>,
+    /// With `mode = "random"`: one range per key.
+    ranges: Option<Vec<[f64; 2]>>,
+    seed: u64,
+    base: toml::Table,
+    scenario_dir: PathBuf,
+    varies_arm: bool,
+    arm_override: Option<elbow::Arm>,
+}
+
+/// `--shard K/N` → `(K − 1, N)`.
+pub fn parse_shard(s: &str) -> CliResult<(u64, u64)> {
+    let parsed = s
+        .split_once('/')
+        .and_then(|(k, n)| Some((k.trim().parse::<u64>().ok()?, n.trim().parse::<u64>().ok()?)));
+    match parsed {
+        Some((k, n)) if n >= 1 && (1..=n).contains(&k) => Ok((k - 1, n)),
+        _ => Err(CliError::input(format!(
+            "--shard {s}: write K/N with 1 <= K <= N, e.g. 2/8"
+        ))),
+    }
+}
+
+/// The shard a Slurm job array assigns: task `SLURM_ARRAY_TASK_ID` of the tasks
+/// `SLURM_ARRAY_TASK_MIN ..= SLURM_ARRAY_TASK_MAX` (or `SLURM_ARRAY_TASK_COUNT` of them).
+pub fn slurm_shard() -> CliResult<Option<(u64, u64)>> {
+    let var = |name: &str| -> CliResult<Option<u64>> {
+        match std::env::var(name) {
+            Err(_) => Ok(None),
+            Ok(v) => v.trim().parse::<u64>().map(Some).map_err(|_| {
+                CliError::input(format!(
+                    "{name}={v} is not a whole number; unset it or give --shard K/N"
+                ))
+            }),
+        }
+    };
+    let Some(id) = var("SLURM_ARRAY_TASK_ID")? else {
+        return Ok(None);
+    };
+    let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+    let count = match (var("SLURM_ARRAY_TASK_COUNT")?, var("SLURM_ARRAY_TASK_MAX")?) {
+        (Some(c), _) => c,
+        (None, Some(max)) if max >= min => max - min + 1,
+        _ => {
+            return Err(CliError::input(
+                "SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is; give --shard K/N",
+            ))
+        }
+    };
+    match id.checked_sub(min) {
+        Some(k) if k < count => Ok(Some((k, count))),
+        _ => Err(CliError::input(format!(
+            "SLURM_ARRAY_TASK_ID={id} is outside the array's {count} tasks from {min}; give --shard K/N"
+        ))),
+    }
+}
+
+/// Where a key points: table keys, then an optional array index, e.g. `initial.tip[0]`.
+fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let (path, index) = match key.split_once('[') {
+        Some((p, rest)) => {
+            let i: usize = rest
+                .strip_suffix(']')
+                .and_then(|r| r.parse().ok())
+                .ok_or_else(|| format!("bad index in key {key}: write e.g. initial.q[0]"))?;
+            (p, Some(i))
+        }
+        None => (key, None),
+    };
+    let parts: Vec<&str> = path.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!(
+            "key {key}: an empty part; write e.g. controller.kp"
+        ));
+    }
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        t = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("{key}: {p} is not a table in the scenario"))?;
+    }
+    let last = parts[parts.len() - 1];
+    match index {
+        None => {
+            t.insert(last.to_string(), value);
+        }
+        Some(i) => {
+            let arr = t
+                .get_mut(last)
+                .and_then(|v| v.as_array_mut())
+                .ok_or_else(|| format!("{key}: the scenario has no array {path} to index"))?;
+            let slot = arr
+                .get_mut(i)
+                .ok_or_else(|| format!("{key}: index {i} is past the end of {path}"))?;
+            *slot = value;
+        }
+    }
+    Ok(())
+}
+
+/// How a value is written in a CSV cell.
+pub fn cell(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) => crate::context::num(*f),
+        toml::Value::Integer(i) => format!("{i}"),
+        other => crate::report::csv_text(&other.to_string()),
+    }
+}
+
+impl Plan {
+    /// Read and check a spec: every key, every axis, the point count; point 0 is built to
+    /// check that every key applies.
+    pub fn read(ctx: &Context, spec_path: &Path) -> CliResult<Plan> {
+        let name = spec_path.display().to_string();
+        let text = read_text(spec_path)?;
+        let spec: SweepSpec = toml::from_str(&text).map_err(|e| toml_error(&name, &text, &e))?;
+        let at = |span: std::ops::Range<usize>, msg: String| {
+            let (l, c) = line_col(&text, span.start);
+            CliError::input(format!("{name}:{l}:{c}: {msg}"))
+        };
+        let base_dir = spec_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        let scenario_path = base_dir.join(spec.scenario.get_ref());
+        let scenario_text = read_text(&scenario_path).map_err(|e| {
+            at(
+                spec.scenario.span(),
+                format!("scenario = \"{}\": {}", spec.scenario.get_ref(), e.message),
+            )
+        })?;
+        let scenario_name = scenario_path.display().to_string();
+        let mut base: toml::Table = toml::from_str(&scenario_text)
+            .map_err(|e| toml_error(&scenario_name, &scenario_text, &e))?;
+        if let Some(d) = &spec.duration {
+            base.insert("duration".into(), toml::Value::Float(*d.get_ref()));
+        }
+        let scenario_dir = scenario_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        if spec.vary.is_empty() {
+            return Err(CliError::input(format!(
+                "{name}: add at least one [[vary]] table with key and values or range"
+            )));
+        }
+        let mut keys: Vec<String> = Vec::new();
+        for v in &spec.vary {
+            let k = v.get_ref().key.get_ref();
+            if keys.contains(k) {
+                return Err(at(
+                    v.get_ref().key.span(),
+                    format!("key = \"{k}\" is varied twice; give each key one [[vary]] table"),
+                ));
+            }
+            keys.push(k.clone());
+        }
+        // Varying arm parameters needs the arm as an inline table: materialise a file, preset
+        // or default arm from the values it resolves to.
+        let arm_override = ctx.arm_given.then(|| ctx.arm.clone());
+        let varies_arm = keys.iter().any(|k| k.starts_with("arm."));
+        if varies_arm
+            && (arm_override.is_some() || !matches!(base.get("arm"), Some(toml::Value::Table(_))))
+        {
+            let sc = scenario::parse(
+                &scenario_name,
+                &scenario_text,
+                &scenario_dir,
+                arm_override.as_ref(),
+            )?;
+            base.insert("arm".into(), toml::Value::Table(arm_table(&sc.arm)));
+        }
+
+        let random = match &spec.mode {
+            None => false,
+            Some(m) if m.get_ref() == "grid" => false,
+            Some(m) if m.get_ref() == "random" => true,
+            Some(m) => {
+                return Err(at(
+                    m.span(),
+                    format!("mode = \"{}\": use \"grid\" or \"random\"", m.get_ref()),
+                ))
+            }
+        };
+        let mut axes = Vec::new();
+        let mut ranges = Vec::new();
+        for v in &spec.vary {
+            let vr = v.get_ref();
+            let lo_hi = vr.range.as_ref().map(|r| r.get_ref().0);
+            if let Some([lo, hi]) = lo_hi {
+                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                    return Err(at(
+                        v.span(),
+                        format!("range = [{lo}, {hi}] must be finite with lo <= hi"),
+                    ));
+                }
+            }
+            if random {
+                let (Some(r), None, None) = (lo_hi, &vr.values, &vr.steps) else {
+                    return Err(at(
+                        v.span(),
+                        "mode = \"random\" takes range = [lo, hi] (only) for every key".into(),
+                    ));
+                };
+                ranges.push(r);
+                continue;
+            }
+            axes.push(match (&vr.values, lo_hi, &vr.steps) {
+                (Some(vals), None, None) if !vals.is_empty() => Axis::Values(vals.clone()),
+                (None, Some([lo, hi]), Some(n)) => {
+                    let steps = *n.get_ref();
+                    if !(1..=MAX_POINTS as i64).contains(&steps) {
+                        return Err(at(
+                            n.span(),
+                            format!("steps = {steps}: must be from 1 to {MAX_POINTS}"),
+                        ));
+                    }
+                    Axis::Range {
+                        lo,
+                        hi,
+                        steps: steps as u64,
+                    }
+                }
+                _ => {
+                    return Err(at(
+                        v.span(),
+                        "give either values = [...] (not empty) or range = [lo, hi] with steps = N"
+                            .into(),
+                    ))
+                }
+            });
+        }
+        let total = if random {
+            let Some(s) = &spec.samples else {
+                return Err(CliError::input(format!(
+                    "{name}: mode = \"random\" needs samples = N"
+                )));
+            };
+            let n = *s.get_ref();
+            if !(0..=MAX_POINTS as i64).contains(&n) {
+                return Err(at(
+                    s.span(),
+                    format!("samples = {n}: must be from 0 to {MAX_POINTS}"),
+                ));
+            }
+            n as u64
+        } else {
+            axes.iter()
+                .try_fold(1u64, |acc, a| acc.checked_mul(a.len()))
+                .filter(|&n| n <= MAX_POINTS)
+                .ok_or_else(|| {
+                    CliError::input(format!(
+                        "{name}: the grid has more than {MAX_POINTS} points; shrink it or use mode = \"random\""
+                    ))
+                })?
+        };
+        let seed = match &spec.seed {
+            None => 1,
+            Some(s) => u64::try_from(*s.get_ref())
+                .map_err(|_| at(s.span(), "seed must be a whole number >= 0".into()))?,
+        };
+        let plan = Plan {
+            name,
+            keys,
+            total,
+            axes,
+            ranges: random.then_some(ranges),
+            seed,
+            base,
+            scenario_dir,
+            varies_arm,
+            arm_override,
+        };
+        if total > 0 {
+            plan.build(0)
+                .map_err(|e| CliError::input(format!("{}: {}", plan.name, e.message)))?;
+        }
+        Ok(plan)
+    }
+
+    /// Point `index`'s values, one per key.
+    pub fn values(&self, index: u64) -> Vec<toml::Value> {
+        match &self.ranges {
+            Some(ranges) => ranges
+                .iter()
+                .enumerate()
+                .map(|(j, [lo, hi])| {
+                    // A counter-based generator: point i's values do not depend on the shards.
+                    let mut z =
+                        self.seed ^ (index << 8 ^ j as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                    z ^= z >> 31;
+                    toml::Value::Float(lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64))
+                })
+                .collect(),
+            None => {
+                // The last key varies fastest.
+                let mut rem = index;
+                let mut values = vec![toml::Value::Float(0.0); self.axes.len()];
+                for (j, ax) in self.axes.iter().enumerate().rev() {
+                    values[j] = ax.value(rem % ax.len());
+                    rem /= ax.len();
+                }
+                values
+            }
+        }
+    }
+
+    /// `key = value, ...` of a point, for messages.
+    pub fn describe(&self, index: u64) -> String {
+        let vals = self.values(index);
+        let parts: Vec<String> = self
+            .keys
+            .iter()
+            .zip(&vals)
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        format!("point {index} ({})", parts.join(", "))
+    }
+
+    /// The scenario of point `index`. Errors name the point and its values, not the text
+    /// generated for it.
+    pub fn build(&self, index: u64) -> CliResult<Scenario> {
+        let mut t = self.base.clone();
+        for (k, v) in self.keys.iter().zip(self.values(index)) {
+            set(&mut t, k, v)
+                .map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))?;
+        }
+        let text = toml::to_string(&t)
+            .map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))?;
+        // Once materialised, the (varied) inline arm is the one to use.
+        let o = if self.varies_arm {
+            None
+        } else {
+            self.arm_override.as_ref()
+        };
+        scenario::parse("@", &text, &self.scenario_dir, o).map_err(|e| {
+            // "@:L:C: message" points into generated text: keep the message only.
+            let msg = e
+                .message
+                .strip_prefix("@:")
+                .and_then(|r| r.splitn(3, ':').nth(2))
+                .map_or(e.message.as_str(), str::trim);
+            CliError::input(format!("{}: {msg}", self.describe(index)))
+        })
+    }
+}
+
+/// An arm in the arm-file format, as a TOML table.
+fn arm_table(arm: &elbow::Arm) -> toml::Table {
+    let link = |l: &elbow::Link| {
+        let mut t = toml::Table::new();
+        for (k, v) in [
+            ("mass", l.mass),
+            ("length", l.length),
+            ("com", l.com),
+            ("inertia", l.inertia),
+        ] {
+            t.insert(k.into(), toml::Value::Float(v));
+        }
+        toml::Value::Table(t)
+    };
+    let pair =
+        |v: [f64; 2]| toml::Value::Array(vec![toml::Value::Float(v[0]), toml::Value::Float(v[1])]);
+    let mut t = toml::Table::new();
+    t.insert("gravity".into(), toml::Value::Float(arm.gravity()));
+    t.insert("friction".into(), pair(arm.friction()));
+    if let Some(l) = arm.torque_limit() {
+        t.insert("torque_limit".into(), pair(l));
+    }
+    t.insert("link1".into(), link(arm.link1()));
+    t.insert("link2".into(), link(arm.link2()));
+    t
+}

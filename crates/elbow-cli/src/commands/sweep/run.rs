@@ -1,0 +1,275 @@
+//! Stage 2 of a sweep: run this shard's points on worker threads, streaming their rows to
+//! the output in index order.
+//!
+//! Workers take points in order; a finished row waits in a reorder buffer until the rows
+//! before it are written, and no worker runs more than [`WINDOW`] points ahead of the
+//! output, so memory stays flat in the number of points. SIGINT/SIGTERM stop the workers;
+//! every finished row is kept (written, then the file committed), and the command exits
+//! with 130; `--resume` then runs only the missing points.
+
+use super::plan::{cell, Plan};
+use crate::error::{CliError, CliResult, EXIT_INTERRUPTED};
+use crate::output::{Lock, OutFile};
+use crate::report::{RunReport, SWEEP_COLUMNS};
+use elbow::sim::{Discard, Outcome, RunOptions, Simulation};
+use std::collections::{BTreeMap, HashSet};
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::Duration;
+
+/// Points a worker may run ahead of the output, per thread.
+pub const WINDOW: u64 = 64;
+
+/// How to run.
+pub struct Settings {
+    pub out: PathBuf,
+    /// `(K − 1, N)`.
+    pub shard: (u64, u64),
+    pub threads: usize,
+    pub resume: bool,
+    pub max_output_gb: f64,
+    pub quiet: bool,
+    pub json: bool,
+}
+
+/// The reorder buffer and the file, behind one lock.
+struct Writer {
+    out: OutFile,
+    pending: BTreeMap<u64, String>,
+    /// Position (in this shard's list of points) of the next row to write.
+    next: u64,
+    written: u64,
+    failed: u64,
+}
+
+impl Writer {
+    fn drain(&mut self) {
+        while let Some(row) = self.pending.remove(&self.next) {
+            self.out.write(row.as_bytes());
+            self.next += 1;
+            self.written += 1;
+        }
+    }
+}
+
+/// The indices already in an earlier output with the same header (for `--resume`), and its
+/// rows to carry over.
+fn earlier_rows(path: &Path, header: &str) -> CliResult<(HashSet<u64>, Vec<String>)> {
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Default::default()),
+        Err(e) => {
+            return Err(CliError::io(format!(
+                "--resume: cannot read {}: {e}",
+                path.display()
+            )))
+        }
+    };
+    let mut lines = std::io::BufReader::new(file).lines();
+    let bad = |what: String| CliError::input(format!("--resume: {}: {what}", path.display()));
+    match lines.next() {
+        None => return Ok(Default::default()),
+        Some(Ok(h)) if h == header => {}
+        Some(_) => {
+            return Err(bad(
+                "its header is not this sweep's; resume into the file the same spec wrote".into(),
+            ))
+        }
+    }
+    let (mut done, mut rows) = (HashSet::new(), Vec::new());
+    for (n, line) in lines.enumerate() {
+        let line = line.map_err(|e| bad(format!("line {}: {e}", n + 2)))?;
+        if line.is_empty() {
+            continue;
+        }
+        let idx = line
+            .split(',')
+            .next()
+            .and_then(|s| s.parse::<u64>().ok())
+            .ok_or_else(|| bad(format!("line {}: a row must start with its index", n + 2)))?;
+        if done.insert(idx) {
+            rows.push(line);
+        }
+    }
+    Ok((done, rows))
+}
+
+/// One point's row: `index, values..., status, reason, metrics...`; the same number of
+/// cells whatever happened. `None` when the run was interrupted (the point is not done).
+fn point_row(plan: &Plan, index: u64, stop: &AtomicBool) -> Option<String> {
+    let values: Vec<String> = plan.values(index).iter().map(cell).collect();
+    let cells: Vec<String> = match plan.build(index) {
+        Err(e) => {
+            let mut c = vec![String::new(); SWEEP_COLUMNS.len()];
+            c[0] = "invalid".into();
+            c[1] = crate::report::csv_text(&e.message);
+            c
+        }
+        Ok(mut sc) => {
+            let t0 = std::time::Instant::now();
+            let run = Simulation::new(sc.setup()).map(|mut sim| {
+                sim.run(
+                    &mut Discard,
+                    RunOptions {
+                        progress: None,
+                        stop: Some(stop),
+                    },
+                )
+            });
+            let secs = t0.elapsed().as_secs_f64();
+            match run {
+                Ok(r) if matches!(r.outcome, Outcome::Interrupted { .. }) => return None,
+                Ok(r) => RunReport::new(&sc, &r, secs).row().to_vec(),
+                Err(e) => {
+                    let mut c = vec![String::new(); SWEEP_COLUMNS.len()];
+                    c[0] = "invalid".into();
+                    c[1] = crate::report::csv_text(&format!("{}: {e}", plan.describe(index)));
+                    c
+                }
+            }
+        }
+    };
+    Some(format!(
+        "{index},{},{}\n",
+        values.join(","),
+        cells.join(",")
+    ))
+}
+
+pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
+    let (k, n) = s.shard;
+    // This shard's points: index = k + n·position.
+    let count = plan.total.saturating_sub(k).div_ceil(n);
+    let header = format!("index,{},{}", plan.keys.join(","), SWEEP_COLUMNS.join(","));
+    let row_bytes = 24.0 * (1 + plan.keys.len() + SWEEP_COLUMNS.len()) as f64 + 200.0;
+    let gb = count as f64 * row_bytes / 1e9;
+    if gb > s.max_output_gb {
+        return Err(CliError::input(format!(
+            "{}: {count} rows would make a CSV of up to {gb:.1} GB (more than {} GB); split it with --shard or allow it with --max-output-gb",
+            plan.name, s.max_output_gb
+        )));
+    }
+    // One writer per output file.
+    let _lock = Lock::for_file(&s.out)?;
+    let (done, carried) = if s.resume {
+        earlier_rows(&s.out, &header)?
+    } else {
+        Default::default()
+    };
+    let mut out = OutFile::create(&s.out)?;
+    out.write(header.as_bytes());
+    out.write(b"\n");
+    for r in &carried {
+        out.write(r.as_bytes());
+        out.write(b"\n");
+    }
+    let stop = crate::signals::stop_flag();
+    let writer = Mutex::new(Writer {
+        out,
+        pending: BTreeMap::new(),
+        next: 0,
+        written: 0,
+        failed: 0,
+    });
+    let room = Condvar::new();
+    let next_position = AtomicU64::new(0);
+    let finished = AtomicU64::new(0);
+    let show = !s.quiet && std::io::stderr().is_terminal();
+    let window = WINDOW * s.threads as u64;
+    let started = std::time::Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..s.threads {
+            scope.spawn(|| loop {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let pos = next_position.fetch_add(1, Ordering::Relaxed);
+                if pos >= count {
+                    break;
+                }
+                let index = k + n * pos;
+                // Stay within the window of the output.
+                {
+                    let Ok(mut w) = writer.lock() else { break };
+                    while pos >= w.next + window && !stop.load(Ordering::Relaxed) {
+                        w = match room.wait_timeout(w, Duration::from_millis(50)) {
+                            Ok((w, _)) => w,
+                            Err(_) => return,
+                        };
+                    }
+                }
+                let row = if done.contains(&index) {
+                    Some(String::new())
+                } else {
+                    point_row(plan, index, stop)
+                };
+                let Some(row) = row else { break };
+                let Ok(mut w) = writer.lock() else { break };
+                if row.split(',').nth(1 + plan.keys.len()) == Some("invalid") {
+                    w.failed += 1;
+                }
+                w.pending.insert(pos, row);
+                w.drain();
+                if w.out.failed() {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                drop(w);
+                room.notify_all();
+                let f = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                if show && (f.is_multiple_of(64) || f == count) {
+                    let mut e = std::io::stderr().lock();
+                    let _ = write!(e, "\r{f}/{count} runs");
+                }
+            });
+        }
+    });
+    if show {
+        let _ = writeln!(std::io::stderr());
+    }
+    let mut w = writer
+        .into_inner()
+        .map_err(|_| CliError::io("a sweep worker failed; nothing was written"))?;
+    // Interrupted: keep every finished row, also those after a point still running.
+    let rest = std::mem::take(&mut w.pending);
+    for row in rest.into_values() {
+        w.out.write(row.as_bytes());
+        w.written += 1;
+    }
+    let interrupted = w.next < count && stop.load(Ordering::Relaxed) && !w.out.failed();
+    let (written, failed) = (w.written, w.failed);
+    w.out.commit()?;
+    let ran = written.saturating_sub(done.len() as u64);
+    let seconds = started.elapsed().as_secs_f64();
+    if s.json {
+        let v = serde_json::json!({
+            "rows": written + carried.len() as u64 - done.len().min(written as usize) as u64,
+            "ran": ran,
+            "failed": failed,
+            "points": plan.total,
+            "shard": [k + 1, n],
+            "out": s.out.display().to_string(),
+            "interrupted": interrupted,
+            "run_time_s": seconds,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "{ran} runs ({failed} invalid) of {count} in shard {}/{n} of {} points in {seconds:.2} s -> {}",
+            k + 1,
+            plan.total,
+            s.out.display()
+        );
+    }
+    if interrupted {
+        return Err(CliError {
+            message: format!(
+                "interrupted; kept the finished rows in {}: run again with --resume to finish",
+                s.out.display()
+            ),
+            code: EXIT_INTERRUPTED,
+        });
+    }
+    Ok(())
+}

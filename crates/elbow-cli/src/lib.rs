@@ -1,0 +1,151 @@
+//! `elbow`: the command-line face of the `elbow` library.
+//!
+//! Parse, run, report: every error becomes a one-line message on stderr and an exit status
+//! in [`main`], and nowhere else. The binary is `src/main.rs`, one call into this library;
+//! the library target lets other front ends (the Python package, the lab server, the
+//! hostile-input tests) read arm and scenario files exactly as the command line does.
+
+// Every `println!`/`print!` of the crate goes through `out`, which never panics on a closed
+// or full standard output (the std macros do).
+macro_rules! println {
+    () => { $crate::out::write(format_args!("\n")) };
+    ($($arg:tt)*) => { $crate::out::write(format_args!("{}\n", format_args!($($arg)*))) };
+}
+macro_rules! print {
+    ($($arg:tt)*) => { $crate::out::write(format_args!($($arg)*)) };
+}
+
+mod commands;
+mod context;
+pub mod error;
+mod export;
+pub mod files;
+pub mod out;
+pub mod output;
+mod report;
+pub mod scenario;
+mod signals;
+
+use clap::{Parser, Subcommand};
+use context::Context;
+use std::io::{self, Write as _};
+use std::process::ExitCode;
+
+/// One line on standard error; a closed standard error is not worth a panic.
+fn say(line: &str) {
+    let mut e = io::stderr().lock();
+    let _ = writeln!(e, "{}", line.trim_end());
+}
+
+#[derive(Parser)]
+#[command(
+    name = "elbow",
+    version,
+    about = "Model, analyse and simulate a planar two-link (2R elbow) arm",
+    long_about = "Model, analyse and simulate a planar two-link (2R elbow) arm.\n\n\
+        Units: SI; angles in radians unless --deg. q2 is relative to link 1 unless --absolute."
+)]
+struct Cli {
+    #[command(flatten)]
+    ctx: context::GlobalArgs,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Forward kinematics: elbow and tip positions.
+    #[command(allow_negative_numbers = true)]
+    Fk(commands::fk::Args),
+    /// Tip Jacobian, its determinant and the manipulability.
+    #[command(allow_negative_numbers = true)]
+    Jacobian(commands::jacobian::Args),
+    /// Closed-form inverse kinematics for a tip target.
+    #[command(allow_negative_numbers = true)]
+    Ik(commands::ik::Args),
+    /// Joint torques that hold a pose while the tip pushes with a force.
+    #[command(allow_negative_numbers = true)]
+    Statics(commands::statics::Args),
+    /// Mass matrix, Coriolis and gravity torques, accelerations and energy at a state.
+    #[command(allow_negative_numbers = true)]
+    Dynamics(commands::dynamics::Args),
+    /// Write the arm as a URDF or MuJoCo MJCF model.
+    Export(commands::export::Args),
+    /// Draw a figure: free-body diagrams, a pose, the workspace, IK branches.
+    #[command(subcommand)]
+    Draw(commands::draw::What),
+    /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
+    Info,
+    /// Time the hot operations on this machine (ns per call).
+    Bench(commands::bench::Args),
+    /// Run many variations of a scenario in parallel (or merge shard outputs).
+    Sweep(commands::sweep::Args),
+    /// Run a scenario (default: the built-in wall push) and write its time series and summary.
+    Simulate(commands::simulate::Args),
+}
+
+/// The whole command line: parse the arguments, run the command, report.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                print!("{e}");
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                say(&e.to_string());
+                return ExitCode::from(error::EXIT_INPUT);
+            }
+            // clap explains over several lines; keep what precedes the usage, on one line.
+            let rendered = e.render().to_string();
+            let said: Vec<&str> = rendered
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            let said = said.join(" ");
+            let said = said.strip_prefix("error: ").unwrap_or(&said);
+            say(&format!("elbow: {said} (see 'elbow --help')"));
+            return ExitCode::from(error::EXIT_INPUT);
+        }
+    };
+    let result = run(cli);
+    // A closed pipe ends quietly; a full or broken standard output is an I/O error.
+    if let Some((closed_pipe, kind)) = out::failure() {
+        if closed_pipe {
+            return ExitCode::from(result.err().map_or(0, |e| e.code));
+        }
+        let e = io::Error::from(kind);
+        say(&format!("elbow: cannot write to standard output: {e}"));
+        return ExitCode::from(error::EXIT_IO);
+    }
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if !e.message.is_empty() {
+                say(&format!("elbow: {e}"));
+            }
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+fn run(cli: Cli) -> error::CliResult<()> {
+    let ctx = Context::new(&cli.ctx)?;
+    match cli.command {
+        Command::Fk(a) => commands::fk::run(&ctx, &a),
+        Command::Jacobian(a) => commands::jacobian::run(&ctx, &a),
+        Command::Ik(a) => commands::ik::run(&ctx, &a),
+        Command::Statics(a) => commands::statics::run(&ctx, &a),
+        Command::Dynamics(a) => commands::dynamics::run(&ctx, &a),
+        Command::Export(a) => commands::export::run(&ctx, &a),
+        Command::Draw(w) => commands::draw::run(&ctx, &w),
+        Command::Info => commands::info::run(&ctx),
+        Command::Bench(a) => commands::bench::run(&ctx, &a),
+        Command::Sweep(a) => commands::sweep::run(&ctx, &a),
+        Command::Simulate(a) => commands::simulate::run(&ctx, &a),
+    }
+}

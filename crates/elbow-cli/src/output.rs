@@ -1,0 +1,337 @@
+//! Writing outputs so that nothing is clobbered, half-written or mixed between runs.
+//!
+//! - A regular file (or a path that does not exist yet) is written to a temporary sibling
+//!   and renamed over the target when complete ([`OutFile::commit`]); a temporary that is
+//!   not committed is removed when the `OutFile` is dropped, whatever the reason.
+//! - A symlink is written *through*: its target changes, the link stays.
+//! - A device, a FIFO or `-` (standard output) is written directly, never replaced.
+//! - A directory where a file is expected is an error.
+//! - An output folder ([`OutputDir`]) is owned by one run at a time (an advisory lock on
+//!   `.elbow.lock` in it), and holds one run's set of files: a manifest (`.elbow-manifest`)
+//!   lists what elbow wrote there, so the next run removes its own old files that it does not
+//!   write again, and never a file it did not write.
+
+use crate::error::{CliError, CliResult};
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Component, Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Where the bytes for a path really go.
+enum Target {
+    Stdout,
+    /// Written in place (devices, FIFOs).
+    Direct(PathBuf),
+    /// Written to a temporary next to this path, then renamed onto it.
+    Atomic(PathBuf),
+}
+
+fn io_error(path: &Path, e: &io::Error) -> CliError {
+    CliError::io(format!("cannot write {}: {e}", path.display()))
+}
+
+/// Follow symlinks (also dangling ones) to the path that is really written.
+fn target_of(path: &Path) -> CliResult<Target> {
+    if path.as_os_str() == "-" {
+        return Ok(Target::Stdout);
+    }
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match fs::symlink_metadata(&p) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Target::Atomic(p)),
+            Err(e) => return Err(io_error(path, &e)),
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = fs::read_link(&p).map_err(|e| io_error(path, &e))?;
+                p = match p.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            Ok(m) if m.is_dir() => {
+                return Err(CliError::io(format!(
+                    "cannot write {}: it is a directory; give a file name",
+                    path.display()
+                )))
+            }
+            Ok(m) if m.is_file() => return Ok(Target::Atomic(p)),
+            Ok(_) => return Ok(Target::Direct(p)),
+        }
+    }
+    Err(CliError::io(format!(
+        "cannot write {}: too many levels of symbolic links",
+        path.display()
+    )))
+}
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+enum Sink {
+    Stdout(io::Stdout),
+    File(File),
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match self {
+            Sink::Stdout(s) => s.write(buf),
+            Sink::File(f) => f.write(buf),
+        }
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Sink::Stdout(s) => s.flush(),
+            Sink::File(f) => f.flush(),
+        }
+    }
+}
+
+/// One output being written; see the module documentation.
+pub struct OutFile {
+    /// The path the user named (for messages).
+    shown: PathBuf,
+    /// `(temporary, final)` for an atomic write.
+    rename: Option<(PathBuf, PathBuf)>,
+    w: BufWriter<Sink>,
+    /// The first write error, kept to report at commit.
+    error: Option<io::Error>,
+}
+
+impl OutFile {
+    /// Start writing `path` (nothing is visible at `path` until [`OutFile::commit`] for a
+    /// regular file).
+    pub fn create(path: &Path) -> CliResult<OutFile> {
+        let (sink, rename) = match target_of(path)? {
+            Target::Stdout => (Sink::Stdout(io::stdout()), None),
+            Target::Direct(p) => {
+                let f = OpenOptions::new()
+                    .write(true)
+                    .open(&p)
+                    .map_err(|e| io_error(path, &e))?;
+                (Sink::File(f), None)
+            }
+            Target::Atomic(p) => {
+                let dir = p
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .unwrap_or(Path::new("."));
+                let name = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+                let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+                let f = OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(&tmp)
+                    .map_err(|e| io_error(path, &e))?;
+                (Sink::File(f), Some((tmp, p)))
+            }
+        };
+        Ok(OutFile {
+            shown: path.to_path_buf(),
+            rename,
+            w: BufWriter::with_capacity(1 << 16, sink),
+            error: None,
+        })
+    }
+
+    /// Append bytes; the first error is kept and reported by [`OutFile::commit`].
+    pub fn write(&mut self, bytes: &[u8]) {
+        if self.error.is_none() {
+            if let Err(e) = self.w.write_all(bytes) {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    /// Whether a write has failed (so a caller can stop early).
+    pub fn failed(&self) -> bool {
+        self.error.is_some()
+    }
+
+    /// Push buffered bytes to the file (for a run that may be interrupted: rows so far are
+    /// then whole lines on disk).
+    pub fn flush(&mut self) {
+        if self.error.is_none() {
+            if let Err(e) = self.w.flush() {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    /// Finish: flush, and for a regular file rename the temporary onto the target.
+    /// On any error the temporary is removed and the first error is returned.
+    pub fn commit(mut self) -> CliResult<()> {
+        self.flush();
+        if let Some(e) = self.error.take() {
+            return Err(io_error(&self.shown, &e));
+        }
+        if let Some((tmp, dest)) = self.rename.take() {
+            if let Sink::File(f) = self.w.get_ref() {
+                // Data on disk before the name points at it.
+                if let Err(e) = f.sync_all() {
+                    let _ = fs::remove_file(&tmp);
+                    return Err(io_error(&self.shown, &e));
+                }
+            }
+            if let Err(e) = fs::rename(&tmp, &dest) {
+                let _ = fs::remove_file(&tmp);
+                return Err(io_error(&self.shown, &e));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for OutFile {
+    fn drop(&mut self) {
+        // Not committed: leave nothing behind.
+        if let Some((tmp, _)) = self.rename.take() {
+            let _ = fs::remove_file(tmp);
+        }
+    }
+}
+
+/// Write `bytes` to `path` whole or not at all (see the module documentation).
+pub fn write_file(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    let mut f = OutFile::create(path)?;
+    f.write(bytes);
+    f.commit()
+}
+
+/// A lock on an output: `.NAME.lock` beside a file, or `.elbow.lock` in a folder. Held until
+/// dropped; a second holder is refused at once.
+pub struct Lock {
+    _file: File,
+}
+
+impl Lock {
+    /// Take the lock in `lock_path`, or fail at once naming `what` is busy.
+    pub fn take(lock_path: &Path, what: &Path) -> CliResult<Lock> {
+        let file = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(lock_path)
+            .map_err(|e| io_error(lock_path, &e))?;
+        match file.try_lock() {
+            Ok(()) => Ok(Lock { _file: file }),
+            Err(fs::TryLockError::WouldBlock) => Err(CliError::io(format!(
+                "{} is in use by another elbow run; wait for it to finish or choose another output",
+                what.display()
+            ))),
+            Err(fs::TryLockError::Error(e)) => Err(io_error(lock_path, &e)),
+        }
+    }
+
+    /// The lock for a single output file `path`: `.NAME.lock` in its folder (none for
+    /// standard output or a device).
+    pub fn for_file(path: &Path) -> CliResult<Option<Lock>> {
+        match target_of(path)? {
+            Target::Atomic(p) => {
+                let dir = p
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .unwrap_or(Path::new("."));
+                let name = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                Lock::take(&dir.join(format!(".{name}.lock")), path).map(Some)
+            }
+            _ => Ok(None),
+        }
+    }
+}
+
+const MANIFEST: &str = ".elbow-manifest";
+const DIR_LOCK: &str = ".elbow.lock";
+
+/// An output folder owned by this run until dropped (see the module documentation).
+pub struct OutputDir {
+    dir: PathBuf,
+    _lock: Lock,
+    files: Vec<(PathBuf, OutFile)>,
+}
+
+impl OutputDir {
+    /// Create the folder if needed and take its lock.
+    pub fn claim(dir: &Path) -> CliResult<OutputDir> {
+        if dir.is_file() {
+            return Err(CliError::io(format!(
+                "--out {}: it is a file; give a folder",
+                dir.display()
+            )));
+        }
+        fs::create_dir_all(dir).map_err(|e| io_error(dir, &e))?;
+        let lock = Lock::take(&dir.join(DIR_LOCK), dir)?;
+        Ok(OutputDir {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+            files: Vec::new(),
+        })
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Start writing `rel` (a relative path inside the folder); the file becomes visible at
+    /// [`OutputDir::commit`]. Returns its index for [`OutputDir::file`].
+    pub fn create(&mut self, rel: &str) -> CliResult<usize> {
+        let path = self.dir.join(rel);
+        if let Some(parent) = path.parent() {
+            fs::create_dir_all(parent).map_err(|e| io_error(parent, &e))?;
+        }
+        let f = OutFile::create(&path)?;
+        self.files.push((PathBuf::from(rel), f));
+        Ok(self.files.len() - 1)
+    }
+
+    /// A file started with [`OutputDir::create`].
+    pub fn file(&mut self, index: usize) -> &mut OutFile {
+        &mut self.files[index].1
+    }
+
+    /// Write a whole file `rel` with `bytes` (visible at commit).
+    pub fn put(&mut self, rel: &str, bytes: &[u8]) -> CliResult<()> {
+        let i = self.create(rel)?;
+        self.file(i).write(bytes);
+        Ok(())
+    }
+
+    /// Make this run's files visible, then remove the files the previous run wrote that this
+    /// one did not, and record this run's set. On the first error every temporary left is
+    /// removed and that error is returned.
+    pub fn commit(mut self) -> CliResult<Vec<PathBuf>> {
+        let files = std::mem::take(&mut self.files);
+        let mut written = Vec::with_capacity(files.len());
+        for (rel, f) in files {
+            // The remaining OutFiles drop (and clean up) if this returns early.
+            f.commit()?;
+            written.push(rel);
+        }
+        let manifest = self.dir.join(MANIFEST);
+        if let Ok(old) = fs::read_to_string(&manifest) {
+            for line in old.lines().filter(|l| !l.is_empty()) {
+                let rel = Path::new(line);
+                let inside = rel.components().all(|c| matches!(c, Component::Normal(_)));
+                if inside && !written.iter().any(|w| w == rel) {
+                    let p = self.dir.join(rel);
+                    if fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
+                        let _ = fs::remove_file(&p);
+                    }
+                }
+            }
+        }
+        let mut list = String::new();
+        for w in &written {
+            list.push_str(&w.to_string_lossy());
+            list.push('\n');
+        }
+        write_file(&manifest, list.as_bytes())?;
+        Ok(written)
+    }
+}

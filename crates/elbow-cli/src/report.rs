@@ -1,0 +1,261 @@
+//! One report of a run: `summary.json`, the human summary and a sweep row are three views of
+//! the same [`RunReport`], so they cannot disagree.
+
+use crate::scenario::Scenario;
+use elbow::kinematics::jacobian;
+use elbow::sim::{Outcome, Run, Sample};
+use elbow::{dynamics, Vec2};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// `summary.json`'s `final_state` (and `initial_state`).
+#[derive(Debug, Clone, Serialize)]
+pub struct StateReport {
+    pub t: f64,
+    pub q: Vec2,
+    pub qd: Vec2,
+    pub tip: Vec2,
+}
+
+impl From<&Sample> for StateReport {
+    fn from(s: &Sample) -> Self {
+        StateReport {
+            t: s.t,
+            q: s.state.q,
+            qd: s.state.qd,
+            tip: s.tip,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackingReport {
+    pub joint_max: Option<f64>,
+    pub joint_final: Option<f64>,
+    pub tip_max: Option<f64>,
+    pub tip_final: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EnergyReport {
+    pub initial: f64,
+    pub r#final: f64,
+    pub drift: f64,
+    pub relative_drift: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactReport {
+    pub force: Vec2,
+    pub command: Option<Vec2>,
+    pub tau: Vec2,
+    pub statics_tau: Vec2,
+    pub statics_relative_error: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_relative_error: Option<f64>,
+    pub peak_force: f64,
+}
+
+/// Everything a run reports (the shape of `summary.json`, a contract: README).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    pub scenario: String,
+    /// `completed`, `diverged`, `controller_failed` or `interrupted`.
+    pub status: &'static str,
+    /// Why it did not complete; `null` when it did.
+    pub message: Option<String>,
+    pub controller: String,
+    pub integrator: &'static str,
+    pub dt: f64,
+    pub steps: u64,
+    pub rows: u64,
+    pub initial_state: StateReport,
+    pub final_state: StateReport,
+    pub tracking_error: TrackingReport,
+    pub energy: EnergyReport,
+    pub contact: Option<ContactReport>,
+    pub run_time_s: f64,
+    pub peak_memory_mb: Option<f64>,
+}
+
+/// `|a − b| / max(|b|, tiny)` for vectors.
+fn relative(a: Vec2, b: Vec2) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1]) / b[0].hypot(b[1]).max(1e-300)
+}
+
+impl RunReport {
+    /// The report of `run` of scenario `sc`, which took `run_time` seconds of wall time.
+    pub fn new(sc: &Scenario, run: &Run, run_time: f64) -> RunReport {
+        let s = &run.summary;
+        let last = &s.last;
+        let e0 = s.initial.energy;
+        let drift = last.energy - e0;
+        let k0 = dynamics::kinetic_energy(&sc.arm, s.initial.state.q, s.initial.state.qd);
+        let scale = e0.abs().max(k0.abs()).max(1e-300);
+        let contact = sc.wall.as_ref().map(|_| {
+            let (q, f) = (last.state.q, last.contact_force);
+            let jt = jacobian(&sc.arm, q).tr_mul_vec(f);
+            let g = dynamics::gravity(&sc.arm, q);
+            let statics = [jt[0] + g[0], jt[1] + g[1]];
+            ContactReport {
+                force: f,
+                command: sc.force_command,
+                tau: last.tau,
+                statics_tau: statics,
+                statics_relative_error: relative(last.tau, statics),
+                force_relative_error: sc.force_command.map(|fd| relative(f, fd)),
+                peak_force: s.peak_contact_force,
+            }
+        });
+        RunReport {
+            scenario: sc.name.clone(),
+            status: run.outcome.status(),
+            message: match &run.outcome {
+                Outcome::Completed => None,
+                other => Some(other.to_string()),
+            },
+            controller: sc.controller_kind.clone(),
+            integrator: sc.config.integrator.name(),
+            dt: sc.config.dt,
+            steps: s.steps,
+            rows: s.rows,
+            initial_state: (&s.initial).into(),
+            final_state: last.into(),
+            tracking_error: TrackingReport {
+                joint_max: s.max_joint_error,
+                joint_final: s.final_joint_error,
+                tip_max: s.max_tip_error,
+                tip_final: s.final_tip_error,
+            },
+            energy: EnergyReport {
+                initial: e0,
+                r#final: last.energy,
+                drift,
+                relative_drift: drift / scale,
+            },
+            contact,
+            run_time_s: run_time,
+            peak_memory_mb: None,
+        }
+    }
+
+    /// The human summary, a few lines.
+    pub fn human(&self, description: Option<&str>) -> String {
+        let f = |x: f64| format!("{x:.6}");
+        let o = |x: Option<f64>| x.map_or("-".to_string(), f);
+        let mut t = String::new();
+        let fs = &self.final_state;
+        let _ = writeln!(
+            t,
+            "{} ({}, {}): {}",
+            self.scenario, self.controller, self.integrator, self.status
+        );
+        if let Some(d) = description {
+            let _ = writeln!(t, "  {d}");
+        }
+        if let Some(m) = &self.message {
+            let _ = writeln!(t, "  {m}");
+        }
+        let _ = writeln!(
+            t,
+            "  t = {} s, q = [{}, {}] rad, tip = ({}, {}) m",
+            f(fs.t),
+            f(fs.q[0]),
+            f(fs.q[1]),
+            f(fs.tip[0]),
+            f(fs.tip[1])
+        );
+        let te = &self.tracking_error;
+        if te.joint_max.is_some() {
+            let _ = writeln!(
+                t,
+                "  joint tracking error: max {} rad, final {} rad",
+                o(te.joint_max),
+                o(te.joint_final)
+            );
+        }
+        if te.tip_max.is_some() {
+            let _ = writeln!(
+                t,
+                "  tip error: max {} m, final {} m",
+                o(te.tip_max),
+                o(te.tip_final)
+            );
+        }
+        let e = &self.energy;
+        let _ = writeln!(
+            t,
+            "  energy: {} J -> {} J (drift {} J)",
+            f(e.initial),
+            f(e.r#final),
+            f(e.drift)
+        );
+        if let Some(c) = &self.contact {
+            let _ = writeln!(
+                t,
+                "  contact force ({}, {}) N; tau = ({}, {}) N m vs statics J^T F + g = ({}, {}) N m",
+                f(c.force[0]),
+                f(c.force[1]),
+                f(c.tau[0]),
+                f(c.tau[1]),
+                f(c.statics_tau[0]),
+                f(c.statics_tau[1])
+            );
+        }
+        let _ = write!(t, "  {} steps in {:.3} s", self.steps, self.run_time_s);
+        t
+    }
+
+    /// The sweep row's cells after the index and the varied values, in the order of
+    /// [`SWEEP_COLUMNS`].
+    pub fn row(&self) -> [String; SWEEP_COLUMNS.len()] {
+        let n = |x: f64| crate::context::num(x);
+        let o = |x: Option<f64>| x.map_or(String::new(), n);
+        let fs = &self.final_state;
+        let force = self.contact.as_ref().map_or([0.0, 0.0], |c| c.force);
+        [
+            self.status.to_string(),
+            self.message.as_deref().map_or(String::new(), csv_text),
+            n(fs.t),
+            n(fs.q[0]),
+            n(fs.q[1]),
+            n(fs.qd[0]),
+            n(fs.qd[1]),
+            n(fs.tip[0]),
+            n(fs.tip[1]),
+            o(self.tracking_error.joint_max),
+            o(self.tracking_error.tip_max),
+            o(self.tracking_error.tip_final),
+            n(self.energy.drift),
+            n(force[0]),
+            n(force[1]),
+            n(self.run_time_s),
+        ]
+    }
+}
+
+/// The sweep CSV's columns after `index` and one per varied key (a contract: README).
+pub const SWEEP_COLUMNS: [&str; 16] = [
+    "status",
+    "reason",
+    "t_final",
+    "q1",
+    "q2",
+    "qd1",
+    "qd2",
+    "tip_x",
+    "tip_y",
+    "joint_error_max",
+    "tip_error_max",
+    "tip_error_final",
+    "energy_drift",
+    "fx",
+    "fy",
+    "run_time_s",
+];
+
+/// Text for one CSV cell: quoted, inner quotes doubled, on one line.
+pub fn csv_text(s: &str) -> String {
+    let one_line = s.replace(['\n', '\r'], " ");
+    format!("\"{}\"", one_line.replace('"', "\"\""))
+}

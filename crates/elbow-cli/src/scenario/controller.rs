@@ -1,0 +1,307 @@
+//! Stage 2 of a scenario: the controller kinds, one table entry each (name, the keys it
+//! takes, its builder). A new controller is one entry; a kind not in the table is an error
+//! that lists the table, so an unknown kind can never silently become another.
+
+use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
+use super::trajectory;
+use crate::error::{CliError, CliResult};
+use elbow::control::{
+    CartesianImpedance, CartesianStiffness, ComputedTorque, Controller, ForceControl,
+    GravityCompensation, JointPd, Passive, Reference,
+};
+use elbow::{Arm, Mat2, State, Vec2};
+use std::ops::Range;
+use toml::Spanned;
+
+/// What a builder makes.
+pub struct Built {
+    pub controller: Box<dyn Controller + Send>,
+    /// The commanded contact force, for force control (drawn and compared in the summary).
+    pub force_command: Option<Vec2>,
+    /// Where the arm starts when the file has no `[initial]` table (on a trajectory's start).
+    pub start: Option<State>,
+}
+
+impl Built {
+    fn of(c: impl Controller + Send + 'static) -> CliResult<Built> {
+        Ok(Built {
+            controller: Box::new(c),
+            force_command: None,
+            start: None,
+        })
+    }
+}
+
+/// One controller kind.
+pub struct Kind {
+    /// `kind = "..."` in the file.
+    pub name: &'static str,
+    /// The keys it takes besides `kind`.
+    pub keys: &'static [&'static str],
+    /// Those of them it cannot do without.
+    pub required: &'static [&'static str],
+    /// Builds it from the keys given.
+    pub build: fn(&Params) -> CliResult<Built>,
+}
+
+/// Every controller kind a scenario can name.
+pub const KINDS: &[Kind] = &[
+    Kind {
+        name: "none",
+        keys: &[],
+        required: &[],
+        build: |_| Built::of(Passive),
+    },
+    Kind {
+        name: "gravity_compensation",
+        keys: &[],
+        required: &[],
+        build: |_| Built::of(GravityCompensation),
+    },
+    Kind {
+        name: "pd",
+        keys: &["kp", "kd", "target", "gravity_compensation"],
+        required: &["kp", "kd", "target"],
+        build: pd,
+    },
+    Kind {
+        name: "computed_torque",
+        keys: &["kp", "kd", "target", "trajectory"],
+        required: &["kp", "kd"],
+        build: computed_torque,
+    },
+    Kind {
+        name: "stiffness",
+        keys: &["stiffness", "damping", "x0", "gravity_compensation"],
+        required: &["stiffness", "x0"],
+        build: stiffness,
+    },
+    Kind {
+        name: "impedance",
+        keys: &["stiffness", "damping", "inertia", "x0"],
+        required: &["stiffness", "inertia", "x0"],
+        build: impedance,
+    },
+    Kind {
+        name: "force",
+        keys: &["force", "damping", "integral_gain", "gravity_compensation"],
+        required: &["force"],
+        build: force,
+    },
+];
+
+/// The `[controller]` table of one scenario, with the arm it drives.
+pub struct Params<'a> {
+    pub loc: &'a Locator<'a>,
+    pub kind: &'a str,
+    pub table: &'a ControllerTable,
+    /// The whole table's position, for errors about missing keys.
+    pub span: Range<usize>,
+    pub trajectory: Option<&'a Spanned<TrajectorySpec>>,
+    pub arm: &'a Arm,
+}
+
+impl Params<'_> {
+    fn get(&self, key: &str) -> Option<&Spanned<toml::Value>> {
+        self.table
+            .iter()
+            .find(|(k, _)| k.get_ref() == key)
+            .map(|(_, v)| v)
+    }
+    fn missing(&self, what: &str) -> CliError {
+        self.loc.err(
+            self.span.clone(),
+            format!("controller kind = \"{}\" needs {what}", self.kind),
+        )
+    }
+    fn need(&self, key: &str) -> CliResult<&Spanned<toml::Value>> {
+        self.get(key).ok_or_else(|| self.missing(key))
+    }
+    fn key(&self, key: &str) -> String {
+        format!("controller.{key}")
+    }
+    fn gain2(&self, key: &str) -> CliResult<Vec2> {
+        self.loc.gain2(&self.key(key), self.need(key)?)
+    }
+    fn matrix(&self, key: &str) -> CliResult<Option<Mat2>> {
+        self.get(key)
+            .map(|v| self.loc.gain_matrix(&self.key(key), v))
+            .transpose()
+    }
+    fn point(&self, key: &str) -> CliResult<Vec2> {
+        self.loc.pair(&self.key(key), self.need(key)?)
+    }
+    fn angles(&self, key: &str) -> CliResult<Vec2> {
+        let q = self.point(key)?;
+        Ok([q[0] * self.loc.angle, q[1] * self.loc.angle])
+    }
+    fn flag(&self, key: &str, default: bool) -> CliResult<bool> {
+        self.get(key)
+            .map_or(Ok(default), |v| self.loc.boolean(&self.key(key), v))
+    }
+    /// The position to blame for a library error about these keys.
+    fn span_of(&self, key: &str) -> Range<usize> {
+        self.get(key).map_or(self.span.clone(), |v| v.span())
+    }
+}
+
+/// Build the controller of a `[controller]` table: the kind from the table, every key
+/// checked against what that kind takes (with a suggestion for a misspelt one).
+pub fn build(
+    loc: &Locator,
+    table: &Spanned<ControllerTable>,
+    trajectory: Option<&Spanned<TrajectorySpec>>,
+    arm: &Arm,
+) -> CliResult<(Built, String)> {
+    let t = table.get_ref();
+    let Some((_, kind_value)) = t.iter().find(|(k, _)| k.get_ref() == "kind") else {
+        return loc.at(
+            table.span(),
+            format!("[controller] needs kind = one of {}", names()),
+        );
+    };
+    let Some(kind_name) = kind_value.get_ref().as_str() else {
+        return loc.at(
+            kind_value.span(),
+            format!("controller kind must be a string: one of {}", names()),
+        );
+    };
+    let Some(kind) = KINDS.iter().find(|k| k.name == kind_name) else {
+        let names: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
+        let hint = nearest(kind_name, &names)
+            .map(|n| format!("did you mean \"{n}\"? "))
+            .unwrap_or_default();
+        return loc.at(
+            kind_value.span(),
+            format!(
+                "controller kind = \"{kind_name}\" is not known: {hint}use one of {}",
+                self::names()
+            ),
+        );
+    };
+    for key in t.keys() {
+        let k = key.get_ref().as_str();
+        if k == "kind" || kind.keys.contains(&k) {
+            continue;
+        }
+        let takes = if kind.keys.is_empty() {
+            "no parameters".to_string()
+        } else {
+            kind.keys.join(", ")
+        };
+        let hint = nearest(k, kind.keys)
+            .map(|n| format!("did you mean {n}? "))
+            .unwrap_or_default();
+        return loc.at(
+            key.span(),
+            format!(
+                "controller.{k} does not apply to kind = \"{kind_name}\": {hint}(it takes {takes})"
+            ),
+        );
+    }
+    let missing: Vec<&str> = kind
+        .required
+        .iter()
+        .copied()
+        .filter(|r| !t.keys().any(|k| k.get_ref() == r))
+        .collect();
+    if !missing.is_empty() {
+        let list = match kind.required {
+            [one] => one.to_string(),
+            [init @ .., last] => format!("{} and {last}", init.join(", ")),
+            [] => String::new(),
+        };
+        return loc.at(
+            table.span(),
+            format!("controller kind = \"{kind_name}\" needs {list}"),
+        );
+    }
+    let params = Params {
+        loc,
+        kind: kind_name,
+        table: t,
+        span: table.span(),
+        trajectory,
+        arm,
+    };
+    Ok(((kind.build)(&params)?, kind_name.to_string()))
+}
+
+fn names() -> String {
+    KINDS.iter().map(|k| k.name).collect::<Vec<_>>().join(", ")
+}
+
+fn pd(p: &Params) -> CliResult<Built> {
+    let (kp, kd, target) = (p.gain2("kp")?, p.gain2("kd")?, p.angles("target")?);
+    let gc = p.flag("gravity_compensation", false)?;
+    Built::of(
+        p.loc
+            .lib(p.span_of("kp"), JointPd::new(kp, kd, target, gc))?,
+    )
+}
+
+fn computed_torque(p: &Params) -> CliResult<Built> {
+    let (kp, kd) = (p.gain2("kp")?, p.gain2("kd")?);
+    let reference = match (p.trajectory, p.get("target")) {
+        (Some(t), None) => trajectory::build(p.loc, t, p.arm)?,
+        (None, Some(_)) => Reference::Setpoint(p.angles("target")?),
+        _ => return Err(p.missing("either a [controller.trajectory] table or target")),
+    };
+    // Without an [initial] table the arm starts on the reference, moving with it.
+    let start = match &reference {
+        Reference::Setpoint(_) => None,
+        Reference::Joint(j) => Some(State::new(j.sample(0.0).q, j.sample(0.0).qd)),
+        Reference::Cartesian(c) => {
+            let span = p.trajectory.map_or(p.span.clone(), |t| t.span());
+            let r = p.loc.lib(span, c.sample_near(p.arm, 0.0, c.start()))?;
+            Some(State::new(r.q, r.qd))
+        }
+    };
+    let ct = p
+        .loc
+        .lib(p.span_of("kp"), ComputedTorque::new(kp, kd, reference))?;
+    Ok(Built {
+        start,
+        ..Built::of(ct)?
+    })
+}
+
+fn stiffness(p: &Params) -> CliResult<Built> {
+    let k = p
+        .matrix("stiffness")?
+        .ok_or_else(|| p.missing("stiffness"))?;
+    let x0 = p.point("x0")?;
+    let d = p.matrix("damping")?.unwrap_or(Mat2::ZERO);
+    let gc = p.flag("gravity_compensation", true)?;
+    let span = p.span_of("stiffness");
+    Built::of(p.loc.lib(span, CartesianStiffness::new(k, d, x0, gc))?)
+}
+
+fn impedance(p: &Params) -> CliResult<Built> {
+    let k = p
+        .matrix("stiffness")?
+        .ok_or_else(|| p.missing("stiffness"))?;
+    let m = p.matrix("inertia")?.ok_or_else(|| p.missing("inertia"))?;
+    let x0 = p.point("x0")?;
+    let d = p.matrix("damping")?.unwrap_or(Mat2::ZERO);
+    let span = p.span_of("inertia");
+    Built::of(p.loc.lib(span, CartesianImpedance::new(k, d, m, x0))?)
+}
+
+fn force(p: &Params) -> CliResult<Built> {
+    let f = p
+        .get("force")
+        .ok_or_else(|| p.missing("force = [fx, fy] (N, pushed by the tip)"))?;
+    let f = p.loc.pair("controller.force", f)?;
+    let d = p.matrix("damping")?.unwrap_or(Mat2::ZERO);
+    let ki = p
+        .get("integral_gain")
+        .map_or(Ok(0.0), |v| p.loc.scalar("controller.integral_gain", v))?;
+    let gc = p.flag("gravity_compensation", true)?;
+    let span = p.span_of("damping");
+    let ctl = p.loc.lib(span, ForceControl::new(f, d, ki, gc))?;
+    Ok(Built {
+        force_command: Some(f),
+        ..Built::of(ctl)?
+    })
+}

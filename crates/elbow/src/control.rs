@@ -45,6 +45,13 @@ pub trait Controller {
     fn tip_reference(&self, _t: f64) -> Option<Vec2> {
         None
     }
+
+    /// Energy the controller stores (J) at state `x`, if it behaves like a conservative
+    /// element (a virtual spring): then `T + V + stored` is the closed loop's energy, which
+    /// the controller conserves when it adds no damping.
+    fn stored_energy(&self, _arm: &Arm, _t: f64, _x: &State) -> Option<f64> {
+        None
+    }
 }
 
 /// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
@@ -61,6 +68,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     }
     fn tip_reference(&self, t: f64) -> Option<Vec2> {
         (**self).tip_reference(t)
+    }
+    fn stored_energy(&self, arm: &Arm, t: f64, x: &State) -> Option<f64> {
+        (**self).stored_energy(arm, t, x)
     }
 }
 
@@ -158,6 +168,16 @@ impl Controller for JointPd {
             add(tau, gravity(arm, x.q))
         } else {
             tau
+        })
+    }
+    /// The joint springs `½ Σ kp_i e_i²`, and with gravity compensation also `−V(q)`.
+    fn stored_energy(&self, arm: &Arm, _: f64, x: &State) -> Option<f64> {
+        let e = sub(x.q, self.target);
+        let spring = 0.5 * (self.kp[0] * e[0] * e[0] + self.kp[1] * e[1] * e[1]);
+        Some(if self.gravity_compensation {
+            spring - crate::dynamics::potential_energy(arm, x.q)
+        } else {
+            spring
         })
     }
     fn joint_reference(&self, _: &Arm, _: f64) -> Option<Vec2> {
@@ -292,6 +312,16 @@ impl Controller for CartesianStiffness {
             add(tau, gravity(arm, x.q))
         } else {
             tau
+        })
+    }
+    /// The virtual spring `½ eᵀ K e`, and with gravity compensation also `−V(q)`: the
+    /// compensating torque `g(q)` is the force of that potential.
+    fn stored_energy(&self, arm: &Arm, _: f64, x: &State) -> Option<f64> {
+        let spring = self.spring_energy(tip_position(arm, x.q));
+        Some(if self.gravity_compensation {
+            spring - crate::dynamics::potential_energy(arm, x.q)
+        } else {
+            spring
         })
     }
     fn tip_reference(&self, _: f64) -> Option<Vec2> {

@@ -25,16 +25,45 @@ pub const FRICTION_SMOOTHING_SPEED: f64 = 1e-3;
 /// Something the tip can touch: given the tip's position and velocity, the force the tip
 /// exerts on it (N), zero when not touching. Implementations must be pure functions of their
 /// inputs (the simulator calls them at every integrator stage) and cheap.
+///
+/// A force law that switches on at a surface (a jump in the force) costs a fixed-step
+/// integrator an error of the order of the jump over one step. Obstacles that say where
+/// they switch ([`Environment::gap`]) let the simulator locate the touch-down and lift-off
+/// inside a step and split the step there, as event-locating integrators do; between the
+/// two it evaluates the law continued across the surface ([`Environment::engaged_force`]),
+/// so that rounding at the located instant cannot switch it back.
 pub trait Environment: Send + std::fmt::Debug {
     /// The force `F` (N) the tip exerts on this obstacle at tip position `tip` (m) and
     /// velocity `tip_velocity` (m/s); the obstacle pushes back on the tip with `−F`.
     fn contact_force(&self, tip: Vec2, tip_velocity: Vec2) -> Vec2;
+
+    /// The signed gap (m) between the tip and the surface where the force switches on:
+    /// `> 0` apart, `≤ 0` in contact. `None` (the default) if the obstacle has no such
+    /// surface (then no events are located for it).
+    fn gap(&self, _tip: Vec2) -> Option<f64> {
+        None
+    }
+
+    /// The force while in contact, between a located touch-down and lift-off: the contact
+    /// law continued to gaps of either sign (still never pulling). Defaults to
+    /// [`Environment::contact_force`].
+    fn engaged_force(&self, tip: Vec2, tip_velocity: Vec2) -> Vec2 {
+        self.contact_force(tip, tip_velocity)
+    }
 }
 
 impl Environment for Wall {
     #[inline]
     fn contact_force(&self, tip: Vec2, tip_velocity: Vec2) -> Vec2 {
         Wall::contact_force(self, tip, tip_velocity)
+    }
+    #[inline]
+    fn gap(&self, tip: Vec2) -> Option<f64> {
+        Some(self.distance(tip))
+    }
+    #[inline]
+    fn engaged_force(&self, tip: Vec2, tip_velocity: Vec2) -> Vec2 {
+        self.force_at_depth(-self.distance(tip), tip_velocity)
     }
 }
 
@@ -108,6 +137,13 @@ impl Wall {
         if depth <= 0.0 {
             return [0.0, 0.0];
         }
+        self.force_at_depth(depth, v)
+    }
+
+    /// The contact law at penetration `depth` (m, of either sign) and tip velocity `v`:
+    /// `F = −(f_n n + f_t t)` with `f_n = max(0, k δ − c ṗ·n)`.
+    #[inline]
+    fn force_at_depth(&self, depth: f64, v: Vec2) -> Vec2 {
         let n = self.normal;
         let fn_ = (self.stiffness * depth - self.damping * dot(v, n)).max(0.0);
         let t = [-n[1], n[0]];

@@ -132,29 +132,161 @@ impl Integrator {
     where
         F: FnMut(f64, &State) -> Result<Vec2>,
     {
-        if !(dt > 0.0 && dt.is_finite()) {
-            return Err(Error::InvalidSetting {
-                name: "dt",
-                value: dt,
-                rule: "time step must be finite and > 0 (s)",
-            });
+        check_dt(dt)?;
+        if let Integrator::SemiImplicitEuler = self {
+            return Ok(semi_implicit_euler(arm, torque(t, x)?, x, dt));
         }
-        let mut accel =
-            |t: f64, s: &State| Ok(forward_dynamics_unchecked(arm, s.q, s.qd, torque(t, s)?));
+        let mut f = |t: f64, y: &X4| -> Result<X4> {
+            let s = State::from_array(*y);
+            let a = forward_dynamics_unchecked(arm, s.q, s.qd, torque(t, &s)?);
+            Ok([y[2], y[3], a[0], a[1]])
+        };
+        Ok(State::from_array(self.step_n(
+            &mut f,
+            t,
+            &x.to_array(),
+            dt,
+            step_hint,
+        )?))
+    }
+
+    /// [`Integrator::advance`] that also integrates the work done on the arm over the step,
+    /// with the step's own quadrature (the work rates are integrated as three more states of
+    /// the ODE, by the same stages and weights):
+    ///
+    /// ```text
+    /// W_motor = ∫ τ_motor · q̇ dt     W_external = ∫ τ_external · q̇ dt     W_friction = −∫ q̇ᵀ B q̇ dt
+    /// ```
+    /// so that `E(t + dt) − E(t) = W_motor + W_external + W_friction` up to the method's own
+    /// error (`E = T + V`). `torques(t, x)` gives the motor and external joint torques apart.
+    ///
+    /// Errors: as [`Integrator::advance`].
+    pub fn advance_accounted<F>(
+        &self,
+        arm: &Arm,
+        mut torques: F,
+        t: f64,
+        x: &State,
+        dt: f64,
+        step_hint: &mut f64,
+    ) -> Result<(State, Work)>
+    where
+        F: FnMut(f64, &State) -> Result<Torques>,
+    {
+        check_dt(dt)?;
+        let fr = arm.friction();
+        if let Integrator::SemiImplicitEuler = self {
+            let tq = torques(t, x)?;
+            let tau = [tq.motor[0] + tq.external[0], tq.motor[1] + tq.external[1]];
+            let x1 = semi_implicit_euler(arm, tau, x, dt);
+            // The step moves the joints by dt·v with the implicit velocity v = Δq / dt.
+            let v = [(x1.q[0] - x.q[0]) / dt, (x1.q[1] - x.q[1]) / dt];
+            let work = Work {
+                actuator: dt * (tq.motor[0] * v[0] + tq.motor[1] * v[1]),
+                external: dt * (tq.external[0] * v[0] + tq.external[1] * v[1]),
+                friction: -dt * (fr[0] * v[0] * v[0] + fr[1] * v[1] * v[1]),
+            };
+            return Ok((x1, work));
+        }
+        let mut f = |t: f64, y: &[f64; 7]| -> Result<[f64; 7]> {
+            let s = State::new([y[0], y[1]], [y[2], y[3]]);
+            let tq = torques(t, &s)?;
+            let tau = [tq.motor[0] + tq.external[0], tq.motor[1] + tq.external[1]];
+            let a = forward_dynamics_unchecked(arm, s.q, s.qd, tau);
+            let qd = s.qd;
+            Ok([
+                qd[0],
+                qd[1],
+                a[0],
+                a[1],
+                tq.motor[0] * qd[0] + tq.motor[1] * qd[1],
+                tq.external[0] * qd[0] + tq.external[1] * qd[1],
+                -(fr[0] * qd[0] * qd[0] + fr[1] * qd[1] * qd[1]),
+            ])
+        };
+        let y0 = [x.q[0], x.q[1], x.qd[0], x.qd[1], 0.0, 0.0, 0.0];
+        let y = self.step_n(&mut f, t, &y0, dt, step_hint)?;
+        Ok((
+            State::new([y[0], y[1]], [y[2], y[3]]),
+            Work {
+                actuator: y[4],
+                external: y[5],
+                friction: y[6],
+            },
+        ))
+    }
+
+    /// One step of `ẏ = f(t, y)` for the explicit methods; the first four components are the
+    /// arm's state (the adaptive method controls its error on those only).
+    #[inline]
+    fn step_n<const N: usize, F: FnMut(f64, &[f64; N]) -> Result<[f64; N]>>(
+        &self,
+        f: &mut F,
+        t: f64,
+        y: &[f64; N],
+        dt: f64,
+        step_hint: &mut f64,
+    ) -> Result<[f64; N]> {
         match self {
-            Integrator::Euler => try_euler(&mut accel, t, x, dt),
-            Integrator::SemiImplicitEuler => {
-                let tau = torque(t, x)?;
-                Ok(semi_implicit_euler(arm, tau, x, dt))
-            }
-            Integrator::Rk4 => try_rk4(&mut accel, t, x, dt),
-            Integrator::DormandPrince45(tol) => dopri45(&mut accel, t, x, dt, *tol, step_hint),
+            Integrator::Euler => try_euler(f, t, y, dt),
+            Integrator::Rk4 => try_rk4(f, t, y, dt),
+            Integrator::DormandPrince45(tol) => dopri45(f, t, y, dt, *tol, step_hint),
+            // Handled by the callers (it is not a Runge–Kutta method on y).
+            Integrator::SemiImplicitEuler => try_euler(f, t, y, dt),
         }
+    }
+}
+
+/// Joint torques during a step, by source (N·m), for [`Integrator::advance_accounted`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Torques {
+    /// The motors' torques (after saturation).
+    pub motor: Vec2,
+    /// Torques of external forces on the tip, `Jᵀ F_on_tip` (contact, pushes).
+    pub external: Vec2,
+}
+
+/// Work done on the arm (J), by source.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Work {
+    /// By the motors: `∫ τ_motor · q̇ dt`.
+    pub actuator: f64,
+    /// By external forces on the tip (walls, pushes): `∫ (Jᵀ F) · q̇ dt`.
+    pub external: f64,
+    /// By joint friction: `−∫ q̇ᵀ B q̇ dt` (≤ 0).
+    pub friction: f64,
+}
+
+impl Work {
+    /// The sum of the three terms (J).
+    pub fn total(&self) -> f64 {
+        self.actuator + self.external + self.friction
+    }
+}
+
+impl std::ops::AddAssign for Work {
+    fn add_assign(&mut self, o: Work) {
+        self.actuator += o.actuator;
+        self.external += o.external;
+        self.friction += o.friction;
+    }
+}
+
+fn check_dt(dt: f64) -> Result<()> {
+    if dt > 0.0 && dt.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidSetting {
+            name: "dt",
+            value: dt,
+            rule: "time step must be finite and > 0 (s)",
+        })
     }
 }
 
 type X4 = [f64; 4];
 
+/// `[q̇, q̈]` of an acceleration closure, as a first-order system on `[q, q̇]`.
 #[inline]
 fn deriv<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
     f: &mut F,
@@ -166,13 +298,8 @@ fn deriv<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
 }
 
 #[inline]
-fn axpy(x: &X4, h: f64, k: &X4) -> X4 {
-    [
-        x[0] + h * k[0],
-        x[1] + h * k[1],
-        x[2] + h * k[2],
-        x[3] + h * k[3],
-    ]
+fn axpy<const N: usize>(x: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
+    std::array::from_fn(|i| x[i] + h * k[i])
 }
 
 /// An infallible closure as a fallible one, and its result back: the error type
@@ -188,18 +315,18 @@ fn never_fails<T>(r: std::result::Result<T, std::convert::Infallible>) -> T {
 /// One explicit Euler step of `q̈ = accel(t, x)`.
 #[inline]
 pub fn euler<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
-    never_fails(try_euler(&mut |t, s: &State| Ok(f(t, s)), t, x, dt))
+    let mut g = |t, y: &X4| deriv(&mut |t, s: &State| Ok(f(t, s)), t, y);
+    State::from_array(never_fails(try_euler(&mut g, t, &x.to_array(), dt)))
 }
 
 #[inline]
-fn try_euler<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
+fn try_euler<E, const N: usize, F: FnMut(f64, &[f64; N]) -> std::result::Result<[f64; N], E>>(
     f: &mut F,
     t: f64,
-    x: &State,
+    y: &[f64; N],
     dt: f64,
-) -> std::result::Result<State, E> {
-    let x0 = x.to_array();
-    Ok(State::from_array(axpy(&x0, dt, &deriv(f, t, &x0)?)))
+) -> std::result::Result<[f64; N], E> {
+    Ok(axpy(y, dt, &f(t, y)?))
 }
 
 /// One symplectic Euler step in momentum form (see the module documentation) under the
@@ -245,27 +372,27 @@ pub fn semi_implicit_euler(arm: &Arm, tau: Vec2, x: &State, dt: f64) -> State {
 /// One classic RK4 step of `q̈ = accel(t, x)`.
 #[inline]
 pub fn rk4<F: FnMut(f64, &State) -> Vec2>(f: &mut F, t: f64, x: &State, dt: f64) -> State {
-    never_fails(try_rk4(&mut |t, s: &State| Ok(f(t, s)), t, x, dt))
+    let mut g = |t, y: &X4| deriv(&mut |t, s: &State| Ok(f(t, s)), t, y);
+    State::from_array(never_fails(try_rk4(&mut g, t, &x.to_array(), dt)))
 }
 
 #[inline]
-fn try_rk4<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
+fn try_rk4<E, const N: usize, F: FnMut(f64, &[f64; N]) -> std::result::Result<[f64; N], E>>(
     f: &mut F,
     t: f64,
-    x: &State,
+    y: &[f64; N],
     dt: f64,
-) -> std::result::Result<State, E> {
-    let x0 = x.to_array();
+) -> std::result::Result<[f64; N], E> {
     let h2 = 0.5 * dt;
-    let k1 = deriv(f, t, &x0)?;
-    let k2 = deriv(f, t + h2, &axpy(&x0, h2, &k1))?;
-    let k3 = deriv(f, t + h2, &axpy(&x0, h2, &k2))?;
-    let k4 = deriv(f, t + dt, &axpy(&x0, dt, &k3))?;
-    let mut out = x0;
-    for i in 0..4 {
+    let k1 = f(t, y)?;
+    let k2 = f(t + h2, &axpy(y, h2, &k1))?;
+    let k3 = f(t + h2, &axpy(y, h2, &k2))?;
+    let k4 = f(t + dt, &axpy(y, dt, &k3))?;
+    let mut out = *y;
+    for i in 0..N {
         out[i] += dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     }
-    Ok(State::from_array(out))
+    Ok(out)
 }
 
 // Dormand–Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Nørsett & Wanner, Table 5.2).
@@ -311,25 +438,25 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
-fn dopri45<F: FnMut(f64, &State) -> Result<Vec2>>(
+fn dopri45<const N: usize, F: FnMut(f64, &[f64; N]) -> Result<[f64; N]>>(
     f: &mut F,
     t0: f64,
-    x: &State,
+    y0: &[f64; N],
     dt: f64,
     tol: Tolerances,
     hint: &mut f64,
-) -> Result<State> {
+) -> Result<[f64; N]> {
     let t_end = t0 + dt;
     let mut t = t0;
-    let mut y = x.to_array();
+    let mut y = *y0;
     // Proposed step size, carried across calls through `hint`.
     let mut h = if *hint > 0.0 && hint.is_finite() {
         *hint
     } else {
         dt
     };
-    let mut k = [[0.0; 4]; 7];
-    k[0] = deriv(f, t, &y)?;
+    let mut k = [[0.0; N]; 7];
+    k[0] = f(t, &y)?;
     let mut rejected_in_row = 0u32;
     // A bound on the work of one call: far more sub-steps than any sane tolerance needs.
     let mut budget = 1_000_000u32;
@@ -346,14 +473,15 @@ fn dopri45<F: FnMut(f64, &State) -> Result<Vec2>>(
             for (j, kj) in k.iter().enumerate().take(s) {
                 let a = A[s][j];
                 if a != 0.0 {
-                    for i in 0..4 {
+                    for i in 0..N {
                         ys[i] += h_step * a * kj[i];
                     }
                 }
             }
-            k[s] = deriv(f, t + C[s] * h_step, &ys)?;
+            k[s] = f(t + C[s] * h_step, &ys)?;
         }
         // Stage 7 was evaluated at the fifth-order solution `ys` (first same as last).
+        // The error is controlled on the arm's state (the first four components) only.
         let mut err = 0.0;
         for i in 0..4 {
             let e: f64 = k.iter().zip(E).map(|(kj, ej)| ej * kj[i]).sum();
@@ -400,5 +528,5 @@ fn dopri45<F: FnMut(f64, &State) -> Result<Vec2>>(
         }
     }
     *hint = h;
-    Ok(State::from_array(y))
+    Ok(y)
 }

@@ -16,7 +16,7 @@
 //! - [`control`]: the [`Controller`] trait and the controllers.
 //! - [`environment`]: the [`Environment`] trait and a wall with penalty contact.
 //! - [`trajectory`]: joint polynomials, Cartesian lines and circles.
-//! - [`sim`]: the stepping [`Simulation`], [`simulate`], outcomes and recorders.
+//! - [`sim`]: the stepping [`Simulation`], [`simulate`], outcomes, recorders, the energy account.
 //! - [`batch`]: forward dynamics and RK4 over many states at once (struct of arrays).
 //! - [`trig`]: the branch-free `sin_cos` the hot paths use.
 
@@ -40,7 +40,7 @@ pub use arm::{Arm, DhRow, Link};
 pub use control::Controller;
 pub use environment::{Environment, Wall};
 pub use error::{Error, Result};
-pub use integrate::{Integrator, Tolerances};
+pub use integrate::{Integrator, Tolerances, Torques, Work};
 pub use kinematics::{
     forward_kinematics, ik, ik_all, ik_near, jacobian, ElbowBranch, IkSolution, IkSolutions, Pose,
     Workspace, SINGULARITY_TOLERANCE,

@@ -13,6 +13,16 @@
 //! a spring's energy to 1e-6). With a control period `T_c` the torque is computed every `T_c`
 //! seconds and held in between, as a digital controller would.
 //!
+//! **Energy account.** Every step also integrates the work of the motors, of the external
+//! forces on the tip and of friction, with the step's own quadrature
+//! ([`Integrator::advance_accounted`]); each [`Sample`] carries the sums so far, so
+//! `E(t) − E(0) − W(t)` measures the integrator's error alone, whatever the controller does.
+//!
+//! **Contact events.** An obstacle with a [`Environment::gap`] switches its force on and off
+//! at located instants: a step in which the tip crosses the surface is split where it does,
+//! and the force law changes mode there, so the jump of a damped contact is not smeared over
+//! a step (which costs RK4 at 1 ms about 4e-5 of the energy in the wall-push scenario).
+//!
 //! A run ends in exactly one [`Outcome`]: it completed at `duration` (the last step is
 //! shortened to land on it), it diverged (a typed [`Divergence`]), the controller failed, or
 //! it was interrupted. Only settings that are invalid before the first step are an `Err`;
@@ -24,7 +34,7 @@ use crate::control::Controller;
 use crate::dynamics::energy;
 use crate::environment::Environment;
 use crate::error::{check_finite, Error, Result};
-use crate::integrate::Integrator;
+use crate::integrate::{Integrator, Torques, Work};
 use crate::kinematics::{jacobian, tip_position};
 use crate::linalg::{norm, sub, Mat2, Vec2};
 use crate::statespace::State;
@@ -131,6 +141,17 @@ pub struct Sample {
     pub contact_force: Vec2,
     /// Mechanical energy `T + V` of the arm (J).
     pub energy: f64,
+    /// Work done on the arm since `t = 0` (J), by the motors, external forces on the tip
+    /// and friction, integrated with the step's own quadrature: `energy − energy(0)` equals
+    /// its total up to the integrator's error.
+    pub work: Work,
+    /// Energy stored in the controller (J), e.g. the virtual spring `½ eᵀ K e` of a
+    /// Cartesian stiffness controller; `None` for controllers that store none.
+    pub controller_energy: Option<f64>,
+    /// The joint configuration the controller is steering to (rad), if it has one.
+    pub reference_q: Option<Vec2>,
+    /// The tip position it is steering to (m), if it has one.
+    pub reference_tip: Option<Vec2>,
 }
 
 impl Sample {
@@ -345,6 +366,8 @@ pub struct Simulation<'a> {
     config: SimConfig,
     controller: Box<dyn Controller + Send + 'a>,
     environments: Vec<Box<dyn Environment + 'a>>,
+    /// Each obstacle's contact mode (touch-downs and lift-offs are located events).
+    engaged: Vec<Option<bool>>,
     // The state and its clock.
     x: State,
     t: f64,
@@ -358,6 +381,8 @@ pub struct Simulation<'a> {
     next_control: Option<f64>,
     /// External force on the tip (N).
     push: Vec2,
+    /// Work done on the arm so far.
+    work: Work,
     summary: RunSummary,
     /// The step of the last sample given to a recorder.
     recorded_step: Option<u64>,
@@ -365,15 +390,26 @@ pub struct Simulation<'a> {
 }
 
 /// Tip position and velocity, total contact force (tip on obstacles) and the Jacobian they
-/// came from.
+/// came from. `modes[i]`: obstacle `i`'s contact mode: `Some(true)` touching and
+/// `Some(false)` apart, switched only at located events (see [`Environment::gap`]); `None`
+/// for an obstacle without a gap, whose force follows the geometry alone.
 #[inline]
-fn measure(arm: &Arm, envs: &[Box<dyn Environment + '_>], x: &State) -> (Vec2, Vec2, Vec2, Mat2) {
+fn measure(
+    arm: &Arm,
+    envs: &[Box<dyn Environment + '_>],
+    modes: &[Option<bool>],
+    x: &State,
+) -> (Vec2, Vec2, Vec2, Mat2) {
     let j = jacobian(arm, x.q);
     let p = tip_position(arm, x.q);
     let v = j.mul_vec(x.qd);
     let mut f = [0.0, 0.0];
-    for e in envs {
-        let fe = e.contact_force(p, v);
+    for (e, mode) in envs.iter().zip(modes) {
+        let fe = match mode {
+            Some(true) => e.engaged_force(p, v),
+            Some(false) => continue,
+            None => e.contact_force(p, v),
+        };
         f = [f[0] + fe[0], f[1] + fe[1]];
     }
     (p, v, f, j)
@@ -382,13 +418,34 @@ fn measure(arm: &Arm, envs: &[Box<dyn Environment + '_>], x: &State) -> (Vec2, V
 /// The contact force (tip on obstacles) and the joint torques of the external forces,
 /// `Jᵀ (F_push − F)`; zero without obstacles or a push, at no cost.
 #[inline]
-fn external(arm: &Arm, envs: &[Box<dyn Environment + '_>], push: Vec2, x: &State) -> (Vec2, Vec2) {
+fn external(
+    arm: &Arm,
+    envs: &[Box<dyn Environment + '_>],
+    engaged: &[Option<bool>],
+    push: Vec2,
+    x: &State,
+) -> (Vec2, Vec2) {
     if envs.is_empty() && push == [0.0, 0.0] {
         return ([0.0, 0.0], [0.0, 0.0]);
     }
-    let (_, _, f, j) = measure(arm, envs, x);
+    let (_, _, f, j) = measure(arm, envs, engaged, x);
     (f, j.tr_mul_vec([push[0] - f[0], push[1] - f[1]]))
 }
+
+/// Obstacle `i`'s mode changes over a step ending at `x`: not in contact and now touching,
+/// or in contact and now apart.
+#[inline]
+fn switches(env: &dyn Environment, mode: Option<bool>, tip: Vec2) -> bool {
+    match (mode, env.gap(tip)) {
+        (Some(true), Some(g)) => g > 0.0,
+        (Some(false), Some(g)) => g <= 0.0,
+        _ => false,
+    }
+}
+
+/// The most contact events located within one step; past it the rest of the step is taken
+/// whole (a chattering contact).
+const MAX_EVENTS_PER_STEP: usize = 8;
 
 impl<'a> Simulation<'a> {
     /// Check the set-up and compute the controller's torque at `t = 0`.
@@ -415,7 +472,12 @@ impl<'a> Simulation<'a> {
                 rule: "is above max_rate (rad/s): lower the initial rates or raise max_rate",
             });
         }
-        let (f0, _) = external(&arm, &environments, [0.0, 0.0], &initial);
+        let tip0 = tip_position(&arm, initial.q);
+        let engaged: Vec<Option<bool>> = environments
+            .iter()
+            .map(|e| e.gap(tip0).map(|g| g <= 0.0))
+            .collect();
+        let (f0, _) = external(&arm, &environments, &engaged, [0.0, 0.0], &initial);
         let tau = arm.saturate(controller.torque(&arm, 0.0, &initial, f0)?);
         let mut sim = Simulation {
             hint: config.dt,
@@ -425,11 +487,13 @@ impl<'a> Simulation<'a> {
             config,
             controller,
             environments,
+            engaged,
             x: initial,
             t: 0.0,
             steps: 0,
             tau,
             push: [0.0, 0.0],
+            work: Work::default(),
             summary: RunSummary {
                 steps: 0,
                 rows: 0,
@@ -498,7 +562,8 @@ impl<'a> Simulation<'a> {
     /// The present instant: time, state, motor torque, tip, contact force, energy.
     pub fn sample(&self) -> Sample {
         let x = &self.x;
-        let (p, v, f, _) = measure(&self.arm, &self.environments, x);
+        let (p, v, f, _) = measure(&self.arm, &self.environments, &self.engaged, x);
+        let ctl = &self.controller;
         Sample {
             t: self.t,
             state: *x,
@@ -507,6 +572,10 @@ impl<'a> Simulation<'a> {
             tip_velocity: v,
             contact_force: f,
             energy: energy(&self.arm, x.q, x.qd).total,
+            work: self.work,
+            controller_energy: ctl.stored_energy(&self.arm, self.t, x),
+            reference_q: ctl.joint_reference(&self.arm, self.t),
+            reference_tip: ctl.tip_reference(self.t),
         }
     }
 
@@ -518,7 +587,7 @@ impl<'a> Simulation<'a> {
     pub fn set_state(&mut self, x: State) -> Result<()> {
         check_finite("q", x.q)?;
         check_finite("qd", x.qd)?;
-        let (f, _) = external(&self.arm, &self.environments, self.push, &x);
+        let (f, _) = external(&self.arm, &self.environments, &self.engaged, self.push, &x);
         self.tau = self
             .arm
             .saturate(self.controller.torque(&self.arm, self.t, &x, f)?);
@@ -599,34 +668,163 @@ impl<'a> Simulation<'a> {
         self.outcome.as_ref()
     }
 
+    /// One integrator step of length `h` from `(t, x)` with the obstacles in the modes
+    /// `engaged`, and the work done over it.
+    fn trial(
+        &self,
+        t: f64,
+        x: &State,
+        h: f64,
+        engaged: &[Option<bool>],
+        hint: &mut f64,
+    ) -> Result<(State, Work)> {
+        let continuous = self.config.control_period.is_none();
+        let (arm, ctl, envs, push, held) = (
+            &self.arm,
+            &self.controller,
+            &self.environments[..],
+            self.push,
+            self.tau,
+        );
+        let torques = |ts: f64, s: &State| -> Result<Torques> {
+            let (f, external) = external(arm, envs, engaged, push, s);
+            let motor = if continuous {
+                arm.saturate(ctl.torque(arm, ts, s, f)?)
+            } else {
+                held
+            };
+            Ok(Torques { motor, external })
+        };
+        self.config
+            .integrator
+            .advance_accounted(arm, torques, t, x, h, hint)
+    }
+
+    /// Step from `t` to `t_next`, split at every located contact event (touch-down or
+    /// lift-off of an obstacle with a [`Environment::gap`]): the step of length `h*` that
+    /// ends on the surface is found by the Illinois variant of regula falsi on the gap.
+    fn integrate_to(&mut self, t_next: f64) -> Result<(State, Work)> {
+        let (mut t, mut x) = (self.t, self.x);
+        let mut work = Work::default();
+        let mut engaged = std::mem::take(&mut self.engaged);
+        let mut events = 0;
+        let result = loop {
+            let h = t_next - t;
+            let mut hint = self.hint;
+            let (x1, w1) = match self.trial(t, &x, h, &engaged, &mut hint) {
+                Ok(r) => r,
+                Err(e) => break Err(e),
+            };
+            let tip1 = tip_position(&self.arm, x1.q);
+            let switching = |i: usize| switches(self.environments[i].as_ref(), engaged[i], tip1);
+            let event = (0..self.environments.len()).find(|&i| switching(i));
+            let Some(_) = event.filter(|_| events < MAX_EVENTS_PER_STEP) else {
+                self.hint = hint;
+                work += w1;
+                break Ok((x1, work));
+            };
+            // The earliest event among the obstacles that switch.
+            let mut first: Option<(f64, usize)> = None;
+            for i in (0..self.environments.len()).filter(|&i| switching(i)) {
+                match self.locate(t, &x, h, &engaged, i) {
+                    Ok(hs) => {
+                        if first.is_none_or(|(best, _)| hs < best) {
+                            first = Some((hs, i));
+                        }
+                    }
+                    Err(e) => {
+                        self.engaged = engaged;
+                        return Err(e);
+                    }
+                }
+            }
+            let Some((hs, i)) = first else {
+                self.hint = hint;
+                work += w1;
+                break Ok((x1, work));
+            };
+            if hs > 0.0 {
+                let mut hint = self.hint;
+                match self.trial(t, &x, hs, &engaged, &mut hint) {
+                    Ok((xs, ws)) => {
+                        x = xs;
+                        work += ws;
+                        t += hs;
+                    }
+                    Err(e) => break Err(e),
+                }
+            }
+            engaged[i] = engaged[i].map(|on| !on);
+            events += 1;
+            if t_next - t <= 1e-12 * self.config.dt {
+                break Ok((x, work));
+            }
+        };
+        self.engaged = engaged;
+        result
+    }
+
+    /// The step length in `[0, h]` at which obstacle `i`'s gap crosses zero, from `(t, x)`.
+    fn locate(&self, t: f64, x: &State, h: f64, engaged: &[Option<bool>], i: usize) -> Result<f64> {
+        let env = self.environments[i].as_ref();
+        let gap_after = |hs: f64| -> Result<f64> {
+            if hs <= 0.0 {
+                return Ok(env.gap(tip_position(&self.arm, x.q)).unwrap_or(0.0));
+            }
+            let mut hint = self.hint;
+            let (xs, _) = self.trial(t, x, hs, engaged, &mut hint)?;
+            Ok(env.gap(tip_position(&self.arm, xs.q)).unwrap_or(0.0))
+        };
+        let (mut a, mut b) = (0.0, h);
+        let (mut ga, mut gb) = (gap_after(a)?, gap_after(b)?);
+        if (ga > 0.0) == (gb > 0.0) {
+            // Already across at the start (rounding at an earlier event): switch now.
+            return Ok(0.0);
+        }
+        let mut side = 0;
+        for _ in 0..60 {
+            if (b - a) <= 1e-10 * h || ga.abs().min(gb.abs()) < 1e-13 {
+                break;
+            }
+            let c = (a * gb - b * ga) / (gb - ga);
+            let c = if c.is_finite() && c > a && c < b {
+                c
+            } else {
+                0.5 * (a + b)
+            };
+            let gc = gap_after(c)?;
+            if (gc > 0.0) == (ga > 0.0) {
+                (a, ga) = (c, gc);
+                if side == -1 {
+                    gb *= 0.5;
+                }
+                side = -1;
+            } else {
+                (b, gb) = (c, gc);
+                if side == 1 {
+                    ga *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        // End on the far side of the surface: the new mode starts where the law switched.
+        Ok(b)
+    }
+
     fn advance(&mut self) {
         let k = self.steps + 1;
         let t_next = self.time_of(k);
         let h = t_next - self.t;
-        let continuous = self.config.control_period.is_none();
-        let result = {
-            let (arm, ctl, envs, push, held) = (
-                &self.arm,
-                &self.controller,
-                &self.environments[..],
-                self.push,
-                self.tau,
-            );
-            let torque = |ts: f64, s: &State| -> Result<Vec2> {
-                let (f, tau_ext) = external(arm, envs, push, s);
-                let tau = if continuous {
-                    arm.saturate(ctl.torque(arm, ts, s, f)?)
-                } else {
-                    held
-                };
-                Ok([tau[0] + tau_ext[0], tau[1] + tau_ext[1]])
-            };
-            self.config
-                .integrator
-                .advance(arm, torque, self.t, &self.x, h, &mut self.hint)
+        let result = if self.environments.is_empty() {
+            let mut hint = self.hint;
+            let r = self.trial(self.t, &self.x, h, &[], &mut hint);
+            self.hint = hint;
+            r
+        } else {
+            self.integrate_to(t_next)
         };
-        let x_new = match result {
-            Ok(x) => x,
+        let (x_new, work) = match result {
+            Ok(r) => r,
             Err(Error::StepSizeUnderflow { time, step }) => {
                 return self.end(Outcome::Diverged {
                     time,
@@ -651,9 +849,16 @@ impl<'a> Simulation<'a> {
         }
         let rate = x_new.qd[0].abs().max(x_new.qd[1].abs());
         self.x = x_new;
+        self.work += work;
         self.t = t_next;
         self.steps = k;
-        let (f, _) = external(&self.arm, &self.environments, self.push, &self.x);
+        let (f, _) = external(
+            &self.arm,
+            &self.environments,
+            &self.engaged,
+            self.push,
+            &self.x,
+        );
         self.summary.peak_contact_force = self.summary.peak_contact_force.max(norm(f));
         // Controller bookkeeping and, with a zero-order hold, a new torque when due.
         let updated = match (self.config.control_period, self.next_control) {

@@ -36,12 +36,27 @@ pub struct TrackingReport {
     pub tip_final: Option<f64>,
 }
 
+/// The energy account (J): `balance_error = final − initial − (actuator_work +
+/// contact_work + friction_work)`, the work terms integrated with the step's own quadrature.
 #[derive(Debug, Clone, Serialize)]
 pub struct EnergyReport {
     pub initial: f64,
     pub r#final: f64,
-    pub drift: f64,
-    pub relative_drift: f64,
+    pub actuator_work: f64,
+    pub contact_work: f64,
+    pub friction_work: f64,
+    pub balance_error: f64,
+    /// For a controller that stores energy (a virtual spring): the closed loop's energy
+    /// `T + V + stored`, which an undamped spring conserves.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<ClosedLoopReport>,
+}
+
+/// The closed loop's energy (J) at the start and the end.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedLoopReport {
+    pub initial: f64,
+    pub r#final: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -89,9 +104,14 @@ impl RunReport {
         let s = &run.summary;
         let last = &s.last;
         let e0 = s.initial.energy;
-        let drift = last.energy - e0;
-        let k0 = dynamics::kinetic_energy(&sc.arm, s.initial.state.q, s.initial.state.qd);
-        let scale = e0.abs().max(k0.abs()).max(1e-300);
+        let w = last.work;
+        let closed_loop = match (s.initial.controller_energy, last.controller_energy) {
+            (Some(a), Some(b)) => Some(ClosedLoopReport {
+                initial: e0 + a,
+                r#final: last.energy + b,
+            }),
+            _ => None,
+        };
         let contact = sc.wall.as_ref().map(|_| {
             let (q, f) = (last.state.q, last.contact_force);
             let jt = jacobian(&sc.arm, q).tr_mul_vec(f);
@@ -130,8 +150,11 @@ impl RunReport {
             energy: EnergyReport {
                 initial: e0,
                 r#final: last.energy,
-                drift,
-                relative_drift: drift / scale,
+                actuator_work: w.actuator,
+                contact_work: w.external,
+                friction_work: w.friction,
+                balance_error: last.energy - e0 - w.total(),
+                closed_loop,
             },
             contact,
             run_time_s: run_time,
@@ -142,6 +165,7 @@ impl RunReport {
     /// The human summary, a few lines.
     pub fn human(&self, description: Option<&str>) -> String {
         let f = |x: f64| format!("{x:.6}");
+        let g = |x: f64| format!("{x:.3e}");
         let o = |x: Option<f64>| x.map_or("-".to_string(), f);
         let mut t = String::new();
         let fs = &self.final_state;
@@ -183,13 +207,35 @@ impl RunReport {
             );
         }
         let e = &self.energy;
-        let _ = writeln!(
-            t,
-            "  energy: {} J -> {} J (drift {} J)",
-            f(e.initial),
-            f(e.r#final),
-            f(e.drift)
-        );
+        let passive = e.actuator_work == 0.0 && e.contact_work == 0.0 && e.friction_work == 0.0;
+        if passive {
+            let _ = writeln!(
+                t,
+                "  energy: {} J -> {} J (drift {} J: no work is done, so this is the integrator's error)",
+                f(e.initial),
+                f(e.r#final),
+                f(e.r#final - e.initial)
+            );
+        } else {
+            let _ = writeln!(
+                t,
+                "  energy: {} J -> {} J; work done by motors {} J, contact {} J, friction {} J; balance error {} J",
+                f(e.initial),
+                f(e.r#final),
+                f(e.actuator_work),
+                f(e.contact_work),
+                f(e.friction_work),
+                g(e.balance_error)
+            );
+        }
+        if let Some(c) = &e.closed_loop {
+            let _ = writeln!(
+                t,
+                "  closed-loop energy (arm + controller's spring): {} J -> {} J",
+                f(c.initial),
+                f(c.r#final)
+            );
+        }
         if let Some(c) = &self.contact {
             let _ = writeln!(
                 t,
@@ -226,7 +272,7 @@ impl RunReport {
             o(self.tracking_error.joint_max),
             o(self.tracking_error.tip_max),
             o(self.tracking_error.tip_final),
-            n(self.energy.drift),
+            n(self.energy.balance_error),
             n(force[0]),
             n(force[1]),
             n(self.run_time_s),
@@ -248,7 +294,7 @@ pub const SWEEP_COLUMNS: [&str; 16] = [
     "joint_error_max",
     "tip_error_max",
     "tip_error_final",
-    "energy_drift",
+    "energy_balance_error",
     "fx",
     "fy",
     "run_time_s",

@@ -490,11 +490,12 @@ fn shipped_scenarios_do_what_their_comments_say() {
         (s, csv_rows(&out_dir))
     };
     let (s, _) = run("passive-swing");
-    assert!(
-        s["energy"]["relative_drift"].as_f64().unwrap().abs() < 1e-6,
-        "{}",
-        s["energy"]
-    );
+    // No work is done on a passive, frictionless swing: the balance error is the drift.
+    let e = &s["energy"];
+    assert_eq!(e["actuator_work"], 0.0);
+    let drift = e["final"].as_f64().unwrap() - e["initial"].as_f64().unwrap();
+    assert_eq!(drift, e["balance_error"].as_f64().unwrap());
+    assert!(drift.abs() < 1e-6 * e["initial"].as_f64().unwrap().abs(), "{e}");
     let (s, _) = run("spring-damped");
     assert!(s["tracking_error"]["tip_final"].as_f64().unwrap() < 1e-4);
     let (s, rows) = run("spring-undamped");
@@ -779,7 +780,7 @@ fn sweeps_run_shard_and_merge() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let text = std::fs::read_to_string(&all).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,reason,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_drift,fx,fy,run_time_s");
+    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,reason,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_balance_error,fx,fy,run_time_s");
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 12);
     assert!(rows

@@ -2,6 +2,7 @@
 //! inverse-kinematics branches, and the frames of the animation.
 
 use crate::canvas::{Anchor, Canvas, Color, Stroke};
+use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
 use elbow::kinematics::{forward_kinematics, manipulability};
 use elbow::{Arm, Vec2, Wall};
@@ -110,13 +111,20 @@ pub fn colormap(x: f64) -> Color {
 }
 
 /// The reachable annulus coloured by manipulability `w = l1 l2 |sin q2|`, which depends only
-/// on the distance from the base, with a colour bar; and the arm at `q` if given.
+/// on the distance from the base, with a colour bar and a scale bar in metres; and the arm at
+/// `q` if given.
 pub fn draw_workspace(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) {
+    workspace_labels(c, arm, q);
+}
+
+/// [`draw_workspace`], returning the boxes of every label drawn (for checking the layout).
+pub fn workspace_labels(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) -> Vec<Placed> {
     let (w, h) = c.size();
+    let mut lay = Layout::new(w, h);
     let reach = arm.reach();
-    let v = View::fit(w - 90.0, h - 40.0, reach * 1.05, 10.0);
+    let v = View::fit(w - 90.0, h - 90.0, reach * 1.05, 10.0);
     let v = View {
-        origin: [v.origin[0], v.origin[1] + 30.0],
+        origin: [v.origin[0], v.origin[1] + 50.0],
         ..v
     };
     let [l1, l2] = arm.lengths();
@@ -136,15 +144,18 @@ pub fn draw_workspace(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) {
             Some(Stroke::solid(colormap(m), ring_px)),
         );
     }
-    c.circle(
-        v.px([0.0, 0.0]),
-        outer * v.scale,
-        None,
-        Some(Stroke::solid(theme::INK, 1.0)),
-    );
+    let o = v.px([0.0, 0.0]);
+    let r_px = outer * v.scale;
+    lay.avoid_box(Rect::new(
+        o[0] - r_px,
+        o[1] - r_px,
+        o[0] + r_px,
+        o[1] + r_px,
+    ));
+    c.circle(o, r_px, None, Some(Stroke::solid(theme::INK, 1.0)));
     if inner > 0.0 {
         c.circle(
-            v.px([0.0, 0.0]),
+            o,
             inner * v.scale,
             None,
             Some(Stroke::solid(theme::INK, 1.0)),
@@ -154,14 +165,14 @@ pub fn draw_workspace(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) {
     if let Some(q) = q {
         draw_arm(c, &v, arm, q, 255);
     }
-    c.text(
+    lay.fixed(
         [12.0, 26.0],
         "Workspace and manipulability w = l1 l2 |sin q2|",
         theme::TITLE,
         theme::INK,
         Anchor::Start,
     );
-    c.text(
+    lay.fixed(
         [12.0, 46.0],
         &format!(
             "reach {:.3} m outside, {:.3} m inside; w max = {:.3} m² on r = √(l1² + l2²)",
@@ -172,7 +183,7 @@ pub fn draw_workspace(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) {
         Anchor::Start,
     );
     // Colour bar.
-    let (bx, by, bh) = (w - 60.0, 70.0, h - 130.0);
+    let (bx, by, bh) = (w - 60.0, 90.0, h - 170.0);
     let steps = 50;
     for i in 0..steps {
         let f = i as f64 / steps as f64;
@@ -186,33 +197,99 @@ pub fn draw_workspace(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) {
         );
     }
     c.rect(bx, by, 18.0, bh, None, Some(Stroke::solid(theme::INK, 1.0)));
-    c.text(
+    lay.avoid_box(Rect::new(bx, by, bx + 18.0, by + bh));
+    lay.fixed(
         [bx + 9.0, by - 8.0],
         "w/w max",
         theme::TICK,
         theme::INK,
         Anchor::Middle,
     );
-    c.text(
+    lay.fixed(
         [bx + 24.0, by + 10.0],
         "1",
         theme::TICK,
         theme::INK,
         Anchor::Start,
     );
-    c.text(
+    lay.fixed(
         [bx + 24.0, by + bh],
         "0",
         theme::TICK,
         theme::INK,
         Anchor::Start,
     );
+    scale_bar(c, &mut lay, &v, [14.0, h - 14.0], reach);
+    lay.finish(c)
+}
+
+/// A "nice" length (1, 2 or 5 × 10^k m) near a third of `reach`.
+pub fn scale_bar_length(reach: f64) -> f64 {
+    let raw = (reach / 3.0).max(1e-12);
+    let mag = 10f64.powf(raw.log10().floor());
+    [5.0, 2.0, 1.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|l| *l <= raw)
+        .unwrap_or(mag)
+}
+
+/// A scale bar in metres with its left end at `at` (px, on the bar's line), the text above.
+pub fn scale_bar(c: &mut dyn Canvas, lay: &mut Layout, v: &View, at: [f64; 2], reach: f64) {
+    let len = scale_bar_length(reach);
+    let px = len * v.scale;
+    let s = Stroke::solid(theme::INK, 2.0);
+    let (x0, x1, y) = (at[0], at[0] + px, at[1]);
+    c.line([x0, y], [x1, y], s);
+    c.line([x0, y - 5.0], [x0, y + 1.0], s);
+    c.line([x1, y - 5.0], [x1, y + 1.0], s);
+    lay.avoid_box(Rect::new(x0 - 1.0, y - 6.0, x1 + 1.0, y + 2.0));
+    let text = if len >= 1.0 {
+        format!("{len} m")
+    } else {
+        format!("{} cm", len * 100.0)
+    };
+    lay.fixed(
+        [0.5 * (x0 + x1), y - 8.0],
+        &text,
+        theme::TICK,
+        theme::INK,
+        Anchor::Middle,
+    );
+}
+
+/// Keep labels off the arm drawn by [`draw_arm`] at `q`.
+pub fn avoid_arm(lay: &mut Layout, v: &View, arm: &Arm, q: Vec2) {
+    let pose = forward_kinematics(arm, q);
+    let (o, e, t) = (v.px([0.0, 0.0]), v.px(pose.elbow), v.px(pose.tip));
+    let width = (v.scale * 0.05).clamp(4.0, 12.0);
+    lay.avoid_segment(o, e, width);
+    lay.avoid_segment(e, t, width);
+    for p in [o, e, t] {
+        lay.avoid_disc(p, width * 0.7 + 1.0);
+    }
+}
+
+/// Keep labels off the base drawn by [`draw_base`].
+pub fn avoid_base(lay: &mut Layout, v: &View) {
+    let o = v.px([0.0, 0.0]);
+    lay.avoid_box(Rect::new(o[0] - 20.0, o[1] - 2.0, o[0] + 20.0, o[1] + 24.0));
 }
 
 /// A pose with its joint angles marked.
 pub fn draw_pose(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) {
+    pose_labels(c, arm, q, title);
+}
+
+/// [`draw_pose`], returning the boxes of every label drawn (for checking the layout).
+pub fn pose_labels(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) -> Vec<Placed> {
     let (w, h) = c.size();
-    let v = View::fit(w, h, arm.reach() * 1.15, 20.0);
+    let mut lay = Layout::new(w, h);
+    let v = View::fit(w, h - 40.0, arm.reach() * 1.15, 20.0);
+    let v = View {
+        origin: [v.origin[0], v.origin[1] + 40.0],
+        ..v
+    };
     c.circle(
         v.px([0.0, 0.0]),
         arm.reach() * v.scale,
@@ -220,19 +297,17 @@ pub fn draw_pose(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) {
         Some(Stroke::dashed(theme::GRID, 1.0)),
     );
     let ax = Stroke::solid(theme::MUTED, 1.0);
-    c.arrow(v.px([0.0, 0.0]), v.px([arm.reach() * 0.5, 0.0]), ax, 8.0);
-    c.text(
-        v.px([arm.reach() * 0.5, -0.08]),
-        "x",
-        theme::TICK,
-        theme::MUTED,
-        Anchor::Middle,
-    );
+    let (xa, xb) = (v.px([0.0, 0.0]), v.px([arm.reach() * 0.5, 0.0]));
+    c.arrow(xa, xb, ax, 8.0);
+    lay.avoid_arrow(xa, xb, 1.0, 8.0);
+    lay.label(xb, "x", theme::TICK, theme::MUTED, 3.0);
     draw_base(c, &v);
+    avoid_base(&mut lay, &v);
     let pose = forward_kinematics(arm, q);
     // Angle arcs: q1 from +x at the base, q2 from link 1's direction at the elbow.
-    arc(
+    arc_labelled(
         c,
+        &mut lay,
         &v,
         [0.0, 0.0],
         0.0,
@@ -246,10 +321,21 @@ pub fn draw_pose(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) {
         e[1] + 0.3 * arm.link2().length * q[0].sin(),
     ];
     c.line(v.px(e), v.px(ext), Stroke::dashed(theme::MUTED, 1.0));
-    arc(c, &v, e, q[0], q[0] + q[1], 0.22 * arm.link2().length, "q2");
+    lay.avoid_segment(v.px(e), v.px(ext), 1.0);
+    arc_labelled(
+        c,
+        &mut lay,
+        &v,
+        e,
+        q[0],
+        q[0] + q[1],
+        0.22 * arm.link2().length,
+        "q2",
+    );
     draw_arm(c, &v, arm, q, 255);
-    c.text([12.0, 26.0], title, theme::TITLE, theme::INK, Anchor::Start);
-    c.text(
+    avoid_arm(&mut lay, &v, arm, q);
+    lay.fixed([12.0, 26.0], title, theme::TITLE, theme::INK, Anchor::Start);
+    lay.fixed(
         [12.0, 46.0],
         &format!(
             "q = ({:.4}, {:.4}) rad; tip ({:.4}, {:.4}) m",
@@ -259,17 +345,41 @@ pub fn draw_pose(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) {
         theme::MUTED,
         Anchor::Start,
     );
+    lay.finish(c)
 }
 
-/// An arc from angle `a0` to `a1` (rad) about `center` (m), radius `r` (m), labelled.
-pub fn arc(c: &mut dyn Canvas, v: &View, center: Vec2, a0: f64, a1: f64, r: f64, label: &str) {
+#[allow(clippy::too_many_arguments)]
+fn arc_labelled(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    v: &View,
+    center: Vec2,
+    a0: f64,
+    a1: f64,
+    r: f64,
+    label: &str,
+) {
+    let pts = arc_points(v, center, a0, a1, r);
+    c.polyline(&pts, Stroke::solid(theme::TORQUE, 1.5));
+    lay.avoid_polyline(&pts, 1.5);
+    let am = 0.5 * (a0 + a1);
+    let mid = v.px([center[0] + r * am.cos(), center[1] + r * am.sin()]);
+    lay.label(mid, label, theme::LABEL, theme::TORQUE, 3.0);
+}
+
+fn arc_points(v: &View, center: Vec2, a0: f64, a1: f64, r: f64) -> Vec<[f64; 2]> {
     let n = 32;
-    let pts: Vec<[f64; 2]> = (0..=n)
+    (0..=n)
         .map(|i| {
             let a = a0 + (a1 - a0) * i as f64 / n as f64;
             v.px([center[0] + r * a.cos(), center[1] + r * a.sin()])
         })
-        .collect();
+        .collect()
+}
+
+/// An arc from angle `a0` to `a1` (rad) about `center` (m), radius `r` (m), labelled.
+pub fn arc(c: &mut dyn Canvas, v: &View, center: Vec2, a0: f64, a1: f64, r: f64, label: &str) {
+    let pts = arc_points(v, center, a0, a1, r);
     c.polyline(&pts, Stroke::solid(theme::TORQUE, 1.5));
     let am = 0.5 * (a0 + a1);
     c.text(
@@ -286,8 +396,23 @@ pub fn arc(c: &mut dyn Canvas, v: &View, center: Vec2, a0: f64, a1: f64, r: f64,
 
 /// Both inverse-kinematics branches reaching `target` (their `q` given), labelled.
 pub fn draw_ik(c: &mut dyn Canvas, arm: &Arm, target: Vec2, solutions: &[(String, Vec2)]) {
+    ik_labels(c, arm, target, solutions);
+}
+
+/// [`draw_ik`], returning the boxes of every label drawn (for checking the layout).
+pub fn ik_labels(
+    c: &mut dyn Canvas,
+    arm: &Arm,
+    target: Vec2,
+    solutions: &[(String, Vec2)],
+) -> Vec<Placed> {
     let (w, h) = c.size();
-    let v = View::fit(w, h, arm.reach() * 1.15, 20.0);
+    let mut lay = Layout::new(w, h);
+    let v = View::fit(w, h - 30.0, arm.reach() * 1.15, 20.0);
+    let v = View {
+        origin: [v.origin[0], v.origin[1] + 30.0],
+        ..v
+    };
     c.circle(
         v.px([0.0, 0.0]),
         arm.reach() * v.scale,
@@ -303,26 +428,31 @@ pub fn draw_ik(c: &mut dyn Canvas, arm: &Arm, target: Vec2, solutions: &[(String
         );
     }
     draw_base(c, &v);
+    avoid_base(&mut lay, &v);
     c.line(
         v.px([0.0, 0.0]),
         v.px(target),
         Stroke::dashed(theme::MUTED, 1.0),
     );
-    for (i, (name, q)) in solutions.iter().enumerate() {
+    lay.avoid_segment(v.px([0.0, 0.0]), v.px(target), 1.0);
+    let t = v.px(target);
+    lay.avoid_disc(t, 7.0);
+    for (i, (_, q)) in solutions.iter().enumerate() {
         draw_arm(c, &v, arm, *q, if i == 0 { 255 } else { 150 });
-        let e = forward_kinematics(arm, *q).elbow;
-        let p = v.px(e);
-        c.text(
-            [p[0] + 10.0, p[1] - 10.0],
+        avoid_arm(&mut lay, &v, arm, *q);
+    }
+    for (name, q) in solutions {
+        let p = v.px(forward_kinematics(arm, *q).elbow);
+        lay.label(
+            p,
             &format!("elbow {name}: q = ({:.3}, {:.3})", q[0], q[1]),
             theme::TICK,
             theme::INK,
-            Anchor::Start,
+            8.0,
         );
     }
-    let t = v.px(target);
     c.circle(t, 6.0, None, Some(Stroke::solid(theme::FORCE, 2.0)));
-    c.text(
+    lay.fixed(
         [12.0, 26.0],
         &format!(
             "Inverse kinematics to ({:.3}, {:.3}) m",
@@ -332,4 +462,5 @@ pub fn draw_ik(c: &mut dyn Canvas, arm: &Arm, target: Vec2, solutions: &[(String
         theme::INK,
         Anchor::Start,
     );
+    lay.finish(c)
 }

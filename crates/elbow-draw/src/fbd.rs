@@ -12,6 +12,7 @@
 //! Each diagram balances: `ΣF = 0` and `ΣM = 0` (checked by the tests).
 
 use crate::canvas::{Anchor, Canvas, Stroke};
+use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
 use elbow::kinematics::forward_kinematics;
 use elbow::statics::joint_torques;
@@ -150,8 +151,17 @@ pub fn free_bodies(arm: &Arm, q: Vec2, force: Vec2) -> Result<[LinkBody; 2]> {
     Ok([link1, link2])
 }
 
+/// Line spacing of the value list (px): the tick font's box is 1.22 of its size.
+const LIST_LINE: f64 = 15.0;
+/// Longest force arrow (px); the shortest is [`ARROW_MIN`].
+const ARROW_MAX: f64 = 120.0;
+/// Shortest force arrow (px), for a force near zero.
+const ARROW_MIN: f64 = 24.0;
+
+#[allow(clippy::too_many_arguments)]
 fn draw_body(
     c: &mut dyn Canvas,
+    lay: &mut Layout,
     body: &LinkBody,
     x0: f64,
     w: f64,
@@ -159,18 +169,28 @@ fn draw_body(
     fmax: f64,
     color: crate::canvas::Color,
 ) {
-    // Fit the link and room for arrows into the panel.
+    // The value list sits at the bottom of the panel; the link and its arrows fill the rest,
+    // with room for the longest arrow on every side.
+    let lines = (body.forces.len() + body.torques.len()) as f64;
+    let list_top = h - 10.0 - LIST_LINE * lines;
+    let (top, bottom) = (76.0, list_top - 8.0);
+    let room = ARROW_MAX + 10.0;
     let (a, b) = (body.ends[0], body.ends[1]);
-    let len = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-9);
-    let scale = (w.min(h) * 0.42) / len;
+    let (dx, dy) = ((b[0] - a[0]).abs().max(1e-9), (b[1] - a[1]).abs().max(1e-9));
+    let half_w = (0.5 * w - 10.0 - room).max(20.0);
+    let half_h = (0.5 * (bottom - top) - room).max(20.0);
+    let scale = (half_w / (0.5 * dx)).min(half_h / (0.5 * dy));
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+    let cy = 0.5 * (top + bottom);
+    // Labels stay in this panel, between its header and its value list.
+    let region = Rect::new(x0 + 4.0, 70.0, x0 + w - 4.0, list_top - 2.0);
     let px = |p: Vec2| {
         [
             x0 + w / 2.0 + scale * (p[0] - mid[0]),
-            70.0 + h / 2.0 - scale * (p[1] - mid[1]),
+            cy - scale * (p[1] - mid[1]),
         ]
     };
-    c.text(
+    lay.fixed(
         [x0 + 16.0, 64.0],
         &format!("Free body: {}", body.name),
         theme::LABEL,
@@ -178,6 +198,7 @@ fn draw_body(
         Anchor::Start,
     );
     c.line(px(a), px(b), Stroke::solid(color, 10.0));
+    lay.avoid_segment(px(a), px(b), 10.0);
     for p in [a, b] {
         c.circle(
             px(p),
@@ -185,9 +206,12 @@ fn draw_body(
             Some(theme::BACKGROUND),
             Some(Stroke::solid(theme::INK, 2.0)),
         );
+        lay.avoid_disc(px(p), 7.0);
     }
-    let arrow_len = |f: Vec2| 30.0 + 110.0 * (f[0].hypot(f[1]) / fmax.max(1e-300));
-    let mut label_y = 70.0 + h - 14.0 * (body.forces.len() + body.torques.len()) as f64 - 6.0;
+    let arrow_len = |f: Vec2| {
+        ARROW_MIN + (ARROW_MAX - ARROW_MIN) * (f[0].hypot(f[1]) / fmax.max(1e-300)).min(1.0)
+    };
+    let mut label_y = list_top + 12.0;
     for f in &body.forces {
         let mag = f.force[0].hypot(f.force[1]);
         let col = match f.kind {
@@ -201,32 +225,19 @@ fn draw_body(
             let d = [f.force[0] / mag, -f.force[1] / mag];
             let tip = [p[0] + l * d[0], p[1] + l * d[1]];
             c.arrow(p, tip, Stroke::solid(col, 2.5), 12.0);
-            let anchor = if d[0] >= 0.0 {
-                Anchor::Start
-            } else {
-                Anchor::End
-            };
-            // Name and magnitude just beyond the arrowhead, on its far side.
+            lay.avoid_arrow(p, tip, 2.5, 12.0);
+            // Name and magnitude beyond the arrowhead, wherever there is room.
             let short = format!("{} {:.1} N", f.name.split(' ').next().unwrap_or(""), mag);
-            c.text(
-                [
-                    tip[0] + 8.0 * d[0],
-                    tip[1] + 8.0 * d[1] + if d[1] > 0.0 { 12.0 } else { -2.0 },
-                ],
-                &short,
-                theme::TICK,
-                col,
-                anchor,
-            );
+            lay.label_in(tip, &short, theme::TICK, col, 4.0, region);
         }
-        c.text(
+        lay.fixed(
             [x0 + 16.0, label_y],
             &format!("{} = ({:.3}, {:.3}) N", f.name, f.force[0], f.force[1]),
             theme::TICK,
             col,
             Anchor::Start,
         );
-        label_y += 14.0;
+        label_y += LIST_LINE;
     }
     for t in &body.torques {
         let p = px(t.at);
@@ -242,35 +253,50 @@ fn draw_body(
             })
             .collect();
         c.polyline(&pts, Stroke::solid(theme::TORQUE, 2.5));
+        lay.avoid_polyline(&pts, 2.5);
         if let [.., before, last] = pts.as_slice() {
             let ext = [
                 last[0] + 3.0 * (last[0] - before[0]),
                 last[1] + 3.0 * (last[1] - before[1]),
             ];
             c.arrow(*before, ext, Stroke::solid(theme::TORQUE, 2.5), 10.0);
+            lay.avoid_arrow(*before, ext, 2.5, 10.0);
         }
-        c.text(
-            [p[0] - r - 4.0, p[1] - r],
+        lay.label_in(
+            [p[0] - 0.7 * r, p[1] - 0.7 * r],
             &format!("{} {:.2} N·m", t.name, t.torque.abs()),
             theme::TICK,
             theme::TORQUE,
-            Anchor::End,
+            6.0,
+            region,
         );
         let dir = if t.torque >= 0.0 { "CCW" } else { "CW" };
-        c.text(
+        lay.fixed(
             [x0 + 16.0, label_y],
             &format!("{} = {:.3} N·m ({dir})", t.name, t.torque),
             theme::TICK,
             theme::TORQUE,
             Anchor::Start,
         );
-        label_y += 14.0;
+        label_y += LIST_LINE;
     }
 }
 
 /// Both free-body diagrams side by side, with the values in the labels.
 pub fn draw_fbd(c: &mut dyn Canvas, arm: &Arm, q: Vec2, force: Vec2, bodies: &[LinkBody; 2]) {
+    fbd_labels(c, arm, q, force, bodies);
+}
+
+/// [`draw_fbd`], returning the boxes of every label drawn (for checking the layout).
+pub fn fbd_labels(
+    c: &mut dyn Canvas,
+    arm: &Arm,
+    q: Vec2,
+    force: Vec2,
+    bodies: &[LinkBody; 2],
+) -> Vec<Placed> {
     let (w, h) = c.size();
+    let mut lay = Layout::new(w, h);
     let fmax = bodies
         .iter()
         .flat_map(|b| b.forces.iter())
@@ -280,7 +306,7 @@ pub fn draw_fbd(c: &mut dyn Canvas, arm: &Arm, q: Vec2, force: Vec2, bodies: &[L
         "Free-body diagrams: q = ({:.3}, {:.3}) rad, tip pushes F = ({:.2}, {:.2}) N",
         q[0], q[1], force[0], force[1]
     );
-    c.text(
+    lay.fixed(
         [16.0, 28.0],
         &title,
         theme::TITLE,
@@ -291,7 +317,7 @@ pub fn draw_fbd(c: &mut dyn Canvas, arm: &Arm, q: Vec2, force: Vec2, bodies: &[L
         "g = {} m/s² along -y; forces act on the link drawn; ΣF = 0 and ΣM = 0 on each",
         arm.gravity()
     );
-    c.text(
+    lay.fixed(
         [16.0, 46.0],
         &note,
         theme::TICK,
@@ -300,7 +326,9 @@ pub fn draw_fbd(c: &mut dyn Canvas, arm: &Arm, q: Vec2, force: Vec2, bodies: &[L
     );
     let pw = w / 2.0;
     for (i, b) in bodies.iter().enumerate() {
-        draw_body(c, b, i as f64 * pw, pw, h - 80.0, fmax, theme::LINKS[i]);
+        draw_body(c, &mut lay, b, i as f64 * pw, pw, h, fmax, theme::LINKS[i]);
     }
     c.line([pw, 60.0], [pw, h - 10.0], Stroke::dashed(theme::GRID, 1.0));
+    lay.avoid_segment([pw, 60.0], [pw, h - 10.0], 1.0);
+    lay.finish(c)
 }

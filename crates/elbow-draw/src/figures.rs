@@ -2,7 +2,7 @@
 
 use crate::plot::{Chart, Overlay, Series};
 use crate::theme::PALETTE;
-use elbow::{Sample, Wall};
+use elbow::{Arm, Sample, Wall};
 
 fn series(name: &str, color: usize, samples: &[Sample], f: impl Fn(&Sample) -> f64) -> Series {
     Series {
@@ -24,9 +24,174 @@ fn time_chart(title: &str, y: &str, series: Vec<Series>) -> Chart {
     }
 }
 
+/// The work terms of the energy balance along a run, integrated over the samples by the
+/// trapezoidal rule (J), one value per sample:
+///
+/// ```text
+/// motors   W_m(t) = ∫ τ · q̇ dt            (τ after saturation)
+/// wall     W_c(t) = −∫ F · ẋ dt           (F: the tip's push on the wall, so −F acts on the tip)
+/// friction W_f(t) = −∫ q̇ᵀ B q̇ dt
+/// balance  E(t) − E(0) − (W_m + W_c + W_f)  (zero up to the quadrature of the samples)
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EnergyAccount {
+    /// `E − E0` (J).
+    pub change: Vec<f64>,
+    /// Work of the motors (J).
+    pub motors: Vec<f64>,
+    /// Work of the wall on the tip (J).
+    pub wall: Vec<f64>,
+    /// Work of the joint friction (J, ≤ 0).
+    pub friction: Vec<f64>,
+    /// `E − E0 − (motors + wall + friction)` (J).
+    pub balance: Vec<f64>,
+}
+
+/// Mechanical power into the arm at one sample (W): motors, wall, friction.
+fn powers(arm: &Arm, s: &Sample) -> [f64; 3] {
+    let (qd, b) = (s.state.qd, arm.friction());
+    let f = s.contact_force;
+    [
+        s.tau[0] * qd[0] + s.tau[1] * qd[1],
+        -(f[0] * s.tip_velocity[0] + f[1] * s.tip_velocity[1]),
+        -(b[0] * qd[0] * qd[0] + b[1] * qd[1] * qd[1]),
+    ]
+}
+
+/// The [`EnergyAccount`] of `samples`.
+pub fn energy_account(arm: &Arm, samples: &[Sample]) -> EnergyAccount {
+    let mut acc = EnergyAccount::default();
+    let Some(first) = samples.first() else {
+        return acc;
+    };
+    let mut w = [0.0f64; 3];
+    let mut prev = powers(arm, first);
+    for (i, s) in samples.iter().enumerate() {
+        if i > 0 {
+            let p = powers(arm, s);
+            let dt = s.t - samples[i - 1].t;
+            for k in 0..3 {
+                w[k] += 0.5 * dt * (p[k] + prev[k]);
+            }
+            prev = p;
+        }
+        let de = s.energy - first.energy;
+        acc.change.push(de);
+        acc.motors.push(w[0]);
+        acc.wall.push(w[1]);
+        acc.friction.push(w[2]);
+        acc.balance.push(de - (w[0] + w[1] + w[2]));
+    }
+    acc
+}
+
+fn from_values(name: &str, color: usize, samples: &[Sample], v: &[f64]) -> Series {
+    Series {
+        name: name.into(),
+        points: samples.iter().zip(v).map(|(s, y)| [s.t, *y]).collect(),
+        color: PALETTE[color],
+        dashed: false,
+    }
+}
+
+/// The energy chart: `E − E0` and, when any is not zero, the work of the motors, the wall and
+/// friction, with the balance error of the samples' trapezoidal sums.
+pub fn energy_chart(arm: &Arm, samples: &[Sample]) -> Chart {
+    let acc = energy_account(arm, samples);
+    let e0 = samples.first().map_or(0.0, |s| s.energy);
+    let mut series = vec![from_values("E − E0", 2, samples, &acc.change)];
+    let mut any_work = false;
+    for (name, color, v) in [
+        ("motors", 0, &acc.motors),
+        ("wall", 1, &acc.wall),
+        ("friction", 3, &acc.friction),
+    ] {
+        if v.iter().any(|x| *x != 0.0) {
+            any_work = true;
+            series.push(from_values(name, color, samples, v));
+        }
+    }
+    let title = if any_work {
+        series.push(Series {
+            dashed: true,
+            ..from_values("balance", 4, samples, &acc.balance)
+        });
+        "Energy account: E − E0 = work of motors + wall + friction"
+    } else {
+        "Energy E − E0 (no work done: a drift is integration error)"
+    };
+    time_chart(title, &format!("energy (J), E0 = {} J", sig(e0)), series)
+}
+
+/// `v` to 6 significant digits, without a trailing `.0` or `-0`.
+fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return "0".into();
+    }
+    let d = (5 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.d$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// Phase portraits: `q̇ᵢ` against `qᵢ` for each joint, with the start marked.
+pub fn phase_chart(samples: &[Sample]) -> Chart {
+    let mut chart = Chart {
+        title: "Phase portraits".into(),
+        x_label: "q (rad)".into(),
+        y_label: "q̇ (rad/s)".into(),
+        series: (0..2)
+            .map(|j| Series {
+                name: format!("joint {}", j + 1),
+                points: samples
+                    .iter()
+                    .map(|s| [s.state.q[j], s.state.qd[j]])
+                    .collect(),
+                color: PALETTE[j],
+                dashed: false,
+            })
+            .collect(),
+        overlays: vec![],
+        equal_aspect: false,
+    };
+    if let Some(s) = samples.first() {
+        for j in 0..2 {
+            chart.overlays.push(Overlay::Marker {
+                at: [s.state.q[j], s.state.qd[j]],
+                label: format!("start {}", j + 1),
+                color: PALETTE[j],
+            });
+        }
+    }
+    chart
+}
+
+/// Joint power `τᵢ q̇ᵢ` (W) of each motor against time: positive when the motor does work on
+/// the arm.
+pub fn power_chart(samples: &[Sample]) -> Chart {
+    time_chart(
+        "Joint power τ·q̇ (motor work rate)",
+        "power (W)",
+        vec![
+            series("τ1 q̇1", 0, samples, |s| s.tau[0] * s.state.qd[0]),
+            series("τ2 q̇2", 1, samples, |s| s.tau[1] * s.state.qd[1]),
+        ],
+    )
+}
+
 /// The figures `elbow simulate` writes, as `(file stem, chart)`. The contact force is
 /// included only when there is a wall; `command` adds the commanded force as dashed lines.
+/// The tip path shows the base and the reachable annulus of `arm`.
 pub fn run_figures(
+    arm: &Arm,
     samples: &[Sample],
     wall: Option<&Wall>,
     command: Option<[f64; 2]>,
@@ -65,14 +230,9 @@ pub fn run_figures(
                 ],
             ),
         ),
-        (
-            "energy",
-            time_chart(
-                "Mechanical energy T + V",
-                "energy (J)",
-                vec![series("T + V", 2, samples, |s| s.energy)],
-            ),
-        ),
+        ("energy", energy_chart(arm, samples)),
+        ("phase", phase_chart(samples)),
+        ("joint_power", power_chart(samples)),
     ];
     let mut path = Chart {
         title: "Tip path".into(),
@@ -84,9 +244,26 @@ pub fn run_figures(
             color: PALETTE[0],
             dashed: false,
         }],
-        overlays: vec![],
+        overlays: vec![
+            Overlay::Circle {
+                center: [0.0, 0.0],
+                radius: arm.reach(),
+                label: format!("reach {} m", sig(arm.reach())),
+            },
+            Overlay::Base { at: [0.0, 0.0] },
+        ],
         equal_aspect: true,
     };
+    if arm.inner_reach() > 1e-9 * arm.reach() {
+        path.overlays.insert(
+            1,
+            Overlay::Circle {
+                center: [0.0, 0.0],
+                radius: arm.inner_reach(),
+                label: format!("inner reach {} m", sig(arm.inner_reach())),
+            },
+        );
+    }
     if let (Some(first), Some(last)) = (samples.first(), samples.last()) {
         path.overlays.push(Overlay::Marker {
             at: first.tip,

@@ -10,6 +10,7 @@ pub mod arm_view;
 pub mod canvas;
 pub mod fbd;
 pub mod figures;
+pub mod labels;
 pub mod player;
 pub mod plot;
 pub mod theme;
@@ -161,7 +162,7 @@ pub fn render_run(
 ) -> Result<Vec<RunFile>> {
     check_samples(samples)?;
     let mut files = Vec::new();
-    for (stem, chart) in figures::run_figures(samples, wall, command) {
+    for (stem, chart) in figures::run_figures(arm, samples, wall, command) {
         for format in [Format::Svg, Format::Png] {
             let bytes = render(format, PLOT_SIZE.0, PLOT_SIZE.1, &|c| {
                 plot::draw_chart(c, &chart)

@@ -1,6 +1,7 @@
 //! Line charts with axes, units, grid and legend.
 
 use crate::canvas::{text_width, Anchor, Canvas, Color, Stroke};
+use crate::labels::{text_box, Layout, Placed, Rect};
 use crate::theme;
 
 /// One curve.
@@ -27,6 +28,21 @@ pub enum Overlay {
         dir: [f64; 2],
         /// Label near it.
         label: String,
+    },
+    /// A circle of `radius` about `center` (data units), dashed, labelled (e.g. the
+    /// reachable annulus of the tip). Its whole extent is kept in view.
+    Circle {
+        /// Centre.
+        center: [f64; 2],
+        /// Radius.
+        radius: f64,
+        /// Label near its top.
+        label: String,
+    },
+    /// The arm's base mount at `at`: a small hatched triangle, labelled "base".
+    Base {
+        /// Where (data units).
+        at: [f64; 2],
     },
     /// A labelled dot.
     Marker {
@@ -131,8 +147,13 @@ fn bounds(chart: &Chart) -> ([f64; 2], [f64; 2]) {
         s.points.iter().for_each(&mut take);
     }
     for o in &chart.overlays {
-        if let Overlay::Marker { at, .. } = o {
-            take(at);
+        match o {
+            Overlay::Marker { at, .. } | Overlay::Base { at } => take(at),
+            Overlay::Circle { center, radius, .. } => {
+                take(&[center[0] - radius, center[1] - radius]);
+                take(&[center[0] + radius, center[1] + radius]);
+            }
+            Overlay::Line { .. } => {}
         }
     }
     let pad = |r: [f64; 2]| {
@@ -182,10 +203,45 @@ fn clip(a: [f64; 2], d: [f64; 2], bx: [f64; 2], by: [f64; 2]) -> Option<([f64; 2
 
 /// Draw `chart` over the whole canvas.
 pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
+    chart_labels(c, chart);
+}
+
+/// The longest tick label's width (px) and the labels, for ticks `ts` of step `step`.
+fn tick_texts(ts: &[f64], step: f64) -> (f64, Vec<String>) {
+    let labels: Vec<String> = ts.iter().map(|v| tick_label(*v, step)).collect();
+    let w = labels
+        .iter()
+        .map(|l| text_width(l, theme::TICK))
+        .fold(0.0, f64::max);
+    (w, labels)
+}
+
+/// [`draw_chart`], returning the boxes of every label drawn (for checking the layout).
+///
+/// The left margin grows with the widest y tick label, so that no label is cut off; the
+/// legend sits beside the title when there is room and on its own row under it otherwise.
+pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
     let (w, h) = c.size();
-    let (left, right, top, bottom) = (78.0, 24.0, 58.0, 56.0);
-    let (pw, ph) = (w - left - right, h - top - bottom);
+    let mut lay = Layout::new(w, h);
+    let (right, bottom) = (24.0, 56.0);
+    let named: Vec<&Series> = chart.series.iter().filter(|s| !s.name.is_empty()).collect();
+    let legend_w: f64 = named
+        .iter()
+        .map(|s| text_width(&s.name, theme::TICK) + 40.0)
+        .sum();
     let (mut bx, mut by) = bounds(chart);
+    // The y ticks depend only on the y range (before any equal-aspect widening, which is
+    // applied below and may add ticks of the same step); their width sets the left margin.
+    let probe = nice_ticks(by[0], by[1], 6);
+    let left = (tick_texts(&probe.0, probe.1).0 + 18.0).max(58.0);
+    let title_w = text_width(&chart.title, theme::TITLE);
+    let legend_row = if left + title_w + 24.0 + legend_w <= w - right {
+        None
+    } else {
+        Some(52.0)
+    };
+    let top = if legend_row.is_some() { 78.0 } else { 58.0 };
+    let (pw, ph) = (w - left - right, h - top - bottom);
     if chart.equal_aspect {
         // Widen one range so that a metre is as long across as up.
         let (sx, sy) = ((bx[1] - bx[0]) / pw, (by[1] - by[0]) / ph);
@@ -203,21 +259,22 @@ pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
             top + (by[1] - p[1]) / (by[1] - by[0]) * ph,
         ]
     };
-    c.text(
+    let plot_area = Rect::new(left, top, left + pw, top + ph);
+    lay.fixed(
         [left, 30.0],
         &chart.title,
         theme::TITLE,
         theme::INK,
         Anchor::Start,
     );
-    c.text(
-        [left, top - 10.0],
+    lay.fixed(
+        [left, top - 7.0],
         &chart.y_label,
         theme::LABEL,
         theme::MUTED,
         Anchor::Start,
     );
-    c.text(
+    lay.fixed(
         [left + pw, h - 12.0],
         &chart.x_label,
         theme::LABEL,
@@ -227,27 +284,38 @@ pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
     let (xt, xs) = nice_ticks(bx[0], bx[1], 8);
     let (yt, ys) = nice_ticks(by[0], by[1], 6);
     let grid = Stroke::solid(theme::GRID, 1.0);
-    for x in &xt {
+    // x tick labels: every one if they fit side by side, else every second (third, ...).
+    let (xw, xl) = tick_texts(&xt, xs);
+    let gap_px = if xt.len() > 1 {
+        (to_px([xt[1], 0.0])[0] - to_px([xt[0], 0.0])[0]).abs()
+    } else {
+        f64::INFINITY
+    };
+    let every = ((xw + 10.0) / gap_px).ceil().max(1.0) as usize;
+    let x_label_box = text_box(
+        [left + pw, h - 12.0],
+        &chart.x_label,
+        theme::LABEL,
+        Anchor::End,
+    );
+    for (k, x) in xt.iter().enumerate() {
         let p = to_px([*x, by[0]]);
         c.line([p[0], top], [p[0], top + ph], grid);
-        c.text(
-            [p[0], top + ph + 18.0],
-            &tick_label(*x, xs),
-            theme::TICK,
-            theme::INK,
-            Anchor::Middle,
-        );
+        let at = [p[0], top + ph + 18.0];
+        let b = text_box(at, &xl[k], theme::TICK, Anchor::Middle);
+        if k % every == 0 && b.x0 >= 0.0 && b.x1 <= w && !b.inflate(2.0).intersects(&x_label_box) {
+            lay.fixed(at, &xl[k], theme::TICK, theme::INK, Anchor::Middle);
+        }
     }
-    for y in &yt {
+    let (_, yl) = tick_texts(&yt, ys);
+    for (k, y) in yt.iter().enumerate() {
         let p = to_px([bx[0], *y]);
         c.line([left, p[1]], [left + pw, p[1]], grid);
-        c.text(
-            [left - 8.0, p[1] + 4.0],
-            &tick_label(*y, ys),
-            theme::TICK,
-            theme::INK,
-            Anchor::End,
-        );
+        let at = [left - 8.0, p[1] + 4.0];
+        let b = text_box(at, &yl[k], theme::TICK, Anchor::End);
+        if b.x0 >= 0.0 && b.y0 >= top - 4.0 && b.y1 <= top + ph + 6.0 {
+            lay.fixed(at, &yl[k], theme::TICK, theme::INK, Anchor::End);
+        }
     }
     c.rect(
         left,
@@ -257,21 +325,55 @@ pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
         None,
         Some(Stroke::solid(theme::INK, 1.0)),
     );
+    let label_region = plot_area.inflate(-2.0);
     for o in &chart.overlays {
         match o {
             Overlay::Line { point, dir, label } => {
                 if let Some((a, b)) = clip(*point, *dir, bx, by) {
                     let (pa, pb) = (to_px(a), to_px(b));
                     c.line(pa, pb, Stroke::solid(theme::WALL, 3.0));
-                    let top = if pa[1] < pb[1] { pa } else { pb };
-                    c.text(
-                        [top[0] - 6.0, top[1] + 16.0],
-                        label,
-                        theme::TICK,
-                        theme::WALL,
-                        Anchor::End,
-                    );
+                    lay.avoid_segment(pa, pb, 3.0);
+                    let upper = if pa[1] < pb[1] { pa } else { pb };
+                    lay.label_in(upper, label, theme::TICK, theme::WALL, 6.0, label_region);
                 }
+            }
+            Overlay::Circle {
+                center,
+                radius,
+                label,
+            } => {
+                let cpx = to_px(*center);
+                let r = radius / (bx[1] - bx[0]) * pw;
+                if r > 0.5 {
+                    c.circle(cpx, r, None, Some(Stroke::dashed(theme::MUTED, 1.0)));
+                    let n = 96;
+                    let pts: Vec<[f64; 2]> = (0..=n)
+                        .map(|i| {
+                            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                            [cpx[0] + r * a.cos(), cpx[1] - r * a.sin()]
+                        })
+                        .collect();
+                    lay.avoid_polyline(&pts, 1.0);
+                    let a = 0.3 * std::f64::consts::PI;
+                    let at = [cpx[0] + r * a.cos(), cpx[1] - r * a.sin()];
+                    lay.label_in(at, label, theme::TICK, theme::MUTED, 4.0, label_region);
+                }
+            }
+            Overlay::Base { at } => {
+                let p = to_px(*at);
+                c.polygon(
+                    &[[p[0] - 9.0, p[1] + 14.0], [p[0] + 9.0, p[1] + 14.0], p],
+                    Some(Color::rgb(200, 200, 200)),
+                    Some(Stroke::solid(theme::INK, 1.2)),
+                );
+                c.line(
+                    [p[0] - 13.0, p[1] + 14.0],
+                    [p[0] + 13.0, p[1] + 14.0],
+                    Stroke::solid(theme::INK, 1.5),
+                );
+                c.circle(p, 3.0, Some(theme::INK), None);
+                lay.avoid_box(Rect::new(p[0] - 13.0, p[1] - 3.0, p[0] + 13.0, p[1] + 15.0));
+                lay.label_in(p, "base", theme::TICK, theme::INK, 6.0, label_region);
             }
             Overlay::Marker { .. } => {}
         }
@@ -284,9 +386,12 @@ pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
             dashed: s.dashed,
         };
         c.polyline(&pts, st);
+        // Labels keep off the curves (a coarser copy is plenty for that).
+        let coarse: Vec<[f64; 2]> = decimate(&s.points, 400).into_iter().map(to_px).collect();
+        lay.avoid_polyline(&coarse, theme::LINE);
     }
     for o in &chart.overlays {
-        if let Overlay::Marker { at, label, color } = o {
+        if let Overlay::Marker { at, color, .. } = o {
             let p = to_px(*at);
             c.circle(
                 p,
@@ -294,28 +399,28 @@ pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
                 Some(*color),
                 Some(Stroke::solid(theme::BACKGROUND, 1.5)),
             );
-            c.text(
-                [p[0] + 8.0, p[1] - 6.0],
-                label,
-                theme::TICK,
-                *color,
-                Anchor::Start,
-            );
+            lay.avoid_disc(p, 6.0);
         }
     }
-    // Legend: one row in the header, right-aligned, so it never hides data.
-    let named: Vec<&Series> = chart.series.iter().filter(|s| !s.name.is_empty()).collect();
+    for o in &chart.overlays {
+        if let Overlay::Marker { at, label, color } = o {
+            lay.label_in(to_px(*at), label, theme::TICK, *color, 5.0, label_region);
+        }
+    }
+    // Legend: one row, right-aligned, beside the title or under it, so it never hides data.
+    let row = legend_row.unwrap_or(34.0);
     let mut x = left + pw;
     for s in named.iter().rev() {
         let tw = text_width(&s.name, theme::TICK);
         x -= tw;
-        c.text([x, 34.0], &s.name, theme::TICK, theme::INK, Anchor::Start);
+        lay.fixed([x, row], &s.name, theme::TICK, theme::INK, Anchor::Start);
         let st = Stroke {
             color: s.color,
             width: theme::LINE,
             dashed: s.dashed,
         };
-        c.line([x - 26.0, 30.0], [x - 6.0, 30.0], st);
+        c.line([x - 26.0, row - 4.0], [x - 6.0, row - 4.0], st);
         x -= 40.0;
     }
+    lay.finish(c)
 }

@@ -111,6 +111,8 @@ fn a_run_renders_to_every_output() {
             "joint_torques",
             "tip_path",
             "energy",
+            "phase",
+            "joint_power",
         ];
         if with_wall {
             want.push("contact_force");

@@ -1,39 +1,83 @@
-//! Animated GIF of a run: the arm, its trail, the wall and the contact force.
+//! Animated GIF of a run: the arm, its trail, the wall and the contact force, at a steady
+//! 25 frames per second; long runs play faster than real time, by a power of two shown on
+//! the frame ("×8").
 
-use crate::arm_view::{draw_arm, draw_base, draw_wall, View};
+use crate::arm_view::{
+    avoid_arm, avoid_base, avoid_wall, draw_arm, draw_base, draw_wall, scale_bar, View,
+};
 use crate::canvas::{Anchor, Canvas, Raster, Stroke};
+use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
 use elbow::{Arm, Sample, Wall};
 
-/// Frames per second of the GIF (before any time-lapse).
+/// Frames per second of the GIF, always: each frame shows for `100 / FPS` = 4 hundredths
+/// of a second (GIF delays count hundredths).
 pub const FPS: f64 = 25.0;
-/// At most this many frames: longer runs play faster than real time.
+/// At most this many frames: longer runs are compressed in time (see [`time_lapse`]).
 pub const MAX_FRAMES: usize = 250;
 
-/// Indices of the samples shown as frames: one per `1/FPS` s of simulated time, thinned to
-/// at most [`MAX_FRAMES`]; and the playback delay per frame in 1/100 s.
-pub fn frame_plan(samples: &[Sample]) -> (Vec<usize>, u16) {
+/// How much faster than real time a run of `duration` s plays: the smallest power of two
+/// (1, 2, 4, 8, ...) that fits it into [`MAX_FRAMES`] frames at [`FPS`]. The frame says
+/// "×8" when it is not 1.
+pub fn time_lapse(duration: f64) -> f64 {
+    let mut speed = 1.0f64;
+    if !duration.is_finite() {
+        return speed;
+    }
+    while (duration / speed * FPS).ceil() + 1.0 > MAX_FRAMES as f64 && speed < 1e12 {
+        speed *= 2.0;
+    }
+    speed
+}
+
+/// The simulated time of every frame: from the first sample, `speed / FPS` s apart, the last
+/// frame on the last sample.
+pub fn frame_times(samples: &[Sample]) -> Vec<f64> {
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
-        return (vec![], 4);
+        return vec![];
     };
     let duration = (last.t - first.t).max(0.0);
-    let wanted = ((duration * FPS).ceil() as usize + 1).clamp(2, MAX_FRAMES);
-    let mut idx = Vec::with_capacity(wanted);
-    let mut k = 0;
-    for f in 0..wanted {
-        let t = first.t + duration * f as f64 / (wanted - 1) as f64;
-        while k + 1 < samples.len() && samples[k + 1].t <= t {
-            k += 1;
-        }
-        idx.push(k);
+    let dt = time_lapse(duration) / FPS;
+    let n = (duration / dt - 1e-9).ceil().max(0.0) as usize;
+    let mut t: Vec<f64> = (0..n).map(|f| first.t + f as f64 * dt).collect();
+    t.push(last.t);
+    t
+}
+
+/// Indices of the samples at or just before each frame's time (see [`frame_times`]), and
+/// the delay per frame in 1/100 s (always `100 / FPS`). Frames between two samples are
+/// drawn interpolated, so a sample may be listed more than once.
+pub fn frame_plan(samples: &[Sample]) -> (Vec<usize>, u16) {
+    let idx = frame_times(samples)
+        .iter()
+        .map(|t| samples.partition_point(|s| s.t <= *t).saturating_sub(1))
+        .collect();
+    (idx, (100.0 / FPS).round() as u16)
+}
+
+/// The run at time `t` (s): linear interpolation between the samples around it (clamped to
+/// the run), so that frames come at a steady rate whatever the recording interval.
+pub fn sample_at(samples: &[Sample], t: f64) -> Sample {
+    let k = samples.partition_point(|s| s.t <= t);
+    if k == 0 {
+        return samples.first().cloned().unwrap_or_default();
     }
-    idx.dedup();
-    let real_delay = if idx.len() > 1 {
-        100.0 * duration / (idx.len() - 1) as f64
-    } else {
-        4.0
-    };
-    (idx, real_delay.round().clamp(2.0, 100.0) as u16)
+    if k >= samples.len() {
+        return samples.last().cloned().unwrap_or_default();
+    }
+    let (a, b) = (&samples[k - 1], &samples[k]);
+    let f = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
+    let mix = |x: f64, y: f64| x + f * (y - x);
+    let mix2 = |x: [f64; 2], y: [f64; 2]| [mix(x[0], y[0]), mix(x[1], y[1])];
+    Sample {
+        t,
+        state: elbow::State::new(mix2(a.state.q, b.state.q), mix2(a.state.qd, b.state.qd)),
+        tau: mix2(a.tau, b.tau),
+        tip: mix2(a.tip, b.tip),
+        tip_velocity: mix2(a.tip_velocity, b.tip_velocity),
+        contact_force: mix2(a.contact_force, b.contact_force),
+        energy: mix(a.energy, b.energy),
+    }
 }
 
 /// Draw one frame: sample `i`, with the tip's trail over the last second.
@@ -45,7 +89,26 @@ pub fn draw_frame(
     i: usize,
     fmax: f64,
 ) {
+    let t = samples.get(i).map_or(0.0, |s| s.t);
+    frame_labels(c, arm, wall, samples, t, fmax, 1.0);
+}
+
+/// Draw the frame at time `t` (s, interpolated between samples) of a run played `speed`
+/// times faster than real time, and return the boxes of its labels. The frame shows the arm,
+/// the tip's trail over the last second, the wall, the wall's push on the tip (`−F`, as an
+/// arrow labelled so), the time, the speed when it is not 1 and a scale bar in metres.
+#[allow(clippy::too_many_arguments)]
+pub fn frame_labels(
+    c: &mut dyn Canvas,
+    arm: &Arm,
+    wall: Option<&Wall>,
+    samples: &[Sample],
+    t: f64,
+    fmax: f64,
+    speed: f64,
+) -> Vec<Placed> {
     let (w, h) = c.size();
+    let mut lay = Layout::new(w, h);
     let v = View::fit(w, h, arm.reach() * 1.1, 12.0);
     c.circle(
         v.px([0.0, 0.0]),
@@ -55,46 +118,64 @@ pub fn draw_frame(
     );
     if let Some(wl) = wall {
         draw_wall(c, &v, wl, arm.reach() * 1.2);
+        avoid_wall(&mut lay, &v, wl, arm.reach() * 1.2);
     }
     draw_base(c, &v);
-    let s = &samples[i];
-    let start = samples[..=i].partition_point(|x| x.t < s.t - 1.0);
-    let trail: Vec<[f64; 2]> = samples[start..=i]
+    avoid_base(&mut lay, &v);
+    let s = sample_at(samples, t);
+    let end = samples.partition_point(|x| x.t <= t);
+    let start = samples[..end].partition_point(|x| x.t < t - 1.0);
+    let mut trail: Vec<[f64; 2]> = samples[start..end]
         .iter()
-        .step_by(((i - start) / 200).max(1))
+        .step_by(((end - start) / 200).max(1))
         .map(|x| v.px(x.tip))
         .collect();
+    trail.push(v.px(s.tip));
     c.polyline(&trail, Stroke::solid(theme::PALETTE[4], 2.0));
     draw_arm(c, &v, arm, s.state.q, 255);
+    avoid_arm(&mut lay, &v, arm, s.state.q);
     let f = s.contact_force;
     let mag = f[0].hypot(f[1]);
     if mag > 1e-9 && fmax > 0.0 {
         // The wall's push on the tip, −F, drawn from the tip.
         let l = 0.35 * arm.reach() * (mag / fmax).min(1.5);
         let p = s.tip;
-        c.arrow(
+        let (a, b) = (
             v.px(p),
             v.px([p[0] - l * f[0] / mag, p[1] - l * f[1] / mag]),
-            Stroke::solid(theme::FORCE, 3.0),
-            12.0,
         );
+        c.arrow(a, b, Stroke::solid(theme::FORCE, 3.0), 12.0);
+        lay.avoid_arrow(a, b, 3.0, 12.0);
+        lay.label(b, "wall on tip", theme::TICK, theme::FORCE, 4.0);
     }
-    c.text(
+    lay.fixed(
         [10.0, 22.0],
         &format!("t = {:.2} s", s.t),
         theme::LABEL,
         theme::INK,
         Anchor::Start,
     );
-    if mag > 1e-9 {
-        c.text(
-            [w - 10.0, 22.0],
-            &format!("|F| = {:.2} N", mag),
+    if speed != 1.0 {
+        lay.fixed(
+            [10.0, 42.0],
+            &format!("×{speed}"),
             theme::LABEL,
-            theme::FORCE,
-            Anchor::End,
+            theme::MUTED,
+            Anchor::Start,
         );
     }
+    if mag > 1e-9 {
+        // The readout goes top right, or wherever along the top the wall leaves room.
+        lay.text_in(
+            [w - 10.0, 4.0],
+            &format!("wall on tip |F| = {:.2} N", mag),
+            theme::LABEL,
+            theme::FORCE,
+            Rect::new(4.0, 4.0, w - 4.0, 0.25 * h),
+        );
+    }
+    scale_bar(c, &mut lay, &v, [12.0, h - 10.0], arm.reach());
+    lay.finish(c)
 }
 
 /// The force drawn at full arrow length: the 95th percentile of the non-zero contact forces,
@@ -147,7 +228,12 @@ pub fn gif(
     samples: &[Sample],
     size: u16,
 ) -> Result<Vec<u8>, String> {
-    let (frames, delay) = frame_plan(samples);
+    let times = frame_times(samples);
+    let delay = (100.0 / FPS).round() as u16;
+    let speed = match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) => time_lapse(b.t - a.t),
+        _ => 1.0,
+    };
     let fmax = force_scale(samples);
     let mut out = Vec::new();
     {
@@ -156,9 +242,9 @@ pub fn gif(
         enc.set_repeat(gif::Repeat::Infinite)
             .map_err(|e| e.to_string())?;
         let mut indices = vec![0u8; size as usize * size as usize];
-        for &i in &frames {
+        for &t in &times {
             let mut r = Raster::new(size as u32, size as u32).ok_or("GIF frame too large")?;
-            draw_frame(&mut r, arm, wall, samples, i, fmax);
+            frame_labels(&mut r, arm, wall, samples, t, fmax, speed);
             for (k, px) in r.rgba().chunks_exact(4).enumerate() {
                 indices[k] = index_of(px[0], px[1], px[2]);
             }

@@ -270,6 +270,21 @@ pub fn avoid_arm(lay: &mut Layout, v: &View, arm: &Arm, q: Vec2) {
     }
 }
 
+/// Keep labels off the wall drawn by [`draw_wall`] with the same `half_length` (m).
+pub fn avoid_wall(lay: &mut Layout, v: &View, wall: &Wall, half_length: f64) {
+    let (p, n) = (wall.point(), wall.normal());
+    let t = [-n[1], n[0]];
+    let d = 0.06;
+    for s in [0.0, -d] {
+        let q = [p[0] + s * n[0], p[1] + s * n[1]];
+        lay.avoid_segment(
+            v.px([q[0] - half_length * t[0], q[1] - half_length * t[1]]),
+            v.px([q[0] + half_length * t[0], q[1] + half_length * t[1]]),
+            6.0,
+        );
+    }
+}
+
 /// Keep labels off the base drawn by [`draw_base`].
 pub fn avoid_base(lay: &mut Layout, v: &View) {
     let o = v.px([0.0, 0.0]);

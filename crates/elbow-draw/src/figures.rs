@@ -99,7 +99,12 @@ fn from_values(name: &str, color: usize, samples: &[Sample], v: &[f64]) -> Serie
 pub fn energy_chart(arm: &Arm, samples: &[Sample]) -> Chart {
     let acc = energy_account(arm, samples);
     let e0 = samples.first().map_or(0.0, |s| s.energy);
-    let mut series = vec![from_values("E − E0", 2, samples, &acc.change)];
+    let mut series = vec![from_values(
+        &format!("E − E0 (E0 = {} J)", sig(e0)),
+        2,
+        samples,
+        &acc.change,
+    )];
     let mut any_work = false;
     for (name, color, v) in [
         ("motors", 0, &acc.motors),

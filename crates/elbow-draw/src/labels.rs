@@ -146,6 +146,7 @@ struct Pending {
     anchor: [f64; 2],
     gap: f64,
     region: Rect,
+    leader: bool,
 }
 
 struct FixedText {
@@ -240,6 +241,20 @@ impl Layout {
             anchor,
             gap,
             region,
+            leader: true,
+        });
+    }
+    /// Text (a readout, not a label of something) placed as near `anchor` as `region` has
+    /// room for, never with a leader line.
+    pub fn text_in(&mut self, anchor: [f64; 2], text: &str, size: f64, color: Color, region: Rect) {
+        self.pending.push(Pending {
+            text: text.into(),
+            size,
+            color,
+            anchor,
+            gap: 0.0,
+            region,
+            leader: false,
         });
     }
 
@@ -261,7 +276,7 @@ impl Layout {
             let (rect, hits) = place(p, &self.obstacles, &out, self.bounds);
             let baseline = [rect.x0, rect.y1 - 0.27 * p.size];
             let near = rect.nearest(p.anchor);
-            if (near[0] - p.anchor[0]).hypot(near[1] - p.anchor[1]) > p.gap + 24.0 {
+            if p.leader && (near[0] - p.anchor[0]).hypot(near[1] - p.anchor[1]) > p.gap + 24.0 {
                 c.line(p.anchor, near, Stroke::solid(p.color.alpha(140), 0.8));
             }
             c.text(baseline, &p.text, p.size, p.color, Anchor::Start);

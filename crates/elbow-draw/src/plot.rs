@@ -103,6 +103,45 @@ pub fn tick_label(v: f64, step: f64) -> String {
     }
 }
 
+/// The power of ten `k` to factor out of an axis's tick labels (shown as `× 10ᵏ` beside the
+/// axis name), so that no label needs more than about 5 digits: 0 for ordinary ranges; for
+/// steps below 10⁻³ or values of 10⁵ and more, a multiple of 3 (engineering notation).
+pub fn axis_exponent(ticks: &[f64], step: f64) -> i32 {
+    let big = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(step > 0.0) || !step.is_finite() || (step >= 1e-3 && big < 1e5) {
+        return 0;
+    }
+    let k = step.log10().floor() as i32;
+    // Engineering exponents: small steps show as 0.2, 5, 50, ... of the unit; large values
+    // by their leading digits.
+    let e = if big >= 1e5 {
+        big.log10().floor() as i32
+    } else {
+        k + 1
+    };
+    e.div_euclid(3) * 3
+}
+
+/// `k` in Unicode superscript digits, e.g. `-7` → `⁻⁷`.
+pub fn superscript(k: i32) -> String {
+    k.to_string()
+        .chars()
+        .map(|c| match c {
+            '-' => '⁻',
+            '0' => '⁰',
+            '1' => '¹',
+            '2' => '²',
+            '3' => '³',
+            '4' => '⁴',
+            '5' => '⁵',
+            '6' => '⁶',
+            '7' => '⁷',
+            '8' => '⁸',
+            _ => '⁹',
+        })
+        .collect()
+}
+
 /// Reduce a long series to at most about `max` points, keeping each bucket's minimum and
 /// maximum so that peaks survive.
 pub fn decimate(points: &[[f64; 2]], max: usize) -> Vec<[f64; 2]> {
@@ -233,7 +272,15 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
     // The y ticks depend only on the y range (before any equal-aspect widening, which is
     // applied below and may add ticks of the same step); their width sets the left margin.
     let probe = nice_ticks(by[0], by[1], 6);
-    let left = (tick_texts(&probe.0, probe.1).0 + 18.0).max(58.0);
+    let y_exp = axis_exponent(&probe.0, probe.1);
+    let y_unit = 10f64.powi(y_exp);
+    let scaled = |ts: &[f64]| ts.iter().map(|v| v / y_unit).collect::<Vec<f64>>();
+    let left = (tick_texts(&scaled(&probe.0), probe.1 / y_unit).0 + 18.0).max(58.0);
+    let y_label = if y_exp == 0 {
+        chart.y_label.clone()
+    } else {
+        format!("{}, tick values × 10{}", chart.y_label, superscript(y_exp))
+    };
     let title_w = text_width(&chart.title, theme::TITLE);
     let legend_row = if left + title_w + 24.0 + legend_w <= w - right {
         None
@@ -269,7 +316,7 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
     );
     lay.fixed(
         [left, top - 7.0],
-        &chart.y_label,
+        &y_label,
         theme::LABEL,
         theme::MUTED,
         Anchor::Start,
@@ -307,7 +354,7 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
             lay.fixed(at, &xl[k], theme::TICK, theme::INK, Anchor::Middle);
         }
     }
-    let (_, yl) = tick_texts(&yt, ys);
+    let (_, yl) = tick_texts(&scaled(&yt), ys / y_unit);
     for (k, y) in yt.iter().enumerate() {
         let p = to_px([bx[0], *y]);
         c.line([left, p[1]], [left + pw, p[1]], grid);

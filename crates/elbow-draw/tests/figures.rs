@@ -191,6 +191,37 @@ fn ticks_are_nice_and_decimation_keeps_peaks() {
     assert!((step - 0.01).abs() < 1e-15 && t.len() == 4, "{t:?} {step}");
     assert_eq!(plot::tick_label(t[3], step), "0.02");
     assert_eq!(plot::tick_label(-0.0, 0.5), "0.0");
+    // Any range, however narrow or far from zero: short, distinct tick labels once the power
+    // of ten is factored out.
+    let mut seed = 5;
+    for _ in 0..2000 {
+        let centre = (lcg(&mut seed) - 0.5) * 10f64.powf(lcg(&mut seed) * 14.0 - 6.0);
+        let span = 10f64.powf(lcg(&mut seed) * 18.0 - 10.0);
+        let (lo, hi) = (centre - 0.3 * span, centre + 0.7 * span);
+        let (t, step) = plot::nice_ticks(lo, hi, 6);
+        if step < 1e-9 * centre.abs() {
+            continue; // beyond what f64 ticks can tell apart
+        }
+        let k = plot::axis_exponent(&t, step);
+        let u = 10f64.powi(k);
+        let labels: Vec<String> = t
+            .iter()
+            .map(|v| plot::tick_label(v / u, step / u))
+            .collect();
+        for (i, l) in labels.iter().enumerate() {
+            assert!(
+                l.len() <= 12,
+                "{l:?} for [{lo}, {hi}] (step {step}, ×10^{k})"
+            );
+            assert!(
+                !labels[..i].contains(l),
+                "{l:?} twice for [{lo}, {hi}] (step {step}, ×10^{k})"
+            );
+        }
+    }
+    assert_eq!(plot::axis_exponent(&[0.0, 5e-8, 1e-7], 5e-8), -9);
+    assert_eq!(plot::axis_exponent(&[0.0, 0.5, 1.0], 0.5), 0);
+    assert_eq!(plot::superscript(-9), "⁻⁹");
     let pts: Vec<[f64; 2]> = (0..100_000)
         .map(|i| {
             [
@@ -220,8 +251,58 @@ fn long_runs_are_time_lapsed_to_a_bounded_number_of_frames() {
     let (frames, delay) = animation::frame_plan(&samples);
     assert!(frames.len() <= animation::MAX_FRAMES);
     assert!(frames.windows(2).all(|w| w[0] < w[1]));
-    // 100 s in 250 frames: 0.4 s of simulated time per frame, shown for 4/100 s.
-    assert_eq!(delay, 40);
+    // 100 s: ×8 would need 314 frames, ×16 fits in ⌈156.25⌉ + 1 = 158, each shown for
+    // 4/100 s (25 fps).
+    assert_eq!(animation::time_lapse(100.0), 16.0);
+    assert_eq!(frames.len(), 158);
+    assert_eq!(delay, 4);
+    let t = animation::frame_times(&samples);
+    for w in t.windows(2).take(t.len() - 2) {
+        assert!((w[1] - w[0] - 16.0 / 25.0).abs() < 1e-9, "{w:?}");
+    }
+    assert_eq!(*t.last().unwrap(), 100.0);
+    assert_eq!(animation::time_lapse(2.0), 1.0);
+    assert_eq!(animation::time_lapse(9.9), 1.0);
+    assert_eq!(animation::time_lapse(10.0), 2.0);
+}
+
+/// Frame delays and count of a GIF, read back with the `gif` decoder.
+fn gif_frames(bytes: &[u8]) -> Vec<(u16, Vec<u8>)> {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut d = opts.read_info(bytes).unwrap();
+    let mut out = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        out.push((f.delay, f.buffer.to_vec()));
+    }
+    out
+}
+
+#[test]
+fn the_gif_plays_at_a_steady_25_fps_even_from_sparse_samples() {
+    let arm = Arm::default();
+    // A swing recorded only every 0.1 s for 30 s: ×4, frames interpolated between samples.
+    let samples: Vec<Sample> = (0..=300)
+        .map(|i| {
+            let t = i as f64 * 0.1;
+            let q = [(0.5 * t).sin(), 0.8 * (0.3 * t).cos()];
+            Sample {
+                t,
+                state: State::new(q, [0.0, 0.0]),
+                tip: elbow::forward_kinematics(&arm, q).tip,
+                ..Sample::default()
+            }
+        })
+        .collect();
+    let bytes = animation::gif(&arm, None, &samples, 160).unwrap();
+    let frames = gif_frames(&bytes);
+    assert_eq!(animation::time_lapse(30.0), 4.0);
+    assert_eq!(frames.len(), (30.0f64 * 25.0 / 4.0).ceil() as usize + 1);
+    assert!(frames.iter().all(|f| f.0 == 4), "every delay is 4/100 s");
+    // Interpolated: no two neighbouring frames are the same picture.
+    for (k, w) in frames.windows(2).enumerate() {
+        assert_ne!(w[0].1, w[1].1, "frames {k} and {} are identical", k + 1);
+    }
 }
 
 #[test]

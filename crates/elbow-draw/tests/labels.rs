@@ -184,3 +184,37 @@ fn run_charts_place_labels_without_collisions() {
     }
     assert_eq!(placed_on_something, 0);
 }
+
+#[test]
+fn animation_frames_place_labels_without_collisions() {
+    let mut seed = 31;
+    let arm = Arm::default();
+    let wall = Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 100.0, 0.0).unwrap();
+    let mut placed_on_something = 0;
+    for n in 0..40 {
+        let mut samples = random_run(&mut seed, false);
+        for s in samples.iter_mut() {
+            s.contact_force = [lcg(&mut seed) * 40.0, (lcg(&mut seed) - 0.5) * 10.0];
+        }
+        let fmax = elbow_draw::animation::force_scale(&samples);
+        let t = samples.last().unwrap().t * lcg(&mut seed);
+        let speed = [1.0, 8.0][n % 2];
+        let mut c = Svg::new(480.0, 480.0);
+        let labels = elbow_draw::animation::frame_labels(
+            &mut c,
+            &arm,
+            Some(&wall),
+            &samples,
+            t,
+            fmax,
+            speed,
+        );
+        placed_on_something += check(&format!("frame {n}"), &labels, 480.0, 480.0);
+        if n < 2 {
+            preview(&format!("frame{n}"), 480, 480, &|c| {
+                elbow_draw::animation::frame_labels(c, &arm, Some(&wall), &samples, t, fmax, speed);
+            });
+        }
+    }
+    assert_eq!(placed_on_something, 0);
+}

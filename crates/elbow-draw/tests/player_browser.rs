@@ -1,5 +1,7 @@
-//! The HTML player in headless Chromium: it loads with no console errors, draws frames, and
-//! the scrubber moves the arm. A screenshot is written to `target/test-artifacts/`.
+//! The HTML player in headless Chromium: it loads with no console errors, draws frames, the
+//! scrubber moves the arm, the keyboard and the step buttons move by frames, the canvases are
+//! HiDPI, every plotted quantity draws with time ticks, the time label stays on one line and
+//! the force readout shows only in contact. A screenshot is written to `target/test-artifacts/`.
 //!
 //! Needs Debian's `chromium`; `.ci/run` installs it. Under CI (`CI` set) a missing browser
 //! fails the test; elsewhere the test says it was skipped and passes, so that the README's
@@ -71,7 +73,30 @@ fn player_runs_in_headless_chromium() {
         &mut |_| {},
     )
     .unwrap();
-    let html = elbow_draw::player::html(&arm, Some(&wall), &rec, "browser test");
+    // A made-up reference (the run shifted by 0.01 rad), so that the tracking-error plot and
+    // the desired path appear.
+    let reference_q: Vec<[f64; 2]> = rec
+        .iter()
+        .map(|s| [s.state.q[0] + 0.01, s.state.q[1] - 0.01])
+        .collect();
+    let reference_tip: Vec<[f64; 2]> = reference_q
+        .iter()
+        .map(|q| elbow::forward_kinematics(&arm, *q).tip)
+        .collect();
+    let html = elbow_draw::player::html_with(
+        &arm,
+        Some(&wall),
+        &rec,
+        "browser test",
+        &elbow_draw::player::PlayerOptions {
+            reference_q: Some(&reference_q),
+            reference_tip: Some(&reference_tip),
+        },
+    );
+    assert!(
+        rec[0].contact_force == [0.0, 0.0] && rec.iter().any(|s| s.contact_force[0] > 0.0),
+        "the run starts free and reaches the wall"
+    );
 
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("player-test");
     let _ = std::fs::remove_dir_all(&dir);
@@ -81,6 +106,7 @@ fn player_runs_in_headless_chromium() {
     let url = format!("file://{}#selftest", page.display());
 
     let out = headless(&browser, &dir.join("profile"))
+        .arg("--force-device-scale-factor=2")
         .arg("--dump-dom")
         .arg(&url)
         .output()
@@ -107,6 +133,69 @@ fn player_runs_in_headless_chromium() {
         v.get("moved").parse::<f64>().unwrap() > 1e-3,
         "the scrubber moved the arm: {json}"
     );
+
+    let frames: usize = v.get("frames").parse().unwrap();
+
+    // HiDPI: at a device pixel ratio of 2 the canvases have twice the pixels of their CSS size.
+    assert_eq!(v.get("dpr"), "2", "{json}");
+    assert_eq!(v.get("viewCss"), "600", "{json}");
+    assert_eq!(v.get("viewPixels"), "1200", "{json}");
+    assert_eq!(v.get("plotPixels"), "840", "{json}");
+    assert!(v.get("maxSpeed").parse::<f64>().unwrap() >= 64.0, "{json}");
+
+    // Keyboard and frame stepping, in the order the page pressed them.
+    let keys = serde_json_lite::parse(&v.get("keys"));
+    assert_eq!(keys.get("spacePlays"), "true", "{json}");
+    assert_eq!(keys.get("spacePauses"), "true", "{json}");
+    for (name, want) in [
+        ("home", 0),
+        ("right", 1),
+        ("shiftRight", 11),
+        ("left", 10),
+        ("next", 11),
+        ("back", 10),
+        ("end", frames - 1),
+    ] {
+        assert_eq!(keys.get(name), want.to_string(), "{name}: {json}");
+    }
+    assert_eq!(keys.get("speedUp"), "2", "↑ doubles 1× to 2×: {json}");
+
+    assert_eq!(
+        v.get("timeLines"),
+        "1",
+        "the time label does not wrap: {json}"
+    );
+    assert_eq!(
+        v.get("forceNoContact"),
+        "false",
+        "no force readout off the wall: {json}"
+    );
+    assert_eq!(
+        v.get("forceContact"),
+        "true",
+        "force readout in contact: {json}"
+    );
+
+    // Every quantity the run has can be plotted, each with its curves and time ticks.
+    let q = serde_json_lite::parse(&v.get("quantities"));
+    for (name, min_series) in [
+        ("q", 2),
+        ("qd", 2),
+        ("tau", 2),
+        ("energy", 3), // E − E0, the motors' and the wall's work, the balance
+        ("force", 2),
+        ("error", 2),
+    ] {
+        let one = serde_json_lite::parse(&q.get(name));
+        assert!(
+            one.get("series").parse::<usize>().unwrap_or(0) >= min_series,
+            "{name}: {json}"
+        );
+        assert!(
+            one.get("ticks").parse::<usize>().unwrap_or(0) >= 3,
+            "{name} has time ticks: {json}"
+        );
+    }
 
     // A screenshot as a test artefact, for a person to look at.
     let shots = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-artifacts");

@@ -8,6 +8,7 @@ use crate::arm_view::{
 use crate::canvas::{Anchor, Canvas, Raster, Stroke};
 use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
+use crate::RunExtras;
 use elbow::{Arm, Sample, Wall};
 
 /// Frames per second of the GIF, always: each frame shows for `100 / FPS` = 4 hundredths
@@ -90,13 +91,14 @@ pub fn draw_frame(
     fmax: f64,
 ) {
     let t = samples.get(i).map_or(0.0, |s| s.t);
-    frame_labels(c, arm, wall, samples, t, fmax, 1.0);
+    frame_labels(c, arm, wall, samples, t, fmax, 1.0, &RunExtras::default());
 }
 
 /// Draw the frame at time `t` (s, interpolated between samples) of a run played `speed`
 /// times faster than real time, and return the boxes of its labels. The frame shows the arm,
 /// the tip's trail over the last second, the wall, the wall's push on the tip (`−F`, as an
-/// arrow labelled so), the time, the speed when it is not 1 and a scale bar in metres.
+/// arrow labelled so), the time, the speed when it is not 1 and a scale bar in metres; and
+/// from `extras` the desired tip path (dashed) and the set point `x0`.
 #[allow(clippy::too_many_arguments)]
 pub fn frame_labels(
     c: &mut dyn Canvas,
@@ -106,6 +108,7 @@ pub fn frame_labels(
     t: f64,
     fmax: f64,
     speed: f64,
+    extras: &RunExtras,
 ) -> Vec<Placed> {
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
@@ -122,6 +125,19 @@ pub fn frame_labels(
     }
     draw_base(c, &v);
     avoid_base(&mut lay, &v);
+    if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
+        let step = (r.len() / 600).max(1);
+        let pts: Vec<[f64; 2]> = r.iter().step_by(step).map(|p| v.px(*p)).collect();
+        c.polyline(&pts, Stroke::dashed(theme::MUTED, 1.5));
+    }
+    if let Some(x0) = extras.x0 {
+        let p = v.px(x0);
+        let st = Stroke::solid(theme::MUTED, 2.0);
+        c.line([p[0] - 6.0, p[1] - 6.0], [p[0] + 6.0, p[1] + 6.0], st);
+        c.line([p[0] - 6.0, p[1] + 6.0], [p[0] + 6.0, p[1] - 6.0], st);
+        lay.avoid_disc(p, 7.0);
+        lay.label(p, "x0", theme::TICK, theme::MUTED, 4.0);
+    }
     let s = sample_at(samples, t);
     let end = samples.partition_point(|x| x.t <= t);
     let start = samples[..end].partition_point(|x| x.t < t - 1.0);
@@ -228,6 +244,17 @@ pub fn gif(
     samples: &[Sample],
     size: u16,
 ) -> Result<Vec<u8>, String> {
+    gif_with(arm, wall, samples, size, &RunExtras::default())
+}
+
+/// [`gif`] with the desired tip path and the set point drawn (see [`RunExtras`]).
+pub fn gif_with(
+    arm: &Arm,
+    wall: Option<&Wall>,
+    samples: &[Sample],
+    size: u16,
+    extras: &RunExtras,
+) -> Result<Vec<u8>, String> {
     let times = frame_times(samples);
     let delay = (100.0 / FPS).round() as u16;
     let speed = match (samples.first(), samples.last()) {
@@ -244,7 +271,7 @@ pub fn gif(
         let mut indices = vec![0u8; size as usize * size as usize];
         for &t in &times {
             let mut r = Raster::new(size as u32, size as u32).ok_or("GIF frame too large")?;
-            frame_labels(&mut r, arm, wall, samples, t, fmax, speed);
+            frame_labels(&mut r, arm, wall, samples, t, fmax, speed, extras);
             for (k, px) in r.rgba().chunks_exact(4).enumerate() {
                 indices[k] = index_of(px[0], px[1], px[2]);
             }

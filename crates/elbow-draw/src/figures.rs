@@ -2,6 +2,7 @@
 
 use crate::plot::{Chart, Overlay, Series};
 use crate::theme::PALETTE;
+use crate::RunExtras;
 use elbow::{Arm, Sample, Wall};
 
 fn series(name: &str, color: usize, samples: &[Sample], f: impl Fn(&Sample) -> f64) -> Series {
@@ -201,6 +202,20 @@ pub fn run_figures(
     wall: Option<&Wall>,
     command: Option<[f64; 2]>,
 ) -> Vec<(&'static str, Chart)> {
+    run_figures_with(arm, samples, wall, command, &RunExtras::default())
+}
+
+/// [`run_figures`] with references and a set point (see [`RunExtras`]; its series must have
+/// one value per sample, which [`RunExtras::check`] tells): the desired tip path dashed and
+/// `x0` marked on the tip path, and the `tracking_error` (`q_d − q`, rad) and `tip_error`
+/// (`|x_d − x|`, m) plots.
+pub fn run_figures_with(
+    arm: &Arm,
+    samples: &[Sample],
+    wall: Option<&Wall>,
+    command: Option<[f64; 2]>,
+    extras: &RunExtras,
+) -> Vec<(&'static str, Chart)> {
     let mut v = vec![
         (
             "joint_angles",
@@ -269,6 +284,24 @@ pub fn run_figures(
             },
         );
     }
+    if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
+        path.series.insert(
+            0,
+            Series {
+                name: "desired".into(),
+                points: r.to_vec(),
+                color: PALETTE[3],
+                dashed: true,
+            },
+        );
+    }
+    if let Some(x0) = extras.x0 {
+        path.overlays.push(Overlay::Marker {
+            at: x0,
+            label: "x0".into(),
+            color: PALETTE[3],
+        });
+    }
     if let (Some(first), Some(last)) = (samples.first(), samples.last()) {
         path.overlays.push(Overlay::Marker {
             at: first.tip,
@@ -290,6 +323,41 @@ pub fn run_figures(
         });
     }
     v.insert(3, ("tip_path", path));
+    if let Some(r) = extras.reference_q.filter(|r| r.len() == samples.len()) {
+        let e = |j: usize| -> Vec<f64> {
+            samples
+                .iter()
+                .zip(r)
+                .map(|(s, d)| d[j] - s.state.q[j])
+                .collect()
+        };
+        v.push((
+            "tracking_error",
+            time_chart(
+                "Tracking error q_d − q",
+                "error (rad)",
+                vec![
+                    from_values("q1 error", 0, samples, &e(0)),
+                    from_values("q2 error", 1, samples, &e(1)),
+                ],
+            ),
+        ));
+    }
+    if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
+        let e: Vec<f64> = samples
+            .iter()
+            .zip(r)
+            .map(|(s, d)| (d[0] - s.tip[0]).hypot(d[1] - s.tip[1]))
+            .collect();
+        v.push((
+            "tip_error",
+            time_chart(
+                "Tip tracking error |x_d − x|",
+                "error (m)",
+                vec![from_values("|x_d − x|", 0, samples, &e)],
+            ),
+        ));
+    }
     if wall.is_some() {
         let mut s = vec![
             series("fx", 0, samples, |s| s.contact_force[0]),

@@ -16,7 +16,7 @@ pub mod plot;
 pub mod theme;
 
 use canvas::{Canvas, Raster, Svg};
-use elbow::{Arm, Sample, Wall};
+use elbow::{Arm, Sample, Vec2, Wall};
 use std::fmt;
 
 /// What can go wrong when drawing.
@@ -44,6 +44,15 @@ pub enum DrawError {
     Encode(String),
     /// A problem computing what to draw (from the `elbow` library).
     Model(elbow::Error),
+    /// A reference series (see [`RunExtras`]) does not have one value per sample.
+    ReferenceLength {
+        /// Which one, e.g. `"reference_q"`.
+        name: &'static str,
+        /// The number of samples.
+        expected: usize,
+        /// Its length.
+        got: usize,
+    },
 }
 
 impl fmt::Display for DrawError {
@@ -61,6 +70,14 @@ impl fmt::Display for DrawError {
             }
             DrawError::Encode(e) => write!(f, "image encoding failed: {e}"),
             DrawError::Model(e) => write!(f, "{e}"),
+            DrawError::ReferenceLength {
+                name,
+                expected,
+                got,
+            } => write!(
+                f,
+                "{name} has {got} values but the run has {expected} samples; it needs one per sample"
+            ),
         }
     }
 }
@@ -151,6 +168,58 @@ pub const PLOT_SIZE: (u32, u32) = (800, 480);
 /// Size of the GIF (px, square).
 pub const GIF_SIZE: u16 = 480;
 
+/// What a run may draw besides its samples. Each series has one value per sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunExtras<'a> {
+    /// The desired joint angles (rad, relative `q2`) when the run tracks a reference: adds
+    /// the `tracking_error` plot (`q_d − q`) and the player's tracking-error plot.
+    pub reference_q: Option<&'a [Vec2]>,
+    /// The desired tip position (m): drawn dashed on the tip path, in the GIF and the player,
+    /// and adds the `tip_error` plot (`|x_d − x|`).
+    pub reference_tip: Option<&'a [Vec2]>,
+    /// The set point `x0` (m) of a spring or impedance controller, marked on the tip path, in
+    /// the GIF and in the player.
+    pub x0: Option<Vec2>,
+}
+
+impl RunExtras<'_> {
+    /// Every series has one finite value per sample of a run of `n` samples.
+    pub fn check(&self, n: usize) -> Result<()> {
+        for (name, r) in [
+            ("reference_q", self.reference_q),
+            ("reference_tip", self.reference_tip),
+        ] {
+            if let Some(r) = r {
+                if r.len() != n {
+                    return Err(DrawError::ReferenceLength {
+                        name,
+                        expected: n,
+                        got: r.len(),
+                    });
+                }
+                if let Some(i) = r
+                    .iter()
+                    .position(|v| !v[0].is_finite() || !v[1].is_finite())
+                {
+                    return Err(DrawError::NonFinite {
+                        index: i,
+                        t: f64::NAN,
+                    });
+                }
+            }
+        }
+        if let Some(x) = self.x0 {
+            if !x[0].is_finite() || !x[1].is_finite() {
+                return Err(DrawError::NonFinite {
+                    index: 0,
+                    t: f64::NAN,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Every picture of a run: `plots/*.svg` and `*.png`, `animation.gif`, `player.html`.
 /// `command` is a commanded contact force to show beside the measured one.
 pub fn render_run(
@@ -160,9 +229,22 @@ pub fn render_run(
     command: Option<[f64; 2]>,
     title: &str,
 ) -> Result<Vec<RunFile>> {
+    render_run_with(arm, wall, samples, command, title, &RunExtras::default())
+}
+
+/// [`render_run`] with references and a set point drawn (see [`RunExtras`]).
+pub fn render_run_with(
+    arm: &Arm,
+    wall: Option<&Wall>,
+    samples: &[Sample],
+    command: Option<[f64; 2]>,
+    title: &str,
+    extras: &RunExtras,
+) -> Result<Vec<RunFile>> {
     check_samples(samples)?;
+    extras.check(samples.len())?;
     let mut files = Vec::new();
-    for (stem, chart) in figures::run_figures(arm, samples, wall, command) {
+    for (stem, chart) in figures::run_figures_with(arm, samples, wall, command, extras) {
         for format in [Format::Svg, Format::Png] {
             let bytes = render(format, PLOT_SIZE.0, PLOT_SIZE.1, &|c| {
                 plot::draw_chart(c, &chart)
@@ -175,11 +257,12 @@ pub fn render_run(
     }
     files.push(RunFile {
         path: "animation.gif".into(),
-        bytes: animation::gif(arm, wall, samples, GIF_SIZE).map_err(DrawError::Encode)?,
+        bytes: animation::gif_with(arm, wall, samples, GIF_SIZE, extras)
+            .map_err(DrawError::Encode)?,
     });
     files.push(RunFile {
         path: "player.html".into(),
-        bytes: player::html(arm, wall, samples, title).into_bytes(),
+        bytes: player::html_with(arm, wall, samples, title, extras).into_bytes(),
     });
     Ok(files)
 }

@@ -3,7 +3,7 @@
 //! Play/pause, speeds from 0.1× to 64×, frame stepping, a time scrubber and the keyboard
 //! (space plays or pauses, ←/→ step one frame, shift+←/→ ten, ↑/↓ change the speed,
 //! Home/End jump to the ends); the tip's trail, the wall, the wall's push on the tip as a
-//! labelled arrow, the desired tip path when the run tracks one; live readouts of q, q̇, τ
+//! labelled arrow, the desired tip path when the run tracks one, the set point `x0`; live readouts of q, q̇, τ
 //! and (only while in contact) the contact force; a plot of a chosen quantity (q, q̇, τ, the
 //! energy account, the contact force, the tracking error) with time ticks and a cursor. The
 //! canvases are drawn at the screen's pixel density (HiDPI).
@@ -12,21 +12,12 @@
 //! into `<pre id="selftest">`, which the tests read through headless Chromium.
 
 use crate::figures::energy_account;
-use elbow::{Arm, Sample, Vec2, Wall};
+use crate::RunExtras;
+use elbow::{Arm, Sample, Wall};
 use std::fmt::Write;
 
 /// At most this many frames are embedded (the run is thinned evenly).
 pub const MAX_FRAMES: usize = 3000;
-
-/// Optional extras for the player, beside the samples.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PlayerOptions<'a> {
-    /// The desired joint angles (rad, relative `q2`) at each sample, when the run tracks a
-    /// reference: the player then offers the tracking error `q_d − q` as a plot.
-    pub reference_q: Option<&'a [Vec2]>,
-    /// The desired tip position (m) at each sample, drawn as a dashed path.
-    pub reference_tip: Option<&'a [Vec2]>,
-}
 
 fn push(out: &mut String, name: &str, vals: impl Iterator<Item = f64>) {
     let _ = write!(out, "\"{name}\":[");
@@ -42,17 +33,17 @@ fn push(out: &mut String, name: &str, vals: impl Iterator<Item = f64>) {
 
 /// The player page for `samples` (non-empty, finite; checked by the caller).
 pub fn html(arm: &Arm, wall: Option<&Wall>, samples: &[Sample], title: &str) -> String {
-    html_with(arm, wall, samples, title, &PlayerOptions::default())
+    html_with(arm, wall, samples, title, &RunExtras::default())
 }
 
-/// [`html`] with references (see [`PlayerOptions`]); a reference whose length is not the
-/// number of samples is left out.
+/// [`html`] with references and a set point (see [`RunExtras`]); a reference whose length
+/// is not the number of samples is left out.
 pub fn html_with(
     arm: &Arm,
     wall: Option<&Wall>,
     samples: &[Sample],
     title: &str,
-    options: &PlayerOptions,
+    options: &RunExtras,
 ) -> String {
     let step = samples.len().div_ceil(MAX_FRAMES).max(1);
     let mut idx: Vec<usize> = (0..samples.len()).step_by(step).collect();
@@ -121,6 +112,9 @@ pub fn html_with(
     if let Some(r) = options.reference_tip.filter(|r| r.len() == samples.len()) {
         push(&mut data, "rx", idx.iter().map(|&i| r[i][0]));
         push(&mut data, "ry", idx.iter().map(|&i| r[i][1]));
+    }
+    if let Some(x) = options.x0 {
+        let _ = write!(data, "\"x0\":[{},{}],", x[0], x[1]);
     }
     data.pop();
     data.push('}');
@@ -304,6 +298,13 @@ function draw(i) {
     ctx.setLineDash([6, 4]); ctx.strokeStyle = "#6e6e6e"; ctx.lineWidth = 1.5; ctx.beginPath();
     for (let k = 0; k < N; k += Math.max(1, Math.floor(N / 800))) { const p = px([D.rx[k], D.ry[k]]); if (k === 0) ctx.moveTo(...p); else ctx.lineTo(...p); }
     ctx.stroke(); ctx.setLineDash([]);
+  }
+  if (D.x0) {
+    // The set point x0: a cross, labelled.
+    const [x, y] = px(D.x0);
+    ctx.strokeStyle = "#6e6e6e"; ctx.lineWidth = 2; ctx.beginPath();
+    ctx.moveTo(x - 7, y - 7); ctx.lineTo(x + 7, y + 7); ctx.moveTo(x - 7, y + 7); ctx.lineTo(x + 7, y - 7); ctx.stroke();
+    ctx.font = "12px sans-serif"; ctx.fillStyle = "#6e6e6e"; ctx.fillText("x0", x + 9, y - 9);
   }
   // Trail: the last second of tip positions.
   ctx.strokeStyle = "#e69f00"; ctx.lineWidth = 2; ctx.beginPath();

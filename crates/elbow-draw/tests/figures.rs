@@ -155,6 +155,59 @@ fn a_run_renders_to_every_output() {
 }
 
 #[test]
+fn references_add_their_plots_and_must_match_the_samples() {
+    let (arm, wall, rec) = short_run(true);
+    let q: Vec<[f64; 2]> = rec.iter().map(|s| s.state.q).collect();
+    let tip: Vec<[f64; 2]> = rec.iter().map(|s| [s.tip[0] + 0.1, s.tip[1]]).collect();
+    let extras = RunExtras {
+        reference_q: Some(&q),
+        reference_tip: Some(&tip),
+        x0: Some([1.5, 0.3]),
+    };
+    let files = render_run_with(&arm, wall.as_ref(), &rec, None, "refs", &extras).unwrap();
+    let names: Vec<&str> = files.iter().map(|f| f.path.as_str()).collect();
+    for want in ["plots/tracking_error.png", "plots/tip_error.svg"] {
+        assert!(names.contains(&want), "{want} in {names:?}");
+    }
+    // The tracking error of the run against itself is zero, the tip's 0.1 m: the charts'
+    // series say so.
+    let charts = figures::run_figures_with(&arm, &rec, wall.as_ref(), None, &extras);
+    let get = |stem: &str| &charts.iter().find(|(s, _)| *s == stem).unwrap().1;
+    assert!(get("tracking_error").series[0]
+        .points
+        .iter()
+        .all(|p| p[1] == 0.0));
+    assert!(get("tip_error").series[0]
+        .points
+        .iter()
+        .all(|p| (p[1] - 0.1).abs() < 1e-12));
+    let html = String::from_utf8(files.last().unwrap().bytes.clone()).unwrap();
+    assert!(html.contains("\"e1\":[") && html.contains("\"rx\":[") && html.contains("\"x0\":["));
+    let short = &tip[..10];
+    let err = render_run_with(
+        &arm,
+        None,
+        &rec,
+        None,
+        "x",
+        &RunExtras {
+            reference_tip: Some(short),
+            ..RunExtras::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        DrawError::ReferenceLength {
+            name: "reference_tip",
+            expected: rec.len(),
+            got: 10
+        }
+    );
+    assert!(err.to_string().contains("one per sample"), "{err}");
+}
+
+#[test]
 fn bad_series_are_refused_with_a_reason() {
     let (arm, _, rec) = short_run(false);
     assert_eq!(

@@ -171,7 +171,22 @@ fn run_charts_place_labels_without_collisions() {
         let samples = random_run(&mut seed, n % 4 == 0);
         let wall =
             (n % 3 == 0).then(|| Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 100.0, 0.0).unwrap());
-        for (stem, chart) in figures::run_figures(&arm, &samples, wall.as_ref(), Some([5.0, 0.0])) {
+        let reference_q: Vec<[f64; 2]> = samples
+            .iter()
+            .map(|s| [s.state.q[0] + 0.01, s.state.q[1]])
+            .collect();
+        let reference_tip: Vec<[f64; 2]> = samples
+            .iter()
+            .map(|s| [s.tip[0], s.tip[1] + 0.02])
+            .collect();
+        let extras = elbow_draw::RunExtras {
+            reference_q: (n % 2 == 1).then_some(&reference_q[..]),
+            reference_tip: (n % 2 == 1).then_some(&reference_tip[..]),
+            x0: (n % 2 == 1).then_some([1.0, 0.5]),
+        };
+        for (stem, chart) in
+            figures::run_figures_with(&arm, &samples, wall.as_ref(), Some([5.0, 0.0]), &extras)
+        {
             let mut c = Svg::new(800.0, 480.0);
             let labels = plot::chart_labels(&mut c, &chart);
             placed_on_something += check(&format!("{stem} {n}"), &labels, 800.0, 480.0);
@@ -197,6 +212,19 @@ fn animation_frames_place_labels_without_collisions() {
             s.contact_force = [lcg(&mut seed) * 40.0, (lcg(&mut seed) - 0.5) * 10.0];
         }
         let fmax = elbow_draw::animation::force_scale(&samples);
+        let reference: Vec<[f64; 2]> = samples
+            .iter()
+            .map(|s| [s.tip[0] + 0.05, s.tip[1] - 0.05])
+            .collect();
+        let extras = if n % 2 == 1 {
+            elbow_draw::RunExtras {
+                reference_tip: Some(&reference),
+                x0: Some([lcg(&mut seed) * 2.0 - 1.0, lcg(&mut seed) * 2.0 - 1.0]),
+                ..Default::default()
+            }
+        } else {
+            elbow_draw::RunExtras::default()
+        };
         let t = samples.last().unwrap().t * lcg(&mut seed);
         let speed = [1.0, 8.0][n % 2];
         let mut c = Svg::new(480.0, 480.0);
@@ -208,11 +236,21 @@ fn animation_frames_place_labels_without_collisions() {
             t,
             fmax,
             speed,
+            &extras,
         );
         placed_on_something += check(&format!("frame {n}"), &labels, 480.0, 480.0);
         if n < 2 {
             preview(&format!("frame{n}"), 480, 480, &|c| {
-                elbow_draw::animation::frame_labels(c, &arm, Some(&wall), &samples, t, fmax, speed);
+                elbow_draw::animation::frame_labels(
+                    c,
+                    &arm,
+                    Some(&wall),
+                    &samples,
+                    t,
+                    fmax,
+                    speed,
+                    &extras,
+                );
             });
         }
     }

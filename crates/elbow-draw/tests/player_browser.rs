@@ -88,9 +88,10 @@ fn player_runs_in_headless_chromium() {
         Some(&wall),
         &rec,
         "browser test",
-        &elbow_draw::player::PlayerOptions {
+        &elbow_draw::RunExtras {
             reference_q: Some(&reference_q),
             reference_tip: Some(&reference_tip),
+            x0: Some([1.25, 0.4]),
         },
     );
     assert!(

@@ -52,8 +52,8 @@ fn gif_only(b: divan::Bencher) {
 
 #[divan::bench(sample_count = 10)]
 fn one_png_plot(b: divan::Bencher) {
-    let (_, rec) = run_10s_1khz();
-    let charts = elbow_draw::figures::run_figures(&rec, None, None);
+    let (arm, rec) = run_10s_1khz();
+    let charts = elbow_draw::figures::run_figures(&arm, &rec, None, None);
     b.bench(|| {
         elbow_draw::render(elbow_draw::Format::Png, 800, 480, &|c| {
             elbow_draw::plot::draw_chart(c, &charts[0].1)

@@ -169,11 +169,11 @@ pub fn phase_chart(samples: &[Sample]) -> Chart {
         equal_aspect: false,
     };
     if let Some(s) = samples.first() {
-        for j in 0..2 {
+        for (j, color) in PALETTE.iter().take(2).enumerate() {
             chart.overlays.push(Overlay::Marker {
                 at: [s.state.q[j], s.state.qd[j]],
                 label: format!("start {}", j + 1),
-                color: PALETTE[j],
+                color: *color,
             });
         }
     }

@@ -1,9 +1,4 @@
-//! Pictures of the `elbow` arm: plots of a run (PNG and SVG), an animated GIF, a
-//! self-contained HTML player, free-body diagrams, pose, workspace and IK figures.
-//!
-//! Everything returns bytes; writing files is the caller's business. Drawing goes through
-//! one narrow seam, [`canvas::Canvas`], with an SVG and a raster backend, so that every figure
-//! looks the same in both formats.
+#![doc = include_str!("../README.md")]
 
 pub mod animation;
 pub mod arm_view;

@@ -108,7 +108,7 @@ pub fn tick_label(v: f64, step: f64) -> String {
 /// steps below 10⁻³ or values of 10⁵ and more, a multiple of 3 (engineering notation).
 pub fn axis_exponent(ticks: &[f64], step: f64) -> i32 {
     let big = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(step > 0.0) || !step.is_finite() || (step >= 1e-3 && big < 1e5) {
+    if step.is_nan() || step <= 0.0 || !step.is_finite() || (step >= 1e-3 && big < 1e5) {
         return 0;
     }
     let k = step.log10().floor() as i32;

@@ -75,7 +75,8 @@ fn arm_figures_place_labels_without_collisions() {
     for n in 0..300 {
         let mut r = |lo: f64, hi: f64| lo + (hi - lo) * lcg(&mut seed);
         let arm = random_arm(&mut r);
-        let q = [r(-3.14, 3.14), r(-3.14, 3.14)];
+        let pi = std::f64::consts::PI;
+        let q = [r(-pi, pi), r(-pi, pi)];
         let f = if n % 5 == 0 {
             [0.0, 0.0]
         } else {

@@ -25,14 +25,16 @@ fn time_chart(title: &str, y: &str, series: Vec<Series>) -> Chart {
     }
 }
 
-/// The work terms of the energy balance along a run, integrated over the samples by the
-/// trapezoidal rule (J), one value per sample:
+/// The work terms of the energy balance along a run (J), one value per sample, integrated
+/// over the samples by the corrected trapezoidal rule (the integral of the cubic Hermite
+/// interpolant with finite-difference slopes: fourth order where the power is smooth, second
+/// order across a kink such as a contact switching on between two samples):
 ///
 /// ```text
 /// motors   W_m(t) = ∫ τ · q̇ dt            (τ after saturation)
 /// wall     W_c(t) = −∫ F · ẋ dt           (F: the tip's push on the wall, so −F acts on the tip)
 /// friction W_f(t) = −∫ q̇ᵀ B q̇ dt
-/// balance  E(t) − E(0) − (W_m + W_c + W_f)  (zero up to the quadrature of the samples)
+/// balance  E(t) − E(0) − (W_m + W_c + W_f)  (zero up to that quadrature)
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct EnergyAccount {
@@ -59,22 +61,57 @@ fn powers(arm: &Arm, s: &Sample) -> [f64; 3] {
     ]
 }
 
-/// The [`EnergyAccount`] of `samples`.
+/// The [`EnergyAccount`] of `samples`, with the work terms `work` (J, `[motors, contact,
+/// friction]` up to each sample) when the simulator gives them, else summed over the samples.
+pub fn energy_account_with(
+    arm: &Arm,
+    samples: &[Sample],
+    work: Option<&[[f64; 3]]>,
+) -> EnergyAccount {
+    let Some(work) = work.filter(|w| w.len() == samples.len()) else {
+        return energy_account(arm, samples);
+    };
+    let e0 = samples.first().map_or(0.0, |s| s.energy);
+    let mut acc = EnergyAccount::default();
+    for (s, w) in samples.iter().zip(work) {
+        let de = s.energy - e0;
+        acc.change.push(de);
+        acc.motors.push(w[0]);
+        acc.wall.push(w[1]);
+        acc.friction.push(w[2]);
+        acc.balance.push(de - (w[0] + w[1] + w[2]));
+    }
+    acc
+}
+
+/// The [`EnergyAccount`] of `samples`, the work terms summed over the samples (see
+/// [`EnergyAccount`]).
 pub fn energy_account(arm: &Arm, samples: &[Sample]) -> EnergyAccount {
     let mut acc = EnergyAccount::default();
     let Some(first) = samples.first() else {
         return acc;
     };
+    let n = samples.len();
+    let p: Vec<[f64; 3]> = samples.iter().map(|s| powers(arm, s)).collect();
+    let t = |i: usize| samples[i].t;
+    // Slopes of the power by finite differences (central inside, one-sided at the ends).
+    let slope = |i: usize, k: usize| -> f64 {
+        if n < 2 {
+            return 0.0;
+        }
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        (p[b][k] - p[a][k]) / (t(b) - t(a))
+    };
     let mut w = [0.0f64; 3];
-    let mut prev = powers(arm, first);
     for (i, s) in samples.iter().enumerate() {
         if i > 0 {
-            let p = powers(arm, s);
-            let dt = s.t - samples[i - 1].t;
-            for k in 0..3 {
-                w[k] += 0.5 * dt * (p[k] + prev[k]);
+            let h = t(i) - t(i - 1);
+            for (k, wk) in w.iter_mut().enumerate() {
+                // The integral of the cubic Hermite interpolant: the trapezoid plus its end
+                // correction, fourth order where the power is smooth.
+                *wk += 0.5 * h * (p[i - 1][k] + p[i][k])
+                    + h * h / 12.0 * (slope(i - 1, k) - slope(i, k));
             }
-            prev = p;
         }
         let de = s.energy - first.energy;
         acc.change.push(de);
@@ -96,9 +133,16 @@ fn from_values(name: &str, color: usize, samples: &[Sample], v: &[f64]) -> Serie
 }
 
 /// The energy chart: `E − E0` and, when any is not zero, the work of the motors, the wall and
-/// friction, with the balance error of the samples' trapezoidal sums.
+/// friction, with the balance error of the sums over the samples.
 pub fn energy_chart(arm: &Arm, samples: &[Sample]) -> Chart {
-    let acc = energy_account(arm, samples);
+    energy_chart_with(arm, samples, None)
+}
+
+/// [`energy_chart`] with the simulator's own work terms when given (see
+/// [`energy_account_with`]); the balance's legend says which.
+pub fn energy_chart_with(arm: &Arm, samples: &[Sample], work: Option<&[[f64; 3]]>) -> Chart {
+    let exact = work.is_some_and(|w| w.len() == samples.len());
+    let acc = energy_account_with(arm, samples, work);
     let e0 = samples.first().map_or(0.0, |s| s.energy);
     let mut series = vec![from_values(
         &format!("E − E0 (E0 = {} J)", sig(e0)),
@@ -118,9 +162,14 @@ pub fn energy_chart(arm: &Arm, samples: &[Sample]) -> Chart {
         }
     }
     let title = if any_work {
+        let name = if exact {
+            "balance error"
+        } else {
+            "balance (sums over samples)"
+        };
         series.push(Series {
             dashed: true,
-            ..from_values("balance", 4, samples, &acc.balance)
+            ..from_values(name, 4, samples, &acc.balance)
         });
         "Energy account: E − E0 = work of motors + wall + friction"
     } else {
@@ -250,7 +299,7 @@ pub fn run_figures_with(
                 ],
             ),
         ),
-        ("energy", energy_chart(arm, samples)),
+        ("energy", energy_chart_with(arm, samples, extras.work)),
         ("phase", phase_chart(samples)),
         ("joint_power", power_chart(samples)),
     ];

@@ -175,6 +175,11 @@ pub struct RunExtras<'a> {
     /// The set point `x0` (m) of a spring or impedance controller, marked on the tip path, in
     /// the GIF and in the player.
     pub x0: Option<Vec2>,
+    /// The work done on the arm up to each sample (J): `[motors, contact, friction]`, as the
+    /// simulator integrates it with its own quadrature. Without it the energy plot sums the
+    /// samples (see [`figures::EnergyAccount`]), which cannot resolve a contact force
+    /// switching on between two samples.
+    pub work: Option<&'a [[f64; 3]]>,
 }
 
 impl RunExtras<'_> {

@@ -11,7 +11,7 @@
 //! Opening it with `#selftest` makes the page exercise those controls and write the result
 //! into `<pre id="selftest">`, which the tests read through headless Chromium.
 
-use crate::figures::energy_account;
+use crate::figures::energy_account_with;
 use crate::RunExtras;
 use elbow::{Arm, Sample, Wall};
 use std::fmt::Write;
@@ -80,7 +80,7 @@ pub fn html_with(
         push(&mut data, name, pick(f).into_iter());
     }
     // The energy account, with each work term only when it is not zero.
-    let acc = energy_account(arm, samples);
+    let acc = energy_account_with(arm, samples, options.work);
     let _ = write!(
         data,
         "\"E0\":{},",

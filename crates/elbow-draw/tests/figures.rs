@@ -155,6 +155,71 @@ fn a_run_renders_to_every_output() {
 }
 
 #[test]
+fn the_energy_account_of_the_samples_balances() {
+    // Motors (a Cartesian spring), friction and a wall all do work; the trapezoidal sums over
+    // 1 kHz samples must account for the change in energy. A sign error in any term would
+    // leave twice that term unexplained.
+    let arm = Arm::default().with_friction([0.4, 0.2]).unwrap();
+    let mut ctl = CartesianStiffness::new(
+        Mat2::diag(80.0, 80.0),
+        Mat2::diag(5.0, 5.0),
+        [1.5, 0.3],
+        true,
+    )
+    .unwrap();
+    // A soft, undamped wall: its force switches on continuously (with a kink between two
+    // samples, which the sums over samples resolve only to second order).
+    let wall = Wall::new([1.3, 0.0], [-1.0, 0.0], 2e3, 0.0, 0.0).unwrap();
+    let q0 = elbow::ik(&arm, [0.9, 0.8], elbow::ElbowBranch::Up).unwrap();
+    let mut rec = Vec::new();
+    let cfg = SimConfig {
+        duration: 2.0,
+        ..SimConfig::default()
+    };
+    simulate(
+        &arm,
+        &cfg,
+        &mut ctl,
+        Some(&wall),
+        State::new(q0, [0.0, 0.0]),
+        &mut rec,
+        &mut |_| {},
+    )
+    .unwrap();
+    let acc = figures::energy_account(&arm, &rec);
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let contact = rec
+        .iter()
+        .position(|s| s.contact_force != [0.0, 0.0])
+        .unwrap();
+    let scale = peak(&acc.motors[..contact]).max(peak(&acc.change[..contact]));
+    let before = peak(&acc.balance[..contact - 1]);
+    assert!(
+        before < 1e-6 * scale,
+        "balance {before} J of {scale} J before contact"
+    );
+    let scale = peak(&acc.motors).max(peak(&acc.change));
+    for (name, v) in [
+        ("motors", &acc.motors),
+        ("wall", &acc.wall),
+        ("friction", &acc.friction),
+    ] {
+        assert!(
+            peak(v) > 1e-3 * scale,
+            "{name} does work in this run: {}",
+            peak(v)
+        );
+    }
+    assert!(
+        acc.friction.iter().all(|w| *w <= 0.0),
+        "friction only takes energy"
+    );
+    // Across the kink, second order: 7e-5 of the scale here.
+    let bal = peak(&acc.balance);
+    assert!(bal < 3e-4 * scale, "balance {bal} J of {scale} J");
+}
+
+#[test]
 fn references_add_their_plots_and_must_match_the_samples() {
     let (arm, wall, rec) = short_run(true);
     let q: Vec<[f64; 2]> = rec.iter().map(|s| s.state.q).collect();
@@ -163,6 +228,7 @@ fn references_add_their_plots_and_must_match_the_samples() {
         reference_q: Some(&q),
         reference_tip: Some(&tip),
         x0: Some([1.5, 0.3]),
+        work: None,
     };
     let files = render_run_with(&arm, wall.as_ref(), &rec, None, "refs", &extras).unwrap();
     let names: Vec<&str> = files.iter().map(|f| f.path.as_str()).collect();
@@ -183,6 +249,31 @@ fn references_add_their_plots_and_must_match_the_samples() {
         .all(|p| (p[1] - 0.1).abs() < 1e-12));
     let html = String::from_utf8(files.last().unwrap().bytes.clone()).unwrap();
     assert!(html.contains("\"e1\":[") && html.contains("\"rx\":[") && html.contains("\"x0\":["));
+    // The simulator's own work terms, when given, are the ones drawn: with all the change in
+    // energy put down to the motors the balance is exactly zero.
+    let work: Vec<[f64; 3]> = rec
+        .iter()
+        .map(|s| [s.energy - rec[0].energy, 0.0, 0.0])
+        .collect();
+    let with_work = RunExtras {
+        work: Some(&work),
+        ..RunExtras::default()
+    };
+    let charts = figures::run_figures_with(&arm, &rec, wall.as_ref(), None, &with_work);
+    let energy = &charts.iter().find(|(s, _)| *s == "energy").unwrap().1;
+    let balance = energy
+        .series
+        .iter()
+        .find(|s| s.name == "balance error")
+        .unwrap();
+    assert!(balance.points.iter().all(|p| p[1] == 0.0));
+    // Without them, the trapezoid over the samples, named so.
+    let charts = figures::run_figures(&arm, &rec, wall.as_ref(), None);
+    let energy = &charts.iter().find(|(s, _)| *s == "energy").unwrap().1;
+    assert!(energy
+        .series
+        .iter()
+        .any(|s| s.name == "balance (sums over samples)"));
     let short = &tip[..10];
     let err = render_run_with(
         &arm,

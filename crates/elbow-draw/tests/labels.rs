@@ -184,6 +184,7 @@ fn run_charts_place_labels_without_collisions() {
             reference_q: (n % 2 == 1).then_some(&reference_q[..]),
             reference_tip: (n % 2 == 1).then_some(&reference_tip[..]),
             x0: (n % 2 == 1).then_some([1.0, 0.5]),
+            work: None,
         };
         for (stem, chart) in
             figures::run_figures_with(&arm, &samples, wall.as_ref(), Some([5.0, 0.0]), &extras)

@@ -74,14 +74,20 @@ pub fn energy_account_with(
     let e0 = samples.first().map_or(0.0, |s| s.energy);
     let mut acc = EnergyAccount::default();
     for (s, w) in samples.iter().zip(work) {
-        let de = s.energy - e0;
-        acc.change.push(de);
-        acc.motors.push(w[0]);
-        acc.wall.push(w[1]);
-        acc.friction.push(w[2]);
-        acc.balance.push(de - (w[0] + w[1] + w[2]));
+        acc.push(s.energy - e0, *w);
     }
     acc
+}
+
+impl EnergyAccount {
+    /// One more sample: the change in energy and the work terms so far (J).
+    fn push(&mut self, change: f64, w: [f64; 3]) {
+        self.change.push(change);
+        self.motors.push(w[0]);
+        self.wall.push(w[1]);
+        self.friction.push(w[2]);
+        self.balance.push(change - (w[0] + w[1] + w[2]));
+    }
 }
 
 /// The [`EnergyAccount`] of `samples`, the work terms summed over the samples (see
@@ -113,12 +119,7 @@ pub fn energy_account(arm: &Arm, samples: &[Sample]) -> EnergyAccount {
                     + h * h / 12.0 * (slope(i - 1, k) - slope(i, k));
             }
         }
-        let de = s.energy - first.energy;
-        acc.change.push(de);
-        acc.motors.push(w[0]);
-        acc.wall.push(w[1]);
-        acc.friction.push(w[2]);
-        acc.balance.push(de - (w[0] + w[1] + w[2]));
+        acc.push(s.energy - first.energy, w);
     }
     acc
 }

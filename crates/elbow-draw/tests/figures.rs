@@ -67,6 +67,12 @@ fn every_free_body_diagram_balances() {
 fn short_run(with_wall: bool) -> (Arm, Option<Wall>, Vec<Sample>) {
     let arm = Arm::default();
     let wall = with_wall.then(|| Wall::new([1.3, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.0).unwrap());
+    let rec = spring_run(&arm, wall.as_ref());
+    (arm, wall, rec)
+}
+
+/// 2 s of a Cartesian spring pulling the tip from (0.9, 0.8) towards (1.5, 0.3) m.
+fn spring_run(arm: &Arm, wall: Option<&Wall>) -> Vec<Sample> {
     let mut ctl = CartesianStiffness::new(
         Mat2::diag(80.0, 80.0),
         Mat2::diag(5.0, 5.0),
@@ -74,23 +80,23 @@ fn short_run(with_wall: bool) -> (Arm, Option<Wall>, Vec<Sample>) {
         true,
     )
     .unwrap();
-    let q0 = elbow::ik(&arm, [0.9, 0.8], elbow::ElbowBranch::Up).unwrap();
+    let q0 = elbow::ik(arm, [0.9, 0.8], elbow::ElbowBranch::Up).unwrap();
     let mut rec = Vec::new();
     let cfg = SimConfig {
         duration: 2.0,
         ..SimConfig::default()
     };
     simulate(
-        &arm,
+        arm,
         &cfg,
         &mut ctl,
-        wall.as_ref(),
+        wall,
         State::new(q0, [0.0, 0.0]),
         &mut rec,
         &mut |_| {},
     )
     .unwrap();
-    (arm, wall, rec)
+    rec
 }
 
 #[test]
@@ -160,32 +166,10 @@ fn the_energy_account_of_the_samples_balances() {
     // 1 kHz samples must account for the change in energy. A sign error in any term would
     // leave twice that term unexplained.
     let arm = Arm::default().with_friction([0.4, 0.2]).unwrap();
-    let mut ctl = CartesianStiffness::new(
-        Mat2::diag(80.0, 80.0),
-        Mat2::diag(5.0, 5.0),
-        [1.5, 0.3],
-        true,
-    )
-    .unwrap();
     // A soft, undamped wall: its force switches on continuously (with a kink between two
     // samples, which the sums over samples resolve only to second order).
     let wall = Wall::new([1.3, 0.0], [-1.0, 0.0], 2e3, 0.0, 0.0).unwrap();
-    let q0 = elbow::ik(&arm, [0.9, 0.8], elbow::ElbowBranch::Up).unwrap();
-    let mut rec = Vec::new();
-    let cfg = SimConfig {
-        duration: 2.0,
-        ..SimConfig::default()
-    };
-    simulate(
-        &arm,
-        &cfg,
-        &mut ctl,
-        Some(&wall),
-        State::new(q0, [0.0, 0.0]),
-        &mut rec,
-        &mut |_| {},
-    )
-    .unwrap();
+    let rec = spring_run(&arm, Some(&wall));
     let acc = figures::energy_account(&arm, &rec);
     let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let contact = rec

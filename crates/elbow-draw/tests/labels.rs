@@ -229,30 +229,23 @@ fn animation_frames_place_labels_without_collisions() {
         };
         let t = samples.last().unwrap().t * lcg(&mut seed);
         let speed = [1.0, 8.0][n % 2];
-        let mut c = Svg::new(480.0, 480.0);
-        let labels = elbow_draw::animation::frame_labels(
-            &mut c,
-            &arm,
-            Some(&wall),
-            &samples,
-            t,
-            fmax,
-            speed,
-            &extras,
-        );
+        let frame = |c: &mut dyn Canvas| {
+            elbow_draw::animation::frame_labels(
+                c,
+                &arm,
+                Some(&wall),
+                &samples,
+                t,
+                fmax,
+                speed,
+                &extras,
+            )
+        };
+        let labels = frame(&mut Svg::new(480.0, 480.0));
         placed_on_something += check(&format!("frame {n}"), &labels, 480.0, 480.0);
         if n < 2 {
             preview(&format!("frame{n}"), 480, 480, &|c| {
-                elbow_draw::animation::frame_labels(
-                    c,
-                    &arm,
-                    Some(&wall),
-                    &samples,
-                    t,
-                    fmax,
-                    speed,
-                    &extras,
-                );
+                frame(c);
             });
         }
     }

@@ -73,7 +73,7 @@ fn short_run(with_wall: bool) -> (Arm, Option<Wall>, Vec<Sample>) {
 
 /// 2 s of a Cartesian spring pulling the tip from (0.9, 0.8) towards (1.5, 0.3) m.
 fn spring_run(arm: &Arm, wall: Option<&Wall>) -> Vec<Sample> {
-    let mut ctl = CartesianStiffness::new(
+    let ctl = CartesianStiffness::new(
         Mat2::diag(80.0, 80.0),
         Mat2::diag(5.0, 5.0),
         [1.5, 0.3],
@@ -86,16 +86,18 @@ fn spring_run(arm: &Arm, wall: Option<&Wall>) -> Vec<Sample> {
         duration: 2.0,
         ..SimConfig::default()
     };
-    simulate(
-        arm,
-        &cfg,
-        &mut ctl,
-        wall,
-        State::new(q0, [0.0, 0.0]),
-        &mut rec,
-        &mut |_| {},
-    )
-    .unwrap();
+    let setup = elbow::SimSetup {
+        arm: arm.clone(),
+        config: cfg,
+        controller: Box::new(ctl),
+        environments: wall
+            .iter()
+            .map(|w| Box::new(**w) as Box<dyn elbow::Environment>)
+            .collect(),
+        initial: State::new(q0, [0.0, 0.0]),
+    };
+    let run = simulate(setup, &mut rec, elbow::RunOptions::default()).unwrap();
+    assert_eq!(run.outcome, elbow::Outcome::Completed);
     rec
 }
 

@@ -151,18 +151,18 @@ pub fn energy_chart_with(arm: &Arm, samples: &[Sample], work: Option<&[[f64; 3]]
         samples,
         &acc.change,
     )];
-    let mut any_work = false;
+    let mut working = Vec::new();
     for (name, color, v) in [
         ("motors", 0, &acc.motors),
         ("wall", 1, &acc.wall),
         ("friction", 3, &acc.friction),
     ] {
         if v.iter().any(|x| *x != 0.0) {
-            any_work = true;
+            working.push(name);
             series.push(from_values(name, color, samples, v));
         }
     }
-    let title = if any_work {
+    let title = if !working.is_empty() {
         let name = if exact {
             "balance error"
         } else {
@@ -172,11 +172,11 @@ pub fn energy_chart_with(arm: &Arm, samples: &[Sample], work: Option<&[[f64; 3]]
             dashed: true,
             ..from_values(name, 4, samples, &acc.balance)
         });
-        "Energy account: E − E0 = work of motors + wall + friction"
+        format!("Energy account: E − E0 = work of {}", working.join(" + "))
     } else {
-        "Energy E − E0 (no work done: a drift is integration error)"
+        "Energy E − E0 (no work done: a drift is integration error)".to_string()
     };
-    time_chart(title, &format!("energy (J), E0 = {} J", sig(e0)), series)
+    time_chart(&title, "energy (J)", series)
 }
 
 /// `v` to 6 significant digits, without a trailing `.0` or `-0`.

@@ -4,6 +4,7 @@
 use crate::canvas::{Anchor, Canvas, Color, Stroke};
 use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
+use crate::{fixed, AngleStyle};
 use elbow::kinematics::{forward_kinematics, manipulability};
 use elbow::{Arm, Vec2, Wall};
 
@@ -293,11 +294,18 @@ pub fn avoid_base(lay: &mut Layout, v: &View) {
 
 /// A pose with its joint angles marked.
 pub fn draw_pose(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) {
-    pose_labels(c, arm, q, title);
+    pose_labels(c, arm, q, title, AngleStyle::default());
 }
 
-/// [`draw_pose`], returning the boxes of every label drawn (for checking the layout).
-pub fn pose_labels(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) -> Vec<Placed> {
+/// [`draw_pose`] with the angles printed in `style` (in absolute style the `q2` arc is
+/// measured from +x), returning the boxes of every label drawn.
+pub fn pose_labels(
+    c: &mut dyn Canvas,
+    arm: &Arm,
+    q: Vec2,
+    title: &str,
+    style: AngleStyle,
+) -> Vec<Placed> {
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
     let v = View::fit(w, h - 40.0, arm.reach() * 1.15, 20.0);
@@ -331,21 +339,34 @@ pub fn pose_labels(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) -> Vec<P
         "q1",
     );
     let e = pose.elbow;
+    // q2 from link 1's direction, or (absolute) from +x.
+    let from = if style.absolute { 0.0 } else { q[0] };
     let ext = [
-        e[0] + 0.3 * arm.link2().length * q[0].cos(),
-        e[1] + 0.3 * arm.link2().length * q[0].sin(),
+        e[0] + 0.3 * arm.link2().length * from.cos(),
+        e[1] + 0.3 * arm.link2().length * from.sin(),
     ];
     c.line(v.px(e), v.px(ext), Stroke::dashed(theme::MUTED, 1.0));
     lay.avoid_segment(v.px(e), v.px(ext), 1.0);
+    let to = if style.absolute {
+        // The absolute angle of link 2, wrapped to (−π, π]: the shorter way round from +x.
+        let (a, tau) = (q[0] + q[1], 2.0 * std::f64::consts::PI);
+        a - tau * (a / tau).round()
+    } else {
+        q[0] + q[1]
+    };
     arc_labelled(
         c,
         &mut lay,
         &v,
         e,
-        q[0],
-        q[0] + q[1],
+        from,
+        to,
         0.22 * arm.link2().length,
-        "q2",
+        if style.absolute {
+            "q2 (absolute)"
+        } else {
+            "q2"
+        },
     );
     draw_arm(c, &v, arm, q, 255);
     avoid_arm(&mut lay, &v, arm, q);
@@ -353,8 +374,10 @@ pub fn pose_labels(c: &mut dyn Canvas, arm: &Arm, q: Vec2, title: &str) -> Vec<P
     lay.fixed(
         [12.0, 46.0],
         &format!(
-            "q = ({:.4}, {:.4}) rad; tip ({:.4}, {:.4}) m",
-            q[0], q[1], pose.tip[0], pose.tip[1]
+            "{}; tip ({}, {}) m",
+            style.format(q, 4),
+            fixed(pose.tip[0], 4),
+            fixed(pose.tip[1], 4)
         ),
         theme::TICK,
         theme::MUTED,
@@ -411,15 +434,16 @@ pub fn arc(c: &mut dyn Canvas, v: &View, center: Vec2, a0: f64, a1: f64, r: f64,
 
 /// Both inverse-kinematics branches reaching `target` (their `q` given), labelled.
 pub fn draw_ik(c: &mut dyn Canvas, arm: &Arm, target: Vec2, solutions: &[(String, Vec2)]) {
-    ik_labels(c, arm, target, solutions);
+    ik_labels(c, arm, target, solutions, AngleStyle::default());
 }
 
-/// [`draw_ik`], returning the boxes of every label drawn (for checking the layout).
+/// [`draw_ik`] with the angles printed in `style`, returning the boxes of every label drawn.
 pub fn ik_labels(
     c: &mut dyn Canvas,
     arm: &Arm,
     target: Vec2,
     solutions: &[(String, Vec2)],
+    style: AngleStyle,
 ) -> Vec<Placed> {
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
@@ -460,7 +484,7 @@ pub fn ik_labels(
         let p = v.px(forward_kinematics(arm, *q).elbow);
         lay.label(
             p,
-            &format!("elbow {name}: q = ({:.3}, {:.3})", q[0], q[1]),
+            &format!("elbow {name}: {}", style.format(*q, 3)),
             theme::TICK,
             theme::INK,
             8.0,
@@ -470,8 +494,9 @@ pub fn ik_labels(
     lay.fixed(
         [12.0, 26.0],
         &format!(
-            "Inverse kinematics to ({:.3}, {:.3}) m",
-            target[0], target[1]
+            "Inverse kinematics to ({}, {}) m",
+            fixed(target[0], 3),
+            fixed(target[1], 3)
         ),
         theme::TITLE,
         theme::INK,

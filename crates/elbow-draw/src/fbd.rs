@@ -14,6 +14,7 @@
 use crate::canvas::{Anchor, Canvas, Stroke};
 use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
+use crate::{fixed, AngleStyle};
 use elbow::kinematics::forward_kinematics;
 use elbow::statics::joint_torques;
 use elbow::{Arm, Result, Vec2};
@@ -232,7 +233,12 @@ fn draw_body(
         }
         lay.fixed(
             [x0 + 16.0, label_y],
-            &format!("{} = ({:.3}, {:.3}) N", f.name, f.force[0], f.force[1]),
+            &format!(
+                "{} = ({}, {}) N",
+                f.name,
+                fixed(f.force[0], 3),
+                fixed(f.force[1], 3)
+            ),
             theme::TICK,
             col,
             Anchor::Start,
@@ -273,7 +279,7 @@ fn draw_body(
         let dir = if t.torque >= 0.0 { "CCW" } else { "CW" };
         lay.fixed(
             [x0 + 16.0, label_y],
-            &format!("{} = {:.3} N·m ({dir})", t.name, t.torque),
+            &format!("{} = {} N·m ({dir})", t.name, fixed(t.torque, 3)),
             theme::TICK,
             theme::TORQUE,
             Anchor::Start,
@@ -284,16 +290,17 @@ fn draw_body(
 
 /// Both free-body diagrams side by side, with the values in the labels.
 pub fn draw_fbd(c: &mut dyn Canvas, arm: &Arm, q: Vec2, force: Vec2, bodies: &[LinkBody; 2]) {
-    fbd_labels(c, arm, q, force, bodies);
+    fbd_labels(c, arm, q, force, bodies, AngleStyle::default());
 }
 
-/// [`draw_fbd`], returning the boxes of every label drawn (for checking the layout).
+/// [`draw_fbd`] with the pose printed in `style`, returning the boxes of every label drawn.
 pub fn fbd_labels(
     c: &mut dyn Canvas,
     arm: &Arm,
     q: Vec2,
     force: Vec2,
     bodies: &[LinkBody; 2],
+    style: AngleStyle,
 ) -> Vec<Placed> {
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
@@ -303,8 +310,10 @@ pub fn fbd_labels(
         .map(|f| f.force[0].hypot(f.force[1]))
         .fold(0.0, f64::max);
     let title = format!(
-        "Free-body diagrams: q = ({:.3}, {:.3}) rad, tip pushes F = ({:.2}, {:.2}) N",
-        q[0], q[1], force[0], force[1]
+        "Free-body diagrams: {}, tip pushes F = ({}, {}) N",
+        style.format(q, 3),
+        fixed(force[0], 2),
+        fixed(force[1], 2)
     );
     lay.fixed(
         [16.0, 28.0],

@@ -149,6 +149,67 @@ pub fn check_samples(samples: &[Sample]) -> Result<()> {
     Ok(())
 }
 
+/// How figures print joint angles, which they always take in radians with `q2` relative to
+/// link 1: in radians or degrees, and `q2` relative or absolute (`q1 + q2`, from +x).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct AngleStyle {
+    /// Degrees instead of radians.
+    pub degrees: bool,
+    /// `q2` as the absolute angle of link 2 from +x, `q1 + q2`.
+    pub absolute: bool,
+}
+
+impl AngleStyle {
+    /// The angles as printed: `q2` made absolute if asked, converted to degrees if asked.
+    pub fn values(&self, q: Vec2) -> Vec2 {
+        let q = if self.absolute {
+            [q[0], q[0] + q[1]]
+        } else {
+            q
+        };
+        if self.degrees {
+            [q[0].to_degrees(), q[1].to_degrees()]
+        } else {
+            q
+        }
+    }
+    /// The unit's name: `"rad"` or `"deg"`.
+    pub fn unit(&self) -> &'static str {
+        if self.degrees {
+            "deg"
+        } else {
+            "rad"
+        }
+    }
+    /// `"q = (a, b) rad"`, with `decimals` digits in radians (two fewer in degrees, at
+    /// least one), `" (q2 absolute)"` added when it is; never `-0`.
+    pub fn format(&self, q: Vec2, decimals: usize) -> String {
+        let v = self.values(q);
+        let d = if self.degrees {
+            decimals.saturating_sub(2).max(1)
+        } else {
+            decimals
+        };
+        format!(
+            "q = ({}, {}) {}{}",
+            fixed(v[0], d),
+            fixed(v[1], d),
+            self.unit(),
+            if self.absolute { " (q2 absolute)" } else { "" }
+        )
+    }
+}
+
+/// `v` with `decimals` digits after the point, `-0.000` printed as `0.000`.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
 /// One output file of a run, relative to the output folder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFile {

@@ -436,6 +436,32 @@ fn the_gif_plays_at_a_steady_25_fps_even_from_sparse_samples() {
 }
 
 #[test]
+fn angles_print_in_the_style_asked() {
+    let q = [30f64.to_radians(), 30f64.to_radians()]; // q2 relative
+    let style = |degrees, absolute| AngleStyle { degrees, absolute };
+    assert_eq!(style(false, false).format(q, 4), "q = (0.5236, 0.5236) rad");
+    assert_eq!(
+        style(true, true).format(q, 4),
+        "q = (30.00, 60.00) deg (q2 absolute)"
+    );
+    assert_eq!(style(true, false).format(q, 3), "q = (30.0, 30.0) deg");
+    assert_eq!(fixed(-1e-9, 3), "0.000");
+    assert_eq!(fixed(-0.0015, 2), "0.00");
+    assert_eq!(fixed(-0.015, 2), "-0.01");
+    // The figures print it.
+    let arm = Arm::default();
+    let mut c = canvas::Svg::new(640.0, 640.0);
+    let labels = arm_view::pose_labels(&mut c, &arm, q, "Pose", style(true, true));
+    assert!(
+        labels.iter().any(|l| l
+            .text
+            .starts_with("q = (30.00, 60.00) deg (q2 absolute); tip (")),
+        "{labels:?}"
+    );
+    assert!(labels.iter().any(|l| l.text == "q2 (absolute)"));
+}
+
+#[test]
 fn an_impossible_image_size_is_an_error_not_a_panic() {
     let r = render(Format::Png, u32::MAX, u32::MAX, &|_| {});
     assert!(matches!(r, Err(DrawError::Encode(_))), "{r:?}");

@@ -83,13 +83,17 @@ fn arm_figures_place_labels_without_collisions() {
             [r(-80.0, 80.0), r(-80.0, 80.0)]
         };
         let bodies = fbd::free_bodies(&arm, q, f).unwrap();
+        let style = elbow_draw::AngleStyle {
+            degrees: n % 3 == 1,
+            absolute: n % 4 == 2,
+        };
         let mut c = Svg::new(1100.0, 640.0);
-        let labels = fbd::fbd_labels(&mut c, &arm, q, f, &bodies);
+        let labels = fbd::fbd_labels(&mut c, &arm, q, f, &bodies, style);
         placed_on_something += check(&format!("fbd {n}"), &labels, 1100.0, 640.0);
         total += labels.iter().filter(|l| !l.fixed).count();
 
         let mut c = Svg::new(640.0, 640.0);
-        let labels = arm_view::pose_labels(&mut c, &arm, q, "Pose");
+        let labels = arm_view::pose_labels(&mut c, &arm, q, "Pose", style);
         placed_on_something += check(&format!("pose {n}"), &labels, 640.0, 640.0);
         total += labels.iter().filter(|l| !l.fixed).count();
 
@@ -104,7 +108,7 @@ fn arm_figures_place_labels_without_collisions() {
             .map(|s| (s.branch.name().to_string(), s.q))
             .collect();
         let mut c = Svg::new(640.0, 640.0);
-        let labels = arm_view::ik_labels(&mut c, &arm, target, &named);
+        let labels = arm_view::ik_labels(&mut c, &arm, target, &named, style);
         placed_on_something += check(&format!("ik {n}"), &labels, 640.0, 640.0);
         total += labels.iter().filter(|l| !l.fixed).count();
 
@@ -117,7 +121,7 @@ fn arm_figures_place_labels_without_collisions() {
                 fbd::draw_fbd(c, &arm, q, f, &bodies)
             });
             preview(&format!("pose{n}"), 640, 640, &|c| {
-                arm_view::draw_pose(c, &arm, q, "Pose")
+                arm_view::pose_labels(c, &arm, q, "Pose", style);
             });
             preview(&format!("ik{n}"), 640, 640, &|c| {
                 arm_view::draw_ik(c, &arm, target, &named)

@@ -316,7 +316,7 @@ fn place(p: &Pending, obstacles: &[Obstacle], labels: &[Placed], image: Rect) ->
         }
         let n = hits(&r);
         let cost = 1e4 * n as f64 + dist;
-        if best.as_ref().map_or(true, |b| cost < b.0) {
+        if best.as_ref().is_none_or(|b| cost < b.0) {
             *best = Some((cost, r, n));
         }
     };

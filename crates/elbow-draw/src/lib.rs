@@ -39,6 +39,14 @@ pub enum DrawError {
     Encode(String),
     /// A problem computing what to draw (from the `elbow` library).
     Model(elbow::Error),
+    /// A value of a reference series or of the set point (see [`RunExtras`]) is NaN or
+    /// infinite.
+    NonFiniteExtra {
+        /// Which one, e.g. `"reference_tip"`.
+        name: &'static str,
+        /// The offending sample (0 for the set point).
+        index: usize,
+    },
     /// A reference series (see [`RunExtras`]) does not have one value per sample.
     ReferenceLength {
         /// Which one, e.g. `"reference_q"`.
@@ -65,6 +73,9 @@ impl fmt::Display for DrawError {
             }
             DrawError::Encode(e) => write!(f, "image encoding failed: {e}"),
             DrawError::Model(e) => write!(f, "{e}"),
+            DrawError::NonFiniteExtra { name, index } => {
+                write!(f, "{name} holds a non-finite value at sample {index}")
+            }
             DrawError::ReferenceLength {
                 name,
                 expected,
@@ -244,7 +255,8 @@ pub struct RunExtras<'a> {
 }
 
 impl RunExtras<'_> {
-    /// Every series has one finite value per sample of a run of `n` samples.
+    /// Every series has one finite value per sample of a run of `n` samples, and `x0` is
+    /// finite.
     pub fn check(&self, n: usize) -> Result<()> {
         for (name, r) in [
             ("reference_q", self.reference_q),
@@ -258,22 +270,34 @@ impl RunExtras<'_> {
                         got: r.len(),
                     });
                 }
-                if let Some(i) = r
+                if let Some(index) = r
                     .iter()
                     .position(|v| !v[0].is_finite() || !v[1].is_finite())
                 {
-                    return Err(DrawError::NonFinite {
-                        index: i,
-                        t: f64::NAN,
-                    });
+                    return Err(DrawError::NonFiniteExtra { name, index });
                 }
+            }
+        }
+        if let Some(w) = self.work {
+            if w.len() != n {
+                return Err(DrawError::ReferenceLength {
+                    name: "work",
+                    expected: n,
+                    got: w.len(),
+                });
+            }
+            if let Some(index) = w.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+                return Err(DrawError::NonFiniteExtra {
+                    name: "work",
+                    index,
+                });
             }
         }
         if let Some(x) = self.x0 {
             if !x[0].is_finite() || !x[1].is_finite() {
-                return Err(DrawError::NonFinite {
+                return Err(DrawError::NonFiniteExtra {
+                    name: "x0",
                     index: 0,
-                    t: f64::NAN,
                 });
             }
         }

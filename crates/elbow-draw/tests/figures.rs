@@ -282,6 +282,42 @@ fn references_add_their_plots_and_must_match_the_samples() {
         }
     );
     assert!(err.to_string().contains("one per sample"), "{err}");
+    let mut bad = tip.clone();
+    bad[5][1] = f64::NAN;
+    let err = render_run_with(
+        &arm,
+        None,
+        &rec,
+        None,
+        "x",
+        &RunExtras {
+            reference_tip: Some(&bad),
+            ..RunExtras::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        DrawError::NonFiniteExtra {
+            name: "reference_tip",
+            index: 5
+        }
+    );
+    let short_work = vec![[0.0; 3]; 3];
+    let err = RunExtras {
+        work: Some(&short_work),
+        ..RunExtras::default()
+    }
+    .check(rec.len())
+    .unwrap_err();
+    assert!(matches!(
+        err,
+        DrawError::ReferenceLength {
+            name: "work",
+            got: 3,
+            ..
+        }
+    ));
 }
 
 #[test]

@@ -247,6 +247,12 @@ fn animation_frames_place_labels_without_collisions() {
         };
         let labels = frame(&mut Svg::new(480.0, 480.0));
         placed_on_something += check(&format!("frame {n}"), &labels, 480.0, 480.0);
+        // The speed when time-lapsed, the scale bar and the force's name are on the frame.
+        let has = |t: &str| labels.iter().any(|l| l.text == t);
+        assert_eq!(has("×8"), speed == 8.0, "{labels:?}");
+        assert!(has("50 cm"), "{labels:?}");
+        let contact = elbow_draw::animation::sample_at(&samples, t).contact_force;
+        assert_eq!(has("wall on tip"), contact != [0.0, 0.0], "{labels:?}");
         if n < 2 {
             preview(&format!("frame{n}"), 480, 480, &|c| {
                 frame(c);

@@ -495,7 +495,10 @@ fn shipped_scenarios_do_what_their_comments_say() {
     assert_eq!(e["actuator_work"], 0.0);
     let drift = e["final"].as_f64().unwrap() - e["initial"].as_f64().unwrap();
     assert_eq!(drift, e["balance_error"].as_f64().unwrap());
-    assert!(drift.abs() < 1e-6 * e["initial"].as_f64().unwrap().abs(), "{e}");
+    assert!(
+        drift.abs() < 1e-6 * e["initial"].as_f64().unwrap().abs(),
+        "{e}"
+    );
     let (s, _) = run("spring-damped");
     assert!(s["tracking_error"]["tip_final"].as_f64().unwrap() < 1e-4);
     let (s, rows) = run("spring-undamped");

@@ -1,21 +1,17 @@
-//! Pictures of the `elbow` arm: plots of a run (PNG and SVG), an animated GIF, a
-//! self-contained HTML player, free-body diagrams, pose, workspace and IK figures.
-//!
-//! Everything returns bytes; writing files is the caller's business. Drawing goes through
-//! one narrow seam, [`canvas::Canvas`], with an SVG and a raster backend, so that every figure
-//! looks the same in both formats.
+#![doc = include_str!("../README.md")]
 
 pub mod animation;
 pub mod arm_view;
 pub mod canvas;
 pub mod fbd;
 pub mod figures;
+pub mod labels;
 pub mod player;
 pub mod plot;
 pub mod theme;
 
 use canvas::{Canvas, Raster, Svg};
-use elbow::{Arm, Sample, Wall};
+use elbow::{Arm, Sample, Vec2, Wall};
 use std::fmt;
 
 /// What can go wrong when drawing.
@@ -43,6 +39,23 @@ pub enum DrawError {
     Encode(String),
     /// A problem computing what to draw (from the `elbow` library).
     Model(elbow::Error),
+    /// A value of a reference series or of the set point (see [`RunExtras`]) is NaN or
+    /// infinite.
+    NonFiniteExtra {
+        /// Which one, e.g. `"reference_tip"`.
+        name: &'static str,
+        /// The offending sample (0 for the set point).
+        index: usize,
+    },
+    /// A reference series (see [`RunExtras`]) does not have one value per sample.
+    ReferenceLength {
+        /// Which one, e.g. `"reference_q"`.
+        name: &'static str,
+        /// The number of samples.
+        expected: usize,
+        /// Its length.
+        got: usize,
+    },
 }
 
 impl fmt::Display for DrawError {
@@ -60,6 +73,17 @@ impl fmt::Display for DrawError {
             }
             DrawError::Encode(e) => write!(f, "image encoding failed: {e}"),
             DrawError::Model(e) => write!(f, "{e}"),
+            DrawError::NonFiniteExtra { name, index } => {
+                write!(f, "{name} holds a non-finite value at sample {index}")
+            }
+            DrawError::ReferenceLength {
+                name,
+                expected,
+                got,
+            } => write!(
+                f,
+                "{name} has {got} values but the run has {expected} samples; it needs one per sample"
+            ),
         }
     }
 }
@@ -136,6 +160,67 @@ pub fn check_samples(samples: &[Sample]) -> Result<()> {
     Ok(())
 }
 
+/// How figures print joint angles, which they always take in radians with `q2` relative to
+/// link 1: in radians or degrees, and `q2` relative or absolute (`q1 + q2`, from +x).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct AngleStyle {
+    /// Degrees instead of radians.
+    pub degrees: bool,
+    /// `q2` as the absolute angle of link 2 from +x, `q1 + q2`.
+    pub absolute: bool,
+}
+
+impl AngleStyle {
+    /// The angles as printed: `q2` made absolute if asked, converted to degrees if asked.
+    pub fn values(&self, q: Vec2) -> Vec2 {
+        let q = if self.absolute {
+            [q[0], q[0] + q[1]]
+        } else {
+            q
+        };
+        if self.degrees {
+            [q[0].to_degrees(), q[1].to_degrees()]
+        } else {
+            q
+        }
+    }
+    /// The unit's name: `"rad"` or `"deg"`.
+    pub fn unit(&self) -> &'static str {
+        if self.degrees {
+            "deg"
+        } else {
+            "rad"
+        }
+    }
+    /// `"q = (a, b) rad"`, with `decimals` digits in radians (two fewer in degrees, at
+    /// least one), `" (q2 absolute)"` added when it is; never `-0`.
+    pub fn format(&self, q: Vec2, decimals: usize) -> String {
+        let v = self.values(q);
+        let d = if self.degrees {
+            decimals.saturating_sub(2).max(1)
+        } else {
+            decimals
+        };
+        format!(
+            "q = ({}, {}) {}{}",
+            fixed(v[0], d),
+            fixed(v[1], d),
+            self.unit(),
+            if self.absolute { " (q2 absolute)" } else { "" }
+        )
+    }
+}
+
+/// `v` with `decimals` digits after the point, `-0.000` printed as `0.000`.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
 /// One output file of a run, relative to the output folder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFile {
@@ -150,6 +235,76 @@ pub const PLOT_SIZE: (u32, u32) = (800, 480);
 /// Size of the GIF (px, square).
 pub const GIF_SIZE: u16 = 480;
 
+/// What a run may draw besides its samples. Each series has one value per sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunExtras<'a> {
+    /// The desired joint angles (rad, relative `q2`) when the run tracks a reference: adds
+    /// the `tracking_error` plot (`q_d − q`) and the player's tracking-error plot.
+    pub reference_q: Option<&'a [Vec2]>,
+    /// The desired tip position (m): drawn dashed on the tip path, in the GIF and the player,
+    /// and adds the `tip_error` plot (`|x_d − x|`).
+    pub reference_tip: Option<&'a [Vec2]>,
+    /// The set point `x0` (m) of a spring or impedance controller, marked on the tip path, in
+    /// the GIF and in the player.
+    pub x0: Option<Vec2>,
+    /// The work done on the arm up to each sample (J): `[motors, contact, friction]`, as the
+    /// simulator integrates it with its own quadrature. Without it the energy plot sums the
+    /// samples (see [`figures::EnergyAccount`]), which cannot resolve a contact force
+    /// switching on between two samples.
+    pub work: Option<&'a [[f64; 3]]>,
+}
+
+impl RunExtras<'_> {
+    /// Every series has one finite value per sample of a run of `n` samples, and `x0` is
+    /// finite.
+    pub fn check(&self, n: usize) -> Result<()> {
+        for (name, r) in [
+            ("reference_q", self.reference_q),
+            ("reference_tip", self.reference_tip),
+        ] {
+            if let Some(r) = r {
+                if r.len() != n {
+                    return Err(DrawError::ReferenceLength {
+                        name,
+                        expected: n,
+                        got: r.len(),
+                    });
+                }
+                if let Some(index) = r
+                    .iter()
+                    .position(|v| !v[0].is_finite() || !v[1].is_finite())
+                {
+                    return Err(DrawError::NonFiniteExtra { name, index });
+                }
+            }
+        }
+        if let Some(w) = self.work {
+            if w.len() != n {
+                return Err(DrawError::ReferenceLength {
+                    name: "work",
+                    expected: n,
+                    got: w.len(),
+                });
+            }
+            if let Some(index) = w.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+                return Err(DrawError::NonFiniteExtra {
+                    name: "work",
+                    index,
+                });
+            }
+        }
+        if let Some(x) = self.x0 {
+            if !x[0].is_finite() || !x[1].is_finite() {
+                return Err(DrawError::NonFiniteExtra {
+                    name: "x0",
+                    index: 0,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Every picture of a run: `plots/*.svg` and `*.png`, `animation.gif`, `player.html`.
 /// `command` is a commanded contact force to show beside the measured one.
 pub fn render_run(
@@ -159,9 +314,22 @@ pub fn render_run(
     command: Option<[f64; 2]>,
     title: &str,
 ) -> Result<Vec<RunFile>> {
+    render_run_with(arm, wall, samples, command, title, &RunExtras::default())
+}
+
+/// [`render_run`] with references and a set point drawn (see [`RunExtras`]).
+pub fn render_run_with(
+    arm: &Arm,
+    wall: Option<&Wall>,
+    samples: &[Sample],
+    command: Option<[f64; 2]>,
+    title: &str,
+    extras: &RunExtras,
+) -> Result<Vec<RunFile>> {
     check_samples(samples)?;
+    extras.check(samples.len())?;
     let mut files = Vec::new();
-    for (stem, chart) in figures::run_figures(samples, wall, command) {
+    for (stem, chart) in figures::run_figures_with(arm, samples, wall, command, extras) {
         for format in [Format::Svg, Format::Png] {
             let bytes = render(format, PLOT_SIZE.0, PLOT_SIZE.1, &|c| {
                 plot::draw_chart(c, &chart)
@@ -174,11 +342,12 @@ pub fn render_run(
     }
     files.push(RunFile {
         path: "animation.gif".into(),
-        bytes: animation::gif(arm, wall, samples, GIF_SIZE).map_err(DrawError::Encode)?,
+        bytes: animation::gif_with(arm, wall, samples, GIF_SIZE, extras)
+            .map_err(DrawError::Encode)?,
     });
     files.push(RunFile {
         path: "player.html".into(),
-        bytes: player::html(arm, wall, samples, title).into_bytes(),
+        bytes: player::html_with(arm, wall, samples, title, extras).into_bytes(),
     });
     Ok(files)
 }

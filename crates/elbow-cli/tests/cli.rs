@@ -402,15 +402,32 @@ fn read_summary(dir: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// The CSV's rows: the fixed columns (a contract), then the reference columns of a run that
+/// tracks one (`q1_ref,q2_ref` for a joint reference, `x_ref,y_ref` for a tip path).
 fn csv_rows(dir: &std::path::Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("t,q1,q2,qd1,qd2,tau1,tau2,x,y,xd,yd,fx,fy,energy")
+    let header = lines.next().unwrap();
+    let extra = header
+        .strip_prefix("t,q1,q2,qd1,qd2,tau1,tau2,x,y,xd,yd,fx,fy,energy")
+        .unwrap_or_else(|| panic!("header {header}"));
+    assert!(
+        [
+            "",
+            ",q1_ref,q2_ref",
+            ",x_ref,y_ref",
+            ",q1_ref,q2_ref,x_ref,y_ref"
+        ]
+        .contains(&extra),
+        "{header}"
     );
+    let width = header.split(',').count();
     lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .map(|l| {
+            let row: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            assert_eq!(row.len(), width, "{l}");
+            row
+        })
         .collect()
 }
 
@@ -1040,4 +1057,42 @@ fn scenarios_may_be_written_in_degrees() {
         2,
     );
     assert!(err.contains(":1:10:") && err.contains("\"deg\""), "{err}");
+}
+
+#[test]
+fn tracking_runs_write_their_reference_columns() {
+    let dir = fresh_dir("reference-columns");
+    let sc = scenarios_dir().join("circle-tracking.toml");
+    let r = elbow(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(text
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",energy,q1_ref,q2_ref,x_ref,y_ref"));
+    let rows = csv_rows(&dir);
+    let s = read_summary(&dir);
+    // The tip error from the columns is the summary's (which the simulator tracks every step).
+    let err = |r: &Vec<f64>| (r[7] - r[16]).hypot(r[8] - r[17]);
+    let last = rows.last().unwrap();
+    let tip_final = s["tracking_error"]["tip_final"].as_f64().unwrap();
+    assert!(
+        (err(last) - tip_final).abs() < 1e-12,
+        "{} {tip_final}",
+        err(last)
+    );
+    let worst = rows.iter().map(err).fold(0.0, f64::max);
+    assert!(worst <= s["tracking_error"]["tip_max"].as_f64().unwrap() + 1e-12);
+    // The reference path is the scenario's circle: centre (1.0, 0.3) m, radius 0.4 m.
+    for r in &rows {
+        let radius = (r[16] - 1.0).hypot(r[17] - 0.3);
+        assert!((radius - 0.4).abs() < 1e-9, "{radius}");
+    }
 }

@@ -99,11 +99,19 @@ impl Thinned {
     }
 }
 
+/// Which reference columns the CSV has.
+#[derive(Clone, Copy)]
+struct References {
+    q: bool,
+    tip: bool,
+}
+
 /// Streams samples as CSV rows into the output file (which keeps the first I/O error).
 struct CsvRecorder<'a> {
     out: &'a mut OutFile,
     /// Reused for every row.
     line: String,
+    refs: References,
 }
 
 impl Recorder for CsvRecorder<'_> {
@@ -119,6 +127,19 @@ impl Recorder for CsvRecorder<'_> {
             }
             // + 0.0 turns −0 into 0: no "-0" in the file.
             let _ = write!(line, "{}", v + 0.0);
+        }
+        // A reference that has no value at some instant leaves its cells empty.
+        let mut extra = |v: Option<elbow::Vec2>| match v {
+            Some(v) => {
+                let _ = write!(line, ",{},{}", v[0] + 0.0, v[1] + 0.0);
+            }
+            None => line.push_str(",,"),
+        };
+        if self.refs.q {
+            extra(s.reference_q);
+        }
+        if self.refs.tip {
+            extra(s.reference_tip);
         }
         line.push('\n');
         self.out.write(line.as_bytes());
@@ -172,6 +193,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     // Settings the simulator rejects before the first step (a controller singular at t = 0,
     // an initial rate above max_rate) are bad input, and nothing is written.
     let stop = crate::signals::stop_flag();
+    let spring = matches!(sc.controller_kind.as_str(), "stiffness" | "impedance");
     let mut sim =
         Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
 
@@ -193,13 +215,27 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         }
     };
     let started = Instant::now();
+    // Desired positions, when the controller tracks a reference, as extra columns after the
+    // fixed ones (a spring's x0 is a set point, not a path: it goes in the summary).
+    let first = sim.sample();
+    let refs = References {
+        q: first.reference_q.is_some(),
+        tip: first.reference_tip.is_some() && !spring,
+    };
     let csv = out.file(csv_index);
     csv.write(Sample::COLUMNS.join(",").as_bytes());
+    if refs.q {
+        csv.write(b",q1_ref,q2_ref");
+    }
+    if refs.tip {
+        csv.write(b",x_ref,y_ref");
+    }
     csv.write(b"\n");
     let mut tee = Tee {
         csv: CsvRecorder {
             out: csv,
             line: String::with_capacity(256),
+            refs,
         },
         thinned: Thinned::new(),
     };
@@ -272,12 +308,38 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
 
 /// Render the pictures into the output folder (visible at its commit). Returns how many.
 fn put_pictures(sc: &Scenario, samples: &[Sample], out: &mut OutputDir) -> CliResult<usize> {
-    let files = elbow_draw::render_run(
+    // The reference, the set point and the work terms, from the samples themselves.
+    let spring = matches!(sc.controller_kind.as_str(), "stiffness" | "impedance");
+    let series = |f: &dyn Fn(&Sample) -> Option<elbow::Vec2>| -> Option<Vec<elbow::Vec2>> {
+        samples.iter().map(f).collect()
+    };
+    let reference_q = series(&|s| s.reference_q);
+    let reference_tip = if spring {
+        None
+    } else {
+        series(&|s| s.reference_tip)
+    };
+    let work: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|s| [s.work.actuator, s.work.external, s.work.friction])
+        .collect();
+    let extras = elbow_draw::RunExtras {
+        reference_q: reference_q.as_deref(),
+        reference_tip: reference_tip.as_deref(),
+        x0: if spring {
+            samples.first().and_then(|s| s.reference_tip)
+        } else {
+            None
+        },
+        work: Some(&work),
+    };
+    let files = elbow_draw::render_run_with(
         &sc.arm,
         sc.wall.as_ref(),
         samples,
         sc.force_command,
         &sc.name,
+        &extras,
     )
     .map_err(|e| CliError::input(format!("cannot draw the run: {e}")))?;
     for f in &files {

@@ -333,3 +333,113 @@ pub fn draw_ik(c: &mut dyn Canvas, arm: &Arm, target: Vec2, solutions: &[(String
         Anchor::Start,
     );
 }
+
+/// The inverse-kinematics triangle O–O1–E for the solution `q` reaching `target`: the sides
+/// `l1`, `l2`, `r = |E|`, the direction `β = atan2(y, x)` of the tip, the angle
+/// `γ = atan2(l2 sin q2, l1 + l2 cos q2)` between link 1 and the line O–E (so `q1 = β − γ`),
+/// and the interior angle `π − |q2|` at the elbow, each arc labelled with its value (rad).
+pub fn draw_ik_triangle(c: &mut dyn Canvas, arm: &Arm, target: Vec2, q: Vec2) {
+    let (w, h) = c.size();
+    let [l1, l2] = arm.lengths();
+    let pose = forward_kinematics(arm, q);
+    let (o, e) = ([0.0, 0.0], pose.elbow);
+    // Zoom on the triangle: its bounding box, centred, with room for the labels.
+    let xs = [o[0], e[0], target[0]];
+    let ys = [o[1], e[1], target[1]];
+    let (x0, x1) = (
+        xs.iter().copied().fold(f64::MAX, f64::min),
+        xs.iter().copied().fold(f64::MIN, f64::max),
+    );
+    let (y0, y1) = (
+        ys.iter().copied().fold(f64::MAX, f64::min),
+        ys.iter().copied().fold(f64::MIN, f64::max),
+    );
+    let extent = (x1 - x0).max(y1 - y0).max(1e-9);
+    let scale = (w.min(h) - 200.0).max(10.0) / extent;
+    let centre = [0.5 * (x0 + x1), 0.5 * (y0 + y1)];
+    let v = View {
+        scale,
+        origin: [
+            w / 2.0 - scale * centre[0],
+            h / 2.0 + 20.0 + scale * centre[1],
+        ],
+    };
+    let r = target[0].hypot(target[1]);
+    // The +x reference direction, short of the γ label.
+    let ax = Stroke::solid(theme::MUTED, 1.0);
+    c.arrow(v.px(o), v.px([0.4 * r, 0.0]), ax, 8.0);
+    draw_base(c, &v);
+    draw_arm(c, &v, arm, q, 255);
+    c.line(v.px(o), v.px(target), Stroke::dashed(theme::INK, 1.5));
+    let beta = target[1].atan2(target[0]);
+    let gamma = (l2 * q[1].sin()).atan2(l1 + l2 * q[1].cos());
+    arc(c, &v, o, 0.0, beta, 0.25 * r, &format!("β = {beta:.3}"));
+    arc(
+        c,
+        &v,
+        o,
+        beta - gamma,
+        beta,
+        0.45 * r,
+        &format!("γ = {gamma:.3}"),
+    );
+    // Interior angle at the elbow: from the direction elbow → base to elbow → tip.
+    let back = (o[1] - e[1]).atan2(o[0] - e[0]);
+    let fwd = (target[1] - e[1]).atan2(target[0] - e[0]);
+    let mut d = fwd - back;
+    while d > std::f64::consts::PI {
+        d -= 2.0 * std::f64::consts::PI;
+    }
+    while d < -std::f64::consts::PI {
+        d += 2.0 * std::f64::consts::PI;
+    }
+    let interior = std::f64::consts::PI - q[1].abs();
+    arc(
+        c,
+        &v,
+        e,
+        back,
+        back + d,
+        0.18 * l2.min(l1),
+        &format!("π − |q2| = {interior:.3}"),
+    );
+    // Side labels just outside the triangle, away from its centroid.
+    let g = [
+        (o[0] + e[0] + target[0]) / 3.0,
+        (o[1] + e[1] + target[1]) / 3.0,
+    ];
+    let outside = |a: Vec2, b: Vec2| {
+        let m = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+        let d = [m[0] - g[0], m[1] - g[1]];
+        let n = d[0].hypot(d[1]).max(1e-9);
+        let pm = v.px(m);
+        [pm[0] + 40.0 * d[0] / n, pm[1] - 40.0 * d[1] / n]
+    };
+    for (p, s) in [
+        (outside(o, e), format!("l1 = {l1:.3}")),
+        (outside(e, target), format!("l2 = {l2:.3}")),
+        (outside(o, target), format!("r = {r:.3}")),
+    ] {
+        c.text(p, &s, theme::TICK, theme::INK, Anchor::Middle);
+    }
+    for (p, s) in [(o, "O"), (e, "O1"), (target, "E")] {
+        let pp = v.px(p);
+        c.text(
+            [pp[0] - 14.0, pp[1] - 10.0],
+            s,
+            theme::LABEL,
+            theme::INK,
+            Anchor::Middle,
+        );
+    }
+    c.text(
+        [12.0, 26.0],
+        &format!(
+            "IK triangle to ({:.3}, {:.3}) m: q1 = β − γ = {:.3}, q2 = {:.3}",
+            target[0], target[1], q[0], q[1]
+        ),
+        theme::TITLE,
+        theme::INK,
+        Anchor::Start,
+    );
+}

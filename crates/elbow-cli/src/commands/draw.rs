@@ -1,5 +1,5 @@
-//! `elbow draw fbd|pose|workspace|ik`: figures of a pose, as SVG or PNG by the `--out`
-//! extension.
+//! `elbow draw fbd|pose|workspace|ik|ik-triangle`: figures of a pose, as SVG or PNG by the
+//! `--out` extension.
 
 use crate::context::{finite, Context, Joints};
 use crate::error::{CliError, CliResult};
@@ -27,12 +27,18 @@ pub enum What {
     Pose {
         #[command(flatten)]
         q: Joints,
+        /// The figure's title.
+        #[arg(long, default_value = "Pose")]
+        title: String,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "pose.svg")]
         out: PathBuf,
     },
     /// The reachable annulus with a manipulability heat map.
     Workspace {
+        /// Draw the arm in this pose on the map (rad, or degrees with --deg).
+        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite, allow_hyphen_values = true)]
+        pose: Option<Vec<f64>>,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "workspace.svg")]
         out: PathBuf,
@@ -50,6 +56,30 @@ pub enum What {
         #[arg(long, default_value = "ik.svg")]
         out: PathBuf,
     },
+    /// The IK triangle base-elbow-tip of one branch, with beta, gamma and the elbow's interior
+    /// angle pi - |q2|.
+    #[command(allow_negative_numbers = true)]
+    IkTriangle {
+        /// Target x (m).
+        #[arg(value_parser = finite, allow_hyphen_values = true)]
+        x: f64,
+        /// Target y (m).
+        #[arg(value_parser = finite, allow_hyphen_values = true)]
+        y: f64,
+        /// Which elbow branch: up (q2 < 0) or down (q2 > 0).
+        #[arg(long, value_enum, default_value = "down")]
+        branch: TriangleBranch,
+        /// Output file, .svg or .png.
+        #[arg(long, default_value = "ik-triangle.svg")]
+        out: PathBuf,
+    },
+}
+
+/// The branch of `draw ik-triangle`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum TriangleBranch {
+    Up,
+    Down,
 }
 
 fn format_of(p: &Path) -> CliResult<Format> {
@@ -89,18 +119,32 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
             let tau = elbow::statics::joint_torques(arm, q, f, true)?;
             write(ctx, out, &bytes, json!({ "tau": tau }))
         }
-        What::Pose { q, out } => {
+        What::Pose { q, title, out } => {
             let fmt = format_of(out)?;
             let q = ctx.q_in(q.get());
-            let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, "Pose"))
+            let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, title))
                 .map_err(draw_err)?;
             write(ctx, out, &bytes, json!({}))
         }
-        What::Workspace { out } => {
+        What::Workspace { pose, out } => {
             let fmt = format_of(out)?;
-            let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, None))
+            let q = pose.as_ref().map(|p| ctx.q_in([p[0], p[1]]));
+            let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q))
                 .map_err(draw_err)?;
             write(ctx, out, &bytes, json!({}))
+        }
+        What::IkTriangle { x, y, branch, out } => {
+            let fmt = format_of(out)?;
+            let b = match branch {
+                TriangleBranch::Up => elbow::ElbowBranch::Up,
+                TriangleBranch::Down => elbow::ElbowBranch::Down,
+            };
+            let q = elbow::ik(arm, [*x, *y], b)?;
+            let bytes = render(fmt, 640, 640, &|c| {
+                arm_view::draw_ik_triangle(c, arm, [*x, *y], q)
+            })
+            .map_err(draw_err)?;
+            write(ctx, out, &bytes, json!({ "q": ctx.q_out(q) }))
         }
         What::Ik { x, y, out } => {
             let fmt = format_of(out)?;

@@ -1,18 +1,18 @@
 //! Controllers: one trait, and the controllers users reach for first.
 //!
 //! Every law returns joint torques `τ` (N·m); the simulator saturates them at the arm's
-//! limits. Notation: `e = q − q_d`, tip `p`, `ṗ = J q̇`, `F` the force the tip exerts on
-//! its surroundings (measured), `g(q)` the gravity torques.
+//! limits. Notation: `e = q − q_d`, tip `E`, `Ė = J q̇`, `F` the force the tip exerts on
+//! its surroundings (measured), `τ_g(q)` the gravity torques.
 //!
 //! | controller | law |
 //! |---|---|
 //! | [`Passive`] | `τ = 0` |
-//! | [`GravityCompensation`] | `τ = g(q)` |
-//! | [`JointPd`] | `τ = −Kp (q − q_d) − Kd q̇ [+ g(q)]` |
-//! | [`ComputedTorque`] | `τ = M (q̈_d − Kd ė − Kp e) + C q̇ + g + B q̇` |
-//! | [`CartesianStiffness`] | `τ = Jᵀ (−K (p − x0) − D ṗ) [+ g(q)]` (the notes' spring) |
-//! | [`CartesianImpedance`] | closed loop `Λ_d p̈ + D ṗ + K (p − x0) = −F` |
-//! | [`ForceControl`] | `τ = Jᵀ (F_d + k_i ∫(F_d − F) dt − D ṗ) + g(q)` |
+//! | [`GravityCompensation`] | `τ = τ_g(q)` |
+//! | [`JointPd`] | `τ = −Kp (q − q_d) − Kd q̇ [+ τ_g(q)]` |
+//! | [`ComputedTorque`] | `τ = M (q̈_d − Kd ė − Kp e) + C q̇ + τ_g + B q̇` |
+//! | [`CartesianStiffness`] | `τ = Jᵀ (−K (E − E0) − D Ė) [+ τ_g(q)]` (the notes' spring) |
+//! | [`CartesianImpedance`] | closed loop `Λ_d Ë + D Ė + K (E − E0) = −F` |
+//! | [`ForceControl`] | `τ = Jᵀ (F_d + k_i ∫(F_d − F) dt − D Ė) + τ_g(q)` |
 
 use crate::arm::Arm;
 use crate::dynamics::{bias, gravity, mass_matrix};
@@ -97,7 +97,7 @@ impl Controller for Passive {
     }
 }
 
-/// Gravity compensation `τ = g(q)`: the arm floats, keeping any motion it has.
+/// Gravity compensation `τ = τ_g(q)`: the arm floats, keeping any motion it has.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct GravityCompensation;
 
@@ -107,7 +107,7 @@ impl Controller for GravityCompensation {
     }
 }
 
-/// Joint PD to a set-point: `τ = −Kp (q − q_d) − Kd q̇ [+ g(q)]`, gains per joint
+/// Joint PD to a set-point: `τ = −Kp (q − q_d) − Kd q̇ [+ τ_g(q)]`, gains per joint
 /// (N·m/rad, N·m·s/rad).
 #[derive(Debug, Clone, Copy)]
 pub struct JointPd {
@@ -160,7 +160,7 @@ pub enum Reference {
 }
 
 /// Computed torque (inverse dynamics) tracking:
-/// `τ = M(q) (q̈_d − Kd (q̇ − q̇_d) − Kp (q − q_d)) + C(q, q̇) q̇ + g(q) + B q̇`.
+/// `τ = M(q) (q̈_d − Kd (q̇ − q̇_d) − Kp (q − q_d)) + C(q, q̇) q̇ + τ_g(q) + B q̇`.
 /// With the exact model the error obeys `ë + Kd ė + Kp e = 0`.
 #[derive(Debug, Clone)]
 pub struct ComputedTorque {
@@ -227,9 +227,9 @@ impl Controller for ComputedTorque {
 }
 
 /// Cartesian stiffness, the source notes' "behave like a spring":
-/// `τ = Jᵀ (−K (p − x0) − D ṗ) [+ g(q)]`, `K` (N/m) and `D` (N·s/m) symmetric PSD.
+/// `τ = Jᵀ (−K (E − E0) − D Ė) [+ τ_g(q)]`, `K` (N/m) and `D` (N·s/m) symmetric PSD.
 ///
-/// With `D = 0` and gravity compensated, `T + ½ (p − x0)ᵀ K (p − x0)` is conserved.
+/// With `D = 0` and gravity compensated, `T + ½ (E − E0)ᵀ K (E − E0)` is conserved.
 #[derive(Debug, Clone, Copy)]
 pub struct CartesianStiffness {
     stiffness: Mat2,
@@ -239,7 +239,7 @@ pub struct CartesianStiffness {
 }
 
 impl CartesianStiffness {
-    /// Errors: a gain matrix not symmetric positive semi-definite, non-finite `x0`.
+    /// Errors: a gain matrix not symmetric positive semi-definite, non-finite `x0` (the anchor `E0`).
     pub fn new(
         stiffness: Mat2,
         damping: Mat2,
@@ -255,7 +255,7 @@ impl CartesianStiffness {
         })
     }
 
-    /// The spring's potential energy `½ (p − x0)ᵀ K (p − x0)` (J) at tip `p`.
+    /// The spring's potential energy `½ (E − E0)ᵀ K (E − E0)` (J) at tip `E`.
     pub fn spring_energy(&self, p: Vec2) -> f64 {
         let e = sub(p, self.x0);
         let ke = self.stiffness.mul_vec(e);
@@ -283,9 +283,9 @@ impl Controller for CartesianStiffness {
 }
 
 /// Cartesian impedance with a desired apparent inertia `Λ_d` (kg): the tip obeys
-/// `Λ_d p̈ + D ṗ + K (p − x0) = N`, `N = −F` the force the surroundings exert on it.
+/// `Λ_d Ë + D Ė + K (E − E0) = N`, `N = −F` the force the surroundings exert on it.
 ///
-/// `τ = M J⁻¹ (a − J̇ q̇) + C q̇ + g + B q̇ − Jᵀ N`, `a = Λ_d⁻¹ (N − K (p − x0) − D ṗ)`.
+/// `τ = M J⁻¹ (a − J̇ q̇) + C q̇ + τ_g + B q̇ − Jᵀ N`, `a = Λ_d⁻¹ (N − K (E − E0) − D Ė)`.
 /// It needs `J⁻¹`: at a singular pose `torque` returns [`Error::Singular`].
 #[derive(Debug, Clone, Copy)]
 pub struct CartesianImpedance {
@@ -353,7 +353,7 @@ impl Controller for CartesianImpedance {
 
 /// Force control against a surface: hold a commanded contact force `F_d` (N, exerted by the
 /// tip on the surface):
-/// `τ = Jᵀ (F_d + k_i ∫(F_d − F) dt − D ṗ) + g(q)`.
+/// `τ = Jᵀ (F_d + k_i ∫(F_d − F) dt − D Ė) + τ_g(q)`.
 ///
 /// The integral runs only while in contact (no wind-up during the approach), and its
 /// correction `k_i ∫` is bounded by `|F_d|`.

@@ -1,14 +1,14 @@
 //! Rigid-body dynamics of the arm, in closed form (derivation: `docs/derivation.md`).
 //!
 //! ```text
-//! M(q) q̈ + C(q, q̇) q̇ + g(q) + B q̇ = τ
+//! M(q) q̈ + C(q, q̇) q̇ + τ_g(q) + B q̇ = τ
 //!
 //! M11 = a + 2 b c2     a = I1 + I2 + m1 lc1² + m2 (l1² + lc2²)
 //! M12 = d + b c2       b = m2 l1 lc2
 //! M22 = d              d = I2 + m2 lc2²
 //! C   = h [[−q̇2, −(q̇1 + q̇2)], [q̇1, 0]]            h = b sin q2   (Christoffel form)
 //! C q̇ = h [−(2 q̇1 q̇2 + q̇2²), q̇1²]
-//! g   = [g1 c1 + g2 c12, g2 c12]   g1 = g (m1 lc1 + m2 l1),  g2 = g m2 lc2
+//! τ_g = [G1 c1 + G2 c12, G2 c12]   G1 = g (m1 lc1 + m2 l1),  G2 = g m2 lc2
 //! B   = diag(b1, b2)   (viscous joint friction)
 //! ```
 //!
@@ -49,7 +49,7 @@ pub fn coriolis(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
     ]
 }
 
-/// Gravity torques `g(q) = ∂V/∂q = [g1 c1 + g2 c12, g2 c12]` (N·m).
+/// Gravity torques `τ_g(q) = ∂V/∂q = [G1 c1 + G2 c12, G2 c12]` (N·m).
 #[inline]
 pub fn gravity(arm: &Arm, q: Vec2) -> Vec2 {
     let k = &arm.k;
@@ -134,7 +134,7 @@ pub fn kinetic_energy(arm: &Arm, q: Vec2, qd: Vec2) -> f64 {
     0.5 * (qd[0] * mqd[0] + qd[1] * mqd[1])
 }
 
-/// Potential energy `V = g (m1 y_c1 + m2 y_c2) = g1 sin q1 + g2 sin(q1 + q2)` (J), zero with
+/// Potential energy `V = g (m1 y_c1 + m2 y_c2) = G1 sin q1 + G2 sin(q1 + q2)` (J), zero with
 /// both centres of mass at the base's height.
 #[inline]
 pub fn potential_energy(arm: &Arm, q: Vec2) -> f64 {
@@ -197,7 +197,7 @@ pub fn operational_space_inertia(arm: &Arm, q: Vec2) -> Result<Mat2> {
 /// M_abs(θ) θ̈ + c_abs(θ, θ̇) + g_abs(θ) + Sᵀ B S θ̇ = τ_abs = [τ1 − τ2, τ2]
 /// M_abs = [[p1, b cos(θ2 − θ1)], [b cos(θ2 − θ1), d]]     p1 = I1 + m1 lc1² + m2 l1²
 /// c_abs = b sin(θ2 − θ1) [−θ̇2², θ̇1²]
-/// g_abs = [g1 cos θ1, g2 cos θ2]
+/// g_abs = [G1 cos θ1, G2 cos θ2]
 /// ```
 /// `M_abs = Sᵀ M S` with `q = S θ`, `S = [[1, 0], [−1, 1]]`.
 pub mod absolute {
@@ -219,7 +219,7 @@ pub mod absolute {
         [-h * thetad[1] * thetad[1], h * thetad[0] * thetad[0]]
     }
 
-    /// Gravity generalised forces `[g1 cos θ1, g2 cos θ2]` (N·m).
+    /// Gravity generalised forces `[G1 cos θ1, G2 cos θ2]` (N·m).
     #[inline]
     pub fn gravity(arm: &Arm, theta: Vec2) -> Vec2 {
         [arm.k.g1 * theta[0].cos(), arm.k.g2 * theta[1].cos()]

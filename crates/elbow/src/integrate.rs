@@ -13,16 +13,21 @@
 //!
 //! **Why the semi-implicit Euler works on momenta.** The textbook velocity form
 //! (`q̇ ← q̇ + dt q̈; q ← q + dt q̇`) is symplectic only when the mass matrix is constant.
-//! Here `M` depends on `q2`, and that form was measured to gain energy steadily (a few J
-//! per 10 s for the default arm swinging from `q = (0, 1.2)` at `dt = 1e-3`). So the step is
-//! the symplectic Euler method of the Hamiltonian `H = ½ pᵀ M⁻¹ p + V`, with `p = M q̇`:
+//! Here `M` depends on `q2`, and that form was measured to lose energy steadily: the default
+//! arm released from rest at `q = (0, 1.2)` with `dt = 1e-3` loses up to 1.85 J in the first
+//! 10 s and about 12 J by 100 s (`validation/integrators.py energy velocity 0 1.2`, shown in
+//! `docs/derivation.md` §10). So the step is the symplectic Euler method of the Hamiltonian
+//! `H = ½ pᵀ M⁻¹ p + V`, with `p = M q̇`, implicit in the momenta and explicit in the
+//! positions:
 //!
 //! ```text
-//! p⁺ = p + dt (τ − B v − g(q) + ∂T/∂q(q, v)),   v = M(q)⁻¹ p⁺   (implicit in v: Newton, 2×2)
-//! q⁺ = q + dt v,                                 q̇⁺ = M(q⁺)⁻¹ p⁺
+//! p⁺ = p + dt (τ − B v − τ_g(q) + ∂T/∂q(q, v)),   v = M(q)⁻¹ p⁺   (implicit in v: Newton, 2×2)
+//! q⁺ = q + dt v,                                   q̇⁺ = M(q⁺)⁻¹ p⁺
 //! ```
-//! with `∂T/∂q = [0, −m2 l1 lc2 sin q2 (v1² + v1 v2)]`. Applied torques are sampled at the
-//! start of the step.
+//! with `∂T/∂q = [0, −m2 l1 lc2 sin q2 (v1² + v1 v2)]`: by the Legendre identity
+//! `∂H/∂q|_p = −∂T/∂q|_q̇ + ∂V/∂q`, and `∂H/∂q` is taken at `(q, p⁺)`, i.e. at `q̇ = v`. On the
+//! same swing its energy error stays within ±0.25 J over 100 s. Applied torques are sampled
+//! at the start of the step.
 
 use crate::arm::Arm;
 use crate::dynamics::{forward_dynamics_unchecked, gravity, mass_matrix};

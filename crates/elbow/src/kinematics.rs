@@ -3,15 +3,15 @@
 //! With `c1 = cos q1`, `c12 = cos(q1 + q2)` (likewise `s`):
 //!
 //! ```text
-//! elbow  p_e = l1 [c1, s1]
-//! tip    p   = l1 [c1, s1] + l2 [c12, s12]
+//! elbow  O1  = l1 [c1, s1]
+//! tip    E   = l1 [c1, s1] + l2 [c12, s12]
 //! J(q)   = [[−l1 s1 − l2 s12, −l2 s12],
 //!           [ l1 c1 + l2 c12,  l2 c12]]          det J = l1 l2 sin q2
-//! ṗ = J q̇,   p̈ = J q̈ + J̇ q̇
+//! Ė = J q̇,   Ë = J q̈ + J̇ q̇
 //! ```
 //!
 //! **Elbow branches.** `ElbowBranch::Up` puts the elbow on the left of the directed line from
-//! the base to the tip (counter-clockwise side): `cross(p, p_e) = −l1 l2 sin q2 > 0`, i.e.
+//! the base to the tip (counter-clockwise side): `cross(E, O1) = −l1 l2 sin q2 > 0`, i.e.
 //! `q2 ∈ (−π, 0)`. For a target to the right of the base, the elbow is then above the line.
 //! `ElbowBranch::Down` is the mirror image, `q2 ∈ (0, π)`. On the workspace boundary
 //! (`sin q2 = 0`) the branches coincide.
@@ -118,7 +118,7 @@ pub fn link_frames(arm: &Arm, q: Vec2) -> [Frame; 3] {
     ]
 }
 
-/// Tip Jacobian `J = ∂p/∂q` (m/rad), relative convention:
+/// Tip Jacobian `J = ∂E/∂q` (m/rad), relative convention:
 /// `[[−l1 s1 − l2 s12, −l2 s12], [l1 c1 + l2 c12, l2 c12]]`.
 #[inline]
 pub fn jacobian(arm: &Arm, q: Vec2) -> Mat2 {
@@ -131,7 +131,7 @@ pub fn jacobian(arm: &Arm, q: Vec2) -> Mat2 {
     ])
 }
 
-/// Tip Jacobian `∂p/∂θ` (m/rad) in absolute angles `θ = [θ1, θ2]`:
+/// Tip Jacobian `∂E/∂θ` (m/rad) in absolute angles `θ = [θ1, θ2]`:
 /// `[[−l1 sin θ1, −l2 sin θ2], [l1 cos θ1, l2 cos θ2]]`. Equal to `J S` with `S` of [`crate::angles`].
 #[inline]
 pub fn jacobian_absolute(arm: &Arm, theta: Vec2) -> Mat2 {
@@ -168,13 +168,13 @@ pub fn jacobian_dot_absolute(arm: &Arm, theta: Vec2, thetad: Vec2) -> Mat2 {
     ])
 }
 
-/// Tip velocity `ṗ = J(q) q̇` (m/s).
+/// Tip velocity `Ė = J(q) q̇` (m/s).
 #[inline]
 pub fn tip_velocity(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
     jacobian(arm, q).mul_vec(qd)
 }
 
-/// Tip acceleration `p̈ = J(q) q̈ + J̇(q, q̇) q̇` (m/s²).
+/// Tip acceleration `Ë = J(q) q̈ + J̇(q, q̇) q̇` (m/s²).
 #[inline]
 pub fn tip_acceleration(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Vec2 {
     let a = jacobian(arm, q).mul_vec(qdd);
@@ -261,7 +261,7 @@ const BOUNDARY_SLACK: f64 = 1e-12;
 
 /// Both inverse-kinematics solutions for the tip `target` (m).
 ///
-/// Law of cosines: `cos q2 = (r² − l1² − l2²) / (2 l1 l2)`, `r = |p|`. The sine is taken
+/// Law of cosines: `cos q2 = (r² − l1² − l2²) / (2 l1 l2)`, `r = |E|`. The sine is taken
 /// from the factored form `sin² q2 = ((l1+l2)² − r²)(r² − (l1−l2)²) / (2 l1 l2)²`, which
 /// keeps full accuracy near the boundary, then `q2 = ±atan2(|s2|, c2)` and
 /// `q1 = atan2(y, x) − atan2(l2 s2, l1 + l2 c2)`; both wrapped to `(−π, π]`.
@@ -375,7 +375,7 @@ pub fn is_singular(q: Vec2) -> bool {
     q[1].sin().abs() < SINGULARITY_TOLERANCE
 }
 
-/// Velocity inverse kinematics `q̇ = J⁻¹ ṗ` (rad/s) for a desired tip velocity `xd` (m/s).
+/// Velocity inverse kinematics `q̇ = J⁻¹ Ė` (rad/s) for a desired tip velocity `xd` (m/s).
 ///
 /// Errors: [`Error::Singular`] when `|sin q2| <` [`SINGULARITY_TOLERANCE`] (use
 /// [`velocity_ik_damped`] there), [`Error::NonFinite`].
@@ -390,7 +390,7 @@ pub fn velocity_ik(arm: &Arm, q: Vec2, xd: Vec2) -> Result<Vec2> {
 
 /// Damped-least-squares velocity inverse kinematics (rad/s), usable through singularities:
 ///
-/// `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ ṗ`, with the damping switched on near the singularity
+/// `q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ Ė`, with the damping switched on near the singularity
 /// (Nakamura & Hanafusa): `λ² = λ_max² (1 − (w/w0)²)` for manipulability `w < w0`, else 0.
 ///
 /// `lambda_max` (m, ≥ 0) bounds the damping; `w0` (m², > 0) is where it starts. Away from
@@ -425,7 +425,7 @@ pub fn velocity_ik_damped(arm: &Arm, q: Vec2, xd: Vec2, lambda_max: f64, w0: f64
     Ok(j.tr_mul_vec(y))
 }
 
-/// The reachable set of the tip: the closed annulus `inner ≤ |p| ≤ outer` (joints unlimited).
+/// The reachable set of the tip: the closed annulus `inner ≤ |E| ≤ outer` (joints unlimited).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Workspace {
     /// Inner radius `|l1 − l2|` (m); 0 when the links are equal.

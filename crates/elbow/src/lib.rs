@@ -11,7 +11,7 @@
 //! - [`kinematics`]: forward, differential and inverse kinematics.
 //! - [`statics`]: `τ = Jᵀ F` and back.
 //! - [`dynamics`]: `M`, `C`, `g`, forward/inverse dynamics, energy, `Λ`.
-//! - [`statespace`]: `ẋ = f(x, τ)`, linearisation, equilibria.
+//! - [`statespace`]: `ṡ = f(s, τ)`, linearisation, equilibria.
 //! - [`integrate`]: Euler, semi-implicit Euler, RK4, Dormand–Prince 5(4).
 //! - [`control`]: the [`Controller`] trait and the controllers.
 //! - [`environment`]: a wall with penalty contact.

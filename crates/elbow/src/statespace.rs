@@ -1,4 +1,4 @@
-//! State-space form `x = (q, q̇)`, `ẋ = f(x, τ) = (q̇, M⁻¹(τ − C q̇ − g − B q̇))`, its
+//! State-space form `s = (q, q̇)`, `ṡ = f(s, τ) = (q̇, M⁻¹(τ − C q̇ − τ_g − B q̇))`, its
 //! linearisation and the equilibria under gravity.
 
 use crate::arm::Arm;
@@ -38,25 +38,25 @@ impl State {
     }
 }
 
-/// `ẋ = f(x, τ) = [q̇1, q̇2, q̈1, q̈2]`, inputs checked ([`crate::Error::NonFinite`]).
+/// `ṡ = f(s, τ) = [q̇1, q̇2, q̈1, q̈2]` at the state `s = x`, inputs checked ([`crate::Error::NonFinite`]).
 pub fn state_derivative(arm: &Arm, x: &State, tau: Vec2) -> Result<[f64; 4]> {
     let qdd = forward_dynamics(arm, x.q, x.qd, tau)?;
     Ok([x.qd[0], x.qd[1], qdd[0], qdd[1]])
 }
 
-/// Linearisation of `ẋ = f(x, τ)` about `(x, τ)`: `δẋ ≈ A δx + B δτ`.
+/// Linearisation of `ṡ = f(s, τ)` about `(s, τ)`: `δṡ ≈ A δs + Γ δτ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linearization {
-    /// `A = ∂f/∂x` (4×4, row-major; rows and columns ordered `q1, q2, q̇1, q̇2`).
+    /// `A = ∂f/∂s` (4×4, row-major; rows and columns ordered `q1, q2, q̇1, q̇2`).
     pub a: [[f64; 4]; 4],
-    /// `B = ∂f/∂τ` (4×2): `[0; M⁻¹]`.
+    /// `Γ = ∂f/∂τ` (4×2): `[0; M⁻¹]`.
     pub b: [[f64; 2]; 4],
 }
 
-/// Analytic linearisation of the dynamics at `(x, τ)`.
+/// Analytic linearisation of the dynamics at `(s, τ)` (the state `s` passed as `x`).
 ///
-/// Differentiating `M q̈ = τ − n(q, q̇)` with `n = C q̇ + g + B q̇`:
-/// `∂q̈/∂x_j = M⁻¹ (−(∂M/∂x_j) q̈ − ∂n/∂x_j)`, `∂q̈/∂τ = M⁻¹`. Only `q2` enters `M` and
+/// Differentiating `M q̈ = τ − n(q, q̇)` with `n = C q̇ + τ_g + B q̇`:
+/// `∂q̈/∂s_j = M⁻¹ (−(∂M/∂x_j) q̈ − ∂n/∂s_j)`, `∂q̈/∂τ = M⁻¹`. Only `q2` enters `M` and
 /// `C`: `∂M/∂q2 = −b s2 [[2, 1], [1, 0]]`.
 pub fn linearize(arm: &Arm, x: &State, tau: Vec2) -> Result<Linearization> {
     let qdd = forward_dynamics(arm, x.q, x.qd, tau)?;
@@ -102,8 +102,8 @@ pub fn linearize(arm: &Arm, x: &State, tau: Vec2) -> Result<Linearization> {
     })
 }
 
-/// The four equilibria of the unforced arm under gravity (rad): `g(q) = 0` needs
-/// `cos q1 = 0` and `cos(q1 + q2) = 0` (when `g1, g2 ≠ 0`). In order: both links down
+/// The four equilibria of the unforced arm under gravity (rad): `τ_g(q) = 0` needs
+/// `cos q1 = 0` and `cos(q1 + q2) = 0` (when `G1, G2 ≠ 0`). In order: both links down
 /// (the stable one), link 1 down and link 2 up, link 1 up and link 2 down, both up.
 /// With `g = 0` or `lc2 = 0` every pose, or every `q2`, is an equilibrium as well.
 pub fn gravity_equilibria() -> [Vec2; 4] {

@@ -4,7 +4,7 @@
 //! say) needs joint torques `τ·δq = F·δp = F·J δq` for every `δq`, so
 //!
 //! ```text
-//! τ = Jᵀ(q) F            (+ g(q) to also hold the links up against gravity)
+//! τ = Jᵀ(q) F            (+ τ_g(q) to also hold the links up against gravity)
 //! ```
 //!
 //! The surroundings push back on the tip with `N = −F`. In absolute angles the same virtual
@@ -17,7 +17,7 @@ use crate::kinematics::{is_singular, jacobian, jacobian_absolute};
 use crate::linalg::{add, sub, Vec2};
 
 /// Joint torques (N·m) balancing a tip force `force` (N) exerted by the tip on its
-/// surroundings: `τ = Jᵀ F`, plus the gravity load `g(q)` when `with_gravity`.
+/// surroundings: `τ = Jᵀ F`, plus the gravity load `τ_g(q)` when `with_gravity`.
 pub fn joint_torques(arm: &Arm, q: Vec2, force: Vec2, with_gravity: bool) -> Result<Vec2> {
     let q = check_finite("q", q)?;
     let force = check_finite("force", force)?;
@@ -48,7 +48,7 @@ pub fn joint_torques_absolute(
 }
 
 /// The tip force (N) that joint torques `tau` (N·m) exert on the surroundings in a static
-/// pose: `F = J⁻ᵀ (τ − g(q))` when `with_gravity`, else `F = J⁻ᵀ τ`.
+/// pose: `F = J⁻ᵀ (τ − τ_g(q))` when `with_gravity`, else `F = J⁻ᵀ τ`.
 ///
 /// Errors: [`Error::Singular`] at `sin q2 ≈ 0`, where some torques produce no tip force and
 /// some forces need no torque.

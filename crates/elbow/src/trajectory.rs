@@ -302,7 +302,7 @@ impl CartesianPath {
 }
 
 /// A Cartesian path followed in joint space: IK with branch continuity (each sample picks the
-/// solution nearest the previous one), `q̇ = J⁻¹ ṗ`, `q̈ = J⁻¹ (p̈ − J̇ q̇)`.
+/// solution nearest the previous one), `q̇ = J⁻¹ Ė`, `q̈ = J⁻¹ (Ë − J̇ q̇)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CartesianTrajectory {
     path: CartesianPath,

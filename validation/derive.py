@@ -405,12 +405,15 @@ def _section7(m):
     qd = Matrix([qd1, qd2])
     edot = m.J * qd
     # dT/dt = qd^T (tau - tau_g - B qd) (power balance of the arm, from Mdot - 2C skew).
-    tau = m.J.T * (-K * e) + m.G
+    d11, d12, d22 = sp.symbols("d11 d12 d22", real=True)
+    D = Matrix([[d11, d12], [d12, d22]])
+    tau = m.J.T * (-K * e - D * edot) + m.G
     dT = (qd.T * (tau - m.G - B * qd))[0]
     dU = (half * (edot.T * K * e + e.T * K * edot))[0]
     rate = sp.expand(dT + dU)
     skew = (half * (edot.T * (K.T - K) * e))[0]
-    need(is_zero(rate - (skew - (qd.T * B * qd)[0])), "d/dt (T + U) = 1/2 edot^T (K^T - K) e - qd^T B qd")
+    loss = (qd.T * (B + m.J.T * D * m.J) * qd)[0]
+    need(is_zero(rate - (skew - loss)), "d/dt (T + U) = 1/2 edot^T (K^T - K) e - qd^T (B + J^T D J) qd")
     need(not is_zero(skew.subs({k12: 1, k21: 0})), "an asymmetric K pumps energy")
     # With E0 at the base, K = k I: U = 1/2 k |E|^2 = 1/2 k (l1^2 + l2^2 + 2 l1 l2 c2) is least
     # at q2 = pi (folded, |E| = |l1 - l2|), where tau = 0: the damped arm settles folded.

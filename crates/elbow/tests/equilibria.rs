@@ -142,7 +142,7 @@ fn integrate(arm: &Arm, mut x: State, duration: f64) -> State {
     let steps = (duration / dt).round() as usize;
     for k in 0..steps {
         x = Integrator::Rk4
-            .advance(arm, |_, _| [0.0, 0.0], k as f64 * dt, &x, dt, &mut hint)
+            .advance(arm, |_, _| Ok([0.0, 0.0]), k as f64 * dt, &x, dt, &mut hint)
             .unwrap();
     }
     x

@@ -1,7 +1,7 @@
 //! Free-body diagrams of each link in a static pose with a tip force.
 //!
 //! All forces act **on** the link drawn. With `F` the force the tip exerts on the wall and
-//! `τ = Jᵀ F + g(q)` the joint torques (both from `elbow::statics`, never typed by hand):
+//! `τ = Jᵀ F + τ_g(q)` the joint torques (both from `elbow::statics`, never typed by hand):
 //!
 //! ```text
 //! link 2: N = −F at the tip, W2 = m2 (0, −g) at its COM, R2 = −(N + W2) at the elbow (from

@@ -4,6 +4,7 @@
 //! gravity = 9.81          # m/s^2, optional (default 9.81)
 //! friction = [0.0, 0.0]   # N m s/rad, optional viscous joint friction
 //! torque_limit = [50, 20] # N m, optional symmetric limits
+//! actuated = [true, true] # optional: which joints have a motor ([false, true]: acrobot)
 //! [link1]
 //! mass = 1.0              # kg
 //! length = 1.0            # m
@@ -37,6 +38,7 @@ pub struct ArmSpec {
     pub gravity: Option<Spanned<f64>>,
     pub friction: Option<Spanned<[f64; 2]>>,
     pub torque_limit: Option<Spanned<[f64; 2]>>,
+    pub actuated: Option<Spanned<[bool; 2]>>,
     pub link1: Spanned<LinkSpec>,
     pub link2: Spanned<LinkSpec>,
 }
@@ -80,7 +82,11 @@ impl ArmSpec {
                 Some(f) => a.with_friction(*f.get_ref()),
                 None => Ok(a),
             })
-            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| *t.get_ref())));
+            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| *t.get_ref())))
+            .and_then(|a| match &self.actuated {
+                Some(v) => a.with_actuated(*v.get_ref()),
+                None => Ok(a),
+            });
         built.map_err(|e| {
             let span = match &e {
                 elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
@@ -112,6 +118,7 @@ impl ArmSpec {
             _ if field == "gravity" => self.gravity.as_ref().map(|g| g.span()),
             _ if field.starts_with("friction") => self.friction.as_ref().map(|g| g.span()),
             _ if field.starts_with("torque_limit") => self.torque_limit.as_ref().map(|g| g.span()),
+            _ if field == "actuated" => self.actuated.as_ref().map(|g| g.span()),
             _ => None,
         }
     }

@@ -33,20 +33,27 @@ impl View {
     }
 }
 
-/// The links, joints and tip at `q`.
+/// The links, joints and tip at `q`; passive joints are drawn as dashed rings with a cross.
 pub fn draw_arm(c: &mut dyn Canvas, v: &View, arm: &Arm, q: Vec2, alpha: u8) {
     let pose = forward_kinematics(arm, q);
     let (o, e, t) = (v.px([0.0, 0.0]), v.px(pose.elbow), v.px(pose.tip));
     let width = (v.scale * 0.05).clamp(4.0, 12.0);
     c.line(o, e, Stroke::solid(theme::LINKS[0].alpha(alpha), width));
     c.line(e, t, Stroke::solid(theme::LINKS[1].alpha(alpha), width));
-    for p in [o, e] {
-        c.circle(
-            p,
-            width * 0.7,
-            Some(theme::BACKGROUND),
-            Some(Stroke::solid(theme::INK.alpha(alpha), 2.0)),
-        );
+    // A motor is a ring; a passive joint (acrobot, pendubot) a dashed ring with a cross, a pin
+    // with nothing driving it.
+    for (p, driven) in [o, e].into_iter().zip(arm.actuated()) {
+        let r = width * 0.7;
+        if driven {
+            let ring = Stroke::solid(theme::INK.alpha(alpha), 2.0);
+            c.circle(p, r, Some(theme::BACKGROUND), Some(ring));
+        } else {
+            let ring = Stroke::dashed(theme::INK.alpha(alpha), 1.5);
+            c.circle(p, r, Some(theme::BACKGROUND), Some(ring));
+            let (d, pin) = (r * 0.55, Stroke::solid(theme::INK.alpha(alpha), 1.5));
+            c.line([p[0] - d, p[1] - d], [p[0] + d, p[1] + d], pin);
+            c.line([p[0] - d, p[1] + d], [p[0] + d, p[1] - d], pin);
+        }
     }
     c.circle(t, width * 0.45, Some(theme::INK.alpha(alpha)), None);
 }

@@ -1,4 +1,5 @@
-//! Arm parameters: two links, gravity, joint friction and torque limits.
+//! Arm parameters: two links, gravity, joint friction, torque limits and which joints have
+//! motors (an acrobot or a pendubot has one passive joint).
 //!
 //! The arm is constant data. It is validated once, when built, and caches the handful of
 //! parameter combinations the dynamics use, so that the hot paths only multiply.
@@ -97,6 +98,7 @@ pub struct Arm {
     gravity: f64,
     friction: Vec2,
     torque_limit: Option<Vec2>,
+    actuated: [bool; 2],
     pub(crate) k: Coefficients,
 }
 
@@ -122,7 +124,7 @@ pub(crate) struct Coefficients {
 
 impl Arm {
     /// Build and validate an arm from two links and gravity `g` (m/s², `≥ 0`, acting along −y).
-    /// No friction and no torque limits.
+    /// No friction, no torque limits, both joints actuated.
     pub fn new(link1: Link, link2: Link, gravity: f64) -> Result<Arm> {
         link1.validate("link1")?;
         link2.validate("link2")?;
@@ -149,6 +151,7 @@ impl Arm {
             gravity,
             friction: [0.0, 0.0],
             torque_limit: None,
+            actuated: [true, true],
             k,
         })
     }
@@ -169,6 +172,7 @@ impl Arm {
     }
 
     /// Symmetric joint torque limits `|τ_i| ≤ limit_i` (N·m, each `> 0`), or `None` for none.
+    /// A limit of 0 is rejected: a joint without a motor is made with [`Arm::with_actuated`].
     pub fn with_torque_limits(mut self, limit: Option<Vec2>) -> Result<Arm> {
         if let Some(limit) = limit {
             for (i, v) in limit.iter().enumerate() {
@@ -176,12 +180,37 @@ impl Arm {
                     return Err(Error::InvalidParameter {
                         field: format!("torque_limit[{i}]"),
                         value: *v,
-                        rule: "must be > 0 (N m); omit it for no limit",
+                        rule: "must be > 0 (N m); omit it for no limit; for a joint without a motor use actuated (e.g. [false, true])",
                     });
                 }
             }
         }
         self.torque_limit = limit;
+        Ok(self)
+    }
+
+    /// Which joints have a motor: `[true, true]` (the default) for a fully actuated arm,
+    /// `[false, true]` for an acrobot (only the elbow is driven), `[true, false]` for a
+    /// pendubot. A passive joint gets `τ_i = 0` whatever a controller asks
+    /// ([`Arm::saturate`]); it still has its friction.
+    ///
+    /// Errors: [`Error::InvalidParameter`] for `[false, false]` (an arm without motors is
+    /// simulated with no controller instead).
+    ///
+    /// ```
+    /// let acrobot = elbow::Arm::spong_acrobot().with_actuated([false, true])?;
+    /// assert_eq!(acrobot.saturate([3.0, -2.0]), [0.0, -2.0]);
+    /// # Ok::<(), elbow::Error>(())
+    /// ```
+    pub fn with_actuated(mut self, actuated: [bool; 2]) -> Result<Arm> {
+        if actuated == [false, false] {
+            return Err(Error::InvalidParameter {
+                field: "actuated".into(),
+                value: 0.0,
+                rule: "at least one joint must be actuated; for a free arm use no controller (kind = \"none\")",
+            });
+        }
+        self.actuated = actuated;
         Ok(self)
     }
 
@@ -275,6 +304,16 @@ impl Arm {
     pub fn torque_limit(&self) -> Option<Vec2> {
         self.torque_limit
     }
+    /// Which joints have a motor (`[true, true]` unless [`Arm::with_actuated`] said otherwise).
+    #[inline]
+    pub fn actuated(&self) -> [bool; 2] {
+        self.actuated
+    }
+    /// The number of actuated joints, 1 or 2.
+    #[inline]
+    pub fn actuated_count(&self) -> usize {
+        self.actuated.iter().filter(|a| **a).count()
+    }
     /// Lengths `[l1, l2]` (m).
     #[inline]
     pub fn lengths(&self) -> Vec2 {
@@ -291,9 +330,15 @@ impl Arm {
         (self.link1.length - self.link2.length).abs()
     }
 
-    /// Clamp `tau` to the torque limits, if any: `τ_i ← clamp(τ_i, −limit_i, limit_i)`.
+    /// The torque the motors can deliver: `τ_i ← 0` at a passive joint, then
+    /// `τ_i ← clamp(τ_i, −limit_i, limit_i)` where there are limits. The simulator applies it
+    /// to every controller torque.
     #[inline]
     pub fn saturate(&self, tau: Vec2) -> Vec2 {
+        let tau = [
+            if self.actuated[0] { tau[0] } else { 0.0 },
+            if self.actuated[1] { tau[1] } else { 0.0 },
+        ];
         match self.torque_limit {
             None => tau,
             Some(l) => [tau[0].clamp(-l[0], l[0]), tau[1].clamp(-l[1], l[1])],

@@ -17,6 +17,7 @@ pub fn run(ctx: &Context) -> CliResult<()> {
             "gravity": arm.gravity(),
             "friction": arm.friction(),
             "torque_limit": arm.torque_limit(),
+            "actuated": arm.actuated(),
             "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()},
             "dh": dh.iter().map(|r| json!({"a": r.a, "alpha": r.alpha, "d": r.d, "theta": r.theta})).collect::<Vec<_>>(),
         }));
@@ -39,6 +40,14 @@ pub fn run(ctx: &Context) -> CliResult<()> {
         Some(t) => println!("torque limits [{}, {}] N m", num(t[0]), num(t[1])),
         None => println!("torque limits none"),
     }
+    let act = arm.actuated();
+    let says = |a: bool| if a { "motor" } else { "passive" };
+    let kind = match act {
+        [false, true] => " (acrobot)",
+        [true, false] => " (pendubot)",
+        _ => "",
+    };
+    println!("joints: 1 {}, 2 {}{kind}", says(act[0]), says(act[1]));
     println!(
         "reach: {} m (outer), {} m (inner); workspace area {} m^2",
         num(w.outer),

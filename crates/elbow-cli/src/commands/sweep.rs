@@ -428,6 +428,11 @@ fn arm_table(arm: &elbow::Arm) -> toml::Table {
     if let Some(l) = arm.torque_limit() {
         t.insert("torque_limit".into(), pair(l));
     }
+    let act = arm.actuated();
+    t.insert(
+        "actuated".into(),
+        toml::Value::Array(act.map(toml::Value::Boolean).to_vec()),
+    );
     t.insert("link1".into(), link(arm.link1()));
     t.insert("link2".into(), link(arm.link2()));
     t

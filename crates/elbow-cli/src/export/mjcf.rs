@@ -51,6 +51,10 @@ impl Exporter for Mjcf {
             arm.link2().length
         );
         for (i, j) in ["joint1", "joint2"].iter().enumerate() {
+            // A passive joint (acrobot, pendubot) has no motor.
+            if !arm.actuated()[i] {
+                continue;
+            }
             match arm.torque_limit() {
                 Some(l) => {
                     let _ = writeln!(

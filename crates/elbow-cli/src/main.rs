@@ -53,6 +53,9 @@ enum Command {
     Draw(commands::draw::What),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
     Info,
+    /// Linear-quadratic regulator (gain K, cost-to-go S) about an equilibrium.
+    #[command(allow_negative_numbers = true)]
+    Lqr(commands::lqr::Args),
     /// Time the hot operations on this machine (ns per call).
     Bench(commands::bench::Args),
     /// Run many variations of a scenario in parallel (or merge shard outputs).
@@ -108,6 +111,7 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Export(a) => commands::export::run(&ctx, &a),
         Command::Draw(w) => commands::draw::run(&ctx, &w),
         Command::Info => commands::info::run(&ctx),
+        Command::Lqr(a) => commands::lqr::run(&ctx, &a),
         Command::Bench(a) => commands::bench::run(&ctx, &a),
         Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),

@@ -76,6 +76,28 @@ pub enum Error {
         /// What is wrong, with the offending time or point.
         reason: String,
     },
+    /// A linearisation no feedback can stabilise: a mode with `Re λ ≥ 0` (`|z| ≥ 1` in
+    /// discrete time) that lies outside the controllable subspace (e.g. a passive joint and no
+    /// gravity).
+    Unstabilizable {
+        /// The unreachable mode `[re, im]` (1/s, or the discrete `z`).
+        mode: [f64; 2],
+        /// Dimension of the controllable subspace (rank of `[B, AB, A²B, A³B]`), out of 4.
+        controllable_rank: usize,
+        /// Whether the system is the discrete-time one.
+        discrete: bool,
+    },
+    /// A Riccati solver did not converge, or its answer failed the residual or stability check.
+    Riccati {
+        /// `"continuous"` or `"discrete"`.
+        equation: &'static str,
+        /// What failed.
+        reason: String,
+        /// Iterations taken.
+        iterations: usize,
+        /// The relative residual reached (NaN if none was computed).
+        residual: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -122,6 +144,28 @@ impl fmt::Display for Error {
                 write!(f, "simulation diverged at t = {time} s: {reason}")
             }
             Error::Trajectory { reason } => write!(f, "trajectory: {reason}"),
+            Error::Unstabilizable {
+                mode,
+                controllable_rank,
+                discrete,
+            } => {
+                let (re, im) = (num(mode[0]), num(mode[1]));
+                let rule = if *discrete { "|z| >= 1" } else { "Re >= 0" };
+                write!(
+                    f,
+                    "the linearisation cannot be stabilised: the mode {re} + {im}i ({rule}) is not reachable by the motors \
+                     (controllable subspace of dimension {controllable_rank} of 4); actuate another joint or add gravity"
+                )
+            }
+            Error::Riccati {
+                equation,
+                reason,
+                iterations,
+                residual,
+            } => write!(
+                f,
+                "{equation}-time Riccati equation: {reason} (after {iterations} iterations, relative residual {residual:e})"
+            ),
         }
     }
 }

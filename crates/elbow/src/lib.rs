@@ -12,6 +12,8 @@
 //! - [`statics`]: `τ = Jᵀ F` and back.
 //! - [`dynamics`]: `M`, `C`, `g`, forward/inverse dynamics, energy, `Λ`.
 //! - [`statespace`]: `ẋ = f(x, τ)`, linearisation, equilibria.
+//! - [`lqr`]: continuous and discrete Riccati solvers, LQR design about an equilibrium.
+//! - [`underactuated`]: the LQR balance and the energy swing-up controllers (acrobot, pendubot).
 //! - [`integrate`]: Euler, semi-implicit Euler, RK4, Dormand–Prince 5(4).
 //! - [`control`]: the [`Controller`] trait and the controllers.
 //! - [`environment`]: a wall with penalty contact.
@@ -30,11 +32,13 @@ mod error;
 pub mod integrate;
 pub mod kinematics;
 pub mod linalg;
+pub mod lqr;
 pub mod sim;
 pub mod statespace;
 pub mod statics;
 pub mod trajectory;
 pub mod trig;
+pub mod underactuated;
 
 pub use arm::{Arm, DhRow, Link};
 pub use control::Controller;

@@ -1,0 +1,185 @@
+//! End to end through the built `elbow` binary: underactuated arm files, `info`, `elbow lqr`.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn elbow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = elbow(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = elbow(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err:?}");
+    err
+}
+
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("elbow-lqr-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const ACROBOT: &str = "actuated = [false, true]
+[link1]
+mass = 1.0
+length = 1.0
+com = 0.5
+inertia = 0.083
+[link2]
+mass = 1.0
+length = 2.0
+com = 1.0
+inertia = 0.33
+";
+
+#[test]
+fn arm_files_take_actuated_and_info_reports_it() {
+    let f = temp("acrobot.toml", ACROBOT);
+    let v = json(&["info", "--arm", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["actuated"], serde_json::json!([false, true]));
+    let d = json(&["info", "--json"]);
+    assert_eq!(d["actuated"], serde_json::json!([true, true]));
+    let text = elbow(&["info", "--arm", f.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains("joints: 1 passive, 2 motor (acrobot)"),
+        "{text}"
+    );
+
+    let none = temp(
+        "none.toml",
+        &ACROBOT.replace("[false, true]", "[false, false]"),
+    );
+    let err = fails(&["info", "--arm", none.to_str().unwrap()]);
+    assert!(err.contains(":1:12:") && err.contains("actuated"), "{err}");
+    let bad = temp("bad.toml", &ACROBOT.replace("[false, true]", "[0, 1]"));
+    let err = fails(&["info", "--arm", bad.to_str().unwrap()]);
+    assert!(err.contains(":1:"), "{err}");
+}
+
+#[test]
+fn mjcf_of_an_acrobot_has_one_motor() {
+    let f = temp("acrobot-mjcf.toml", ACROBOT);
+    let out = elbow(&["export", "mjcf", "--arm", f.to_str().unwrap()]);
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(s.matches("<motor").count(), 1, "{s}");
+    assert!(s.contains(r#"joint="joint2""#));
+}
+
+fn matrix(v: &Value) -> Vec<Vec<f64>> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn lqr_json_has_the_contract_shape_and_stabilises() {
+    let f = temp("acrobot-lqr.toml", ACROBOT);
+    let arm = f.to_str().unwrap();
+    for (args, rows) in [
+        (vec!["lqr", "--arm", arm, "--json"], 1),
+        (vec!["lqr", "--arm", "spong", "--json"], 2),
+        (
+            vec![
+                "lqr", "--arm", arm, "--json", "--q", "1", "2", "3", "4", "--r", "0.5",
+            ],
+            1,
+        ),
+    ] {
+        let v = json(&args);
+        let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+        keys.sort_unstable();
+        assert_eq!(keys, ["K", "S", "closed_loop_eigenvalues", "equilibrium"]);
+        let eq = matrix(&serde_json::json!([v["equilibrium"]]));
+        assert!((eq[0][0] - std::f64::consts::FRAC_PI_2).abs() < 1e-15 && eq[0][1] == 0.0);
+        let k = matrix(&v["K"]);
+        assert_eq!(k.len(), rows, "{args:?}");
+        assert!(k.iter().all(|r| r.len() == 4));
+        let s = matrix(&v["S"]);
+        assert_eq!(s.len(), 4);
+        for i in 0..4 {
+            assert!(s[i][i] > 0.0);
+            for j in 0..4 {
+                assert!((s[i][j] - s[j][i]).abs() <= 1e-9 * s[i][i].abs().max(1.0));
+            }
+        }
+        let eig = matrix(&v["closed_loop_eigenvalues"]);
+        assert_eq!(eig.len(), 4);
+        assert!(eig.iter().all(|l| l.len() == 2 && l[0] < 0.0), "{eig:?}");
+    }
+    // Discrete time: |z| < 1; a different weight gives a different gain.
+    let v = json(&["lqr", "--arm", arm, "--dt", "0.01", "--json"]);
+    let eig = matrix(&v["closed_loop_eigenvalues"]);
+    assert!(eig.iter().all(|z| z[0].hypot(z[1]) < 1.0), "{eig:?}");
+    let a = json(&["lqr", "--arm", arm, "--json"]);
+    let b = json(&["lqr", "--arm", arm, "--r", "5", "--json"]);
+    assert_ne!(a["K"], b["K"]);
+    // Degrees: the equilibrium is read and printed in degrees; K stays per radian.
+    let d = json(&["lqr", "--arm", arm, "--deg", "--at", "90,0", "--json"]);
+    assert_eq!(d["equilibrium"], serde_json::json!([90.0, 0.0]));
+    assert_eq!(d["K"], a["K"]);
+}
+
+#[test]
+fn lqr_errors_are_one_line() {
+    let f = temp("acrobot-err.toml", ACROBOT);
+    let arm = f.to_str().unwrap();
+    let e = fails(&["lqr", "--arm", arm, "--r", "1", "2"]);
+    assert!(e.contains("--r") && e.contains("1 here"), "{e}");
+    let e = fails(&["lqr", "--arm", arm, "--at", "0.3,0"]);
+    assert!(e.contains("not an equilibrium"), "{e}");
+    let e = fails(&["lqr", "--arm", arm, "--at", "sideways"]);
+    assert!(e.contains("upright"), "{e}");
+    let e = fails(&["lqr", "--arm", arm, "--q", "1", "-1", "1", "1"]);
+    assert!(e.contains("q[1]"), "{e}");
+    let e = fails(&["lqr", "--arm", arm, "--dt", "0"]);
+    assert!(e.contains("dt"), "{e}");
+    let free = temp("free.toml", &format!("gravity = 0.0\n{ACROBOT}"));
+    let e = fails(&["lqr", "--arm", free.to_str().unwrap()]);
+    assert!(e.contains("cannot be stabilised"), "{e}");
+}
+
+#[test]
+fn lqr_help_states_the_defaults_and_text_output_reads() {
+    let out = elbow(&["lqr", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        help.contains("--q 10 10 1 1") && help.contains("--r 1"),
+        "{help}"
+    );
+    let out = elbow(&["lqr", "--arm", "spong"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("tau1") && text.contains("tau2") && text.contains("residual"),
+        "{text}"
+    );
+}

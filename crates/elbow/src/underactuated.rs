@@ -1,0 +1,234 @@
+//! Controllers for balancing and swinging up an arm, including underactuated ones (acrobot:
+//! only the elbow driven; pendubot: only the shoulder).
+//!
+//! | controller | law |
+//! |---|---|
+//! | [`Lqr`] | `τ = τ_eq − K (x − x_eq)`, angle errors wrapped ([`crate::lqr`]) |
+//! | [`SwingUp`] | energy pumping plus collocated partial feedback linearisation; the LQR inside its basin `δxᵀ S δx < threshold` |
+//!
+//! Swing-up (Spong 1994; the structure and default gains of Drake's
+//! `examples/acrobot/spong_controller.h`). With `a` the actuated joint, `p` the passive one,
+//! `M⁻¹ = [[a11, a12], [a12, a22]]` and the bias `n = C q̇ + g + B q̇`:
+//!
+//! ```text
+//! Ẽ   = E(q, q̇) − E_eq                      E_eq = V(q_eq): the energy at rest at the top
+//! u_e = −k_e Ẽ q̇_a                          Ė = q̇_a τ_a  ⇒  energy flows towards E_eq
+//! y   = −k_p (q_a − q_a,eq) − k_d q̇_a       the actuated joint's commanded q̈_a
+//! u_p = (y + M⁻¹_ap n_p) / M⁻¹_aa + n_a      makes q̈_a = y exactly (collocated PFL)
+//! τ_a = u_e + u_p,  τ_p = 0
+//! ```
+//!
+//! Drake's acrobot (`a = 2`, `p = 1`) reads `u_p = (a2 C0 + y) / a3 + C1`, the same formula.
+//! For the pendubot (`a = 1`, `p = 2`) the same law pumps energy through the shoulder while
+//! it holds link 1 near upright.
+//!
+//! As in Drake, the switch is by the cost-to-go alone (no latch): `δxᵀ S δx < threshold` picks
+//! the LQR. The first control update at which that holds is recorded ([`SwingUp::switched_at`]).
+
+use crate::arm::Arm;
+use crate::control::Controller;
+use crate::dynamics::{bias, energy, mass_matrix, potential_energy};
+use crate::error::{Error, Result};
+use crate::linalg::Vec2;
+use crate::lqr::LqrDesign;
+use crate::statespace::State;
+
+/// Balance about an equilibrium with an LQR gain: `τ = τ_eq − K (x − x_eq)` (N·m), both angle
+/// errors wrapped into `[−π, π)`. A discrete-time design is meant to run at its own control
+/// period (`SimConfig::control_period = dt`).
+#[derive(Debug, Clone, Copy)]
+pub struct Lqr {
+    design: LqrDesign,
+}
+
+impl Lqr {
+    /// The controller of a design from [`crate::lqr::design`].
+    pub fn new(design: LqrDesign) -> Lqr {
+        Lqr { design }
+    }
+    /// The design (gain, cost-to-go, equilibrium).
+    pub fn design(&self) -> &LqrDesign {
+        &self.design
+    }
+}
+
+impl Controller for Lqr {
+    #[inline]
+    fn torque(&self, _: &Arm, _: f64, x: &State, _: Vec2) -> Result<Vec2> {
+        Ok(self.design.torque(x))
+    }
+    fn joint_reference(&self, _: &Arm, _: f64) -> Option<Vec2> {
+        Some(self.design.equilibrium)
+    }
+}
+
+/// Gains of the swing-up law (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingUpGains {
+    /// Energy-pumping gain `k_e` (1/(J·s)·N·m·s, i.e. N·m per J per rad/s).
+    pub k_e: f64,
+    /// Stiffness of the actuated joint's commanded acceleration `k_p` (1/s²).
+    pub k_p: f64,
+    /// Damping of the actuated joint's commanded acceleration `k_d` (1/s).
+    pub k_d: f64,
+    /// Cost-to-go `δxᵀ S δx` below which the LQR balances (dimensionless).
+    pub threshold: f64,
+}
+
+impl Default for SwingUpGains {
+    /// Drake's acrobot example: `k_e = 5`, `k_p = 50`, `k_d = 5`, threshold `1e3`.
+    fn default() -> Self {
+        SwingUpGains {
+            k_e: 5.0,
+            k_p: 50.0,
+            k_d: 5.0,
+            threshold: 1e3,
+        }
+    }
+}
+
+impl SwingUpGains {
+    /// Gains for a pendubot (shoulder driven): `k_e = 10`, `k_p = 20`, `k_d = 5`, threshold
+    /// `1e3`. Chosen on the Spong links with `b = 0.1` N·m·s/rad friction and a 20 N·m limit:
+    /// from each of 36 perturbed hanging starts the arm was balanced within 60 s (Drake's
+    /// acrobot gains managed 20 of them on the pendubot).
+    pub fn pendubot() -> SwingUpGains {
+        SwingUpGains {
+            k_e: 10.0,
+            k_p: 20.0,
+            k_d: 5.0,
+            threshold: 1e3,
+        }
+    }
+    /// The default for an arm's actuation: [`SwingUpGains::pendubot`] when only the shoulder
+    /// is driven, Drake's acrobot gains otherwise.
+    pub fn for_arm(arm: &Arm) -> SwingUpGains {
+        match arm.actuated() {
+            [true, false] => Self::pendubot(),
+            _ => Self::default(),
+        }
+    }
+}
+
+/// Energy-based swing-up of an arm with one passive joint, handing over to an LQR near the
+/// top (module docs).
+#[derive(Debug, Clone, Copy)]
+pub struct SwingUp {
+    lqr: LqrDesign,
+    gains: SwingUpGains,
+    /// The actuated joint's index.
+    a: usize,
+    /// Energy at rest at the equilibrium (J).
+    e_eq: f64,
+    switched_at: Option<f64>,
+}
+
+impl SwingUp {
+    /// A swing-up towards the equilibrium of `lqr` (designed for `arm`).
+    ///
+    /// Errors: [`Error::InvalidSetting`] when the arm does not have exactly one passive joint,
+    /// when the design is for a different actuation, or for negative or non-finite gains
+    /// (the threshold must be `> 0`).
+    pub fn new(arm: &Arm, lqr: LqrDesign, gains: SwingUpGains) -> Result<SwingUp> {
+        let act = arm.actuated();
+        let a = match act {
+            [false, true] => 1,
+            [true, false] => 0,
+            _ => {
+                return Err(Error::InvalidSetting {
+                    name: "actuated",
+                    value: arm.actuated_count() as f64,
+                    rule: "the swing-up is for an arm with one passive joint (actuated = [false, true] or [true, false])",
+                })
+            }
+        };
+        if lqr.actuated != act {
+            return Err(Error::InvalidSetting {
+                name: "lqr",
+                value: f64::NAN,
+                rule: "the LQR was designed for a different actuation than this arm's",
+            });
+        }
+        for (name, v) in [("k_e", gains.k_e), ("k_p", gains.k_p), ("k_d", gains.k_d)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidSetting {
+                    name,
+                    value: v,
+                    rule: "gains must be finite and >= 0",
+                });
+            }
+        }
+        if !(gains.threshold.is_finite() && gains.threshold > 0.0) {
+            return Err(Error::InvalidSetting {
+                name: "threshold",
+                value: gains.threshold,
+                rule: "the hand-over cost must be finite and > 0",
+            });
+        }
+        Ok(SwingUp {
+            lqr,
+            gains,
+            a,
+            e_eq: potential_energy(arm, lqr.equilibrium),
+            switched_at: None,
+        })
+    }
+
+    /// The first control update (s) at which the state was inside the LQR's basin, if any.
+    pub fn switched_at(&self) -> Option<f64> {
+        self.switched_at
+    }
+    /// Whether the LQR acts at `x`: `δxᵀ S δx < threshold`.
+    #[inline]
+    pub fn balancing(&self, x: &State) -> bool {
+        self.lqr.cost(x) < self.gains.threshold
+    }
+    /// The LQR it hands over to.
+    pub fn lqr(&self) -> &LqrDesign {
+        &self.lqr
+    }
+    /// The gains.
+    pub fn gains(&self) -> &SwingUpGains {
+        &self.gains
+    }
+    /// The target energy `E_eq = V(q_eq)` (J).
+    pub fn target_energy(&self) -> f64 {
+        self.e_eq
+    }
+
+    /// The swing-up law alone (module docs), before saturation (N·m).
+    #[inline]
+    pub fn pump(&self, arm: &Arm, x: &State) -> Vec2 {
+        let (a, p) = (self.a, 1 - self.a);
+        let g = &self.gains;
+        let e = energy(arm, x.q, x.qd).total - self.e_eq;
+        let u_e = -g.k_e * e * x.qd[a];
+        let y = -g.k_p * (x.q[a] - self.lqr.equilibrium[a]) - g.k_d * x.qd[a];
+        // M⁻¹ up to 1/det, which cancels in the ratio M⁻¹_ap / M⁻¹_aa.
+        let m = mass_matrix(arm, x.q).0;
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let (inv_aa, inv_ap) = (m[p][p] / det, -m[a][p] / det);
+        let n = bias(arm, x.q, x.qd);
+        let u_p = (y + inv_ap * n[p]) / inv_aa + n[a];
+        let mut tau = [0.0, 0.0];
+        tau[a] = u_e + u_p;
+        tau
+    }
+}
+
+impl Controller for SwingUp {
+    #[inline]
+    fn torque(&self, arm: &Arm, _: f64, x: &State, _: Vec2) -> Result<Vec2> {
+        Ok(if self.balancing(x) {
+            self.lqr.torque(x)
+        } else {
+            self.pump(arm, x)
+        })
+    }
+    fn update(&mut self, _: &Arm, t: f64, x: &State, _: Vec2, _: f64) -> Result<()> {
+        if self.switched_at.is_none() && self.balancing(x) {
+            self.switched_at = Some(t);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,450 @@
+//! Riccati solvers and LQR design, checked by identities the solvers do not use: the
+//! equation rebuilt from the answer, `K = R⁻¹ Bᵀ S`, the trace and determinant of the closed
+//! loop against its eigenvalues, and the cost of the closed-loop motion integrated
+//! numerically against `x0ᵀ S x0`.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
+
+use elbow::lqr::{care, dare, design, discretize_zoh, Mat4, Weights, UPRIGHT};
+use elbow::{Arm, Error};
+
+type M4 = [[f64; 4]; 4];
+
+fn mm(a: &M4, b: &M4) -> M4 {
+    let mut o = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            for k in 0..4 {
+                o[i][j] += a[i][k] * b[k][j];
+            }
+        }
+    }
+    o
+}
+
+fn tr(a: &M4) -> M4 {
+    let mut o = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            o[i][j] = a[j][i];
+        }
+    }
+    o
+}
+
+/// `B R⁻¹ Bᵀ` for a diagonal R.
+fn gmat(b: &[[f64; 2]; 4], r: [f64; 2]) -> M4 {
+    let mut o = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            o[i][j] = b[i][0] * b[j][0] / r[0] + b[i][1] * b[j][1] / r[1];
+        }
+    }
+    o
+}
+
+fn fro(a: &M4) -> f64 {
+    a.iter().flatten().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+fn arms() -> Vec<(&'static str, Arm)> {
+    let spong = Arm::spong_acrobot();
+    vec![
+        ("full", spong.clone()),
+        (
+            "acrobot",
+            spong.clone().with_actuated([false, true]).unwrap(),
+        ),
+        (
+            "pendubot",
+            spong.clone().with_actuated([true, false]).unwrap(),
+        ),
+        (
+            "default-friction",
+            Arm::default().with_friction([0.1, 0.05]).unwrap(),
+        ),
+    ]
+}
+
+fn diag(q: [f64; 4]) -> M4 {
+    let mut o = [[0.0; 4]; 4];
+    for i in 0..4 {
+        o[i][i] = q[i];
+    }
+    o
+}
+
+#[test]
+fn care_solution_satisfies_the_equation_and_stabilises() {
+    let w = Weights::default();
+    for (name, arm) in arms() {
+        let d = design(&arm, UPRIGHT, &w, None).unwrap();
+        let (a, b, s, k) = (d.a, d.b, *d.s(), *d.k());
+        let r = [1.0, 1.0];
+        let g = gmat(&b, r);
+        let q = diag(w.q);
+        // Aᵀ S + S A − S G S + Q, rebuilt here.
+        let ats = mm(&tr(&a), &s);
+        let sa = mm(&s, &a);
+        let sgs = mm(&mm(&s, &g), &s);
+        let mut res = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                res[i][j] = ats[i][j] + sa[i][j] - sgs[i][j] + q[i][j];
+            }
+        }
+        let rel = fro(&res) / (fro(&ats) + fro(&sa) + fro(&sgs) + fro(&q));
+        assert!(rel < 1e-11, "{name}: residual {rel:e}");
+        assert!(d.riccati.residual < 1e-11, "{name}");
+        // S symmetric; K = R⁻¹ Bᵀ S; a passive joint's row is zero.
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!((s[i][j] - s[j][i]).abs() <= 1e-12 * fro(&s), "{name}");
+            }
+        }
+        for u in 0..2 {
+            for j in 0..4 {
+                let want: f64 = (0..4).map(|i| b[i][u] * s[i][j]).sum::<f64>() / r[u];
+                assert!(
+                    (k[u][j] - want).abs() <= 1e-12 * fro(&s),
+                    "{name}: K[{u}][{j}]"
+                );
+            }
+            if !arm.actuated()[u] {
+                assert_eq!(k[u], [0.0; 4], "{name}");
+            }
+        }
+        // Closed loop: every eigenvalue in the left half-plane, and the eigenvalues are those
+        // of A − B K (their sum is the trace, their product the determinant).
+        let mut acl = a;
+        for i in 0..4 {
+            for j in 0..4 {
+                acl[i][j] -= b[i][0] * k[0][j] + b[i][1] * k[1][j];
+            }
+        }
+        let eig = d.closed_loop_eigenvalues;
+        assert!(eig.iter().all(|l| l[0] < 0.0), "{name}: {eig:?}");
+        let trace: f64 = (0..4).map(|i| acl[i][i]).sum();
+        let sum: f64 = eig.iter().map(|l| l[0]).sum();
+        assert!(
+            (trace - sum).abs() < 1e-9 * trace.abs(),
+            "{name}: {trace} vs {sum}"
+        );
+        let mut prod = [1.0, 0.0];
+        for l in eig {
+            prod = [
+                prod[0] * l[0] - prod[1] * l[1],
+                prod[0] * l[1] + prod[1] * l[0],
+            ];
+        }
+        let det = det4(&acl);
+        assert!(
+            (prod[0] - det).abs() < 1e-8 * det.abs(),
+            "{name}: {prod:?} vs {det}"
+        );
+        assert!(prod[1].abs() < 1e-8 * det.abs());
+        // The cost of the closed-loop motion from x0 is x0ᵀ S x0 (RK4 on the linear system).
+        let x0 = [0.02, -0.03, 0.01, 0.05];
+        let mut x = x0;
+        let mut cost = 0.0;
+        let h = 1e-3;
+        let running = |x: &[f64; 4]| {
+            let u = [
+                -(0..4).map(|j| k[0][j] * x[j]).sum::<f64>(),
+                -(0..4).map(|j| k[1][j] * x[j]).sum::<f64>(),
+            ];
+            (0..4).map(|i| w.q[i] * x[i] * x[i]).sum::<f64>() + u[0] * u[0] + u[1] * u[1]
+        };
+        let f = |x: &[f64; 4]| -> [f64; 4] {
+            let mut o = [0.0; 4];
+            for i in 0..4 {
+                o[i] = (0..4).map(|j| acl[i][j] * x[j]).sum();
+            }
+            o
+        };
+        for _ in 0..200_000 {
+            // Augment the state with the running cost: one RK4 step of (x, c).
+            let k1 = f(&x);
+            let x2: [f64; 4] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
+            let k2 = f(&x2);
+            let x3: [f64; 4] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
+            let k3 = f(&x3);
+            let x4: [f64; 4] = std::array::from_fn(|i| x[i] + h * k3[i]);
+            let k4 = f(&x4);
+            cost +=
+                h / 6.0 * (running(&x) + 2.0 * running(&x2) + 2.0 * running(&x3) + running(&x4));
+            x = std::array::from_fn(|i| {
+                x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+        }
+        let predicted: f64 = (0..4)
+            .map(|i| (0..4).map(|j| x0[i] * s[i][j] * x0[j]).sum::<f64>())
+            .sum();
+        assert!(
+            (cost - predicted).abs() < 1e-8 * predicted,
+            "{name}: cost {cost} vs x0' S x0 {predicted}"
+        );
+    }
+}
+
+fn det4(a: &M4) -> f64 {
+    // Laplace expansion along the first row.
+    let minor = |c: usize| -> f64 {
+        let m: Vec<Vec<f64>> = (1..4)
+            .map(|i| (0..4).filter(|j| *j != c).map(|j| a[i][j]).collect())
+            .collect();
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    (0..4)
+        .map(|c| if c % 2 == 0 { 1.0 } else { -1.0 } * a[0][c] * minor(c))
+        .sum()
+}
+
+#[test]
+fn dare_solution_satisfies_the_equation_and_its_cost() {
+    let w = Weights {
+        q: [10.0, 10.0, 1.0, 1.0],
+        r: [0.5, 2.0],
+    };
+    for (name, arm) in arms() {
+        for dt in [1e-3, 1e-2, 0.05] {
+            let d = design(&arm, UPRIGHT, &w, Some(dt)).unwrap();
+            let (ad, bd) = discretize_zoh(&d.a, &d.b, dt).unwrap();
+            let (s, k) = (*d.s(), *d.k());
+            assert!(
+                d.riccati.residual < 1e-11,
+                "{name} {dt}: {:e}",
+                d.riccati.residual
+            );
+            assert!(
+                d.closed_loop_eigenvalues
+                    .iter()
+                    .all(|z| z[0].hypot(z[1]) < 1.0),
+                "{name} {dt}"
+            );
+            // Sum of the stage costs of the sampled closed loop = x0ᵀ S x0.
+            let x0 = [0.02, -0.03, 0.01, 0.05];
+            let mut x = x0;
+            let mut cost = 0.0;
+            for _ in 0..(200.0 / dt) as usize {
+                let u = [
+                    -(0..4).map(|j| k[0][j] * x[j]).sum::<f64>(),
+                    -(0..4).map(|j| k[1][j] * x[j]).sum::<f64>(),
+                ];
+                cost += (0..4).map(|i| w.q[i] * x[i] * x[i]).sum::<f64>()
+                    + if arm.actuated()[0] {
+                        w.r[0] * u[0] * u[0]
+                    } else {
+                        0.0
+                    }
+                    + if arm.actuated()[1] {
+                        w.r[1] * u[1] * u[1]
+                    } else {
+                        0.0
+                    };
+                x = std::array::from_fn(|i| {
+                    (0..4).map(|j| ad[i][j] * x[j]).sum::<f64>() + bd[i][0] * u[0] + bd[i][1] * u[1]
+                });
+            }
+            let predicted: f64 = (0..4)
+                .map(|i| (0..4).map(|j| x0[i] * s[i][j] * x0[j]).sum::<f64>())
+                .sum();
+            assert!(
+                (cost - predicted).abs() < 1e-9 * predicted,
+                "{name} dt {dt}: {cost} vs {predicted}"
+            );
+        }
+    }
+}
+
+/// The zero-order hold matches integrating `ẋ = A x + B u` with `u` held (RK4, fine steps).
+#[test]
+fn zero_order_hold_matches_integration() {
+    let d = design(&Arm::spong_acrobot(), UPRIGHT, &Weights::default(), None).unwrap();
+    let dt = 0.02;
+    let (ad, bd) = discretize_zoh(&d.a, &d.b, dt).unwrap();
+    let (x0, u) = ([0.1, -0.2, 0.3, 0.4], [1.5, -0.7]);
+    let f = |x: &[f64; 4]| -> [f64; 4] {
+        std::array::from_fn(|i| {
+            (0..4).map(|j| d.a[i][j] * x[j]).sum::<f64>() + d.b[i][0] * u[0] + d.b[i][1] * u[1]
+        })
+    };
+    let n = 2000;
+    let h = dt / n as f64;
+    let mut x = x0;
+    for _ in 0..n {
+        let k1 = f(&x);
+        let k2 = f(&std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]));
+        let k3 = f(&std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]));
+        let k4 = f(&std::array::from_fn(|i| x[i] + h * k3[i]));
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    for i in 0..4 {
+        let zoh = (0..4).map(|j| ad[i][j] * x0[j]).sum::<f64>() + bd[i][0] * u[0] + bd[i][1] * u[1];
+        assert!(
+            (zoh - x[i]).abs() < 1e-12 * (1.0 + x[i].abs()),
+            "{i}: {zoh} vs {}",
+            x[i]
+        );
+    }
+}
+
+#[test]
+fn a_passive_joint_without_gravity_is_unstabilizable_with_evidence() {
+    let arm = Arm::new(
+        *Arm::spong_acrobot().link1(),
+        *Arm::spong_acrobot().link2(),
+        0.0,
+    )
+    .unwrap()
+    .with_actuated([false, true])
+    .unwrap();
+    for dt in [None, Some(0.01)] {
+        let e = design(&arm, UPRIGHT, &Weights::default(), dt).unwrap_err();
+        match e {
+            Error::Unstabilizable {
+                mode,
+                controllable_rank,
+                discrete,
+            } => {
+                assert_eq!(controllable_rank, 2);
+                assert_eq!(discrete, dt.is_some());
+                let expect = if discrete { [1.0, 0.0] } else { [0.0, 0.0] };
+                assert!(
+                    (mode[0] - expect[0]).abs() < 1e-6 && mode[1].abs() < 1e-6,
+                    "{mode:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        let msg = design(&arm, UPRIGHT, &Weights::default(), dt)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("cannot be stabilised") && msg.contains("dimension 2"),
+            "{msg}"
+        );
+    }
+    // Fully actuated, the same arm is fine without gravity.
+    let full = Arm::new(*arm.link1(), *arm.link2(), 0.0).unwrap();
+    assert!(design(&full, [0.3, 0.4], &Weights::default(), None).is_ok());
+}
+
+#[test]
+fn bad_settings_are_errors() {
+    let acrobot = Arm::spong_acrobot().with_actuated([false, true]).unwrap();
+    let w = Weights::default();
+    // Not an equilibrium for the passive shoulder.
+    let e = design(&acrobot, [0.3, 0.0], &w, None).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidSetting {
+                name: "equilibrium",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // The other three gravity equilibria are fine for it (any pose for a full arm).
+    for at in [[-UPRIGHT[0], 0.0], [UPRIGHT[0], std::f64::consts::PI]] {
+        assert!(design(&acrobot, at, &w, None).is_ok(), "{at:?}");
+    }
+    assert!(design(&Arm::spong_acrobot(), [0.3, 0.2], &w, None).is_ok());
+    for bad in [
+        Weights {
+            q: [-1.0, 1.0, 1.0, 1.0],
+            ..w
+        },
+        Weights {
+            q: [f64::NAN, 1.0, 1.0, 1.0],
+            ..w
+        },
+        Weights { r: [1.0, 0.0], ..w },
+    ] {
+        assert!(matches!(
+            design(&acrobot, UPRIGHT, &bad, None),
+            Err(Error::InvalidSetting { .. })
+        ));
+    }
+    // The passive joint's r is not used.
+    assert!(design(&acrobot, UPRIGHT, &Weights { r: [0.0, 1.0], ..w }, None).is_ok());
+    for dt in [0.0, -1.0, f64::INFINITY] {
+        assert!(design(&acrobot, UPRIGHT, &w, Some(dt)).is_err());
+    }
+    // Zero state weights on a marginally stable mode: no stabilising solution exists with a
+    // finite residual check failure or the closed loop check, never a garbage gain.
+    let free = Arm::new(*acrobot.link1(), *acrobot.link2(), 0.0).unwrap();
+    let zero = Weights { q: [0.0; 4], ..w };
+    assert!(design(&free, UPRIGHT, &zero, None).is_err());
+}
+
+/// The raw solvers on a textbook case with a closed form: the double integrator
+/// `A = [[0, 1], [0, 0]]`, `B = [0, 1]ᵀ`, `Q = I`, `R = 1` has
+/// `S = [[√3, 1], [1, √3]]` (embedded twice, block-diagonally, in the 4×4 problem).
+#[test]
+fn double_integrator_has_its_closed_form() {
+    let mut a: Mat4 = [[0.0; 4]; 4];
+    a[0][1] = 1.0;
+    a[2][3] = 1.0;
+    let b = [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]];
+    let q = diag([1.0; 4]);
+    let r = [[1.0, 0.0], [0.0, 1.0]];
+    let ric = care(&a, &b, &q, &r).unwrap();
+    let r3 = 3f64.sqrt();
+    let want = [
+        [r3, 1.0, 0.0, 0.0],
+        [1.0, r3, 0.0, 0.0],
+        [0.0, 0.0, r3, 1.0],
+        [0.0, 0.0, 1.0, r3],
+    ];
+    for i in 0..4 {
+        for j in 0..4 {
+            assert!((ric.s[i][j] - want[i][j]).abs() < 1e-13, "{:?}", ric.s);
+        }
+    }
+    // Discrete double integrator with step h: a scalar check of the DARE through its residual
+    // rebuilt here.
+    let h = 0.1;
+    let mut ad = diag([1.0; 4]);
+    ad[0][1] = h;
+    ad[2][3] = h;
+    let bd = [[h * h / 2.0, 0.0], [h, 0.0], [0.0, h * h / 2.0], [0.0, h]];
+    let d = dare(&ad, &bd, &q, &r).unwrap();
+    let s = d.s;
+    let bts: [[f64; 4]; 2] =
+        std::array::from_fn(|u| std::array::from_fn(|j| (0..4).map(|i| bd[i][u] * s[i][j]).sum()));
+    let m = [
+        [
+            1.0 + (0..4).map(|i| bts[0][i] * bd[i][0]).sum::<f64>(),
+            (0..4).map(|i| bts[0][i] * bd[i][1]).sum::<f64>(),
+        ],
+        [
+            (0..4).map(|i| bts[1][i] * bd[i][0]).sum::<f64>(),
+            1.0 + (0..4).map(|i| bts[1][i] * bd[i][1]).sum::<f64>(),
+        ],
+    ];
+    let btsa: [[f64; 4]; 2] = std::array::from_fn(|u| {
+        std::array::from_fn(|j| (0..4).map(|i| bts[u][i] * ad[i][j]).sum())
+    });
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let minv = [
+        [m[1][1] / det, -m[0][1] / det],
+        [-m[1][0] / det, m[0][0] / det],
+    ];
+    let atsa = mm(&mm(&tr(&ad), &s), &ad);
+    for i in 0..4 {
+        for j in 0..4 {
+            let corr: f64 = (0..2)
+                .map(|u| {
+                    (0..2)
+                        .map(|v| btsa[u][i] * minv[u][v] * btsa[v][j])
+                        .sum::<f64>()
+                })
+                .sum();
+            let res = atsa[i][j] - s[i][j] - corr + q[i][j];
+            assert!(res.abs() < 1e-11 * fro(&s), "{i}{j}: {res:e}");
+        }
+    }
+}

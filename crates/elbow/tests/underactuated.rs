@@ -1,0 +1,206 @@
+//! Underactuated arms: a passive joint gets no torque, whatever the controller asks.
+#![allow(clippy::unwrap_used)]
+
+use elbow::control::JointPd;
+use elbow::sim::Sample;
+use elbow::{simulate, Arm, Error, SimConfig, State};
+
+#[test]
+fn both_passive_is_rejected_and_zero_limit_still_is() {
+    let e = Arm::default().with_actuated([false, false]).unwrap_err();
+    assert!(matches!(e, Error::InvalidParameter { ref field, .. } if field == "actuated"));
+    let e = Arm::default()
+        .with_torque_limits(Some([0.0, 1.0]))
+        .unwrap_err();
+    assert!(e.to_string().contains("actuated"), "{e}");
+    assert_eq!(Arm::default().actuated(), [true, true]);
+}
+
+#[test]
+fn saturate_zeroes_the_passive_joint_before_the_limits() {
+    let acrobot = Arm::spong_acrobot()
+        .with_actuated([false, true])
+        .unwrap()
+        .with_torque_limits(Some([5.0, 5.0]))
+        .unwrap();
+    assert_eq!(acrobot.saturate([3.0, -9.0]), [0.0, -5.0]);
+    let pendubot = Arm::spong_acrobot().with_actuated([true, false]).unwrap();
+    assert_eq!(pendubot.saturate([3.0, -9.0]), [3.0, 0.0]);
+    assert_eq!(pendubot.actuated_count(), 1);
+}
+
+/// A PD controller asks for torque at both joints; the recorded torque at the passive joint
+/// is exactly zero, and the motion differs from the fully actuated arm's.
+#[test]
+fn passive_joint_torque_is_exactly_zero_in_a_simulation() {
+    for (act, passive) in [([false, true], 0), ([true, false], 1)] {
+        let arm = Arm::spong_acrobot().with_actuated(act).unwrap();
+        let mut pd = JointPd::new([20.0, 20.0], [2.0, 2.0], [0.5, 0.5], true).unwrap();
+        let mut rec: Vec<Sample> = Vec::new();
+        let config = SimConfig {
+            duration: 1.0,
+            ..SimConfig::default()
+        };
+        let x0 = State::new([-1.0, 0.3], [0.0, 0.0]);
+        simulate(&arm, &config, &mut pd, None, x0, &mut rec, &mut |_| {}).unwrap();
+        assert!(rec.len() > 100);
+        assert!(rec.iter().all(|s| s.tau[passive] == 0.0));
+        assert!(rec.iter().any(|s| s.tau[1 - passive].abs() > 1.0));
+    }
+}
+
+use elbow::lqr::{design, wrap, Weights, UPRIGHT};
+use elbow::underactuated::{Lqr, SwingUp, SwingUpGains};
+
+fn acrobot() -> Arm {
+    Arm::spong_acrobot()
+        .with_actuated([false, true])
+        .unwrap()
+        .with_torque_limits(Some([20.0, 20.0]))
+        .unwrap()
+}
+
+/// The controller has no hidden copy of the state: `torque` is the LQR's inside the basin and
+/// the swing-up law outside it.
+#[test]
+fn swing_up_picks_its_law_by_the_cost_to_go() {
+    let arm = acrobot();
+    let d = design(&arm, UPRIGHT, &Weights::default(), None).unwrap();
+    let c = SwingUp::new(&arm, d, SwingUpGains::default()).unwrap();
+    use elbow::Controller;
+    let near = State::new([UPRIGHT[0] + 0.01, -0.01], [0.0, 0.0]);
+    assert!(c.balancing(&near));
+    assert_eq!(
+        c.torque(&arm, 0.0, &near, [0.0; 2]).unwrap(),
+        d.torque(&near)
+    );
+    let down = State::new([-UPRIGHT[0], 0.2], [0.1, 0.3]);
+    assert!(!c.balancing(&down));
+    assert_eq!(
+        c.torque(&arm, 0.0, &down, [0.0; 2]).unwrap(),
+        c.pump(&arm, &down)
+    );
+    // Collocated PFL: with the pumping gain off, the elbow's acceleration is exactly y.
+    let pfl = SwingUp::new(
+        &arm,
+        d,
+        SwingUpGains {
+            k_e: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let tau = pfl.pump(&arm, &down);
+    let qdd = elbow::dynamics::forward_dynamics(&arm, down.q, down.qd, tau).unwrap();
+    let y = -50.0 * down.q[1] - 5.0 * down.qd[1];
+    assert!((qdd[1] - y).abs() < 1e-12 * y.abs(), "{qdd:?} vs {y}");
+    assert_eq!(tau[0], 0.0);
+    // A fully actuated arm has no swing-up.
+    assert!(SwingUp::new(
+        &Arm::spong_acrobot(),
+        design(&Arm::spong_acrobot(), UPRIGHT, &Weights::default(), None).unwrap(),
+        SwingUpGains::default()
+    )
+    .is_err());
+}
+
+fn upright_error(s: &Sample) -> f64 {
+    let e1 = wrap(s.state.q[0] - UPRIGHT[0]).abs();
+    let e2 = wrap(s.state.q[1]).abs();
+    e1.max(e2)
+}
+
+/// A balanced acrobot, pushed (a joint-rate kick of 0.1 mrad/s: the acrobot's non-minimum-phase recovery swings about 4 times further), stays within 1e-3 rad of
+/// upright for 20 s under the LQR, and returns to it; the shoulder gets no torque.
+#[test]
+fn lqr_balances_a_pushed_acrobot_for_20_s() {
+    let arm = acrobot();
+    let d = design(&arm, UPRIGHT, &Weights::default(), None).unwrap();
+    let mut lqr = Lqr::new(d);
+    let config = SimConfig {
+        duration: 20.0,
+        record_every: 10,
+        ..SimConfig::default()
+    };
+    let x0 = State::new(UPRIGHT, [1e-4, -1e-4]);
+    let mut rec: Vec<Sample> = Vec::new();
+    simulate(&arm, &config, &mut lqr, None, x0, &mut rec, &mut |_| {}).unwrap();
+    let worst = rec.iter().map(upright_error).fold(0.0, f64::max);
+    assert!(worst < 1e-3, "left upright by {worst} rad");
+    // The push moved it measurably, and it came back.
+    assert!(worst > 1e-5, "{worst}");
+    let last = rec.last().unwrap();
+    assert!(upright_error(last) < 1e-8 && last.t == 20.0, "{last:?}");
+    assert!(rec.iter().all(|s| s.tau[0] == 0.0));
+}
+
+/// Sampled at its own period, the discrete-time LQR balances the fully actuated arm after a
+/// bigger push.
+#[test]
+fn discrete_lqr_balances_at_its_control_period() {
+    let arm = Arm::spong_acrobot();
+    let dt = 0.01;
+    let d = design(&arm, UPRIGHT, &Weights::default(), Some(dt)).unwrap();
+    let mut lqr = Lqr::new(d);
+    let config = SimConfig {
+        duration: 10.0,
+        control_period: Some(dt),
+        ..SimConfig::default()
+    };
+    let x0 = State::new([UPRIGHT[0] + 0.1, -0.1], [0.3, 0.0]);
+    let mut rec: Vec<Sample> = Vec::new();
+    simulate(&arm, &config, &mut lqr, None, x0, &mut rec, &mut |_| {}).unwrap();
+    let last = rec.last().unwrap();
+    assert!(upright_error(last) < 1e-6, "{last:?}");
+}
+
+/// Spong's swing-up, from a grid of slightly perturbed hanging states, on Drake's acrobot
+/// (the Spong links with its 0.1 N·m·s/rad joint damping and a 20 N·m limit) and on the
+/// pendubot: each run hands over to the LQR, reaches upright and stays within 1e-3 rad for
+/// the last 5 s of 60; the passive joint's torque is exactly zero throughout and the driven
+/// one's within its limit. The motion is chaotic before the hand-over, so the time it takes
+/// varies from start to start (from about 1 s to tens of seconds).
+#[test]
+fn swing_up_reaches_and_holds_upright_from_a_grid() {
+    for (act, passive) in [([false, true], 0), ([true, false], 1)] {
+        let arm = Arm::spong_acrobot()
+            .with_actuated(act)
+            .unwrap()
+            .with_torque_limits(Some([20.0, 20.0]))
+            .unwrap()
+            .with_friction([0.1, 0.1])
+            .unwrap();
+        let d = design(&arm, UPRIGHT, &Weights::default(), None).unwrap();
+        let config = SimConfig {
+            duration: 60.0,
+            record_every: 10,
+            ..SimConfig::default()
+        };
+        for d1 in [-0.2, -0.05, 0.1] {
+            for (d2, w2) in [(-0.1, 0.02), (0.0, -0.05), (0.1, 0.02)] {
+                let mut c = SwingUp::new(&arm, d, SwingUpGains::for_arm(&arm)).unwrap();
+                let x0 = State::new([-UPRIGHT[0] + d1, d2], [0.0, w2]);
+                let mut rec: Vec<Sample> = Vec::new();
+                simulate(&arm, &config, &mut c, None, x0, &mut rec, &mut |_| {}).unwrap();
+                let t_switch = c
+                    .switched_at()
+                    .unwrap_or_else(|| panic!("{act:?} {d1} {d2}: never switched"));
+                let worst = rec
+                    .iter()
+                    .filter(|s| s.t >= 55.0)
+                    .map(upright_error)
+                    .fold(0.0, f64::max);
+                assert!(
+                    worst < 1e-3 && t_switch < 55.0,
+                    "{act:?} {d1} {d2}: switched at {t_switch}, tail error {worst}"
+                );
+                assert!(rec
+                    .iter()
+                    .all(|s| s.tau[passive] == 0.0 && s.tau[1 - passive].abs() <= 20.0));
+                // The energy was pumped up to the upright value.
+                let e_end = rec.last().unwrap().energy;
+                assert!((e_end - c.target_energy()).abs() < 1e-3, "{e_end}");
+            }
+        }
+    }
+}

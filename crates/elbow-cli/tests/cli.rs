@@ -924,7 +924,9 @@ fn bench_reports_every_operation() {
             "inverse_dynamics",
             "forward_dynamics",
             "step_rk4",
-            "step_semi_implicit_euler"
+            "step_semi_implicit_euler",
+            "lqr_solve",
+            "controller_swing_up"
         ]
     );
     for r in v["results"].as_array().unwrap() {

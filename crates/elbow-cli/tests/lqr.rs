@@ -1,5 +1,5 @@
 //! End to end through the built `elbow` binary: underactuated arm files, `info`, `elbow lqr`.
-#![allow(clippy::unwrap_used, clippy::panic)]
+#![allow(clippy::unwrap_used, clippy::panic, clippy::needless_range_loop)]
 
 use serde_json::Value;
 use std::path::PathBuf;

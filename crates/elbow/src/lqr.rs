@@ -24,6 +24,10 @@
 //!
 //! Everything is on fixed-size stack arrays (4×4, 6×6, 8×8, 16×16); nothing allocates.
 
+// Index loops mirror the matrix formulas they compute; negated comparisons (`!(x < y)`) are
+// deliberate, so that a NaN counts as a failure.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::arm::Arm;
 use crate::dynamics::gravity;
 use crate::error::{Error, Result};

@@ -2,7 +2,7 @@
 //! equation rebuilt from the answer, `K = R⁻¹ Bᵀ S`, the trace and determinant of the closed
 //! loop against its eigenvalues, and the cost of the closed-loop motion integrated
 //! numerically against `x0ᵀ S x0`.
-#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
+#![allow(clippy::unwrap_used, clippy::panic, clippy::needless_range_loop)]
 
 use elbow::lqr::{care, dare, design, discretize_zoh, Mat4, Weights, UPRIGHT};
 use elbow::{Arm, Error};

@@ -1,5 +1,5 @@
 //! Underactuated arms: a passive joint gets no torque, whatever the controller asks.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::JointPd;
 use elbow::sim::Sample;

@@ -3,12 +3,13 @@
 //! Each operation runs over 4096 pre-drawn random states (so inputs vary and branch
 //! predictors cannot learn one answer), every result is folded into a sink the optimiser
 //! cannot remove, and the median over rounds of about 20 ms each is reported. JSON:
-//! `{"results":[{"op":"forward_dynamics","ns_per_call":18.7}, ...]}`.
+//! `{"results":[{"op":"forward_dynamics","ns_per_call":18.7}, ...]}`. The ops `lqr_solve` and
+//! `controller_swing_up` use Drake's acrobot whatever `--arm` says.
 
 use crate::context::Context;
 use crate::error::{CliError, CliResult};
 use elbow::integrate::{rk4, semi_implicit_euler};
-use elbow::{dynamics, kinematics, ElbowBranch, State};
+use elbow::{dynamics, kinematics, Controller, ElbowBranch, State};
 use serde_json::json;
 use std::hint::black_box;
 use std::time::Instant;
@@ -77,6 +78,43 @@ fn time<F: Fn(&Input) -> f64>(rounds: u32, xs: &[Input], f: F) -> f64 {
     per_call[per_call.len() / 2]
 }
 
+/// `lqr_solve`: a continuous-time LQR design for Drake's acrobot (linearisation, stabilisability
+/// check, Riccati solve, eigenvalues); `controller_swing_up`: one call of its swing-up law
+/// (the LQR inside the basin). Whatever `--arm` says: the swing-up needs a passive joint.
+fn lqr_ops(r: u32, xs: &[Input]) -> Vec<(&'static str, f64)> {
+    use elbow::lqr::{design, Weights, UPRIGHT};
+    use elbow::underactuated::{SwingUp, SwingUpGains};
+    let Ok(arm) = elbow::Arm::spong_acrobot()
+        .with_actuated([false, true])
+        .and_then(|a| a.with_friction([0.1, 0.1]))
+    else {
+        return Vec::new();
+    };
+    let w = Weights::default();
+    let Ok(d) = design(&arm, UPRIGHT, &w, None) else {
+        return Vec::new();
+    };
+    let Ok(swing) = SwingUp::new(&arm, d, SwingUpGains::default()) else {
+        return Vec::new();
+    };
+    vec![
+        (
+            "lqr_solve",
+            time(r, &xs[..16], |_| {
+                design(&arm, black_box(UPRIGHT), &w, None).map_or(0.0, |d| d.k()[1][0])
+            }),
+        ),
+        (
+            "controller_swing_up",
+            time(r, xs, |x| {
+                swing
+                    .torque(&arm, 0.0, &State::new(x.q, x.qd), [0.0, 0.0])
+                    .map_or(0.0, |t| t[1])
+            }),
+        ),
+    ]
+}
+
 pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     if a.rounds == 0 || a.rounds > 1000 {
         return Err(CliError::input("--rounds must be between 1 and 1000"));
@@ -137,6 +175,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             }),
         ),
     ];
+    let mut results = results;
+    results.extend(lqr_ops(r, &xs));
     if ctx.json {
         let v: Vec<_> = results
             .iter()

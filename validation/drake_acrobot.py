@@ -87,7 +87,11 @@ def elbow_run(binary, duration, dt):
     sc = tmp / "drake-acrobot.toml"
     q1 = THETA0[0] - math.pi / 2
     sc.write_text(SCENARIO.format(duration=duration, dt=dt, q1=q1, q2=THETA0[1], qd1=THETA0[2], qd2=THETA0[3]))
-    subprocess.run([binary, "simulate", str(sc), "--out", str(tmp / "out"), "--no-plots", "--quiet"], check=True)
+    subprocess.run(
+        [binary, "simulate", str(sc), "--out", str(tmp / "out"), "--no-plots", "--quiet", "--json"],
+        check=True,
+        capture_output=True,
+    )
     with open(tmp / "out" / "timeseries.csv") as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t"]) for r in rows])
@@ -110,24 +114,28 @@ def balanced_from(t, x, tol=1e-2):
     return float(t[bad[-1] + 1]) if len(bad) else float(t[0])
 
 
+def compare(binary, duration=10.0, early_s=1.0, dt=1e-3):
+    """(largest state difference up to early_s, [(s, difference up to s)], balanced-from Drake, elbow)."""
+    td, xd = drake_run(duration, dt)
+    te, xe = elbow_run(binary, duration, dt)
+    n = min(len(td), len(te))
+    assert np.allclose(td[:n], te[:n], atol=1e-9), "sample times differ"
+    diff = np.max(np.abs(xd[:n] - xe[:n]), axis=1)
+    early = float(diff[td[:n] <= early_s].max())
+    upto = [(s, float(diff[td[:n] <= s].max())) for s in (0.5, 1.0, 2.0, 3.0, 5.0, duration)]
+    return early, upto, balanced_from(td, xd), balanced_from(te, xe)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--elbow", default="target/release/elbow")
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--early", type=float, default=1.0, help="seconds compared to 1e-6")
     opts = ap.parse_args()
-    dt = 1e-3
-    td, xd = drake_run(opts.duration, dt)
-    te, xe = elbow_run(opts.elbow, opts.duration, dt)
-    n = min(len(td), len(te))
-    assert np.allclose(td[:n], te[:n], atol=1e-9), "sample times differ"
-    diff = np.max(np.abs(xd[:n] - xe[:n]), axis=1)
-    early = diff[td[:n] <= opts.early].max()
+    early, upto, tb_d, tb_e = compare(opts.elbow, opts.duration, opts.early)
     print(f"largest state difference over the first {opts.early} s: {early:.2e}")
-    for s in (0.5, 1.0, 2.0, 3.0, 5.0):
-        k = td[:n] <= s
-        print(f"  up to {s:>4} s: {diff[k].max():.2e}")
-    tb_d, tb_e = balanced_from(td, xd), balanced_from(te, xe)
+    for s, d in upto:
+        print(f"  up to {s:>4} s: {d:.2e}")
     print(f"balanced from: drake {tb_d} s, elbow {tb_e} s")
     ok = early < 1e-6 and tb_d is not None and tb_e is not None
     sys.exit(0 if ok else 1)

@@ -1,4 +1,5 @@
-"""`elbow lqr` agrees with SciPy's Riccati solvers (and Drake's LQR when pydrake is there)."""
+"""`elbow lqr` agrees with SciPy's Riccati solvers and Drake's LQR, and elbow's swing-up with
+Drake's (the Drake tests skip without pydrake)."""
 import os
 import pathlib
 import subprocess
@@ -9,6 +10,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "validation"))
 import lqr  # noqa: E402
+import drake_acrobot  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -35,3 +37,13 @@ def test_k_and_s_match_drake(binary):
     pytest.importorskip("pydrake")
     rk, rs = lqr.drake_case(binary)
     assert rk < lqr.TOLERANCE and rs < lqr.TOLERANCE, (rk, rs)
+
+
+def test_swing_up_matches_drake_side_by_side(binary):
+    """Drake's AcrobotPlant + AcrobotSpongController and elbow's swing_up scenario, tight
+    tolerances on both: the states agree to 1e-6 over the first second (the motion is not yet
+    chaotic) and both balance."""
+    pytest.importorskip("pydrake")
+    early, _, tb_drake, tb_elbow = drake_acrobot.compare(binary)
+    assert early < 1e-6
+    assert tb_drake is not None and tb_elbow is not None

@@ -4,6 +4,8 @@
 //! (arm, controller, wall, integrator) before anything runs or is written, so a malformed
 //! scenario costs nothing.
 
+mod underactuated;
+
 use crate::error::{CliError, CliResult};
 use crate::files::{line_col, parse_arm, resolve_arm, toml_error, ArmSpec};
 use elbow::control::{
@@ -92,6 +94,21 @@ pub struct ControllerSpec {
     force: Option<Spanned<[f64; 2]>>,
     integral_gain: Option<Spanned<f64>>,
     trajectory: Option<Spanned<TrajectorySpec>>,
+    q: Option<Spanned<[f64; 4]>>,
+    r: Option<Spanned<Weights>>,
+    at: Option<Spanned<[f64; 2]>>,
+    k_e: Option<Spanned<f64>>,
+    k_p: Option<Spanned<f64>>,
+    k_d: Option<Spanned<f64>>,
+    threshold: Option<Spanned<f64>>,
+}
+
+/// Torque weights: one for all actuated joints, or a list.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum Weights {
+    Scalar(f64),
+    List(Vec<f64>),
 }
 
 #[derive(Debug, Deserialize)]
@@ -371,7 +388,7 @@ fn build(loc: &Locator, s: ScenarioSpec<()>, arm: Arm) -> CliResult<Scenario> {
             None,
             None,
         ),
-        Some(c) => controller(loc, c, &arm)?,
+        Some(c) => controller(loc, c, &arm, control_period)?,
     };
 
     // Initial state.
@@ -458,7 +475,12 @@ fn t_span(spec: &ControllerSpec) -> std::ops::Range<usize> {
         .map_or(spec.kind.span(), |t| t.span())
 }
 
-fn controller(loc: &Locator, c: &Spanned<ControllerSpec>, arm: &Arm) -> CliResult<Built> {
+fn controller(
+    loc: &Locator,
+    c: &Spanned<ControllerSpec>,
+    arm: &Arm,
+    control_period: Option<f64>,
+) -> CliResult<Built> {
     let spec = c.get_ref();
     let kind = spec.kind.get_ref().as_str();
     // The keys each kind takes; anything else given is an error at its own position.
@@ -469,14 +491,16 @@ fn controller(loc: &Locator, c: &Spanned<ControllerSpec>, arm: &Arm) -> CliResul
         "stiffness" => &["stiffness", "damping", "x0", "gravity_compensation"],
         "impedance" => &["stiffness", "damping", "inertia", "x0"],
         "force" => &["force", "damping", "integral_gain", "gravity_compensation"],
+        "lqr" => underactuated::LQR_KEYS,
+        "swing_up" => underactuated::SWING_UP_KEYS,
         other => {
             return loc.at(
                 spec.kind.span(),
-                format!("controller kind = \"{other}\": use none, gravity_compensation, pd, computed_torque, stiffness, impedance or force"),
+                format!("controller kind = \"{other}\": use none, gravity_compensation, pd, computed_torque, stiffness, impedance, force, lqr or swing_up"),
             )
         }
     };
-    let given: [(&str, Option<std::ops::Range<usize>>); 11] = [
+    let given: [(&str, Option<std::ops::Range<usize>>); 18] = [
         ("kp", spec.kp.as_ref().map(|v| v.span())),
         ("kd", spec.kd.as_ref().map(|v| v.span())),
         ("target", spec.target.as_ref().map(|v| v.span())),
@@ -494,6 +518,13 @@ fn controller(loc: &Locator, c: &Spanned<ControllerSpec>, arm: &Arm) -> CliResul
             spec.integral_gain.as_ref().map(|v| v.span()),
         ),
         ("trajectory", spec.trajectory.as_ref().map(|v| v.span())),
+        ("q", spec.q.as_ref().map(|v| v.span())),
+        ("r", spec.r.as_ref().map(|v| v.span())),
+        ("at", spec.at.as_ref().map(|v| v.span())),
+        ("k_e", spec.k_e.as_ref().map(|v| v.span())),
+        ("k_p", spec.k_p.as_ref().map(|v| v.span())),
+        ("k_d", spec.k_d.as_ref().map(|v| v.span())),
+        ("threshold", spec.threshold.as_ref().map(|v| v.span())),
     ];
     for (key, span) in &given {
         if let Some(span) = span {
@@ -590,6 +621,53 @@ fn controller(loc: &Locator, c: &Spanned<ControllerSpec>, arm: &Arm) -> CliResul
                 ),
             )?;
             (Box::new(ctl), kind.into(), None, None)
+        }
+        "lqr" | "swing_up" => {
+            let keys = underactuated::Keys {
+                q: spec.q.as_ref().map(|v| *v.get_ref()),
+                r: spec.r.as_ref().map(|v| match v.get_ref() {
+                    Weights::Scalar(x) => vec![*x],
+                    Weights::List(l) => l.clone(),
+                }),
+                at: spec
+                    .at
+                    .as_ref()
+                    .map(|v| angles2(loc, "controller.at", v))
+                    .transpose()?,
+                k_e: spec.k_e.as_ref().map(|v| *v.get_ref()),
+                k_p: spec.k_p.as_ref().map(|v| *v.get_ref()),
+                k_d: spec.k_d.as_ref().map(|v| *v.get_ref()),
+                threshold: spec.threshold.as_ref().map(|v| *v.get_ref()),
+            };
+            // A failure points at the key it is about, else at the table.
+            let span_for = |e: &elbow::Error| {
+                let key = match e {
+                    elbow::Error::InvalidSetting { name, .. } => *name,
+                    _ => "",
+                };
+                let named = match key {
+                    n if n.starts_with("q[") => spec.q.as_ref().map(|v| v.span()),
+                    n if n.starts_with("r[") || n == "number of r weights" => {
+                        spec.r.as_ref().map(|v| v.span())
+                    }
+                    "equilibrium" => spec.at.as_ref().map(|v| v.span()),
+                    "k_e" => spec.k_e.as_ref().map(|v| v.span()),
+                    "k_p" => spec.k_p.as_ref().map(|v| v.span()),
+                    "k_d" => spec.k_d.as_ref().map(|v| v.span()),
+                    "threshold" => spec.threshold.as_ref().map(|v| v.span()),
+                    _ => None,
+                };
+                named.unwrap_or(c.span())
+            };
+            let built: elbow::Result<Box<dyn Controller>> = if kind == "lqr" {
+                underactuated::build_lqr(arm, &keys, control_period).map(|c| Box::new(c) as _)
+            } else {
+                underactuated::build_swing_up(arm, &keys, control_period).map(|c| Box::new(c) as _)
+            };
+            match built {
+                Ok(ctl) => (ctl, kind.into(), None, None),
+                Err(e) => return loc.at(span_for(&e), e),
+            }
         }
         _ => {
             let Some(f) = &spec.force else {

@@ -445,6 +445,7 @@ fn default_simulation_runs_from_any_folder_and_matches_statics() {
             "tracking_error",
             "energy",
             "contact",
+            "switched_at",
             "run_time_s",
             "peak_memory_mb"
         ]

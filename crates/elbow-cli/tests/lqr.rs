@@ -183,3 +183,105 @@ fn lqr_help_states_the_defaults_and_text_output_reads() {
         "{text}"
     );
 }
+
+fn scenarios_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+}
+
+/// The shipped scenarios balance upright; the swing-ups say when they handed over, and the
+/// passive joint's recorded torque is exactly zero in every row of the CSV.
+#[test]
+fn shipped_underactuated_scenarios_balance() {
+    for (file, passive, switched) in [
+        ("acrobot-swingup.toml", Some(0), true),
+        ("pendubot-swingup.toml", Some(1), true),
+        ("lqr-balance.toml", None, false),
+    ] {
+        let out = std::env::temp_dir().join(format!("elbow-lqr-{}-{file}", std::process::id()));
+        let sc = scenarios_dir().join(file);
+        let v = json(&[
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-plots",
+            "--quiet",
+            "--json",
+        ]);
+        assert_eq!(v["status"], "completed", "{file}: {v}");
+        let q = &v["final_state"]["q"];
+        let (q1, q2) = (q[0].as_f64().unwrap(), q[1].as_f64().unwrap());
+        let err = wrap(q1 - std::f64::consts::FRAC_PI_2)
+            .abs()
+            .max(wrap(q2).abs());
+        assert!(err < 1e-3, "{file}: ended {err} rad from upright");
+        assert_eq!(
+            v["switched_at"].is_f64(),
+            switched,
+            "{file}: {}",
+            v["switched_at"]
+        );
+        let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        if let Some(p) = passive {
+            let col = header
+                .iter()
+                .position(|h| *h == ["tau1", "tau2"][p])
+                .unwrap();
+            let mut n = 0;
+            for l in lines {
+                let tau: f64 = l.split(',').nth(col).unwrap().parse().unwrap();
+                assert_eq!(tau, 0.0, "{file}: {l}");
+                n += 1;
+            }
+            assert!(n > 1000);
+        }
+    }
+}
+
+#[test]
+fn lqr_and_swing_up_kinds_check_their_keys() {
+    let base = std::fs::read_to_string(scenarios_dir().join("acrobot-swingup.toml")).unwrap();
+    let cases = [
+        (
+            "kind = \"swing_up\"",
+            "kind = \"lqr\"\nkp = 3.0",
+            "controller.kp does not apply",
+        ),
+        (
+            "kind = \"swing_up\"",
+            "kind = \"swing_up\"\nr = [1.0, 2.0]",
+            "number of r weights = 2",
+        ),
+        (
+            "kind = \"swing_up\"",
+            "kind = \"lqr\"\nat = [0.3, 0.0]",
+            "not an equilibrium",
+        ),
+        (
+            "kind = \"swing_up\"",
+            "kind = \"swing_up\"\nk_e = -1.0",
+            "k_e",
+        ),
+        (
+            "actuated = [false, true]",
+            "actuated = [true, true]",
+            "one passive joint",
+        ),
+    ];
+    for (from, to, says) in cases {
+        let text = base.replace(from, to);
+        assert_ne!(text, base);
+        let f = temp("bad-scenario.toml", &text);
+        let e = fails(&["simulate", f.to_str().unwrap(), "--out", "/nonexistent/x"]);
+        assert!(
+            e.contains(says) && e.contains("bad-scenario.toml:"),
+            "{to}: {e}"
+        );
+    }
+}

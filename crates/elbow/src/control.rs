@@ -45,6 +45,12 @@ pub trait Controller {
     fn tip_reference(&self, _t: f64) -> Option<Vec2> {
         None
     }
+
+    /// For a controller that hands over from one law to another (the swing-up to its LQR):
+    /// the time (s) of the first hand-over, once it has happened.
+    fn switched_at(&self) -> Option<f64> {
+        None
+    }
 }
 
 fn gain(name: &'static str, v: f64) -> Result<f64> {

@@ -33,7 +33,7 @@ use crate::dynamics::gravity;
 use crate::error::{Error, Result};
 use crate::linalg::Vec2;
 use crate::statespace::{linearize, State};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 /// A 4×4 matrix, row-major, rows and columns ordered `q1, q2, q̇1, q̇2`.
 pub type Mat4 = [[f64; 4]; 4];
@@ -82,6 +82,44 @@ impl Default for Weights {
     }
 }
 
+impl Weights {
+    /// Weights for `arm` from `q` and the torque weights as a user gives them: one value for
+    /// every actuated joint, or one per actuated joint in joint order (a passive joint's entry
+    /// is set to 1 and not used).
+    ///
+    /// Errors: [`Error::InvalidSetting`] when `r` has neither 1 entry nor one per actuated joint.
+    pub fn for_arm(arm: &Arm, q: [f64; 4], r: &[f64]) -> Result<Weights> {
+        let act = arm.actuated();
+        let n = arm.actuated_count();
+        let mut out = [1.0, 1.0];
+        match r.len() {
+            1 => {
+                for i in 0..2 {
+                    if act[i] {
+                        out[i] = r[0];
+                    }
+                }
+            }
+            len if len == n => {
+                let mut given = r.iter();
+                for i in 0..2 {
+                    if act[i] {
+                        out[i] = given.next().copied().unwrap_or(1.0);
+                    }
+                }
+            }
+            len => {
+                return Err(Error::InvalidSetting {
+                    name: "number of r weights",
+                    value: len as f64,
+                    rule: "must be 1 (for all actuated joints) or one per actuated joint",
+                })
+            }
+        }
+        Ok(Weights { q, r: out })
+    }
+}
+
 /// An LQR designed about an equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LqrDesign {
@@ -113,7 +151,7 @@ impl LqrDesign {
     pub fn s(&self) -> &Mat4 {
         &self.riccati.s
     }
-    /// `δx = x − x_eq` with both angle errors wrapped into `[−π, π)`.
+    /// `δx = x − x_eq` with both angle errors wrapped into `[−π, π]`.
     #[inline]
     pub fn error(&self, x: &State) -> [f64; 4] {
         [
@@ -151,10 +189,11 @@ impl LqrDesign {
     }
 }
 
-/// An angle wrapped into `[−π, π)` (rad).
+/// An angle wrapped into `[−π, π]` (rad): `a − 2π round(a / 2π)` (a rounding, not a division
+/// remainder: this runs in every controller call).
 #[inline]
 pub fn wrap(a: f64) -> f64 {
-    (a + PI).rem_euclid(2.0 * PI) - PI
+    a - TAU * (a * (1.0 / TAU)).round()
 }
 
 /// The upright pose `q = (π/2, 0)` (rad), the usual balancing equilibrium.
@@ -363,26 +402,13 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
             f64::NAN,
         ));
     };
-    let mut s = symmetrize(&s0);
-    let mut res = care_residual(a, &g, q, &s);
-    // Newton–Kleinman: (A − G S)ᵀ S' + S' (A − G S) = −(Q + S G S), while the residual falls.
-    for _ in 0..MAX_ITERATIONS {
-        let ac = sub(a, &mul(&g, &s));
-        let w = add(q, &mul(&mul(&s, &g), &s));
-        let Some(next) = lyapunov(&ac, &w) else { break };
-        let next = symmetrize(&next);
-        let r_next = care_residual(a, &g, q, &next);
-        iterations += 1;
-        if !(r_next < res) {
-            break;
-        }
-        let moved = frobenius(&sub(&next, &s)) / frobenius(&next).max(f64::MIN_POSITIVE);
-        s = next;
-        res = r_next;
-        if moved <= 1e-15 {
-            break;
-        }
-    }
+    // Newton–Kleinman: (A − G S)ᵀ S' + S' (A − G S) = −(Q + S G S).
+    let (s, res) = refine(
+        symmetrize(&s0),
+        &mut iterations,
+        |s| care_residual(a, &g, q, s),
+        |s| lyapunov(&sub(a, &mul(&g, s)), &add(q, &mul(&mul(s, &g), s))),
+    );
     if !(res <= RESIDUAL_TOLERANCE) {
         return Err(riccati_error(
             "continuous",
@@ -422,6 +448,33 @@ pub fn care_residual(a: &Mat4, g: &Mat4, q: &Mat4, s: &Mat4) -> f64 {
     frobenius(&res) / scale.max(f64::MIN_POSITIVE)
 }
 
+/// Newton steps `S ← step(S)` (symmetrised) while the residual falls, until the relative
+/// change is at round-off; the best `S` and its residual.
+fn refine(
+    mut s: Mat4,
+    iterations: &mut usize,
+    residual: impl Fn(&Mat4) -> f64,
+    step: impl Fn(&Mat4) -> Option<Mat4>,
+) -> (Mat4, f64) {
+    let mut res = residual(&s);
+    for _ in 0..MAX_ITERATIONS {
+        let Some(next) = step(&s) else { break };
+        let next = symmetrize(&next);
+        let r_next = residual(&next);
+        *iterations += 1;
+        if !(r_next < res) {
+            break;
+        }
+        let moved = frobenius(&sub(&next, &s)) / frobenius(&next).max(f64::MIN_POSITIVE);
+        s = next;
+        res = r_next;
+        if moved <= 1e-15 {
+            break;
+        }
+    }
+    (s, res)
+}
+
 /// Solve the Lyapunov equation `Acᵀ X + X Ac = −W` (16 unknowns, Gaussian elimination).
 fn lyapunov(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
     let mut l = [[0.0; 16]; 16];
@@ -437,14 +490,7 @@ fn lyapunov(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
             rhs[row][0] = -w[i][j];
         }
     }
-    let x = solve(&l, &rhs)?;
-    let mut out = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            out[i][j] = x[4 * i + j][0];
-        }
-    }
-    Some(out)
+    unvec(&solve(&l, &rhs)?)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -504,29 +550,17 @@ pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
             f64::NAN,
         ));
     }
-    let mut s = hk;
-    let mut res = dare_residual(a, b, q, r, &s);
-    // Hewer: K from S, then S' = Acᵀ S' Ac + Q + Kᵀ R K, while the residual falls.
-    for _ in 0..MAX_ITERATIONS {
-        let Some(k) = dare_gain(a, b, r, &s) else {
-            break;
-        };
-        let ac = sub(a, &mul(b, &k));
-        let w = add(q, &mul(&mul(&transpose(&k), r), &k));
-        let Some(next) = stein(&ac, &w) else { break };
-        let next = symmetrize(&next);
-        let r_next = dare_residual(a, b, q, r, &next);
-        iterations += 1;
-        if !(r_next < res) {
-            break;
-        }
-        let moved = frobenius(&sub(&next, &s)) / frobenius(&next).max(f64::MIN_POSITIVE);
-        s = next;
-        res = r_next;
-        if moved <= 1e-15 {
-            break;
-        }
-    }
+    // Hewer: K from S, then S' = Acᵀ S' Ac + Q + Kᵀ R K.
+    let (s, res) = refine(
+        hk,
+        &mut iterations,
+        |s| dare_residual(a, b, q, r, s),
+        |s| {
+            let k = dare_gain(a, b, r, s)?;
+            let ac = sub(a, &mul(b, &k));
+            stein(&ac, &add(q, &mul(&mul(&transpose(&k), r), &k)))
+        },
+    );
     if !(res <= RESIDUAL_TOLERANCE) {
         return Err(riccati_error(
             "discrete",
@@ -586,6 +620,13 @@ pub fn dare_residual(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2], s: &Mat4
     frobenius(&res) / scale.max(f64::MIN_POSITIVE)
 }
 
+/// The 4×4 matrix of a row-major 16-vector.
+fn unvec(x: &[[f64; 1]; 16]) -> Option<Mat4> {
+    Some(std::array::from_fn(|i| {
+        std::array::from_fn(|j| x[4 * i + j][0])
+    }))
+}
+
 /// Solve the Stein equation `X − Acᵀ X Ac = W`.
 fn stein(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
     let mut l = [[0.0; 16]; 16];
@@ -603,14 +644,7 @@ fn stein(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
             rhs[row][0] = w[i][j];
         }
     }
-    let x = solve(&l, &rhs)?;
-    let mut out = [[0.0; 4]; 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            out[i][j] = x[4 * i + j][0];
-        }
-    }
-    Some(out)
+    unvec(&solve(&l, &rhs)?)
 }
 
 /// Zero-order-hold discretisation over `dt` (s): `[[Ad, Bd], [0, I]] = exp([[A, B], [0, 0]] dt)`

@@ -27,14 +27,15 @@
 
 use crate::arm::Arm;
 use crate::control::Controller;
-use crate::dynamics::{bias, energy, mass_matrix, potential_energy};
+use crate::dynamics::potential_energy;
 use crate::error::{Error, Result};
 use crate::linalg::Vec2;
 use crate::lqr::LqrDesign;
 use crate::statespace::State;
+use crate::trig::sin_cos;
 
 /// Balance about an equilibrium with an LQR gain: `τ = τ_eq − K (x − x_eq)` (N·m), both angle
-/// errors wrapped into `[−π, π)`. A discrete-time design is meant to run at its own control
+/// errors wrapped into `[−π, π]`. A discrete-time design is meant to run at its own control
 /// period (`SimConfig::control_period = dt`).
 #[derive(Debug, Clone, Copy)]
 pub struct Lqr {
@@ -197,19 +198,41 @@ impl SwingUp {
     }
 
     /// The swing-up law alone (module docs), before saturation (N·m).
+    ///
+    /// Written out on one evaluation of the sines and cosines (this runs at every integrator
+    /// stage): with `c2 = cos q2` etc., `M = [[a + 2 b c2, d + b c2], [d + b c2, d]]`,
+    /// `n = C q̇ + g + B q̇` as in [`crate::dynamics::bias`], and `E = ½ q̇ᵀ M q̇ + g1 s1 + g2 s12`
+    /// as in [`crate::dynamics::energy`].
     #[inline]
     pub fn pump(&self, arm: &Arm, x: &State) -> Vec2 {
         let (a, p) = (self.a, 1 - self.a);
         let g = &self.gains;
-        let e = energy(arm, x.q, x.qd).total - self.e_eq;
+        let k = &arm.k;
+        let fr = arm.friction();
+        let [w1, w2] = x.qd;
+        let (s1, c1) = sin_cos(x.q[0]);
+        let (s2, c2) = sin_cos(x.q[1]);
+        let (s12, c12) = (s1 * c2 + c1 * s2, c1 * c2 - s1 * s2);
+        // M(q).
+        let bc = k.b * c2;
+        let m = [[k.a + 2.0 * bc, k.d + bc], [k.d + bc, k.d]];
+        // Bias n = C q̇ + g + B q̇.
+        let h = k.b * s2;
+        let gt2 = k.g2 * c12;
+        let n = [
+            -h * (2.0 * w1 * w2 + w2 * w2) + k.g1 * c1 + gt2 + fr[0] * w1,
+            h * w1 * w1 + gt2 + fr[1] * w2,
+        ];
+        // Energy T + V, with V = 0 at the base's height.
+        let kinetic = 0.5 * (m[0][0] * w1 * w1 + 2.0 * m[0][1] * w1 * w2 + m[1][1] * w2 * w2);
+        let e = kinetic + k.g1 * s1 + k.g2 * s12 - self.e_eq;
         let u_e = -g.k_e * e * x.qd[a];
         let y = -g.k_p * (x.q[a] - self.lqr.equilibrium[a]) - g.k_d * x.qd[a];
-        // M⁻¹ up to 1/det, which cancels in the ratio M⁻¹_ap / M⁻¹_aa.
-        let m = mass_matrix(arm, x.q).0;
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        let (inv_aa, inv_ap) = (m[p][p] / det, -m[a][p] / det);
-        let n = bias(arm, x.q, x.qd);
-        let u_p = (y + inv_ap * n[p]) / inv_aa + n[a];
+        // With M⁻¹_aa = M_pp / det and M⁻¹_ap = −M_ap / det: 1 / M⁻¹_aa = det / M_pp, the Schur
+        // complement M_aa − M_ap² / M_pp, and M⁻¹_ap / M⁻¹_aa = −M_ap / M_pp.
+        let ratio = m[a][p] / m[p][p];
+        let schur = m[a][a] - m[a][p] * ratio;
+        let u_p = y * schur - ratio * n[p] + n[a];
         let mut tau = [0.0, 0.0];
         tau[a] = u_e + u_p;
         tau
@@ -224,6 +247,9 @@ impl Controller for SwingUp {
         } else {
             self.pump(arm, x)
         })
+    }
+    fn switched_at(&self) -> Option<f64> {
+        self.switched_at
     }
     fn update(&mut self, _: &Arm, t: f64, x: &State, _: Vec2, _: f64) -> Result<()> {
         if self.switched_at.is_none() && self.balancing(x) {

@@ -448,3 +448,22 @@ fn double_integrator_has_its_closed_form() {
         }
     }
 }
+
+#[test]
+fn wrap_brings_angles_into_minus_pi_to_pi() {
+    use elbow::lqr::wrap;
+    use std::f64::consts::PI;
+    for (a, want) in [
+        (1.5 * PI, -0.5 * PI),
+        (-7.0, -7.0 + 2.0 * PI),
+        (0.3, 0.3),
+        (20.0 * PI + 0.1, 0.1),
+    ] {
+        assert!((wrap(a) - want).abs() < 1e-12, "{a}: {}", wrap(a));
+    }
+    for k in -50..50 {
+        let a = k as f64 * 0.37;
+        let w = wrap(a);
+        assert!((-PI..=PI).contains(&w) && ((a - w) / (2.0 * PI)).fract().abs() < 1e-9);
+    }
+}

@@ -95,6 +95,32 @@ fn swing_up_picks_its_law_by_the_cost_to_go() {
     let y = -50.0 * down.q[1] - 5.0 * down.qd[1];
     assert!((qdd[1] - y).abs() < 1e-12 * y.abs(), "{qdd:?} vs {y}");
     assert_eq!(tau[0], 0.0);
+    // The pumping term is −k_e (E − E_top) q̇2, E from the library's energy.
+    let e = elbow::dynamics::energy(&arm, down.q, down.qd).total - c.target_energy();
+    let with = c.pump(&arm, &down)[1] - pfl.pump(&arm, &down)[1];
+    assert!(
+        (with - -5.0 * e * down.qd[1]).abs() < 1e-12 * with.abs(),
+        "{with}"
+    );
+    // The pendubot's PFL acts on the shoulder.
+    let pendubot = Arm::spong_acrobot().with_actuated([true, false]).unwrap();
+    let dp = design(&pendubot, UPRIGHT, &Weights::default(), None).unwrap();
+    let pp = SwingUp::new(
+        &pendubot,
+        dp,
+        SwingUpGains {
+            k_e: 0.0,
+            ..SwingUpGains::pendubot()
+        },
+    )
+    .unwrap();
+    let tau = pp.pump(&pendubot, &down);
+    let qdd = elbow::dynamics::forward_dynamics(&pendubot, down.q, down.qd, tau).unwrap();
+    let y = -20.0 * (down.q[0] - UPRIGHT[0]) - 5.0 * down.qd[0];
+    assert!(
+        (qdd[0] - y).abs() < 1e-12 * y.abs() && tau[1] == 0.0,
+        "{qdd:?} vs {y}"
+    );
     // A fully actuated arm has no swing-up.
     assert!(SwingUp::new(
         &Arm::spong_acrobot(),

@@ -38,20 +38,13 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let arm = &ctx.arm;
     let at = parse_at(ctx, &a.at)?;
     let act = arm.actuated();
-    let n = arm.actuated_count();
-    let r = match (a.r.len(), n) {
-        (1, _) => [a.r[0], a.r[0]],
-        (2, 2) => [a.r[0], a.r[1]],
-        (got, want) => {
-            return Err(CliError::input(format!(
-                "--r takes one weight per actuated joint ({want} here) or a single value for all; got {got}"
-            )))
-        }
-    };
-    let weights = Weights {
-        q: [a.q[0], a.q[1], a.q[2], a.q[3]],
-        r,
-    };
+    let weights = Weights::for_arm(arm, [a.q[0], a.q[1], a.q[2], a.q[3]], &a.r).map_err(|_| {
+        CliError::input(format!(
+            "--r takes one weight per actuated joint ({} here) or a single value for all; got {}",
+            arm.actuated_count(),
+            a.r.len()
+        ))
+    })?;
     let d = design(arm, at, &weights, a.dt)?;
     let k: Vec<[f64; 4]> = (0..2).filter(|i| act[*i]).map(|i| d.k()[i]).collect();
     let eig = d.closed_loop_eigenvalues;

@@ -357,6 +357,7 @@ fn summary_json(
         },
         "energy": {"initial": e0, "final": last.energy, "drift": drift, "relative_drift": drift / scale},
         "contact": contact,
+        "switched_at": sc.controller.switched_at(),
         "run_time_s": run_time,
         "peak_memory_mb": peak_memory_mb(),
     })

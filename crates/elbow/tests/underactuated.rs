@@ -3,7 +3,22 @@
 
 use elbow::control::JointPd;
 use elbow::sim::Sample;
-use elbow::{simulate, Arm, Error, SimConfig, State};
+use elbow::{simulate, Arm, Controller, Error, Outcome, RunOptions, SimConfig, SimSetup, State};
+
+/// Run to the end (it must complete) and return the recorded samples.
+fn run(arm: &Arm, config: SimConfig, c: &mut (dyn Controller + Send), x0: State) -> Vec<Sample> {
+    let mut rec: Vec<Sample> = Vec::new();
+    let setup = SimSetup {
+        arm: arm.clone(),
+        config,
+        controller: Box::new(c),
+        environments: Vec::new(),
+        initial: x0,
+    };
+    let r = simulate(setup, &mut rec, RunOptions::default()).unwrap();
+    assert!(matches!(r.outcome, Outcome::Completed), "{:?}", r.outcome);
+    rec
+}
 
 #[test]
 fn both_passive_is_rejected_and_zero_limit_still_is() {
@@ -36,13 +51,12 @@ fn passive_joint_torque_is_exactly_zero_in_a_simulation() {
     for (act, passive) in [([false, true], 0), ([true, false], 1)] {
         let arm = Arm::spong_acrobot().with_actuated(act).unwrap();
         let mut pd = JointPd::new([20.0, 20.0], [2.0, 2.0], [0.5, 0.5], true).unwrap();
-        let mut rec: Vec<Sample> = Vec::new();
         let config = SimConfig {
             duration: 1.0,
             ..SimConfig::default()
         };
         let x0 = State::new([-1.0, 0.3], [0.0, 0.0]);
-        simulate(&arm, &config, &mut pd, None, x0, &mut rec, &mut |_| {}).unwrap();
+        let rec = run(&arm, config, &mut pd, x0);
         assert!(rec.len() > 100);
         assert!(rec.iter().all(|s| s.tau[passive] == 0.0));
         assert!(rec.iter().any(|s| s.tau[1 - passive].abs() > 1.0));
@@ -67,7 +81,6 @@ fn swing_up_picks_its_law_by_the_cost_to_go() {
     let arm = acrobot();
     let d = design(&arm, UPRIGHT, &Weights::default(), None).unwrap();
     let c = SwingUp::new(&arm, d, SwingUpGains::default()).unwrap();
-    use elbow::Controller;
     let near = State::new([UPRIGHT[0] + 0.01, -0.01], [0.0, 0.0]);
     assert!(c.balancing(&near));
     assert_eq!(
@@ -149,8 +162,7 @@ fn lqr_balances_a_pushed_acrobot_for_20_s() {
         ..SimConfig::default()
     };
     let x0 = State::new(UPRIGHT, [1e-4, -1e-4]);
-    let mut rec: Vec<Sample> = Vec::new();
-    simulate(&arm, &config, &mut lqr, None, x0, &mut rec, &mut |_| {}).unwrap();
+    let rec = run(&arm, config, &mut lqr, x0);
     let worst = rec.iter().map(upright_error).fold(0.0, f64::max);
     assert!(worst < 1e-3, "left upright by {worst} rad");
     // The push moved it measurably, and it came back.
@@ -174,8 +186,7 @@ fn discrete_lqr_balances_at_its_control_period() {
         ..SimConfig::default()
     };
     let x0 = State::new([UPRIGHT[0] + 0.1, -0.1], [0.3, 0.0]);
-    let mut rec: Vec<Sample> = Vec::new();
-    simulate(&arm, &config, &mut lqr, None, x0, &mut rec, &mut |_| {}).unwrap();
+    let rec = run(&arm, config, &mut lqr, x0);
     let last = rec.last().unwrap();
     assert!(upright_error(last) < 1e-6, "{last:?}");
 }
@@ -206,8 +217,7 @@ fn swing_up_reaches_and_holds_upright_from_a_grid() {
             for (d2, w2) in [(-0.1, 0.02), (0.0, -0.05), (0.1, 0.02)] {
                 let mut c = SwingUp::new(&arm, d, SwingUpGains::for_arm(&arm)).unwrap();
                 let x0 = State::new([-UPRIGHT[0] + d1, d2], [0.0, w2]);
-                let mut rec: Vec<Sample> = Vec::new();
-                simulate(&arm, &config, &mut c, None, x0, &mut rec, &mut |_| {}).unwrap();
+                let rec = run(&arm, config, &mut c, x0);
                 let t_switch = c
                     .switched_at()
                     .unwrap_or_else(|| panic!("{act:?} {d1} {d2}: never switched"));

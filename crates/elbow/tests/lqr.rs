@@ -467,3 +467,52 @@ fn wrap_brings_angles_into_minus_pi_to_pi() {
         assert!((-PI..=PI).contains(&w) && ((a - w) / (2.0 * PI)).fract().abs() < 1e-9);
     }
 }
+
+/// Odd but finite settings never panic: every design either succeeds with a stable closed
+/// loop and a small residual, or is an error.
+#[test]
+fn odd_settings_are_answers_or_errors_never_panics() {
+    let mut s = 0x2545_F491_4F6C_DD1Du64;
+    let mut r = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let scales = [0.0, 1e-12, 1e-3, 1.0, 1e3, 1e9];
+    for (name, arm) in arms() {
+        for _ in 0..150 {
+            let pick = |x: f64| scales[(x * scales.len() as f64) as usize % scales.len()];
+            let w = Weights {
+                q: [pick(r()), pick(r()), pick(r()), pick(r())],
+                r: [pick(r()).max(1e-9), pick(r()).max(1e-9)],
+            };
+            let at = if arm.actuated() == [true, true] {
+                [6.0 * r() - 3.0, 6.0 * r() - 3.0]
+            } else {
+                UPRIGHT
+            };
+            let dt = if r() < 0.5 {
+                None
+            } else {
+                Some(pick(r()).max(1e-6))
+            };
+            if let Ok(d) = design(&arm, at, &w, dt) {
+                assert!(
+                    d.riccati.residual <= elbow::lqr::RESIDUAL_TOLERANCE,
+                    "{name} {w:?} {at:?} {dt:?}"
+                );
+                let stable = d.closed_loop_eigenvalues.iter().all(|l| match dt {
+                    None => l[0] < 0.0,
+                    Some(_) => l[0].hypot(l[1]) < 1.0,
+                });
+                assert!(
+                    stable,
+                    "{name} {w:?} {at:?} {dt:?}: {:?}",
+                    d.closed_loop_eigenvalues
+                );
+                assert!(d.s().iter().flatten().all(|v| v.is_finite()));
+            }
+        }
+    }
+}

@@ -1126,6 +1126,23 @@ fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
         }
         *o = [zi[0] * sigma, zi[1] * sigma];
     }
+    // A real matrix has conjugate pairs: make each pair exact (the mean of the two found).
+    for i in 0..n {
+        if out[i][1] <= 0.0 {
+            continue;
+        }
+        let partner = (0..n)
+            .filter(|j| *j != i && out[*j][1] < 0.0)
+            .min_by(|x, y| {
+                let d = |j: usize| (out[j][0] - out[i][0]).hypot(out[j][1] + out[i][1]);
+                d(*x).total_cmp(&d(*y))
+            });
+        if let Some(j) = partner {
+            let (re, im) = (0.5 * (out[i][0] + out[j][0]), 0.5 * (out[i][1] - out[j][1]));
+            out[i] = [re, im];
+            out[j] = [re, -im];
+        }
+    }
     out
 }
 

@@ -11,8 +11,9 @@ Both start from Drake's `run_swing_up.cc` state (θ1 = 0.1 from hanging, θ2 = �
 k_d = 5, LQR Q = diag(10, 10, 1, 1), R = 1, hand-over at xᵀSx < 1e3), and tight integrator
 tolerances on both sides (Drake: RK45 with accuracy 1e-12; elbow: dopri45 with
 rtol = atol = 1e-12). It prints the largest state difference over the first seconds, while
-the motion is not yet chaotic, and the time at which each balances (within 1e-2 rad of
-upright and still from then on). Exits non-zero if the early difference exceeds 1e-6 or
+the motion is not yet chaotic and before the hand-over to the LQR (elbow decides that switch
+once per step, Drake at every integrator stage, so the paths part there), and the time at
+which each balances (within 1e-2 rad of upright and still from then on). Exits non-zero if the early difference exceeds 1e-6 or
 either fails to balance.
 """
 import argparse

@@ -22,8 +22,12 @@
 //! For the pendubot (`a = 1`, `p = 2`) the same law pumps energy through the shoulder while
 //! it holds link 1 near upright.
 //!
-//! As in Drake, the switch is by the cost-to-go alone (no latch): `δxᵀ S δx < threshold` picks
-//! the LQR. The first control update at which that holds is recorded ([`SwingUp::switched_at`]).
+//! As in Drake, the switch is by the cost-to-go: `δxᵀ S δx < threshold` picks the LQR. Unlike
+//! Drake it is decided once per control update (each step, or each control period), not at
+//! every integrator stage: a law that switches inside a step chatters on the switching surface
+//! (an adaptive integrator then stalls, a fixed one loses its order). Before the first update
+//! the cost decides directly. The first update at which the LQR takes over is recorded
+//! ([`SwingUp::switched_at`]).
 
 use crate::arm::Arm;
 use crate::control::Controller;
@@ -122,6 +126,8 @@ pub struct SwingUp {
     /// Energy at rest at the equilibrium (J).
     e_eq: f64,
     switched_at: Option<f64>,
+    /// The law chosen at the last update (`true`: the LQR); `None` before the first.
+    balancing: Option<bool>,
 }
 
 impl SwingUp {
@@ -172,6 +178,7 @@ impl SwingUp {
             a,
             e_eq: potential_energy(arm, lqr.equilibrium),
             switched_at: None,
+            balancing: None,
         })
     }
 
@@ -179,10 +186,16 @@ impl SwingUp {
     pub fn switched_at(&self) -> Option<f64> {
         self.switched_at
     }
-    /// Whether the LQR acts at `x`: `δxᵀ S δx < threshold`.
+    /// Whether `x` is inside the LQR's basin: `δxᵀ S δx < threshold`.
+    #[inline]
+    pub fn in_basin(&self, x: &State) -> bool {
+        self.lqr.cost(x) < self.gains.threshold
+    }
+    /// Whether the LQR acts at `x`: as decided at the last update, or by [`SwingUp::in_basin`]
+    /// before the first.
     #[inline]
     pub fn balancing(&self, x: &State) -> bool {
-        self.lqr.cost(x) < self.gains.threshold
+        self.balancing.unwrap_or_else(|| self.in_basin(x))
     }
     /// The LQR it hands over to.
     pub fn lqr(&self) -> &LqrDesign {
@@ -252,7 +265,9 @@ impl Controller for SwingUp {
         self.switched_at
     }
     fn update(&mut self, _: &Arm, t: f64, x: &State, _: Vec2, _: f64) -> Result<()> {
-        if self.switched_at.is_none() && self.balancing(x) {
+        let inside = self.in_basin(x);
+        self.balancing = Some(inside);
+        if self.switched_at.is_none() && inside {
             self.switched_at = Some(t);
         }
         Ok(())

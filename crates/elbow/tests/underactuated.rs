@@ -82,7 +82,7 @@ fn swing_up_picks_its_law_by_the_cost_to_go() {
     let d = design(&arm, UPRIGHT, &Weights::default(), None).unwrap();
     let c = SwingUp::new(&arm, d, SwingUpGains::default()).unwrap();
     let near = State::new([UPRIGHT[0] + 0.01, -0.01], [0.0, 0.0]);
-    assert!(c.balancing(&near));
+    assert!(c.balancing(&near) && c.in_basin(&near));
     assert_eq!(
         c.torque(&arm, 0.0, &near, [0.0; 2]).unwrap(),
         d.torque(&near)
@@ -93,6 +93,20 @@ fn swing_up_picks_its_law_by_the_cost_to_go() {
         c.torque(&arm, 0.0, &down, [0.0; 2]).unwrap(),
         c.pump(&arm, &down)
     );
+    // After an update the law is the one chosen there, until the next update.
+    let mut latched = c;
+    latched.update(&arm, 0.5, &near, [0.0; 2], 1e-3).unwrap();
+    assert_eq!(latched.switched_at(), Some(0.5));
+    assert_eq!(
+        latched.torque(&arm, 0.5, &down, [0.0; 2]).unwrap(),
+        d.torque(&down)
+    );
+    latched.update(&arm, 0.6, &down, [0.0; 2], 1e-3).unwrap();
+    assert_eq!(
+        latched.torque(&arm, 0.6, &near, [0.0; 2]).unwrap(),
+        c.pump(&arm, &near)
+    );
+    assert_eq!(latched.switched_at(), Some(0.5));
     // Collocated PFL: with the pumping gain off, the elbow's acceleration is exactly y.
     let pfl = SwingUp::new(
         &arm,

@@ -89,6 +89,8 @@ pub struct RunReport {
     pub tracking_error: TrackingReport,
     pub energy: EnergyReport,
     pub contact: Option<ContactReport>,
+    /// When a `swing_up` controller first handed over to its LQR (s); `null` otherwise.
+    pub switched_at: Option<f64>,
     pub run_time_s: f64,
     pub peak_memory_mb: Option<f64>,
 }
@@ -157,6 +159,7 @@ impl RunReport {
                 closed_loop,
             },
             contact,
+            switched_at: sc.controller.switched_at(),
             run_time_s: run_time,
             peak_memory_mb: None,
         }
@@ -247,6 +250,9 @@ impl RunReport {
                 f(c.statics_tau[0]),
                 f(c.statics_tau[1])
             );
+        }
+        if let Some(ts) = self.switched_at {
+            let _ = writeln!(t, "  handed over to the LQR at t = {} s", f(ts));
         }
         let _ = write!(t, "  {} steps in {:.3} s", self.steps, self.run_time_s);
         t

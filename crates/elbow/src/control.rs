@@ -52,6 +52,12 @@ pub trait Controller {
     fn stored_energy(&self, _arm: &Arm, _t: f64, _x: &State) -> Option<f64> {
         None
     }
+
+    /// For a controller that hands over from one law to another (the swing-up to its LQR):
+    /// the time (s) of the first hand-over, once it has happened.
+    fn switched_at(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
@@ -71,6 +77,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     }
     fn stored_energy(&self, arm: &Arm, t: f64, x: &State) -> Option<f64> {
         (**self).stored_energy(arm, t, x)
+    }
+    fn switched_at(&self) -> Option<f64> {
+        (**self).switched_at()
     }
 }
 

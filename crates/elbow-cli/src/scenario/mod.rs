@@ -8,6 +8,7 @@
 mod controller;
 mod spec;
 mod trajectory;
+mod underactuated;
 
 use crate::error::{CliError, CliResult};
 use crate::files::{parse_arm, toml_error, ArmSpec};
@@ -275,7 +276,7 @@ fn build(
             },
             "none".to_string(),
         ),
-        Some(c) => controller::build(loc, c, trajectory, &arm)?,
+        Some(c) => controller::build(loc, c, trajectory, &arm, control_period)?,
     };
 
     // Initial state.

@@ -59,6 +59,8 @@ enum Command {
     Sweep(commands::sweep::Args),
     /// Run a scenario (default: the built-in wall push) and write its time series and summary.
     Simulate(commands::simulate::Args),
+    /// Serve the interactive teaching lab in the browser (until Ctrl-C).
+    Lab(commands::lab::Args),
 }
 
 fn main() -> ExitCode {
@@ -111,5 +113,6 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Bench(a) => commands::bench::run(&ctx, &a),
         Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
+        Command::Lab(a) => commands::lab::run(&ctx, &a),
     }
 }

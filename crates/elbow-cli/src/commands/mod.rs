@@ -8,6 +8,7 @@ pub mod fk;
 pub mod ik;
 pub mod info;
 pub mod jacobian;
+pub mod lab;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;

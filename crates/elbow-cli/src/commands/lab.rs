@@ -1,0 +1,145 @@
+//! `elbow lab [--port N] [--host ADDR] [--no-open] [--arm FILE|PRESET] [SCENARIO]`: the
+//! interactive teaching page, served until Ctrl-C or SIGTERM.
+//!
+//! The first line on stdout is exactly `elbow lab: http://HOST:PORT/`. The page reads arm
+//! and scenario TOML through this crate's own parsers (`files::parse_arm`,
+//! `scenario::parse`), so it accepts what `elbow simulate` accepts.
+
+use crate::context::Context;
+use crate::error::{CliError, CliResult};
+use crate::files::{parse_arm, read_text};
+use crate::scenario;
+use elbow::Arm;
+use elbow_lab::{LabOptions, Parsers, SimSetup};
+use std::io::Write;
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Port to listen on; 0 picks a free one.
+    #[arg(long, default_value_t = 8765)]
+    pub port: u16,
+    /// Address to listen on. Anything but loopback makes the lab reachable from other machines.
+    #[arg(long, default_value_t = IpAddr::V4(Ipv4Addr::LOCALHOST))]
+    pub host: IpAddr,
+    /// Do not open a browser.
+    #[arg(long)]
+    pub no_open: bool,
+    /// A scenario file to load into the page.
+    pub scenario: Option<PathBuf>,
+}
+
+/// The CLI's arm and scenario parsers, for the lab's `arm` and `run` commands.
+struct CliParsers;
+
+/// A folder that cannot exist: the page's scenarios may name presets, not files.
+const NO_FOLDER: &str = "/nonexistent/elbow-lab";
+
+impl Parsers for CliParsers {
+    fn arm(&self, toml: &str) -> Result<Arm, String> {
+        parse_arm("arm", toml).map_err(|e| e.to_string())
+    }
+
+    fn scenario(&self, text: &str, session_arm: &Arm) -> Result<SimSetup, String> {
+        // The lab reads no file on a page's behalf: `arm` must be a preset or a table.
+        let has_arm = match toml::from_str::<toml::Table>(text) {
+            Ok(t) => match t.get("arm") {
+                Some(toml::Value::String(s)) if Arm::preset_named(s).is_none() => {
+                    return Err(format!(
+                        "scenario: arm = \"{s}\": the lab takes a preset ({}) or an inline [arm] table, not a file",
+                        Arm::PRESET_NAMES.join(", ")
+                    ))
+                }
+                Some(_) => true,
+                None => false,
+            },
+            Err(_) => true, // the scenario parser reports the syntax error with its place
+        };
+        let override_arm = (!has_arm).then_some(session_arm);
+        let sc = scenario::parse("scenario", text, Path::new(NO_FOLDER), override_arm)
+            .map_err(|e| e.to_string())?;
+        Ok(SimSetup {
+            arm: sc.arm,
+            config: sc.config,
+            controller: sc.controller,
+            wall: sc.wall,
+            initial: sc.initial,
+        })
+    }
+}
+
+pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
+    let scenario_text = match &a.scenario {
+        None => None,
+        Some(p) => {
+            let text = read_text(p)?;
+            // Invalid input fails here, before anything listens.
+            let base = p.parent().map(Path::to_path_buf).unwrap_or_default();
+            scenario::parse(&p.display().to_string(), &text, &base, None)?;
+            Some(text)
+        }
+    };
+    if !a.host.is_loopback() {
+        eprintln!(
+            "elbow lab: warning: listening on {}, reachable from other machines; the lab has no authentication",
+            a.host
+        );
+    }
+    let listener = std::net::TcpListener::bind(SocketAddr::new(a.host, a.port))
+        .and_then(|l| l.set_nonblocking(true).map(|()| l))
+        .map_err(|e| CliError::io(format!("cannot listen on {}:{}: {e}", a.host, a.port)))?;
+    let addr = listener
+        .local_addr()
+        .map_err(|e| CliError::io(format!("cannot read the bound address: {e}")))?;
+    let url = format!("http://{addr}/");
+    println!("elbow lab: {url}");
+    let _ = std::io::stdout().flush();
+    if !a.no_open && has_display() {
+        open_browser(&url);
+    }
+    let options = LabOptions {
+        parsers: Arc::new(CliParsers),
+        arm: ctx.arm.clone(),
+        scenario: scenario_text,
+    };
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| CliError::io(format!("cannot start the server: {e}")))?;
+    runtime
+        .block_on(async move {
+            let listener = tokio::net::TcpListener::from_std(listener)?;
+            elbow_lab::serve(listener, options, elbow_lab::shutdown_signal()).await
+        })
+        .map_err(|e| CliError::io(format!("server failed: {e}")))?;
+    // Simulation threads end when their sessions are gone; do not wait on a stuck one.
+    runtime.shutdown_timeout(std::time::Duration::from_secs(1));
+    eprintln!("elbow lab: stopped");
+    Ok(())
+}
+
+fn has_display() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
+}
+
+/// Ask the desktop to open `url`; a failure is a note, not an error (the URL is printed).
+fn open_browser(url: &str) {
+    match Command::new("xdg-open")
+        .arg(url)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+    {
+        Ok(mut child) => {
+            std::thread::spawn(move || child.wait());
+        }
+        Err(e) => eprintln!("elbow lab: could not open a browser ({e}); open {url} yourself"),
+    }
+}

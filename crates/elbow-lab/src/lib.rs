@@ -1,0 +1,280 @@
+//! `elbow lab`: an interactive teaching page for the 2R arm, served over HTTP with a
+//! WebSocket per page, driven live by the `elbow` library.
+//!
+//! - [`serve`] runs the server on a bound listener until a shutdown signal.
+//! - [`protocol`]: the JSON messages (the contract; README, "elbow lab").
+//! - [`Parsers`]: how arm and scenario TOML become library objects. The CLI supplies its own
+//!   file parsers, so the lab reads exactly what `elbow simulate` reads.
+//!
+//! Only the embedded assets are served (there is no file system path to traverse); a
+//! WebSocket upgrade from a foreign `Origin` is refused when bound to loopback; messages and
+//! their rate are capped; each connection's state streams latest-wins, so a slow client
+//! costs no memory.
+
+pub mod assets;
+pub mod live;
+pub mod protocol;
+pub mod session;
+pub mod stepper;
+
+use axum::extract::ws::WebSocketUpgrade;
+use axum::extract::State as AxState;
+use axum::http::{header, HeaderMap, StatusCode, Uri};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::{Json, Router};
+use elbow::Arm;
+use serde_json::json;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use tokio::net::TcpListener;
+use tokio::sync::watch;
+
+pub use stepper::SimSetup;
+
+/// Turns the TOML texts of the protocol into library objects.
+pub trait Parsers: Send + Sync + 'static {
+    /// An arm file's text → a validated arm; the error is one line (with line and column).
+    fn arm(&self, toml: &str) -> Result<Arm, String>;
+    /// A scenario file's text → everything a simulation needs. `session_arm` is the arm
+    /// the page has set, for a scenario that names none.
+    fn scenario(&self, toml: &str, session_arm: &Arm) -> Result<SimSetup, String>;
+}
+
+/// What the server starts with.
+pub struct LabOptions {
+    /// Parsers for arm and scenario TOML.
+    pub parsers: Arc<dyn Parsers>,
+    /// The arm every new session starts with.
+    pub arm: Arm,
+    /// A scenario file's text to offer the page at start (`elbow lab SCENARIO`).
+    pub scenario: Option<String>,
+}
+
+/// Most WebSocket connections at once; more are refused with 503.
+pub const MAX_SESSIONS: usize = 128;
+
+struct Shared {
+    options: LabOptions,
+    /// The address bound: its port forms the allowed origins.
+    addr: SocketAddr,
+    sessions: AtomicUsize,
+    shutdown: watch::Receiver<bool>,
+}
+
+/// Serve on `listener` until `stop` resolves; then close every WebSocket (code 1001) and
+/// return.
+pub async fn serve(
+    listener: TcpListener,
+    options: LabOptions,
+    stop: impl std::future::Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let addr = listener.local_addr()?;
+    let (tx, rx) = watch::channel(false);
+    let shared = Arc::new(Shared {
+        options,
+        addr,
+        sessions: AtomicUsize::new(0),
+        shutdown: rx,
+    });
+    let app = Router::new()
+        .route("/", get(index))
+        .route("/assets/{name}", get(asset))
+        .route("/api/health", get(health))
+        .route("/api/setup", get(setup))
+        .route("/ws", get(ws))
+        .fallback(not_found)
+        .with_state(shared.clone());
+    let signal = async move {
+        stop.await;
+        let _ = tx.send(true);
+        // Sessions close their sockets; give them a moment.
+        for _ in 0..50 {
+            if shared.sessions.load(Ordering::SeqCst) == 0 {
+                break;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+        }
+    };
+    axum::serve(listener, app)
+        .with_graceful_shutdown(signal)
+        .await
+}
+
+/// Resolves on Ctrl-C (SIGINT) or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
+/// Whether a request's `Host` names this server: checked when bound to loopback, against
+/// DNS rebinding (a foreign name resolving to 127.0.0.1).
+fn host_allowed(shared: &Shared, headers: &HeaderMap) -> bool {
+    if !shared.addr.ip().is_loopback() {
+        return true;
+    }
+    let Some(host) = headers.get(header::HOST).and_then(|h| h.to_str().ok()) else {
+        return true; // HTTP/1.0 clients; a browser always sends Host
+    };
+    loopback_names(shared.addr.port())
+        .iter()
+        .any(|n| host.eq_ignore_ascii_case(n))
+}
+
+fn loopback_names(port: u16) -> [String; 3] {
+    [
+        format!("127.0.0.1:{port}"),
+        format!("localhost:{port}"),
+        format!("[::1]:{port}"),
+    ]
+}
+
+/// Whether a WebSocket upgrade's `Origin` may connect. Bound to loopback: only this
+/// server's own loopback origins (or none, from a non-browser client). Elsewhere: an origin
+/// whose host is the request's `Host`.
+fn origin_allowed(shared: &Shared, headers: &HeaderMap) -> bool {
+    let Some(origin) = headers.get(header::ORIGIN) else {
+        return true;
+    };
+    let Ok(origin) = origin.to_str() else {
+        return false;
+    };
+    let Some(rest) = origin.strip_prefix("http://") else {
+        return false;
+    };
+    if shared.addr.ip().is_loopback() {
+        loopback_names(shared.addr.port())
+            .iter()
+            .any(|n| rest.eq_ignore_ascii_case(n))
+    } else {
+        headers
+            .get(header::HOST)
+            .and_then(|h| h.to_str().ok())
+            .is_some_and(|h| rest.eq_ignore_ascii_case(h))
+    }
+}
+
+fn forbidden(why: &'static str) -> Response {
+    (StatusCode::FORBIDDEN, why).into_response()
+}
+
+async fn index(AxState(shared): AxState<Arc<Shared>>, headers: HeaderMap) -> Response {
+    if !host_allowed(&shared, &headers) {
+        return forbidden("unknown Host");
+    }
+    assets::response("index.html")
+}
+
+async fn asset(
+    AxState(shared): AxState<Arc<Shared>>,
+    headers: HeaderMap,
+    axum::extract::Path(name): axum::extract::Path<String>,
+) -> Response {
+    if !host_allowed(&shared, &headers) {
+        return forbidden("unknown Host");
+    }
+    assets::response(&name)
+}
+
+async fn not_found(uri: Uri) -> Response {
+    (StatusCode::NOT_FOUND, format!("no such page: {}", uri.path())).into_response()
+}
+
+async fn health() -> Json<serde_json::Value> {
+    Json(json!({ "ok": true, "version": env!("CARGO_PKG_VERSION") }))
+}
+
+/// The arm new sessions start with, the presets, and the scenario given on the command line.
+async fn setup(AxState(shared): AxState<Arc<Shared>>, headers: HeaderMap) -> Response {
+    if !host_allowed(&shared, &headers) {
+        return forbidden("unknown Host");
+    }
+    let presets: serde_json::Map<String, serde_json::Value> = Arm::PRESET_NAMES
+        .iter()
+        .filter_map(|n| Arm::preset_named(n).map(|a| (n.to_string(), arm_json(&a))))
+        .collect();
+    Json(json!({
+        "arm": arm_json(&shared.options.arm),
+        "presets": presets,
+        "scenario": shared.options.scenario,
+        "limits": {
+            "max_message_bytes": session::MAX_MESSAGE_BYTES,
+            "rate_per_second": session::RATE_PER_SECOND,
+            "speed": protocol::SPEED_RANGE,
+            "frame_rate": live::FRAME_RATE,
+        },
+    }))
+    .into_response()
+}
+
+/// An arm's parameters, as the arm file names them.
+pub fn arm_json(a: &Arm) -> serde_json::Value {
+    let link = |l: &elbow::Link| {
+        json!({ "mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia })
+    };
+    json!({
+        "gravity": a.gravity(),
+        "friction": a.friction(),
+        "torque_limit": a.torque_limit(),
+        "link1": link(a.link1()),
+        "link2": link(a.link2()),
+    })
+}
+
+async fn ws(
+    AxState(shared): AxState<Arc<Shared>>,
+    headers: HeaderMap,
+    upgrade: WebSocketUpgrade,
+) -> Response {
+    if !host_allowed(&shared, &headers) {
+        return forbidden("unknown Host");
+    }
+    if !origin_allowed(&shared, &headers) {
+        return forbidden("WebSocket from a foreign Origin refused");
+    }
+    if shared.sessions.fetch_add(1, Ordering::SeqCst) >= MAX_SESSIONS {
+        shared.sessions.fetch_sub(1, Ordering::SeqCst);
+        return (StatusCode::SERVICE_UNAVAILABLE, "too many sessions").into_response();
+    }
+    let guard = SessionGuard(shared.clone());
+    upgrade
+        .max_message_size(session::MAX_MESSAGE_BYTES)
+        .max_frame_size(session::MAX_MESSAGE_BYTES)
+        .on_upgrade(move |socket| async move {
+            let s = &guard.0;
+            session::serve(
+                socket,
+                s.options.parsers.clone(),
+                s.options.arm.clone(),
+                s.shutdown.clone(),
+            )
+            .await;
+            drop(guard);
+        })
+}
+
+/// Counts a session while it lives (also when an upgrade fails and the closure is dropped).
+struct SessionGuard(Arc<Shared>);
+
+impl Drop for SessionGuard {
+    fn drop(&mut self) {
+        self.0.sessions.fetch_sub(1, Ordering::SeqCst);
+    }
+}

@@ -1,0 +1,259 @@
+//! One live simulation: a thread that owns it, steps it in real time (times the speed) and
+//! publishes the latest state.
+//!
+//! The thread parses the scenario itself, so the controller never crosses threads. It
+//! publishes each frame into a `watch` channel, which holds only the newest: a slow client
+//! skips frames instead of queueing them. Replies to commands (with their id) and errors go
+//! through a small bounded channel.
+
+use crate::protocol::{error_json, SimStatus, StateMsg};
+use crate::stepper::{Outcome, Simulation};
+use crate::Parsers;
+use elbow::{Arm, Vec2};
+use serde_json::Value;
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::{mpsc, watch};
+
+/// Frames published per wall second while running.
+pub const FRAME_RATE: f64 = 100.0;
+/// At most this many integrator steps per frame; a run that needs more (a huge speed with a
+/// small dt) falls behind real time instead of starving the machine.
+pub const MAX_STEPS_PER_FRAME: u64 = 20_000;
+
+/// The newest frame: its JSON text and the pose it shows.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// The `state` message.
+    pub json: Arc<str>,
+    /// Joint angles shown (rad).
+    pub q: Vec2,
+}
+
+/// A command for the simulation thread, with the id to echo.
+#[derive(Debug)]
+pub enum SimCommand {
+    /// Pause.
+    Pause(Option<Value>),
+    /// Resume.
+    Resume(Option<Value>),
+    /// One frame's worth of simulated time, then stay paused.
+    Step(Option<Value>),
+    /// Hold a force on the tip (N).
+    Push(Vec2, Option<Value>),
+    /// A new speed factor.
+    Speed(f64, Option<Value>),
+}
+
+/// The session's side of a live simulation. Dropping it stops the thread.
+pub struct Live {
+    commands: SyncSender<SimCommand>,
+}
+
+/// Why a command could not be handed over.
+pub enum SendError {
+    /// The simulation has ended (completed or failed).
+    Ended,
+    /// Too many commands are waiting.
+    Busy,
+}
+
+impl Live {
+    /// Start a thread that parses `scenario` and runs it. `arm` is the session's arm,
+    /// used when the scenario names none.
+    pub fn start(
+        parsers: Arc<dyn Parsers>,
+        scenario: String,
+        arm: Arm,
+        speed: f64,
+        id: Option<Value>,
+        frames: watch::Sender<Option<Frame>>,
+        replies: mpsc::Sender<String>,
+    ) -> std::io::Result<Live> {
+        let (tx, rx) = sync_channel(32);
+        std::thread::Builder::new()
+            .name("elbow-lab-sim".into())
+            .spawn(move || {
+                let setup = match parsers.scenario(&scenario, &arm) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        let _ = replies.try_send(error_json(id, e));
+                        return;
+                    }
+                };
+                let sim = match Simulation::new(setup) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        let _ = replies.try_send(error_json(id, e.to_string()));
+                        return;
+                    }
+                };
+                Runner {
+                    sim,
+                    speed,
+                    paused: false,
+                    frames,
+                    replies,
+                }
+                .run(rx, id);
+            })?;
+        Ok(Live { commands: tx })
+    }
+
+    /// Hand a command to the thread.
+    pub fn send(&self, c: SimCommand) -> Result<(), SendError> {
+        self.commands.try_send(c).map_err(|e| match e {
+            TrySendError::Full(_) => SendError::Busy,
+            TrySendError::Disconnected(_) => SendError::Ended,
+        })
+    }
+}
+
+struct Runner {
+    sim: Simulation,
+    speed: f64,
+    paused: bool,
+    frames: watch::Sender<Option<Frame>>,
+    replies: mpsc::Sender<String>,
+}
+
+impl Runner {
+    fn status(&self) -> SimStatus {
+        match self.sim.outcome() {
+            None if self.paused => SimStatus::Paused,
+            None => SimStatus::Running,
+            Some(Outcome::Completed) => SimStatus::Completed,
+            Some(_) => SimStatus::Failed,
+        }
+    }
+
+    fn message(&self, id: Option<Value>) -> (String, Vec2) {
+        let s = self.sim.sample();
+        let msg = StateMsg::new(
+            self.sim.arm(),
+            s.t,
+            s.state,
+            s.tau,
+            s.contact_force,
+            self.sim.tip_force(),
+            self.status(),
+            self.speed,
+        )
+        .with_id(id);
+        (msg.to_json(), s.state.q)
+    }
+
+    fn publish(&self) {
+        let (json, q) = self.message(None);
+        self.frames.send_replace(Some(Frame {
+            json: json.into(),
+            q,
+        }));
+    }
+
+    /// A reply with the command's id, through the bounded channel (dropped if it is full:
+    /// the client is not reading, and the stream frame carries the same state).
+    fn reply(&self, id: Option<Value>) {
+        let (json, q) = self.message(id);
+        let _ = self.replies.try_send(json.clone());
+        self.frames.send_replace(Some(Frame {
+            json: json.into(),
+            q,
+        }));
+    }
+
+    /// Advance to simulated time `target`, at most [`MAX_STEPS_PER_FRAME`] steps.
+    fn advance_to(&mut self, target: f64) -> bool {
+        let mut n = 0;
+        while self.sim.outcome().is_none() && self.sim.time() < target - 1e-12 {
+            self.sim.step();
+            n += 1;
+            if n >= MAX_STEPS_PER_FRAME {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn run(mut self, rx: Receiver<SimCommand>, id: Option<Value>) {
+        let period = Duration::from_secs_f64(1.0 / FRAME_RATE);
+        self.reply(id);
+        let mut anchor = (Instant::now(), self.sim.time());
+        let mut next = Instant::now() + period;
+        loop {
+            let wait = if self.paused {
+                Duration::from_secs(3600)
+            } else {
+                next.saturating_duration_since(Instant::now())
+            };
+            match rx.recv_timeout(wait) {
+                Ok(c) => {
+                    self.command(c);
+                    anchor = (Instant::now(), self.sim.time());
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+            if self.sim.outcome().is_some() {
+                return self.finish();
+            }
+            let now = Instant::now();
+            if self.paused || now < next {
+                continue;
+            }
+            let target = anchor.1 + self.speed * now.duration_since(anchor.0).as_secs_f64();
+            if !self.advance_to(target) {
+                // Behind real time: re-anchor so the run does not try to catch up forever.
+                anchor = (now, self.sim.time());
+            }
+            self.publish();
+            if self.sim.outcome().is_some() {
+                return self.finish();
+            }
+            next += period;
+            if next < now {
+                next = now + period;
+            }
+        }
+    }
+
+    fn command(&mut self, c: SimCommand) {
+        match c {
+            SimCommand::Pause(id) => {
+                self.paused = true;
+                self.reply(id);
+            }
+            SimCommand::Resume(id) => {
+                self.paused = false;
+                self.reply(id);
+            }
+            SimCommand::Step(id) => {
+                self.paused = true;
+                let span = (self.speed / 60.0).max(self.sim.dt());
+                let target = self.sim.time() + span;
+                self.advance_to(target);
+                self.reply(id);
+            }
+            SimCommand::Push(f, id) => {
+                self.sim.apply_tip_force(f);
+                self.reply(id);
+            }
+            SimCommand::Speed(s, id) => {
+                self.speed = s;
+                self.reply(id);
+            }
+        }
+    }
+
+    /// The last frame, and an error message if the run failed.
+    fn finish(self) {
+        self.publish();
+        match self.sim.outcome() {
+            Some(Outcome::Completed) | None => {}
+            Some(o) => {
+                let _ = self.replies.try_send(error_json(None, o.message()));
+            }
+        }
+    }
+}

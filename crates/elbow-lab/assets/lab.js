@@ -67,7 +67,9 @@ function gated(name) {
     if (id === null) { busy = false; return; }
     waiters.set(id, { type: "*", resolve: () => { busy = false; if (pending) { const p = pending; pending = null; go(p); } } });
   };
-  return (cmd) => { if (busy) pending = cmd; else go(cmd); };
+  const f = (cmd) => { if (busy) pending = cmd; else go(cmd); };
+  f.cancel = () => { pending = null; };
+  return f;
 }
 const sendTip = gated("tip");
 const sendPose = gated("pose");
@@ -113,13 +115,22 @@ function onState(m) {
     const t0 = m.t - 10;
     while (lab.history.length && lab.history[0].t < t0) lab.history.shift();
     if (lab.pushing && lab.pointer) pushTowards(lab.pointer);
+  } else {
+    $("ikmsg").textContent = "";
   }
-  if (!live) { $("ikmsg").textContent = ""; }
+  if (!live && m.id !== undefined) requestStatics();
+  // Draw at most once per animation frame, however fast frames arrive.
+  if (!lab.drawPending) {
+    lab.drawPending = true;
+    requestAnimationFrame(render);
+  }
+}
+function render() {
+  lab.drawPending = false;
   syncSliders();
   showKinematics();
   showSim();
   draw();
-  if (!live && m.id !== undefined) requestStatics();
 }
 
 function onIk(m) {
@@ -471,7 +482,7 @@ function onMove(ev) {
   else if (drag === "wall") { lab.wall.point = p; draw(); }
 }
 function onUp() {
-  if (drag === "push") { lab.pushing = false; send({ cmd: "release" }); }
+  if (drag === "push") { lab.pushing = false; sendPush.cancel(); send({ cmd: "release" }); }
   // A moved set point or wall takes effect at once: re-run from the current state.
   if ((drag === "x0" || drag === "wall") && lab.state && (lab.state.sim === "running" || lab.state.sim === "paused")) runFromHere();
   drag = null;
@@ -573,9 +584,9 @@ async function selftest() {
     out.drag = { from, target: dragTarget, q: lab.state.q, tip: lab.state.tip, branch: lab.ik.chosen };
     // 2. Click the ghost: the other branch.
     const ghost = $("ghost-elbow");
-    const before = lab.ik.chosen;
+    const before = lab.ik.chosen, q2 = lab.state.q[1];
     ghost.dispatchEvent(new PointerEvent("pointerdown", { bubbles: true, pointerId: 1 }));
-    await until(() => lab.ik && lab.ik.chosen !== before);
+    await until(() => lab.ik && lab.ik.chosen !== before && Math.sign(lab.state.q[1]) !== Math.sign(q2));
     out.flip = { before, after: lab.ik.chosen, q: lab.state.q, tip: lab.state.tip };
     // 3. Statics: type a force; read the bars back.
     $("fx").value = "12.5"; $("fy").value = "-7";
@@ -598,7 +609,7 @@ async function selftest() {
     // 5. Push the tip while it runs.
     pointer("pointerdown", lab.state.tip, $("tip"));
     pointer("pointermove", [lab.state.tip[0], lab.state.tip[1] + 0.3]);
-    await until(() => lab.state.push[1] > 0, 3000);
+    await until(() => lab.state.push[1] > 10, 3000);
     out.push = lab.state.push;
     pointer("pointerup", [0, 0]);
     await until(() => lab.state.push[1] === 0, 3000);
@@ -614,15 +625,19 @@ async function selftest() {
   document.title = "selftest done";
 }
 
-// A pose worth a screenshot: IK branch ghost, a force, ellipses, a live spring run paused.
+// A page worth a screenshot: a force with its torques and free-body diagrams, then the
+// spring controller pulling the tip towards x0 for a moment, paused with its plots.
 async function demo() {
   await until(() => lab.state && lab.statics);
   lab.force = [15, -10]; $("fx").value = 15; $("fy").value = -10;
-  setTip([1.1, 0.9], "down");
-  await until(() => lab.ik);
-  await sleep(100);
-  requestStatics();
-  await sleep(300);
+  await request({ cmd: "tip", target: [1.1, 0.9], branch: "down" }, "state");
+  await request({ cmd: "statics", q: lab.state.q, force: lab.force }, "statics");
+  $("controller").value = "stiffness"; showParams();
+  lab.x0 = [1.35, 0.2];
+  await runFromHere();
+  await until(() => lab.state.t > 1.6, 8000);
+  await request({ cmd: "pause" }, "state");
+  await sleep(200);
   document.title = "demo ready";
 }
 

@@ -180,7 +180,10 @@ impl Cdp {
                 return v;
             }
             if Instant::now() > deadline {
-                panic!("timed out waiting for {expr}; browser errors: {:?}", self.errors);
+                panic!(
+                    "timed out waiting for {expr}; browser errors: {:?}",
+                    self.errors
+                );
             }
             tokio::time::sleep(Duration::from_millis(200)).await;
         }
@@ -189,7 +192,12 @@ impl Cdp {
 
 fn elbow_tau(q: [f64; 2], f: [f64; 2], gravity: bool) -> [f64; 2] {
     let mut args: Vec<String> = vec!["statics".into(), q[0].to_string(), q[1].to_string()];
-    args.extend(["--force".into(), f[0].to_string(), f[1].to_string(), "--json".into()]);
+    args.extend([
+        "--force".into(),
+        f[0].to_string(),
+        f[1].to_string(),
+        "--json".into(),
+    ]);
     if gravity {
         args.push("--with-gravity".into());
     }
@@ -214,7 +222,9 @@ fn branch(name: &Value) -> ElbowBranch {
 async fn lab_page_in_headless_chromium() {
     let Some(browser) = chromium() else {
         if std::env::var_os("CI").is_none() {
-            eprintln!("SKIPPED lab_page_in_headless_chromium: no chromium (apt-get install chromium)");
+            eprintln!(
+                "SKIPPED lab_page_in_headless_chromium: no chromium (apt-get install chromium)"
+            );
             return;
         }
         panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
@@ -240,7 +250,10 @@ async fn lab_page_in_headless_chromium() {
     let target = v2(&r["drag"]["target"]);
     let q = v2(&r["drag"]["q"]);
     assert!(close(v2(&r["drag"]["tip"]), target, 1e-9), "{r}");
-    assert!(!close(v2(&r["drag"]["from"]), target, 0.1), "the arm moved: {r}");
+    assert!(
+        !close(v2(&r["drag"]["from"]), target, 0.1),
+        "the arm moved: {r}"
+    );
     let want = ik(&arm, target, branch(&r["drag"]["branch"])).unwrap();
     assert!(close(q, want, 1e-9), "q {q:?} vs IK {want:?}");
     // The flip: the other branch at the same tip.
@@ -251,8 +264,14 @@ async fn lab_page_in_headless_chromium() {
     let (sq, sf) = (v2(&r["statics"]["q"]), v2(&r["statics"]["force"]));
     assert_eq!(sf, [12.5, -7.0]);
     let bars = &r["statics"]["bars"];
-    assert!(close(v2(&bars["tau"]), elbow_tau(sq, sf, false), 1e-12), "{r}");
-    assert!(close(v2(&bars["total"]), elbow_tau(sq, sf, true), 1e-12), "{r}");
+    assert!(
+        close(v2(&bars["tau"]), elbow_tau(sq, sf, false), 1e-12),
+        "{r}"
+    );
+    assert!(
+        close(v2(&bars["total"]), elbow_tau(sq, sf, true), 1e-12),
+        "{r}"
+    );
     assert_eq!(r["statics"]["fbd"], json!(true));
     // The live run advanced and the push reached the server and was released.
     assert!(r["live"]["t"].as_f64().unwrap() > 0.5, "{r}");
@@ -309,7 +328,10 @@ fn base64_decode(s: &str) -> Vec<u8> {
     let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
     for chunk in bytes.chunks(4) {
         let v: Vec<u32> = chunk.iter().map(|c| val(*c) as u32).collect();
-        let n = v.iter().enumerate().fold(0u32, |acc, (i, x)| acc | (x << (18 - 6 * i)));
+        let n = v
+            .iter()
+            .enumerate()
+            .fold(0u32, |acc, (i, x)| acc | (x << (18 - 6 * i)));
         out.push((n >> 16) as u8);
         if v.len() > 2 {
             out.push((n >> 8) as u8);

@@ -61,13 +61,21 @@ fn first_line_health_assets_and_no_traversal() {
     let body: Value = serde_json::from_str(text.split("\r\n\r\n").nth(1).unwrap()).unwrap();
     assert_eq!(body["ok"], json!(true));
     assert_eq!(body["version"], json!(env!("CARGO_PKG_VERSION")));
-    for page in ["/", "/assets/lab.js", "/assets/lab.css", "/assets/index.html"] {
+    for page in [
+        "/",
+        "/assets/lab.js",
+        "/assets/lab.css",
+        "/assets/index.html",
+    ] {
         let (code, text) = http_get(s.port, page, None);
         assert_eq!(code, 200, "{page}");
         assert!(text.len() > 500, "{page} has content");
     }
     let (_, html) = http_get(s.port, "/", None);
-    assert!(!html.contains("http://") && !html.contains("https://"), "no CDN");
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "no CDN"
+    );
     for bad in [
         "/assets/../Cargo.toml",
         "/assets/..%2f..%2fCargo.toml",
@@ -131,7 +139,11 @@ async fn pose_state_carries_the_library_values() {
     // Identities the frame must satisfy: tip = elbow + l2 (cos(q1+q2), sin(q1+q2)).
     let a = q[0] + q[1];
     let e = v2(&v["elbow"]);
-    assert!(close(v2(&v["tip"]), [e[0] + a.cos(), e[1] + a.sin()], 1e-12));
+    assert!(close(
+        v2(&v["tip"]),
+        [e[0] + a.cos(), e[1] + a.sin()],
+        1e-12
+    ));
     let j = jacobian(&arm, q);
     assert_eq!(v["jacobian"], json!(j.0));
     // det J = l1 l2 sin q2 and manipulability = |det J|.
@@ -140,12 +152,9 @@ async fn pose_state_carries_the_library_values() {
     assert_eq!(v["singular"], json!(false));
     // force_map = J^-T: J^T (J^-T) = I.
     let fm: [[f64; 2]; 2] = serde_json::from_value(v["force_map"].clone()).unwrap();
-    let jt = j.transpose().0;
-    for (r, row) in jt.iter().enumerate() {
-        for col in 0..2 {
-            let x = row[0] * fm[0][col] + row[1] * fm[1][col];
-            assert!((x - if r == col { 1.0 } else { 0.0 }).abs() < 1e-12);
-        }
+    for (c, unit) in [[1.0, 0.0], [0.0, 1.0]].into_iter().enumerate() {
+        let column = [fm[0][c], fm[1][c]];
+        assert!(close(j.transpose().mul_vec(column), unit, 1e-12));
     }
     // At rest the torque shown holds the pose: g(q), as `elbow statics 0 force` with gravity.
     let g = elbow_json(&[
@@ -245,9 +254,15 @@ async fn tip_solves_ik_on_every_branch_and_explains_unreachable() {
     )
     .await;
     let e = c.ask(json!({"cmd":"tip","target":[0.1, 0.1]}), 12).await;
-    assert!(e["message"].as_str().unwrap().contains("inside the inner radius"));
+    assert!(e["message"]
+        .as_str()
+        .unwrap()
+        .contains("inside the inner radius"));
     let e = c
-        .ask(json!({"cmd":"tip","target":[0.5, 0.5],"branch":"sideways"}), 13)
+        .ask(
+            json!({"cmd":"tip","target":[0.5, 0.5],"branch":"sideways"}),
+            13,
+        )
         .await;
     assert_eq!(e["type"], "error");
     assert!(e["message"].as_str().unwrap().contains("sideways"));
@@ -258,9 +273,7 @@ async fn statics_matches_elbow_statics_and_sends_the_fbd() {
     let s = Server::start(&[]);
     let mut c = s.client().await;
     let (q, f) = ([0.4, 1.3], [12.5, -7.0]);
-    let v = c
-        .ask(json!({"cmd":"statics","q":q,"force":f}), 1)
-        .await;
+    let v = c.ask(json!({"cmd":"statics","q":q,"force":f}), 1).await;
     assert_eq!(v["type"], "statics");
     let args = |grav: bool| {
         let mut a = vec![
@@ -292,7 +305,13 @@ async fn statics_matches_elbow_statics_and_sends_the_fbd() {
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("fbd.svg");
     let status = Command::new(env!("CARGO_BIN_EXE_elbow"))
-        .args(["draw", "fbd", &q[0].to_string(), &q[1].to_string(), "--force"])
+        .args([
+            "draw",
+            "fbd",
+            &q[0].to_string(),
+            &q[1].to_string(),
+            "--force",
+        ])
         .args([f[0].to_string(), f[1].to_string()])
         .arg("--out")
         .arg(&out)
@@ -315,7 +334,8 @@ async fn statics_matches_elbow_statics_and_sends_the_fbd() {
 async fn arm_sets_the_arm_and_reports_bad_files_with_place() {
     let s = Server::start(&[]);
     let mut c = s.client().await;
-    let toml = "gravity = 9.81\n[link1]\nmass = 2.0\nlength = 1.5\n[link2]\nmass = 1.0\nlength = 0.5\n";
+    let toml =
+        "gravity = 9.81\n[link1]\nmass = 2.0\nlength = 1.5\n[link2]\nmass = 1.0\nlength = 0.5\n";
     let v = c.ask(json!({"cmd":"arm","toml":toml}), 1).await;
     assert_eq!(v["type"], "state");
     assert_eq!(v2(&v["workspace"]), [1.0, 2.0]);
@@ -378,7 +398,10 @@ async fn live_run_streams_pauses_steps_pushes_and_changes_speed() {
     let p2 = c.ask(json!({"cmd":"step"}), 4).await;
     assert_eq!(p2["sim"], "paused");
     let stepped = p2["t"].as_f64().unwrap() - p["t"].as_f64().unwrap();
-    assert!((stepped - 0.25 / 60.0).abs() <= 1e-3 + 1e-9, "step {stepped}");
+    assert!(
+        (stepped - 0.25 / 60.0).abs() <= 1e-3 + 1e-9,
+        "step {stepped}"
+    );
     let p3 = c.ask(json!({"cmd":"step"}), 5).await;
     assert!(p3["t"].as_f64().unwrap() > p2["t"].as_f64().unwrap());
     // Push upwards while paused, then resume at real time: the tip rises.
@@ -531,10 +554,16 @@ async fn an_oversized_message_closes_with_1009_and_others_are_unaffected() {
     let s = Server::start(&[]);
     let mut other = s.client().await;
     other
-        .ask(json!({"cmd":"run","scenario":hold_scenario([0.2, 0.4], 600.0)}), 1)
+        .ask(
+            json!({"cmd":"run","scenario":hold_scenario([0.2, 0.4], 600.0)}),
+            1,
+        )
         .await;
     let mut c = s.client().await;
-    let big = format!("{{\"cmd\":\"arm\",\"toml\":\"{}\"}}", "x".repeat(10 * 1024 * 1024));
+    let big = format!(
+        "{{\"cmd\":\"arm\",\"toml\":\"{}\"}}",
+        "x".repeat(10 * 1024 * 1024)
+    );
     let _ = c.ws.send(Message::text(big)).await;
     let mut code = None;
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -648,8 +677,11 @@ async fn fifty_clients_each_get_60_frames_per_second() {
 async fn sigterm_closes_sessions_and_exits_cleanly() {
     let mut s = Server::start(&[]);
     let mut c = s.client().await;
-    c.ask(json!({"cmd":"run","scenario":hold_scenario([0.2, 0.4], 600.0)}), 1)
-        .await;
+    c.ask(
+        json!({"cmd":"run","scenario":hold_scenario([0.2, 0.4], 600.0)}),
+        1,
+    )
+    .await;
     let status = s.terminate();
     assert!(status.success(), "{status:?}");
     let mut code = None;

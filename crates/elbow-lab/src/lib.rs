@@ -194,7 +194,11 @@ async fn asset(
 }
 
 async fn not_found(uri: Uri) -> Response {
-    (StatusCode::NOT_FOUND, format!("no such page: {}", uri.path())).into_response()
+    (
+        StatusCode::NOT_FOUND,
+        format!("no such page: {}", uri.path()),
+    )
+        .into_response()
 }
 
 async fn health() -> Json<serde_json::Value> {
@@ -226,9 +230,7 @@ async fn setup(AxState(shared): AxState<Arc<Shared>>, headers: HeaderMap) -> Res
 
 /// An arm's parameters, as the arm file names them.
 pub fn arm_json(a: &Arm) -> serde_json::Value {
-    let link = |l: &elbow::Link| {
-        json!({ "mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia })
-    };
+    let link = |l: &elbow::Link| json!({ "mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia });
     json!({
         "gravity": a.gravity(),
         "friction": a.friction(),

@@ -89,7 +89,10 @@ pub fn parse(text: &str) -> (Option<Value>, Result<Command, String>) {
         Err(e) => return (None, Err(format!("not a JSON message: {e}"))),
     };
     let Some(obj) = value.as_object_mut() else {
-        return (None, Err("a message must be a JSON object with \"cmd\"".into()));
+        return (
+            None,
+            Err("a message must be a JSON object with \"cmd\"".into()),
+        );
     };
     let id = obj.remove("id");
     if let Some(id) = &id {
@@ -127,7 +130,9 @@ fn validate(c: Command) -> Result<Command, String> {
         Command::Speed { factor } => {
             let (lo, hi) = SPEED_RANGE;
             if !(factor.is_finite() && *factor >= lo && *factor <= hi) {
-                return Err(format!("speed factor must be within [{lo}, {hi}], got {factor}"));
+                return Err(format!(
+                    "speed factor must be within [{lo}, {hi}], got {factor}"
+                ));
             }
         }
         _ => {}

@@ -251,19 +251,19 @@ impl Session {
             Command::Speed { factor } => {
                 self.speed = factor;
                 match &self.live {
-                    Some(_) => self.to_live(SimCommand::Speed(factor, id.clone()), id),
+                    Some(_) => self.forward(SimCommand::Speed(factor, id.clone()), id),
                     None => vec![self.rest(id)],
                 }
             }
-            Command::Pause => self.to_live(SimCommand::Pause(id.clone()), id),
-            Command::Resume => self.to_live(SimCommand::Resume(id.clone()), id),
-            Command::Step => self.to_live(SimCommand::Step(id.clone()), id),
-            Command::Push { force } => self.to_live(SimCommand::Push(force, id.clone()), id),
-            Command::Release => self.to_live(SimCommand::Push([0.0, 0.0], id.clone()), id),
+            Command::Pause => self.forward(SimCommand::Pause(id.clone()), id),
+            Command::Resume => self.forward(SimCommand::Resume(id.clone()), id),
+            Command::Step => self.forward(SimCommand::Step(id.clone()), id),
+            Command::Push { force } => self.forward(SimCommand::Push(force, id.clone()), id),
+            Command::Release => self.forward(SimCommand::Push([0.0, 0.0], id.clone()), id),
         }
     }
 
-    fn to_live(&mut self, c: SimCommand, id: Option<Value>) -> Vec<String> {
+    fn forward(&self, c: SimCommand, id: Option<Value>) -> Vec<String> {
         let Some(l) = &self.live else {
             return vec![error_json(id, "no simulation is running; send run first")];
         };
@@ -284,7 +284,9 @@ impl Session {
         };
         let chosen = match branch {
             BranchChoice::Near => ik_near(&self.arm, target, self.q).map(|s| (s.branch, s.q)),
-            BranchChoice::Up => ik(&self.arm, target, ElbowBranch::Up).map(|q| (ElbowBranch::Up, q)),
+            BranchChoice::Up => {
+                ik(&self.arm, target, ElbowBranch::Up).map(|q| (ElbowBranch::Up, q))
+            }
             BranchChoice::Down => {
                 ik(&self.arm, target, ElbowBranch::Down).map(|q| (ElbowBranch::Down, q))
             }

@@ -56,13 +56,11 @@ impl Outcome {
     pub fn message(&self) -> String {
         match self {
             Outcome::Completed => "simulation completed".into(),
-            Outcome::Diverged { time, reason } => {
-                Error::Diverged {
-                    time: *time,
-                    reason: reason.clone(),
-                }
-                .to_string()
+            Outcome::Diverged { time, reason } => Error::Diverged {
+                time: *time,
+                reason: reason.clone(),
             }
+            .to_string(),
             Outcome::ControllerFailed { time, error } => {
                 format!("the controller failed at t = {time} s: {error}")
             }
@@ -164,10 +162,10 @@ impl Simulation {
             let ext = j.tr_mul_vec([push[0] - f[0], push[1] - f[1]]);
             [tau[0] + ext[0], tau[1] + ext[1]]
         };
-        let advanced = self
-            .config
-            .integrator
-            .advance(arm, torque, self.t, &self.x, dt, &mut self.hint);
+        let advanced =
+            self.config
+                .integrator
+                .advance(arm, torque, self.t, &self.x, dt, &mut self.hint);
         let t_next = self.t + dt;
         if let Some(error) = stage_error.take() {
             return self.fail(Outcome::ControllerFailed {

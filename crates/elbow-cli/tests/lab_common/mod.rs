@@ -59,7 +59,9 @@ impl Server {
     }
 
     pub async fn client(&self) -> Client {
-        let (ws, _) = tokio_tungstenite::connect_async(self.ws_url()).await.unwrap();
+        let (ws, _) = tokio_tungstenite::connect_async(self.ws_url())
+            .await
+            .unwrap();
         Client { ws }
     }
 

@@ -282,6 +282,28 @@ async fn lab_page_in_headless_chromium() {
     assert!(r["push"][1].as_f64().unwrap() > 10.0, "{r}");
     assert_eq!(v2(&r["released"]), [0.0, 0.0]);
 
+    // The set-up the page ran, exported, is a scenario `elbow simulate` runs.
+    let exported = r["exported"].as_str().unwrap();
+    assert!(exported.contains("kind = \"stiffness\"") && exported.contains("[arm.link1]"));
+    let file = dir.join("exported.toml");
+    std::fs::write(
+        &file,
+        exported.replace("duration = 600.0", "duration = 0.2"),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .arg("simulate")
+        .arg(&file)
+        .args(["--no-plots", "--quiet", "--json", "--out"])
+        .arg(dir.join("sim"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
     // A screenshot of a posed page.
     let mut shot = Cdp::open(&devtools, &format!("{}#demo", server.url())).await;
     shot.until("document.title === 'demo ready'", 30).await;

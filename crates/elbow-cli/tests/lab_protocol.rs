@@ -726,3 +726,40 @@ fn a_bad_scenario_fails_before_listening_and_host_is_honoured() {
     let _ = child.wait();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_slow_reader_skips_frames_instead_of_queueing_them() {
+    let s = Server::start(&[]);
+    // A client with a tiny receive buffer that stops reading for 3 s.
+    let sock = tokio::net::TcpSocket::new_v4().unwrap();
+    sock.set_recv_buffer_size(4096).unwrap();
+    let stream = sock.connect(([127, 0, 0, 1], s.port).into()).await.unwrap();
+    let (mut ws, _) = tokio_tungstenite::client_async(s.ws_url(), stream)
+        .await
+        .unwrap();
+    let run = json!({"cmd":"run","scenario":hold_scenario([0.2, 0.4], 600.0),"id":1});
+    ws.send(Message::text(run.to_string())).await.unwrap();
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    // Read what is in flight, then on: with latest-wins the stream jumps over the stall;
+    // a queue would replay every frame of it in order.
+    let mut times = Vec::new();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(2) && times.len() < 1000 {
+        let m = tokio::time::timeout(Duration::from_secs(5), ws.next())
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+        if let Message::Text(t) = m {
+            let v: Value = serde_json::from_str(t.as_str()).unwrap();
+            times.push(v["t"].as_f64().unwrap());
+        }
+    }
+    let gap = times.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
+    assert!(
+        gap > 1.0,
+        "no frames skipped: largest gap {gap} s in {} frames",
+        times.len()
+    );
+    assert!(times.windows(2).all(|w| w[1] >= w[0]), "in order");
+}

@@ -605,6 +605,7 @@ async function selftest() {
     await runFromHere();
     const f0 = lab.frames;
     await until(() => lab.state.t > 0.5, 8000);
+    out.exported = lab.scenarioText;
     out.live = { t: lab.state.t, frames: lab.frames - f0, sim: lab.state.sim, moved: Math.hypot(lab.state.tip[0] - out.flip.tip[0], lab.state.tip[1] - out.flip.tip[1]) };
     // 5. Push the tip while it runs.
     pointer("pointerdown", lab.state.tip, $("tip"));

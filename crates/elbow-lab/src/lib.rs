@@ -22,6 +22,7 @@ use axum::extract::State as AxState;
 use axum::http::{header, HeaderMap, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
+use axum::serve::ListenerExt;
 use axum::{Json, Router};
 use elbow::Arm;
 use serde_json::json;
@@ -54,6 +55,11 @@ pub struct LabOptions {
 
 /// Most WebSocket connections at once; more are refused with 503.
 pub const MAX_SESSIONS: usize = 128;
+
+/// Kernel send buffer per connection (bytes; Linux doubles it). Small on purpose: a reader
+/// that falls behind blocks the session's writer after a few dozen frames, and the newest
+/// state is sent when it catches up, so what it sees is never more than ~0.5 s old.
+pub const SEND_BUFFER_BYTES: usize = 32 * 1024;
 
 struct Shared {
     options: LabOptions,
@@ -97,6 +103,10 @@ pub async fn serve(
             tokio::time::sleep(std::time::Duration::from_millis(20)).await;
         }
     };
+    let listener = listener.tap_io(|tcp| {
+        let _ = tcp.set_nodelay(true);
+        let _ = socket2::SockRef::from(&*tcp).set_send_buffer_size(SEND_BUFFER_BYTES);
+    });
     axum::serve(listener, app)
         .with_graceful_shutdown(signal)
         .await

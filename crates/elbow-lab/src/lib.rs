@@ -15,7 +15,6 @@ pub mod assets;
 pub mod live;
 pub mod protocol;
 pub mod session;
-pub mod stepper;
 
 use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::State as AxState;
@@ -32,7 +31,7 @@ use std::sync::Arc;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 
-pub use stepper::SimSetup;
+pub use elbow::sim::SimSetup;
 
 /// Turns the TOML texts of the protocol into library objects.
 pub trait Parsers: Send + Sync + 'static {
@@ -40,7 +39,7 @@ pub trait Parsers: Send + Sync + 'static {
     fn arm(&self, toml: &str) -> Result<Arm, String>;
     /// A scenario file's text → everything a simulation needs. `session_arm` is the arm
     /// the page has set, for a scenario that names none.
-    fn scenario(&self, toml: &str, session_arm: &Arm) -> Result<SimSetup, String>;
+    fn scenario(&self, toml: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String>;
 }
 
 /// What the server starts with.

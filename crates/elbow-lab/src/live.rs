@@ -1,14 +1,14 @@
 //! One live simulation: a thread that owns it, steps it in real time (times the speed) and
 //! publishes the latest state.
 //!
-//! The thread parses the scenario itself, so the controller never crosses threads. It
-//! publishes each frame into a `watch` channel, which holds only the newest: a slow client
+//! The thread parses the scenario and steps the library's `Simulation`, off the async
+//! runtime, so a heavy run never delays another session's I/O. It publishes each frame into a `watch` channel, which holds only the newest: a slow client
 //! skips frames instead of queueing them. Replies to commands (with their id) and errors go
 //! through a small bounded channel.
 
 use crate::protocol::{error_json, SimStatus, StateMsg};
-use crate::stepper::{Outcome, Simulation};
 use crate::Parsers;
+use elbow::sim::{Outcome, Simulation};
 use elbow::{Arm, Vec2};
 use serde_json::Value;
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
@@ -111,7 +111,7 @@ impl Live {
 }
 
 struct Runner {
-    sim: Simulation,
+    sim: Simulation<'static>,
     speed: f64,
     paused: bool,
     frames: watch::Sender<Option<Frame>>,
@@ -230,13 +230,14 @@ impl Runner {
             }
             SimCommand::Step(id) => {
                 self.paused = true;
-                let span = (self.speed / 60.0).max(self.sim.dt());
+                let span = (self.speed / 60.0).max(self.sim.config().dt);
                 let target = self.sim.time() + span;
                 self.advance_to(target);
                 self.reply(id);
             }
             SimCommand::Push(f, id) => {
-                self.sim.apply_tip_force(f);
+                // The session checked that `f` is finite, the only way this can fail.
+                let _ = self.sim.apply_tip_force(f);
                 self.reply(id);
             }
             SimCommand::Speed(s, id) => {
@@ -252,7 +253,7 @@ impl Runner {
         match self.sim.outcome() {
             Some(Outcome::Completed) | None => {}
             Some(o) => {
-                let _ = self.replies.try_send(error_json(None, o.message()));
+                let _ = self.replies.try_send(error_json(None, o.to_string()));
             }
         }
     }

@@ -43,7 +43,7 @@ impl Parsers for CliParsers {
         parse_arm("arm", toml).map_err(|e| e.to_string())
     }
 
-    fn scenario(&self, text: &str, session_arm: &Arm) -> Result<SimSetup, String> {
+    fn scenario(&self, text: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String> {
         // The lab reads no file on a page's behalf: `arm` must be a preset or a table.
         let has_arm = match toml::from_str::<toml::Table>(text) {
             Ok(t) => match t.get("arm") {
@@ -65,7 +65,11 @@ impl Parsers for CliParsers {
             arm: sc.arm,
             config: sc.config,
             controller: sc.controller,
-            wall: sc.wall,
+            environments: sc
+                .wall
+                .into_iter()
+                .map(|w| Box::new(w) as Box<dyn elbow::Environment>)
+                .collect(),
             initial: sc.initial,
         })
     }

@@ -16,7 +16,7 @@ mod lab_common;
 
 use elbow::{ik, Arm, ElbowBranch};
 use futures_util::{SinkExt, StreamExt};
-use lab_common::{close, v2, Server};
+use lab_common::{close, elbow_statics, v2, Server};
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -190,26 +190,6 @@ impl Cdp {
     }
 }
 
-fn elbow_tau(q: [f64; 2], f: [f64; 2], gravity: bool) -> [f64; 2] {
-    let mut args: Vec<String> = vec!["statics".into(), q[0].to_string(), q[1].to_string()];
-    args.extend([
-        "--force".into(),
-        f[0].to_string(),
-        f[1].to_string(),
-        "--json".into(),
-    ]);
-    if gravity {
-        args.push("--with-gravity".into());
-    }
-    let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
-        .args(&args)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    v2(&v["tau"])
-}
-
 fn branch(name: &Value) -> ElbowBranch {
     match name.as_str() {
         Some("up") => ElbowBranch::Up,
@@ -265,11 +245,11 @@ async fn lab_page_in_headless_chromium() {
     assert_eq!(sf, [12.5, -7.0]);
     let bars = &r["statics"]["bars"];
     assert!(
-        close(v2(&bars["tau"]), elbow_tau(sq, sf, false), 1e-12),
+        close(v2(&bars["tau"]), elbow_statics(sq, sf, false), 1e-12),
         "{r}"
     );
     assert!(
-        close(v2(&bars["total"]), elbow_tau(sq, sf, true), 1e-12),
+        close(v2(&bars["total"]), elbow_statics(sq, sf, true), 1e-12),
         "{r}"
     );
     assert_eq!(r["statics"]["fbd"], json!(true));

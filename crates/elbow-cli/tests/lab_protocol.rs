@@ -9,7 +9,7 @@ mod lab_common;
 use elbow::kinematics::forward_kinematics;
 use elbow::{ik_all, jacobian, Arm};
 use futures_util::{SinkExt, StreamExt};
-use lab_common::{close, http_get, v2, Server};
+use lab_common::{close, elbow_json, elbow_statics, http_get, v2, Server};
 use serde_json::{json, Value};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -37,19 +37,6 @@ async fn stream(c: &mut lab_common::Client, span: Duration) -> (f64, f64, Value)
     let wall = start.elapsed().as_secs_f64();
     let sim = last["t"].as_f64().unwrap() - first["t"].as_f64().unwrap();
     (n as f64 / wall, sim / wall, last)
-}
-
-fn elbow_json(args: &[&str]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
 }
 
 #[test]
@@ -157,17 +144,8 @@ async fn pose_state_carries_the_library_values() {
         assert!(close(j.transpose().mul_vec(column), unit, 1e-12));
     }
     // At rest the torque shown holds the pose: g(q), as `elbow statics 0 force` with gravity.
-    let g = elbow_json(&[
-        "statics",
-        &q[0].to_string(),
-        &q[1].to_string(),
-        "--force",
-        "0",
-        "0",
-        "--with-gravity",
-        "--json",
-    ]);
-    assert!(close(v2(&v["tau"]), v2(&g["tau"]), 1e-12));
+    let g = elbow_statics(q, [0.0, 0.0], true);
+    assert!(close(v2(&v["tau"]), g, 1e-12));
     assert!(v["energy"]["kinetic"].as_f64().unwrap() == 0.0);
     assert_eq!(
         v["energy"]["potential"],
@@ -275,26 +253,8 @@ async fn statics_matches_elbow_statics_and_sends_the_fbd() {
     let (q, f) = ([0.4, 1.3], [12.5, -7.0]);
     let v = c.ask(json!({"cmd":"statics","q":q,"force":f}), 1).await;
     assert_eq!(v["type"], "statics");
-    let args = |grav: bool| {
-        let mut a = vec![
-            "statics".to_string(),
-            q[0].to_string(),
-            q[1].to_string(),
-            "--force".into(),
-            f[0].to_string(),
-            f[1].to_string(),
-            "--json".into(),
-        ];
-        if grav {
-            a.push("--with-gravity".into());
-        }
-        a
-    };
-    let run = |a: Vec<String>| elbow_json(&a.iter().map(String::as_str).collect::<Vec<_>>());
-    let plain = run(args(false));
-    let with_g = run(args(true));
-    assert_eq!(v["tau"], plain["tau"]);
-    assert_eq!(v["total"], with_g["tau"]);
+    assert_eq!(v2(&v["tau"]), elbow_statics(q, f, false));
+    assert_eq!(v2(&v["total"]), elbow_statics(q, f, true));
     let g = v2(&v["gravity"]);
     let (t, tot) = (v2(&v["tau"]), v2(&v["total"]));
     assert!(close([t[0] + g[0], t[1] + g[1]], tot, 1e-12));
@@ -446,7 +406,6 @@ async fn a_run_ends_where_elbow_simulate_ends() {
         dir.join("out").to_str().unwrap(),
         "--no-plots",
         "--quiet",
-        "--json",
     ]);
     c.ask(json!({"cmd":"speed","factor":50.0}), 1).await;
     c.ask(json!({"cmd":"run","scenario":text}), 2).await;

@@ -171,3 +171,33 @@ pub fn v2(v: &Value) -> [f64; 2] {
 pub fn close(a: [f64; 2], b: [f64; 2], tol: f64) -> bool {
     (a[0] - b[0]).abs() <= tol && (a[1] - b[1]).abs() <= tol
 }
+
+/// `elbow ARGS --json`, which must succeed, as JSON.
+pub fn elbow_json(args: &[&str]) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// `tau` of `elbow statics Q1 Q2 --force FX FY [--with-gravity]`.
+pub fn elbow_statics(q: [f64; 2], f: [f64; 2], with_gravity: bool) -> [f64; 2] {
+    let (q1, q2, fx, fy) = (
+        q[0].to_string(),
+        q[1].to_string(),
+        f[0].to_string(),
+        f[1].to_string(),
+    );
+    let mut args = vec!["statics", &q1, &q2, "--force", &fx, &fy];
+    if with_gravity {
+        args.push("--with-gravity");
+    }
+    v2(&elbow_json(&args)["tau"])
+}

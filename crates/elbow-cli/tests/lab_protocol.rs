@@ -722,3 +722,23 @@ async fn a_slow_reader_skips_frames_instead_of_queueing_them() {
     );
     assert!(times.windows(2).all(|w| w[1] >= w[0]), "in order");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_arm_and_scenario_of_the_command_line_reach_the_page() {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/spring-damped.toml");
+    let s = Server::start(&["--arm", "spong", file.to_str().unwrap()]);
+    let setup = http_get(s.port, "/api/setup", None).1;
+    let setup: Value = serde_json::from_str(setup.split("\r\n\r\n").nth(1).unwrap()).unwrap();
+    assert_eq!(
+        setup["scenario"].as_str().unwrap(),
+        std::fs::read_to_string(&file).unwrap()
+    );
+    let spong = Arm::spong_acrobot();
+    assert_eq!(setup["arm"]["link2"]["length"], json!(spong.link2().length));
+    // Every session starts on that arm.
+    let mut c = s.client().await;
+    let v = c.ask(json!({"cmd":"pose","q":[0.2, 0.7]}), 1).await;
+    assert_eq!(v2(&v["workspace"]), [spong.inner_reach(), spong.reach()]);
+    assert_eq!(v2(&v["tip"]), forward_kinematics(&spong, [0.2, 0.7]).tip);
+}

@@ -58,23 +58,30 @@ function request(cmd, type) {
   });
 }
 
-// One in-flight request per channel; the newest pending one replaces older ones.
-function gated(name) {
-  let busy = false, pending = null;
+// One in-flight request per channel; the newest pending one replaces older ones. A reply
+// that never comes (the server drops replies a slow page cannot take) frees it after 0.5 s.
+function gated() {
+  let busy = false, pending = null, timer = null;
+  const done = () => {
+    clearTimeout(timer);
+    busy = false;
+    if (pending) { const p = pending; pending = null; go(p); }
+  };
   const go = (cmd) => {
     busy = true;
     const id = send(cmd);
     if (id === null) { busy = false; return; }
-    waiters.set(id, { type: "*", resolve: () => { busy = false; if (pending) { const p = pending; pending = null; go(p); } } });
+    waiters.set(id, { type: "*", resolve: done });
+    timer = setTimeout(() => { waiters.delete(id); done(); }, 500);
   };
   const f = (cmd) => { if (busy) pending = cmd; else go(cmd); };
   f.cancel = () => { pending = null; };
   return f;
 }
-const sendTip = gated("tip");
-const sendPose = gated("pose");
-const sendStatics = gated("statics");
-const sendPush = gated("push");
+const sendTip = gated();
+const sendPose = gated();
+const sendStatics = gated();
+const sendPush = gated();
 
 function connect() {
   const url = `ws://${location.host}/ws`;

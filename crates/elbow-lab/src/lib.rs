@@ -136,13 +136,17 @@ pub async fn shutdown_signal() {
 /// Whether a request's `Host` names this server: checked when bound to loopback, against
 /// DNS rebinding (a foreign name resolving to 127.0.0.1).
 fn host_allowed(shared: &Shared, headers: &HeaderMap) -> bool {
-    if !shared.addr.ip().is_loopback() {
+    host_ok(shared.addr, headers)
+}
+
+fn host_ok(addr: SocketAddr, headers: &HeaderMap) -> bool {
+    if !addr.ip().is_loopback() {
         return true;
     }
     let Some(host) = headers.get(header::HOST).and_then(|h| h.to_str().ok()) else {
         return true; // HTTP/1.0 clients; a browser always sends Host
     };
-    loopback_names(shared.addr.port())
+    loopback_names(addr.port())
         .iter()
         .any(|n| host.eq_ignore_ascii_case(n))
 }
@@ -158,7 +162,7 @@ fn loopback_names(port: u16) -> [String; 3] {
 /// Whether a WebSocket upgrade's `Origin` may connect. Bound to loopback: only this
 /// server's own loopback origins (or none, from a non-browser client). Elsewhere: an origin
 /// whose host is the request's `Host`.
-fn origin_allowed(shared: &Shared, headers: &HeaderMap) -> bool {
+fn origin_allowed(addr: SocketAddr, headers: &HeaderMap) -> bool {
     let Some(origin) = headers.get(header::ORIGIN) else {
         return true;
     };
@@ -168,8 +172,8 @@ fn origin_allowed(shared: &Shared, headers: &HeaderMap) -> bool {
     let Some(rest) = origin.strip_prefix("http://") else {
         return false;
     };
-    if shared.addr.ip().is_loopback() {
-        loopback_names(shared.addr.port())
+    if addr.ip().is_loopback() {
+        loopback_names(addr.port())
             .iter()
             .any(|n| rest.eq_ignore_ascii_case(n))
     } else {
@@ -210,8 +214,11 @@ async fn not_found(uri: Uri) -> Response {
         .into_response()
 }
 
-async fn health() -> Json<serde_json::Value> {
-    Json(json!({ "ok": true, "version": env!("CARGO_PKG_VERSION") }))
+async fn health(AxState(shared): AxState<Arc<Shared>>, headers: HeaderMap) -> Response {
+    if !host_allowed(&shared, &headers) {
+        return forbidden("unknown Host");
+    }
+    Json(json!({ "ok": true, "version": env!("CARGO_PKG_VERSION") })).into_response()
 }
 
 /// The arm new sessions start with, the presets, and the scenario given on the command line.
@@ -257,7 +264,7 @@ async fn ws(
     if !host_allowed(&shared, &headers) {
         return forbidden("unknown Host");
     }
-    if !origin_allowed(&shared, &headers) {
+    if !origin_allowed(shared.addr, &headers) {
         return forbidden("WebSocket from a foreign Origin refused");
     }
     if shared.sessions.fetch_add(1, Ordering::SeqCst) >= MAX_SESSIONS {
@@ -287,5 +294,73 @@ struct SessionGuard(Arc<Shared>);
 impl Drop for SessionGuard {
     fn drop(&mut self) {
         self.0.sessions.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn headers(pairs: &[(header::HeaderName, &str)]) -> HeaderMap {
+        let mut h = HeaderMap::new();
+        for (k, v) in pairs {
+            h.insert(k.clone(), v.parse().expect("a header value"));
+        }
+        h
+    }
+
+    #[test]
+    fn loopback_accepts_only_its_own_origins_and_hosts() {
+        let addr: SocketAddr = ([127, 0, 0, 1], 4000).into();
+        for o in [
+            "http://127.0.0.1:4000",
+            "http://localhost:4000",
+            "http://[::1]:4000",
+        ] {
+            assert!(
+                origin_allowed(addr, &headers(&[(header::ORIGIN, o)])),
+                "{o}"
+            );
+        }
+        for o in [
+            "http://127.0.0.1:4001",
+            "http://evil.example",
+            "https://127.0.0.1:4000",
+            "http://127.0.0.1:4000.evil.example",
+            "null",
+        ] {
+            assert!(
+                !origin_allowed(addr, &headers(&[(header::ORIGIN, o)])),
+                "{o}"
+            );
+        }
+        assert!(
+            origin_allowed(addr, &HeaderMap::new()),
+            "no Origin: not a browser"
+        );
+        assert!(host_ok(addr, &headers(&[(header::HOST, "localhost:4000")])));
+        assert!(!host_ok(
+            addr,
+            &headers(&[(header::HOST, "evil.example:4000")])
+        ));
+    }
+
+    #[test]
+    fn another_host_accepts_the_origin_of_its_host_header() {
+        let addr: SocketAddr = ([192, 0, 2, 7], 4000).into();
+        let same = headers(&[
+            (header::HOST, "192.0.2.7:4000"),
+            (header::ORIGIN, "http://192.0.2.7:4000"),
+        ]);
+        assert!(origin_allowed(addr, &same));
+        let other = headers(&[
+            (header::HOST, "192.0.2.7:4000"),
+            (header::ORIGIN, "http://evil.example"),
+        ]);
+        assert!(!origin_allowed(addr, &other));
+        assert!(host_ok(
+            addr,
+            &headers(&[(header::HOST, "lab.example:4000")])
+        ));
     }
 }

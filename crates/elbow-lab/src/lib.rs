@@ -111,6 +111,23 @@ pub async fn serve(
         .await
 }
 
+/// Serve on an already bound (non-blocking) `listener` until Ctrl-C or SIGTERM, on a
+/// runtime of its own with two worker threads; returns once every session is closed (or
+/// after a second for a session that does not close).
+pub fn run(listener: std::net::TcpListener, options: LabOptions) -> std::io::Result<()> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()?;
+    let served = runtime.block_on(async move {
+        let listener = TcpListener::from_std(listener)?;
+        serve(listener, options, shutdown_signal()).await
+    });
+    // Simulation threads end when their sessions are gone; do not wait on a stuck one.
+    runtime.shutdown_timeout(std::time::Duration::from_secs(1));
+    served
+}
+
 /// Resolves on Ctrl-C (SIGINT) or SIGTERM.
 pub async fn shutdown_signal() {
     let ctrl_c = async {

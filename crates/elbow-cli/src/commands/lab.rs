@@ -109,19 +109,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         arm: ctx.arm.clone(),
         scenario: scenario_text,
     };
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| CliError::io(format!("cannot start the server: {e}")))?;
-    runtime
-        .block_on(async move {
-            let listener = tokio::net::TcpListener::from_std(listener)?;
-            elbow_lab::serve(listener, options, elbow_lab::shutdown_signal()).await
-        })
-        .map_err(|e| CliError::io(format!("server failed: {e}")))?;
-    // Simulation threads end when their sessions are gone; do not wait on a stuck one.
-    runtime.shutdown_timeout(std::time::Duration::from_secs(1));
+    elbow_lab::run(listener, options).map_err(|e| CliError::io(format!("server failed: {e}")))?;
     eprintln!("elbow lab: stopped");
     Ok(())
 }

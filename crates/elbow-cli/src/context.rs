@@ -142,6 +142,24 @@ pub fn no_negative_zero(v: &mut serde_json::Value) {
     }
 }
 
+/// Refuse a result that overflowed: finite inputs can give a non-finite result
+/// (`fk 1e308 1e308`: `q1 + q2` is infinite). `what` names the command and the inputs as
+/// the user gave them, e.g. `fk 1e308 1e308`.
+pub fn finite_result(what: &str, values: &[f64]) -> CliResult<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(crate::error::CliError::input(format!(
+            "{what}: the result overflows (it is not a finite number); give smaller values"
+        )))
+    }
+}
+
+/// `q1 q2` as typed, for messages.
+pub fn typed(values: &[f64]) -> String {
+    values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(" ")
+}
+
 /// A whole number ≥ 1 from the command line.
 pub fn at_least_one(s: &str) -> Result<usize, String> {
     match s.trim().parse::<i128>() {

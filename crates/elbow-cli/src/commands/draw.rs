@@ -1,7 +1,7 @@
 //! `elbow draw fbd|pose|workspace|ik`: figures of a pose, as SVG or PNG by the `--out`
 //! extension.
 
-use crate::context::{finite, Context, Joints};
+use crate::context::{finite, finite_result, typed, Context, Joints};
 use crate::error::{CliError, CliResult};
 use elbow_draw::{arm_view, fbd, render, Format};
 use serde_json::json;
@@ -80,17 +80,29 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
     match what {
         What::Fbd { q, force, out } => {
             let fmt = format_of(out)?;
+            let typed_q = typed(&q.get());
             let q = ctx.q_in(q.get());
             let f = [force[0], force[1]];
+            let p = elbow::forward_kinematics(arm, q);
+            let tau = elbow::statics::joint_torques(arm, q, f, true)?;
+            finite_result(
+                &format!("draw fbd {typed_q} --force {}", typed(force)),
+                &[p.tip[0], p.tip[1], tau[0], tau[1]],
+            )?;
             let bodies = fbd::free_bodies(arm, q, f)?;
             let bytes = render(fmt, 1100, 640, &|c| fbd::draw_fbd(c, arm, q, f, &bodies))
                 .map_err(draw_err)?;
-            let tau = elbow::statics::joint_torques(arm, q, f, true)?;
             write(ctx, out, &bytes, json!({ "tau": tau }))
         }
         What::Pose { q, out } => {
             let fmt = format_of(out)?;
+            let typed_q = typed(&q.get());
             let q = ctx.q_in(q.get());
+            let p = elbow::forward_kinematics(arm, q);
+            finite_result(
+                &format!("draw pose {typed_q}"),
+                &[p.elbow[0], p.elbow[1], p.tip[0], p.tip[1]],
+            )?;
             let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, "Pose"))
                 .map_err(draw_err)?;
             write(ctx, out, &bytes, json!({}))

@@ -6,7 +6,7 @@
 //! the arm's friction. With `--absolute` every quantity is the absolute-angle form
 //! (`M_abs`, `c_abs`, `g_abs`, `θ̈`) and `--tau` gives the generalised forces `[τ1 − τ2, τ2]`.
 
-use crate::context::{finite, pair, Context, Joints};
+use crate::context::{finite, finite_result, num, pair, typed, Context, Joints};
 use crate::error::CliResult;
 use elbow::angles::{to_absolute, to_relative};
 use elbow::dynamics::{self, absolute};
@@ -52,6 +52,29 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     };
     let qdd = ctx.q_out(qdd);
     let e = dynamics::energy(arm, q, qd);
+    let mut what = format!("dynamics {} {}", typed(&a.q.get()), typed(&[a.qd1, a.qd2]));
+    if let Some(t) = &a.tau {
+        what += &format!(" --tau {}", typed(t));
+    }
+    let m2 = m.0;
+    finite_result(
+        &what,
+        &[
+            m2[0][0],
+            m2[0][1],
+            m2[1][0],
+            m2[1][1],
+            c[0],
+            c[1],
+            g[0],
+            g[1],
+            qdd[0],
+            qdd[1],
+            e.kinetic,
+            e.potential,
+            e.total,
+        ],
+    )?;
     if ctx.json {
         ctx.print_json(&json!({
             "mass_matrix": m.0,
@@ -68,7 +91,9 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         println!("qdd  = {} {u}/s^2", pair(qdd));
         println!(
             "energy: kinetic {} J, potential {} J, total {} J",
-            e.kinetic, e.potential, e.total
+            num(e.kinetic),
+            num(e.potential),
+            num(e.total)
         );
     }
     Ok(())

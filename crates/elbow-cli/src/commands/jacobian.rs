@@ -3,7 +3,7 @@
 //! With `--absolute` the Jacobian is `∂p/∂θ` of the absolute angles; its determinant equals
 //! the relative one. With `--deg` the entries stay in m/rad.
 
-use crate::context::{num, Context, Joints};
+use crate::context::{finite_result, num, typed, Context, Joints};
 use crate::error::CliResult;
 use elbow::kinematics::{condition_number, jacobian, jacobian_absolute, manipulability};
 use serde_json::json;
@@ -22,6 +22,11 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         jacobian(&ctx.arm, q)
     };
     let w = manipulability(&ctx.arm, q);
+    let m = j.0;
+    finite_result(
+        &format!("jacobian {}", typed(&a.q.get())),
+        &[m[0][0], m[0][1], m[1][0], m[1][1], j.det(), w],
+    )?;
     if ctx.json {
         ctx.print_json(&json!({"jacobian": j.0, "det": j.det(), "manipulability": w}));
     } else {

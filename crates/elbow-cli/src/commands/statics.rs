@@ -4,7 +4,7 @@
 //! `--absolute`, the output is the pair of generalised forces of the absolute angles,
 //! `[τ1 − τ2, τ2]`.
 
-use crate::context::{finite, pair, Context, Joints};
+use crate::context::{finite, finite_result, pair, typed, Context, Joints};
 use crate::error::CliResult;
 use elbow::statics::{joint_torques, joint_torques_absolute};
 use serde_json::json;
@@ -29,6 +29,10 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     } else {
         joint_torques(&ctx.arm, q, f, a.with_gravity)?
     };
+    finite_result(
+        &format!("statics {} --force {}", typed(&a.q.get()), typed(&a.force)),
+        &tau,
+    )?;
     if ctx.json {
         ctx.print_json(&json!({ "tau": tau }));
     } else if ctx.absolute {

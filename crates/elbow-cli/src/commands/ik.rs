@@ -3,6 +3,7 @@
 
 use crate::context::{finite, pair, Context};
 use crate::error::{CliError, CliResult};
+use elbow::angles::wrap_angle;
 use elbow::{ik_all, ik_near, ElbowBranch};
 use serde_json::json;
 
@@ -34,7 +35,20 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let target = [a.x, a.y];
     let sols: Vec<(ElbowBranch, [f64; 2])> = if let Some(near) = &a.near {
         let s = ik_near(&ctx.arm, target, ctx.q_in([near[0], near[1]]))?;
-        vec![(s.branch, s.q)]
+        // The library keeps the solution next to the reference (continuity along a path);
+        // the command answers with the angles in (-pi, pi]: the same pose, whatever the
+        // reference (a reference of 1e300 rad would otherwise be echoed back, far from any
+        // sane angle, and lose the digits that reach the target).
+        let q = ik_all(&ctx.arm, target)
+            .ok()
+            .and_then(|all| {
+                all.as_slice()
+                    .iter()
+                    .find(|c| c.branch == s.branch)
+                    .map(|c| c.q)
+            })
+            .unwrap_or(s.q);
+        vec![(s.branch, [wrap_angle(q[0]), wrap_angle(q[1])])]
     } else {
         let all = ik_all(&ctx.arm, target).map_err(|e| match e {
             elbow::Error::TargetAtBase => CliError::input(

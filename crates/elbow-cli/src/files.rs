@@ -82,7 +82,7 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 /// A TOML error as `FILE:LINE:COL: message`, on one line.
 pub fn toml_error(name: &str, text: &str, e: &toml::de::Error) -> CliError {
-    let msg = e.message().trim().replace('\n', " ");
+    let msg = crate::scenario::friendly(e.message());
     match e.span() {
         Some(span) => {
             let (l, c) = line_col(text, span.start);
@@ -112,7 +112,7 @@ impl ArmSpec {
                 None => Ok(a),
             })
             .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| t.get_ref().0)));
-        built.map_err(|e| {
+        let arm = built.map_err(|e| {
             let span = match &e {
                 elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
                 _ => None,
@@ -124,7 +124,25 @@ impl ArmSpec {
                 }
                 None => CliError::input(format!("{name}: {e}")),
             }
-        })
+        })?;
+        // Values the library accepts one by one can still overflow (or underflow) together
+        // in the dynamics: a mass of 1e308, a length of 1e200. Refuse them here, naming the
+        // file, rather than let every result be infinite.
+        let (zero, one) = ([0.0, 0.0], [1.0, 1.0]);
+        let m = elbow::dynamics::mass_matrix(&arm, zero).0;
+        let g = elbow::dynamics::gravity(&arm, zero);
+        let e = elbow::dynamics::energy(&arm, zero, one);
+        let qdd = elbow::dynamics::forward_dynamics(&arm, zero, one, zero);
+        let finite = m.iter().flatten().chain(&g).all(|v| v.is_finite())
+            && e.total.is_finite()
+            && e.kinetic.is_finite()
+            && qdd.is_ok_and(|a| a.iter().all(|v| v.is_finite()));
+        if !finite {
+            return Err(CliError::input(format!(
+                "{name}: the arm's masses, lengths, inertias and gravity are too far from a physical size: its dynamics overflow; give values in kg, m, kg m^2 and m/s^2 of a real arm"
+            )));
+        }
+        Ok(arm)
     }
 
     fn span_of(&self, field: &str) -> Option<Range<usize>> {

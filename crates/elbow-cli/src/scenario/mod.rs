@@ -18,6 +18,7 @@ use std::path::Path;
 use toml::Spanned;
 
 pub use controller::KINDS as CONTROLLER_KINDS;
+pub(crate) use spec::friendly;
 
 /// Everything needed to run, built and validated.
 pub struct Scenario {

@@ -3,7 +3,7 @@
 
 use crate::scenario::Scenario;
 use elbow::kinematics::jacobian;
-use elbow::sim::{Outcome, Run, Sample};
+use elbow::sim::{Divergence, Outcome, Run, Sample};
 use elbow::{dynamics, Vec2};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -78,6 +78,20 @@ pub struct RunReport {
     pub peak_memory_mb: Option<f64>,
 }
 
+/// How a run ended, in words, with no non-finite number in them (the library's text of a
+/// non-finite state prints the state, `NaN`).
+pub fn outcome_text(o: &Outcome) -> String {
+    match o {
+        Outcome::Diverged {
+            time,
+            cause: Divergence::NonFinite { .. },
+        } => format!(
+            "simulation diverged at t = {time} s: the state became non-finite; reduce dt or the gains"
+        ),
+        other => other.to_string(),
+    }
+}
+
 /// `|a − b| / max(|b|, tiny)` for vectors.
 fn relative(a: Vec2, b: Vec2) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1]) / b[0].hypot(b[1]).max(1e-300)
@@ -112,7 +126,7 @@ impl RunReport {
             status: run.outcome.status(),
             message: match &run.outcome {
                 Outcome::Completed => None,
-                other => Some(other.to_string()),
+                other => Some(outcome_text(other)),
             },
             controller: sc.controller_kind.clone(),
             integrator: sc.config.integrator.name(),

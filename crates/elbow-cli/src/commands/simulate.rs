@@ -229,7 +229,9 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     }
     let mut report = RunReport::new(&sc, &run, run_time);
     report.peak_memory_mb = peak_memory_mb();
-    let summary = serde_json::to_string_pretty(&report).unwrap_or_default() + "\n";
+    let mut summary = serde_json::to_value(&report).unwrap_or_default();
+    crate::context::no_negative_zero(&mut summary);
+    let summary = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
     out.put("summary.json", summary.as_bytes())?;
     out.commit()?;
 
@@ -256,15 +258,18 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     match &run.outcome {
         Outcome::Completed => Ok(()),
         Outcome::Diverged { .. } => Err(CliError {
-            message: format!("{}; {kept_rows}", run.outcome),
+            message: format!("{}; {kept_rows}", crate::report::outcome_text(&run.outcome)),
             code: EXIT_DIVERGED,
         }),
         Outcome::ControllerFailed { .. } => Err(CliError {
-            message: format!("{label}: {}; {kept_rows}", run.outcome),
+            message: format!(
+                "{label}: {}; {kept_rows}",
+                crate::report::outcome_text(&run.outcome)
+            ),
             code: EXIT_INPUT,
         }),
         Outcome::Interrupted { .. } => Err(CliError {
-            message: format!("{}; {kept_rows}", run.outcome),
+            message: format!("{}; {kept_rows}", crate::report::outcome_text(&run.outcome)),
             code: EXIT_INTERRUPTED,
         }),
     }

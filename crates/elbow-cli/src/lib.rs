@@ -95,7 +95,20 @@ pub fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                say(&e.to_string());
+                // clap prints the whole help here; a failure is one line: name the commands.
+                let help = e.render().to_string();
+                let names: Vec<&str> = help
+                    .lines()
+                    .skip_while(|l| !l.starts_with("Commands:"))
+                    .skip(1)
+                    .take_while(|l| !l.trim().is_empty())
+                    .filter_map(|l| l.split_whitespace().next())
+                    .filter(|n| *n != "help")
+                    .collect();
+                say(&format!(
+                    "elbow: give a command: {} (see 'elbow --help')",
+                    names.join(", ")
+                ));
                 return ExitCode::from(error::EXIT_INPUT);
             }
             // clap explains over several lines; keep what precedes the usage, on one line.

@@ -174,6 +174,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let stop = crate::signals::stop_flag();
     let mut sim =
         Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    scenario::check_start(&sim).map_err(|e| CliError::input(format!("{label}: {e}")))?;
 
     // Only now, with everything valid, touch the file system.
     let mut out = OutputDir::claim(&a.out)?;

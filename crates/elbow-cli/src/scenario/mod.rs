@@ -60,6 +60,22 @@ impl Scenario {
     }
 }
 
+/// Refuse a start the simulator accepts but that is already non-finite: torques or
+/// energies that overflow at `t = 0` (a spring target at 1e308 m, gains of 1e300), which
+/// would otherwise put `inf` in the first row and diverge at the first step.
+pub fn check_start(sim: &elbow::sim::Simulation<'_>) -> Result<(), String> {
+    let s = sim.sample();
+    if s.to_row().iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(
+            "at t = 0 the torques or the energy are not finite numbers: a gain, target or \
+             initial value is too large; give values of a physical size"
+                .to_string(),
+        )
+    }
+}
+
 pub(crate) fn branch(loc: &Locator, b: &Option<Spanned<String>>) -> CliResult<ElbowBranch> {
     match b {
         None => Ok(ElbowBranch::Up),

@@ -109,15 +109,18 @@ fn point_row(plan: &Plan, index: u64, stop: &AtomicBool) -> Option<String> {
         }
         Ok(mut sc) => {
             let t0 = std::time::Instant::now();
-            let run = Simulation::new(sc.setup()).map(|mut sim| {
-                sim.run(
-                    &mut Discard,
-                    RunOptions {
-                        progress: None,
-                        stop: Some(stop),
-                    },
-                )
-            });
+            let run = Simulation::new(sc.setup())
+                .map_err(|e| e.to_string())
+                .and_then(|sim| crate::scenario::check_start(&sim).map(|()| sim))
+                .map(|mut sim| {
+                    sim.run(
+                        &mut Discard,
+                        RunOptions {
+                            progress: None,
+                            stop: Some(stop),
+                        },
+                    )
+                });
             let secs = t0.elapsed().as_secs_f64();
             match run {
                 Ok(r) if matches!(r.outcome, Outcome::Interrupted { .. }) => return None,

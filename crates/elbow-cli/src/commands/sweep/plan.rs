@@ -274,6 +274,17 @@ impl Plan {
                 ranges.push(r);
                 continue;
             }
+            if let Some(bad) = vr
+                .values
+                .iter()
+                .flatten()
+                .find(|x| matches!(x, toml::Value::Float(f) if !f.is_finite()))
+            {
+                return Err(at(
+                    v.span(),
+                    format!("values: {bad} is not a finite number; give finite values"),
+                ));
+            }
             axes.push(match (&vr.values, lo_hi, &vr.steps) {
                 (Some(vals), None, None) if !vals.is_empty() => Axis::Values(vals.clone()),
                 (None, Some([lo, hi]), Some(n)) => {

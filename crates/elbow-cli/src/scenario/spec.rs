@@ -194,8 +194,38 @@ impl Locator<'_> {
         }
     }
 
-    /// A gain matrix: a number `k` (`k I`), a diagonal `[a, b]` or a full `[[a, b], [c, d]]`.
+    /// A gain matrix: a number `k` (`k I`), a diagonal `[a, b]` or a full `[[a, b], [c, d]]`;
+    /// a negative diagonal or an overflowing determinant is refused here, in the words the
+    /// user wrote (the library would report the determinant, not the value).
     pub fn gain_matrix(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Mat2, CliError> {
+        let m = self.gain_matrix_as_written(key, v)?;
+        let a = m.0;
+        if a[0][0] < 0.0 || a[1][1] < 0.0 {
+            return self.at(
+                v.span(),
+                format!(
+                    "{key} = {}: a gain must not be negative (the matrix must be positive semi-definite)",
+                    shown(v.get_ref())
+                ),
+            );
+        }
+        if !m.det().is_finite() {
+            return self.at(
+                v.span(),
+                format!(
+                    "{key} = {}: too large (the gains overflow); give values of a physical size",
+                    shown(v.get_ref())
+                ),
+            );
+        }
+        Ok(m)
+    }
+
+    fn gain_matrix_as_written(
+        &self,
+        key: &str,
+        v: &Spanned<toml::Value>,
+    ) -> Result<Mat2, CliError> {
         let bad = || {
             self.err(
                 v.span(),

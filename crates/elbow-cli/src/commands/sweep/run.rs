@@ -12,7 +12,7 @@ use crate::error::{CliError, CliResult, EXIT_INTERRUPTED};
 use crate::output::{Lock, OutFile};
 use crate::report::{RunReport, SWEEP_COLUMNS};
 use elbow::sim::{Discard, Outcome, RunOptions, Simulation};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, HashMap};
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -54,9 +54,8 @@ impl Writer {
     }
 }
 
-/// The indices already in an earlier output with the same header (for `--resume`), and its
-/// rows to carry over.
-fn earlier_rows(path: &Path, header: &str) -> CliResult<(HashSet<u64>, Vec<String>)> {
+/// The rows already in an earlier output with the same header (for `--resume`), by index.
+fn earlier_rows(path: &Path, header: &str) -> CliResult<HashMap<u64, String>> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Default::default()),
@@ -78,7 +77,7 @@ fn earlier_rows(path: &Path, header: &str) -> CliResult<(HashSet<u64>, Vec<Strin
             ))
         }
     }
-    let (mut done, mut rows) = (HashSet::new(), Vec::new());
+    let mut rows = HashMap::new();
     for (n, line) in lines.enumerate() {
         let line = line.map_err(|e| bad(format!("line {}: {e}", n + 2)))?;
         if line.is_empty() {
@@ -89,11 +88,9 @@ fn earlier_rows(path: &Path, header: &str) -> CliResult<(HashSet<u64>, Vec<Strin
             .next()
             .and_then(|s| s.parse::<u64>().ok())
             .ok_or_else(|| bad(format!("line {}: a row must start with its index", n + 2)))?;
-        if done.insert(idx) {
-            rows.push(line);
-        }
+        rows.entry(idx).or_insert(line);
     }
-    Ok((done, rows))
+    Ok(rows)
 }
 
 /// One point's row: `index, values..., status, reason, metrics...`; the same number of
@@ -156,18 +153,24 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     }
     // One writer per output file.
     let _lock = Lock::for_file(&s.out)?;
-    let (done, carried) = if s.resume {
+    let carried = if s.resume {
         earlier_rows(&s.out, &header)?
     } else {
-        Default::default()
+        HashMap::new()
     };
     let mut out = OutFile::create(&s.out)?;
     out.write(header.as_bytes());
     out.write(b"\n");
-    for r in &carried {
+    // Rows of points outside this shard stay, first; this shard's rows are written in
+    // their place in the index order, as the workers reach them.
+    let mine = |idx: u64| idx >= k && (idx - k) % n == 0 && (idx - k) / n < count;
+    let mut outside: Vec<(&u64, &String)> = carried.iter().filter(|(i, _)| !mine(**i)).collect();
+    outside.sort();
+    for (_, r) in &outside {
         out.write(r.as_bytes());
         out.write(b"\n");
     }
+    let reused = AtomicU64::new(0);
     let stop = crate::signals::stop_flag();
     let writer = Mutex::new(Writer {
         out,
@@ -203,10 +206,12 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
                         };
                     }
                 }
-                let row = if done.contains(&index) {
-                    Some(String::new())
-                } else {
-                    point_row(plan, index, stop)
+                let row = match carried.get(&index) {
+                    Some(r) => {
+                        reused.fetch_add(1, Ordering::Relaxed);
+                        Some(format!("{r}\n"))
+                    }
+                    None => point_row(plan, index, stop),
                 };
                 let Some(row) = row else { break };
                 let Ok(mut w) = writer.lock() else { break };
@@ -243,11 +248,11 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     let interrupted = w.next < count && stop.load(Ordering::Relaxed) && !w.out.failed();
     let (written, failed) = (w.written, w.failed);
     w.out.commit()?;
-    let ran = written.saturating_sub(done.len() as u64);
+    let ran = written.saturating_sub(reused.into_inner());
     let seconds = started.elapsed().as_secs_f64();
     if s.json {
         let v = serde_json::json!({
-            "rows": written + carried.len() as u64 - done.len().min(written as usize) as u64,
+            "rows": written + outside.len() as u64,
             "ran": ran,
             "failed": failed,
             "points": plan.total,

@@ -1,0 +1,221 @@
+//! SIGINT and SIGTERM, end to end: a run stops at its next step, keeps its rows (whole
+//! lines), writes `summary.json` with status `interrupted`, leaves no temporaries and exits
+//! with 130; a sweep keeps its finished rows and `--resume` completes it to the rows of an
+//! uninterrupted run.
+#![allow(clippy::unwrap_used, clippy::panic, clippy::expect_used)]
+
+mod common;
+
+use common::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+fn passive(duration: &str) -> String {
+    shipped("passive-swing.toml").replace("duration = 10.0", &format!("duration = {duration}"))
+}
+
+fn spawn(dir: &Path, args: &[&str]) -> Child {
+    bin()
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Wait until a run has a temporary in `dir` (it is writing), then a little more.
+fn wait_writing(child: &mut Child, dir: &Path, more: Duration) {
+    let t0 = Instant::now();
+    while temporaries(dir).is_empty() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was interrupted; make it longer"
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "never started writing"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(more);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run ended before it was interrupted; make it longer"
+    );
+}
+
+/// Send the signal and wait for the end (at most a minute).
+fn interrupt(mut child: Child, sig: &str) -> std::process::Output {
+    signal(&child, sig);
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("SIG{sig} did not stop the run within a minute");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn interrupted_run_keeps_its_rows(sig: &str) {
+    let dir = fresh_dir(&format!("signal-run-{sig}"));
+    // About 1e7 steps: minutes in a debug build, so the signal lands mid-run.
+    std::fs::write(dir.join("long.toml"), passive("10000.0")).unwrap();
+    let mut child = spawn(
+        &dir,
+        &[
+            "simulate",
+            "long.toml",
+            "--out",
+            "out",
+            "--no-plots",
+            "--record-every",
+            "7",
+        ],
+    );
+    wait_writing(&mut child, &dir.join("out"), Duration::from_millis(700));
+    let out = interrupt(child, sig);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "SIG{sig}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    assert!(err.contains("interrupted"), "{err}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("interrupted"),
+        "the human text says so: {stdout}"
+    );
+    let o = dir.join("out");
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+    assert!(
+        json_problems(&summary).is_empty(),
+        "{:?}",
+        json_problems(&summary)
+    );
+    let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    assert!(csv_problems(&csv).is_empty(), "{:?}", csv_problems(&csv));
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 2, "some rows were computed before the signal");
+    assert_eq!(rows.len() as u64, summary["rows"].as_u64().unwrap());
+    // Every 7th step, and the last row is where the run stopped.
+    let t_end = summary["final_state"]["t"].as_f64().unwrap();
+    assert!((rows.last().unwrap()[0] - t_end).abs() < 1e-9, "{t_end}");
+    assert!(t_end > 0.0 && t_end < 10000.0);
+    assert!(folder_problems(&o, &BTreeMap::new(), &[]).is_empty());
+}
+
+#[test]
+fn sigint_mid_run() {
+    interrupted_run_keeps_its_rows("INT");
+}
+
+#[test]
+fn sigterm_mid_run() {
+    interrupted_run_keeps_its_rows("TERM");
+}
+
+/// Rows by index, without the run time (the last column).
+fn rows_by_index(text: &str) -> BTreeMap<u64, String> {
+    let mut m = BTreeMap::new();
+    for l in text.lines().skip(1) {
+        let idx: u64 = l.split(',').next().unwrap().parse().unwrap();
+        let row = l.rsplit_once(',').unwrap().0.to_string();
+        assert!(m.insert(idx, row).is_none(), "index {idx} twice");
+    }
+    m
+}
+
+fn interrupted_sweep_resumes(sig: &str) {
+    let dir = fresh_dir(&format!("signal-sweep-{sig}"));
+    std::fs::write(dir.join("passive-swing.toml"), passive("0.2")).unwrap();
+    std::fs::write(
+        dir.join("spec.toml"),
+        "scenario = \"passive-swing.toml\"\nmode = \"random\"\nsamples = 3000\nseed = 3\n\
+         [[vary]]\nkey = \"initial.q[0]\"\nrange = [-3, 3]\n\
+         [[vary]]\nkey = \"initial.q[1]\"\nrange = [-3, 3]\n",
+    )
+    .unwrap();
+    let args = [
+        "sweep",
+        "spec.toml",
+        "--out",
+        "rows.csv",
+        "--threads",
+        "2",
+        "--quiet",
+    ];
+    let mut child = spawn(&dir, &args);
+    wait_writing(&mut child, &dir, Duration::from_millis(800));
+    let out = interrupt(child, sig);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "SIG{sig}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    assert!(err.contains("--resume"), "says how to go on: {err}");
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+    let partial = std::fs::read_to_string(dir.join("rows.csv")).unwrap();
+    assert!(
+        csv_problems(&partial).is_empty(),
+        "{:?}",
+        csv_problems(&partial)
+    );
+    let kept = rows_by_index(&partial);
+    assert!(!kept.is_empty(), "the finished rows are kept");
+    assert!(kept.len() < 3000, "interrupted before the end");
+
+    let r = elbow_in(&dir, &[&args[..], &["--resume"]].concat());
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let resumed = std::fs::read_to_string(dir.join("rows.csv")).unwrap();
+    assert!(
+        csv_problems(&resumed).is_empty(),
+        "{:?}",
+        csv_problems(&resumed)
+    );
+    let resumed_rows = rows_by_index(&resumed);
+    // The rows kept are kept as they were.
+    for (i, r) in &kept {
+        assert_eq!(resumed_rows.get(i), Some(r), "row {i} changed on resume");
+    }
+    // And the whole equals an uninterrupted run.
+    let r = elbow_in(
+        &dir,
+        &["sweep", "spec.toml", "--out", "whole.csv", "--quiet"],
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let whole = rows_by_index(&std::fs::read_to_string(dir.join("whole.csv")).unwrap());
+    assert_eq!(whole.len(), 3000);
+    assert!(
+        resumed_rows == whole,
+        "resumed rows differ from an uninterrupted run"
+    );
+    // In index order, as a sweep writes them.
+    let order: Vec<u64> = resumed
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        order.windows(2).all(|w| w[0] < w[1]),
+        "a resumed sweep's rows are in index order"
+    );
+}
+
+#[test]
+fn sigint_mid_sweep_then_resume() {
+    interrupted_sweep_resumes("INT");
+}
+
+#[test]
+fn sigterm_mid_sweep_then_resume() {
+    interrupted_sweep_resumes("TERM");
+}

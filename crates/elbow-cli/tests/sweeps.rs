@@ -1,0 +1,243 @@
+//! Sweeps past one machine, end to end: memory flat in the number of points, Slurm array
+//! defaults, merges that refuse gaps, and bounds checked before anything runs.
+#![allow(clippy::unwrap_used, clippy::panic, clippy::expect_used)]
+
+mod common;
+
+use common::*;
+use std::path::Path;
+use std::process::Stdio;
+
+/// A one-step scenario, so that the sweep's own cost (planning, rows, output) dominates.
+const TINY: &str =
+    "duration = 0.01\ndt = 0.01\n[initial]\nq = [0.0, 1.2]\n[controller]\nkind = \"none\"\n";
+
+fn grid_spec(dir: &Path, name: &str, points: u64) {
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    std::fs::write(
+        dir.join(name),
+        format!(
+            "scenario = \"tiny.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nrange = [-1, 1]\nsteps = {points}\n"
+        ),
+    )
+    .unwrap();
+}
+
+/// Peak RSS (MB) of `elbow sweep SPEC`, and its output's row count.
+fn sweep_peak(dir: &Path, spec: &str, out: &str) -> (f64, usize) {
+    let mut child = bin()
+        .args(["sweep", spec, "--out", out, "--quiet", "--threads", "2"])
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (status, peak) = wait_with_peak_rss(&mut child);
+    assert!(status.success(), "{spec}: {status:?}");
+    let rows = std::fs::read_to_string(dir.join(out))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    (peak.expect("Linux reports VmHWM in /proc"), rows)
+}
+
+#[test]
+fn sweep_memory_is_flat_in_the_number_of_points() {
+    if !Path::new("/proc/self/status").exists() {
+        eprintln!("skipped: no /proc to read peak memory from");
+        return;
+    }
+    let dir = fresh_dir("sweep-memory");
+    grid_spec(&dir, "small.toml", 1_000);
+    grid_spec(&dir, "large.toml", 100_000);
+    let (small, n_small) = sweep_peak(&dir, "small.toml", "small.csv");
+    let (large, n_large) = sweep_peak(&dir, "large.toml", "large.csv");
+    assert_eq!((n_small, n_large), (1_000, 100_000));
+    eprintln!("peak RSS: {small:.1} MB for 1e3 points, {large:.1} MB for 1e5 points");
+    assert!(large < 100.0, "1e5 points took {large:.1} MB");
+    // 100 times the points, well under twice the memory (a row kept per point would be
+    // ~20 MB more here).
+    assert!(
+        large < 1.5 * small + 4.0,
+        "memory grows with the points: {small:.1} MB for 1e3, {large:.1} MB for 1e5"
+    );
+}
+
+#[test]
+fn slurm_array_variables_pick_the_shard() {
+    let dir = fresh_dir("sweep-slurm");
+    grid_spec(&dir, "spec.toml", 10);
+    let run = |vars: &[(&str, &str)], out: &str| {
+        let mut c = bin();
+        c.args(["sweep", "spec.toml", "--out", out, "--quiet"])
+            .current_dir(&dir);
+        for k in [
+            "SLURM_ARRAY_TASK_ID",
+            "SLURM_ARRAY_TASK_MIN",
+            "SLURM_ARRAY_TASK_MAX",
+            "SLURM_ARRAY_TASK_COUNT",
+        ] {
+            c.env_remove(k);
+        }
+        c.envs(vars.iter().copied());
+        c.output().unwrap()
+    };
+    let indices = |out: &str| -> Vec<u64> {
+        std::fs::read_to_string(dir.join(out))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    // Tasks 1..=3 of an array (MIN/MAX), task 2 is shard 2/3: indices 1, 4, 7.
+    let r = run(
+        &[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "3"),
+        ],
+        "a.csv",
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(indices("a.csv"), [1, 4, 7]);
+    // COUNT with ids from 0.
+    let r = run(
+        &[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ],
+        "b.csv",
+    );
+    assert!(r.status.success());
+    assert_eq!(indices("b.csv"), [0, 4, 8]);
+    // A task outside the array, or junk, is an error naming the variable.
+    let r = run(
+        &[
+            ("SLURM_ARRAY_TASK_ID", "9"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ],
+        "c.csv",
+    );
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("SLURM_ARRAY_TASK_ID"));
+    let r = run(&[("SLURM_ARRAY_TASK_ID", "-1")], "c.csv");
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!dir.join("c.csv").exists());
+}
+
+#[test]
+fn merge_refuses_gaps_unless_allowed() {
+    let dir = fresh_dir("sweep-gaps");
+    grid_spec(&dir, "spec.toml", 9);
+    for k in 1..=3 {
+        let r = elbow_in(
+            &dir,
+            &[
+                "sweep",
+                "spec.toml",
+                "--out",
+                &format!("p{k}.csv"),
+                "--shard",
+                &format!("{k}/3"),
+                "--quiet",
+            ],
+        );
+        assert!(r.status.success());
+    }
+    let r = elbow_in(
+        &dir,
+        &["sweep", "merge", "p1.csv", "p3.csv", "--out", "m.csv"],
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--allow-gaps") && err.contains("missing point is 1"),
+        "{err}"
+    );
+    assert!(!dir.join("m.csv").exists());
+    let r = elbow_in(
+        &dir,
+        &[
+            "sweep",
+            "merge",
+            "p1.csv",
+            "p3.csv",
+            "--out",
+            "m.csv",
+            "--allow-gaps",
+        ],
+    );
+    assert!(r.status.success());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("m.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        7
+    );
+    // An empty input is an error.
+    std::fs::write(dir.join("empty.csv"), "").unwrap();
+    let r = elbow_in(&dir, &["sweep", "merge", "empty.csv", "--out", "e.csv"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!dir.join("e.csv").exists());
+}
+
+#[test]
+fn sweep_bounds_are_checked_before_anything_runs() {
+    let dir = fresh_dir("sweep-bounds");
+    grid_spec(&dir, "spec.toml", 4);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let too_many = (4 * cores + 1).to_string();
+    for (args, needle) in [
+        (vec!["--threads", "-1"], "must be >= 1"),
+        (vec!["--threads", "0"], "must be >= 1"),
+        (vec!["--threads", too_many.as_str()], "at most 4 x"),
+        (vec!["--shard", "0/3"], "K/N"),
+        (vec!["--max-output-gb", "-1"], "must be > 0"),
+    ] {
+        let mut a = vec!["sweep", "spec.toml", "--out", "o.csv"];
+        a.extend(args.iter().copied());
+        let r = elbow_in(&dir, &a);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{a:?}: {err}");
+        assert!(err.contains(needle), "{a:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1);
+    }
+    // A grid past the point limit, and a CSV past the size limit, without running.
+    std::fs::write(
+        dir.join("huge.toml"),
+        "scenario = \"tiny.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nrange = [-1, 1]\nsteps = 4294967296\n",
+    )
+    .unwrap();
+    let r = elbow_in(&dir, &["sweep", "huge.toml", "--out", "o.csv"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("steps = 4294967296"));
+    grid_spec(&dir, "big.toml", 1_000_000);
+    let r = elbow_in(
+        &dir,
+        &[
+            "sweep",
+            "big.toml",
+            "--out",
+            "o.csv",
+            "--max-output-gb",
+            "0.01",
+        ],
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("--max-output-gb"), "{err}");
+    assert!(!dir.join("o.csv").exists());
+    // The same key twice.
+    std::fs::write(
+        dir.join("twice.toml"),
+        "scenario = \"tiny.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [1]\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [2]\n",
+    )
+    .unwrap();
+    let r = elbow_in(&dir, &["sweep", "twice.toml", "--out", "o.csv"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr)
+        .contains("twice.toml:6:7: key = \"initial.q[0]\" is varied twice"));
+}

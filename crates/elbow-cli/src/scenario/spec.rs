@@ -325,9 +325,63 @@ pub fn friendly(msg: &str) -> String {
             return format!("unknown key `{word}`{hint} ({list})");
         }
     }
+    // serde's "invalid type: sequence, expected f64" in the file's words.
+    let rest = msg
+        .strip_prefix("invalid type: ")
+        .or_else(|| msg.strip_prefix("invalid value: "));
+    if let Some((found, expected)) = rest.and_then(|r| r.rsplit_once(", expected ")) {
+        // An integer past 64 bits: "integer `18446744073709551616` as i128".
+        let big = found
+            .strip_prefix("integer `")
+            .and_then(|r| r.split_once('`'))
+            .filter(|(_, tail)| tail.trim_start().starts_with("as "))
+            .map(|(n, _)| n);
+        if let Some(n) = big {
+            let approx = n
+                .parse::<f64>()
+                .map_or(String::new(), |x| format!(" (e.g. {x:e})"));
+            return format!(
+                "the whole number {n} is too large to read; write it with an exponent{approx}"
+            );
+        }
+        return format!(
+            "expected {}, found {}",
+            type_words(expected),
+            value_words(found)
+        );
+    }
     // Integer overflow in the TOML reader names Rust's integer types.
-    if msg.contains("i128") || msg.contains("i64") || msg.contains("u64") {
+    if ["i128", "i64", "u64", "i32", "u32", "usize"]
+        .iter()
+        .any(|t| msg.contains(t))
+    {
         return "the number is too large for this key".to_string();
     }
     msg
+}
+
+/// A serde "expected" in words: `f64` is a number, `i64` a whole number.
+fn type_words(t: &str) -> String {
+    match t.trim() {
+        "f64" | "f32" => "a number".into(),
+        "i64" | "u64" | "i32" | "u32" | "i128" | "u128" | "usize" | "isize" => {
+            "a whole number".into()
+        }
+        "a sequence" => "an array".into(),
+        "a map" | "struct" => "a table".into(),
+        other => other.replace("sequence", "array").replace(" map", " table"),
+    }
+}
+
+/// A serde "invalid type: ..." value in words.
+fn value_words(v: &str) -> String {
+    match v.trim() {
+        "sequence" => "an array".into(),
+        "map" => "a table".into(),
+        other => other
+            .replace("floating point `", "the number `")
+            .replace("integer `", "the number `")
+            .replace("boolean `", "`")
+            .replace("string \"", "the text \""),
+    }
 }

@@ -163,6 +163,24 @@ pub const NULL_OK: [&str; 6] = [
     "torque_limit",
 ];
 
+/// Rust type names a message must not show.
+pub const INTERNAL_NAMES: [&str; 14] = [
+    "f64",
+    "f32",
+    "i64",
+    "i128",
+    "u64",
+    "u32",
+    "usize",
+    "Gain2",
+    "Spanned",
+    "Vec",
+    "Option",
+    "String",
+    "Pair",
+    "toml::Value",
+];
+
 /// Problems in a JSON value: `null` where a number is computed, `-0`.
 pub fn json_problems(v: &Value) -> Vec<String> {
     fn walk(v: &Value, path: &mut Vec<String>, out: &mut Vec<String>) {
@@ -302,6 +320,17 @@ pub fn output_problems(out: &Output, interrupted: bool) -> Vec<String> {
     };
     if !allowed {
         p.push(format!("exit status {:?}", out.status));
+    }
+    // Messages are in the user's words: no Rust type names.
+    for internal in INTERNAL_NAMES {
+        let hit = stderr
+            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '<' || c == ':'))
+            .any(|w| w == internal || w.starts_with(&format!("{internal}<")));
+        if hit {
+            p.push(format!(
+                "stderr names the internal type {internal}: {stderr}"
+            ));
+        }
     }
     let lines = stderr.trim_end().lines().count();
     if code == Some(0) {

@@ -31,6 +31,18 @@ struct SweepSpec {
     vary: Vec<Spanned<Vary>>,
 }
 
+/// The point `i / n` of the way from `lo` to `hi`, finite for any finite ends (`hi − lo`
+/// overflows for a range like `[-1e308, 1e308]`).
+fn lerp(lo: f64, hi: f64, i: f64, n: f64) -> f64 {
+    let v = lo + (hi - lo) * i / n;
+    if v.is_finite() {
+        v
+    } else {
+        let f = i / n;
+        lo * (1.0 - f) + hi * f
+    }
+}
+
 /// One axis of a grid: explicit values, or `steps` evenly spaced ones over a range
 /// (computed on demand, never stored).
 enum Axis {
@@ -51,7 +63,7 @@ impl Axis {
             Axis::Range { lo, hi, steps } => toml::Value::Float(if *steps == 1 {
                 *lo
             } else {
-                lo + (hi - lo) * i as f64 / (steps - 1) as f64
+                lerp(*lo, *hi, i as f64, (steps - 1) as f64)
             }),
         }
     }
@@ -371,7 +383,13 @@ impl Plan {
                     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
                     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
                     z ^= z >> 31;
-                    toml::Value::Float(lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64))
+                    let u = (z >> 11) as f64 / (1u64 << 53) as f64;
+                    let v = lo + (hi - lo) * u;
+                    toml::Value::Float(if v.is_finite() {
+                        v
+                    } else {
+                        lo * (1.0 - u) + hi * u
+                    })
                 })
                 .collect(),
             None => {
@@ -394,7 +412,10 @@ impl Plan {
             .keys
             .iter()
             .zip(&vals)
-            .map(|(k, v)| format!("{k} = {v}"))
+            .map(|(k, v)| match v {
+                toml::Value::Float(f) => format!("{k} = {}", crate::context::num(*f)),
+                other => format!("{k} = {other}"),
+            })
             .collect();
         format!("point {index} ({})", parts.join(", "))
     }

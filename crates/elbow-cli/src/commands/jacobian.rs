@@ -35,7 +35,12 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         println!("    [{:>12} {:>12}]", num(m[1][0]), num(m[1][1]));
         println!("det J = {} m^2", num(j.det()));
         println!("manipulability = {} m^2", num(w));
-        println!("condition number = {}", num(condition_number(&ctx.arm, q)));
+        let k = condition_number(&ctx.arm, q);
+        if k.is_finite() {
+            println!("condition number = {}", num(k));
+        } else {
+            println!("condition number: unbounded (the Jacobian is singular)");
+        }
         if elbow::kinematics::is_singular(q) {
             println!("singular: the arm is fully stretched or folded (sin q2 = 0)");
         }

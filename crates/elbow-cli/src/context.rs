@@ -114,9 +114,15 @@ pub fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Round-trip safe text for a number: shortest digits, like JSON.
+/// Round-trip safe text for a number: shortest digits, like JSON; an exponent for very
+/// large or small magnitudes (`1e308`, not 309 digits).
 pub fn num(v: f64) -> String {
-    let s = format!("{v}");
+    let debug = format!("{v:?}");
+    let s = if debug.contains('e') {
+        debug
+    } else {
+        format!("{v}")
+    };
     if s == "-0" {
         "0".into()
     } else {

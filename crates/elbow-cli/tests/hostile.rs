@@ -349,7 +349,11 @@ fn mangled_scenario_files() {
         let out_dir = case.join("out");
         seeded_out(&template, &out_dir);
         let before = snapshot(&out_dir);
-        let mut args = vec!["simulate", "s.toml", "--out", "out", "--no-plots"];
+        // A few draw their pictures too (slow in a debug build, so only a few).
+        let mut args = vec!["simulate", "s.toml", "--out", "out"];
+        if !rng.chance(70) {
+            args.push("--no-plots");
+        }
         if rng.chance(2) {
             args.push("--json");
         }

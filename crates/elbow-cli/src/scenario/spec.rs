@@ -138,7 +138,14 @@ fn number(v: &toml::Value) -> Option<f64> {
 
 /// How a value is written, for messages: `[1, 2, 3]`, `"text"`.
 pub fn shown(v: &toml::Value) -> String {
-    v.to_string()
+    match v {
+        // Shortest digits, with an exponent for large ones: `1e308`, as it was written.
+        toml::Value::Float(f) => crate::context::num(*f),
+        toml::Value::Array(a) => {
+            format!("[{}]", a.iter().map(shown).collect::<Vec<_>>().join(", "))
+        }
+        other => other.to_string(),
+    }
 }
 
 impl Locator<'_> {

@@ -611,7 +611,8 @@ fn mangled_argument_lists() {
 }
 
 /// The long run: at least a million mutated arm and scenario texts through the library's
-/// parsers, in-process. Every parse returns (Ok or a one-line error), never panics.
+/// parsers, in-process. Every parse returns (Ok or a one-line error), never panics; a
+/// scenario that parses and starts takes a few steps with every sample finite.
 #[test]
 fn a_million_mangled_inputs_in_process() {
     if std::env::var_os("ELBOW_HOSTILE_LONG").is_none() {
@@ -630,7 +631,7 @@ fn a_million_mangled_inputs_in_process() {
         for t in 0..threads {
             let (root, scenarios) = (&root, &scenarios);
             scope.spawn(move || {
-                let mut rng = Rng(0x2545_F491_4F6C_DD1D ^ (t as u64 + 1) * 0x9E37_79B9);
+                let mut rng = Rng(0x2545_F491_4F6C_DD1D ^ ((t as u64 + 1) * 0x9E37_79B9));
                 for i in (t..n).step_by(threads) {
                     let (kind, text) = if i % 2 == 0 {
                         {
@@ -646,10 +647,29 @@ fn a_million_mangled_inputs_in_process() {
                     };
                     let r = std::panic::catch_unwind(|| {
                         if kind == "arm" {
-                            elbow_cli::files::parse_arm("a.toml", &text).err()
-                        } else {
-                            elbow_cli::scenario::parse("s.toml", &text, root, None).err()
+                            return elbow_cli::files::parse_arm("a.toml", &text).err();
                         }
+                        let mut sc = match elbow_cli::scenario::parse("s.toml", &text, root, None) {
+                            Ok(sc) => sc,
+                            Err(e) => return Some(e),
+                        };
+                        // A scenario that parses starts (or is refused) and takes a few steps
+                        // with every recorded number finite.
+                        if let Ok(mut sim) = elbow::sim::Simulation::new(sc.setup()) {
+                            if elbow_cli::scenario::check_start(&sim).is_ok() {
+                                for _ in 0..3 {
+                                    let row = sim.sample().to_row();
+                                    assert!(
+                                        row.iter().all(|v| v.is_finite()),
+                                        "a non-finite sample {row:?} of:\n{text}"
+                                    );
+                                    if sim.step().is_some() {
+                                        break;
+                                    }
+                                }
+                            }
+                        }
+                        None
                     });
                     match r {
                         Err(_) => panic!("{kind} parser panicked on:\n{text}"),

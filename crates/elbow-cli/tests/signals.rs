@@ -138,10 +138,10 @@ fn rows_by_index(text: &str) -> BTreeMap<u64, String> {
 
 fn interrupted_sweep_resumes(sig: &str) {
     let dir = fresh_dir(&format!("signal-sweep-{sig}"));
-    std::fs::write(dir.join("passive-swing.toml"), passive("0.2")).unwrap();
+    std::fs::write(dir.join("passive-swing.toml"), passive("1.0")).unwrap();
     std::fs::write(
         dir.join("spec.toml"),
-        "scenario = \"passive-swing.toml\"\nmode = \"random\"\nsamples = 3000\nseed = 3\n\
+        "scenario = \"passive-swing.toml\"\nmode = \"random\"\nsamples = 6000\nseed = 3\n\
          [[vary]]\nkey = \"initial.q[0]\"\nrange = [-3, 3]\n\
          [[vary]]\nkey = \"initial.q[1]\"\nrange = [-3, 3]\n",
     )
@@ -156,7 +156,7 @@ fn interrupted_sweep_resumes(sig: &str) {
         "--quiet",
     ];
     let mut child = spawn(&dir, &args);
-    wait_writing(&mut child, &dir, Duration::from_millis(800));
+    wait_writing(&mut child, &dir, Duration::from_millis(300));
     let out = interrupt(child, sig);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "SIG{sig}: {err}");
@@ -171,7 +171,7 @@ fn interrupted_sweep_resumes(sig: &str) {
     );
     let kept = rows_by_index(&partial);
     assert!(!kept.is_empty(), "the finished rows are kept");
-    assert!(kept.len() < 3000, "interrupted before the end");
+    assert!(kept.len() < 6000, "interrupted before the end");
 
     let r = elbow_in(&dir, &[&args[..], &["--resume"]].concat());
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
@@ -193,7 +193,7 @@ fn interrupted_sweep_resumes(sig: &str) {
     );
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let whole = rows_by_index(&std::fs::read_to_string(dir.join("whole.csv")).unwrap());
-    assert_eq!(whole.len(), 3000);
+    assert_eq!(whole.len(), 6000);
     assert!(
         resumed_rows == whole,
         "resumed rows differ from an uninterrupted run"

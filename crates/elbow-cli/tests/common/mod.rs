@@ -185,15 +185,11 @@ pub const INTERNAL_NAMES: [&str; 14] = [
 pub fn json_problems(v: &Value) -> Vec<String> {
     fn walk(v: &Value, path: &mut Vec<String>, out: &mut Vec<String>) {
         match v {
-            Value::Null => {
-                if !path.iter().any(|p| NULL_OK.contains(&p.as_str())) {
-                    out.push(format!("null at {}", path.join(".")));
-                }
+            Value::Null if !path.iter().any(|p| NULL_OK.contains(&p.as_str())) => {
+                out.push(format!("null at {}", path.join(".")));
             }
-            Value::Number(n) => {
-                if n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()) {
-                    out.push(format!("-0 at {}", path.join(".")));
-                }
+            Value::Number(n) if n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()) => {
+                out.push(format!("-0 at {}", path.join(".")));
             }
             Value::Array(a) => {
                 for (i, x) in a.iter().enumerate() {

@@ -163,7 +163,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     out.write(b"\n");
     // Rows of points outside this shard stay, first; this shard's rows are written in
     // their place in the index order, as the workers reach them.
-    let mine = |idx: u64| idx >= k && (idx - k) % n == 0 && (idx - k) / n < count;
+    let mine = |idx: u64| idx >= k && (idx - k).is_multiple_of(n) && (idx - k) / n < count;
     let mut outside: Vec<(&u64, &String)> = carried.iter().filter(|(i, _)| !mine(**i)).collect();
     outside.sort();
     for (_, r) in &outside {

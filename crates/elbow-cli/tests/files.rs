@@ -36,16 +36,28 @@ fn passive(duration: &str) -> String {
     shipped("passive-swing.toml").replace("duration = 10.0", &format!("duration = {duration}"))
 }
 
+/// `passive-swing.toml` lasting `duration` and `spec.toml` varying its `initial.q[0]` over
+/// `values`, in `dir`.
+fn swing_sweep(dir: &Path, duration: &str, values: &[f64]) {
+    std::fs::write(dir.join("passive-swing.toml"), passive(duration)).unwrap();
+    let values: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
+    std::fs::write(
+        dir.join("spec.toml"),
+        format!(
+            "scenario = \"passive-swing.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [{}]\n",
+            values.join(", ")
+        ),
+    )
+    .unwrap();
+}
+
 #[test]
 fn a_symlink_is_written_through() {
     let dir = fresh_dir("symlink");
     std::fs::write(dir.join("target.svg"), "old").unwrap();
     std::os::unix::fs::symlink("target.svg", dir.join("link.svg")).unwrap();
     ok(&dir, &["draw", "pose", "0.3", "0.4", "--out", "link.svg"]);
-    assert!(std::fs::symlink_metadata(dir.join("link.svg"))
-        .unwrap()
-        .file_type()
-        .is_symlink());
+    assert!(is_symlink(&dir.join("link.svg")));
     let t = std::fs::read_to_string(dir.join("target.svg")).unwrap();
     assert!(t.contains("<svg"), "the target holds the picture: {t:.80}");
     // A dangling link: the file it names is created.
@@ -60,10 +72,7 @@ fn a_symlink_is_written_through() {
     std::fs::create_dir_all(dir.join("elsewhere")).unwrap();
     std::os::unix::fs::symlink("../elsewhere/summary.json", dir.join("out/summary.json")).unwrap();
     ok(&dir, &["simulate", "s.toml", "--out", "out", "--no-plots"]);
-    assert!(std::fs::symlink_metadata(dir.join("out/summary.json"))
-        .unwrap()
-        .file_type()
-        .is_symlink());
+    assert!(is_symlink(&dir.join("out/summary.json")));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("elsewhere/summary.json")).unwrap())
             .unwrap();
@@ -119,12 +128,7 @@ fn a_fifo_is_written_in_place() {
     // Through a symlink to a FIFO, and a sweep's rows into one.
     let r = FifoReader::new(&dir.join("rows"));
     std::os::unix::fs::symlink("rows", dir.join("rows.csv")).unwrap();
-    std::fs::write(dir.join("passive-swing.toml"), passive("0.02")).unwrap();
-    std::fs::write(
-        dir.join("spec.toml"),
-        "scenario = \"passive-swing.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [0.1, 0.2, 0.3]\n",
-    )
-    .unwrap();
+    swing_sweep(&dir, "0.02", &[0.1, 0.2, 0.3]);
     ok(
         &dir,
         &["sweep", "spec.toml", "--out", "rows.csv", "--quiet"],
@@ -132,10 +136,7 @@ fn a_fifo_is_written_in_place() {
     let got = String::from_utf8(r.finish()).unwrap();
     assert_eq!(got.lines().count(), 4, "{got}");
     assert!(csv_problems(&got).is_empty(), "{:?}", csv_problems(&got));
-    assert!(std::fs::symlink_metadata(dir.join("rows.csv"))
-        .unwrap()
-        .file_type()
-        .is_symlink());
+    assert!(is_symlink(&dir.join("rows.csv")));
     assert!(std::fs::metadata(dir.join("rows"))
         .unwrap()
         .file_type()
@@ -159,19 +160,11 @@ fn a_null_device_is_written_in_place_never_replaced() {
     std::os::unix::fs::symlink("null.svg", dir.join("null")).unwrap();
     ok(&dir, &["draw", "pose", "0.3", "0.4", "--out", "null.svg"]);
     ok(&dir, &["export", "mjcf", "--out", "null"]);
-    std::fs::write(dir.join("passive-swing.toml"), passive("0.02")).unwrap();
-    std::fs::write(
-        dir.join("spec.toml"),
-        "scenario = \"passive-swing.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [0.1, 0.2]\n",
-    )
-    .unwrap();
+    swing_sweep(&dir, "0.02", &[0.1, 0.2]);
     ok(&dir, &["sweep", "spec.toml", "--out", "null", "--quiet"]);
     let m = std::fs::metadata(dir.join("null.svg")).unwrap();
     assert!(m.file_type().is_char_device(), "still a device");
-    assert!(std::fs::symlink_metadata(dir.join("null"))
-        .unwrap()
-        .file_type()
-        .is_symlink());
+    assert!(is_symlink(&dir.join("null")));
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
 }
 
@@ -192,12 +185,7 @@ fn a_directory_where_a_file_is_expected_is_an_error() {
     assert!(err.contains("directory"), "{err}");
     let err = fails(&dir, &["export", "urdf", "--out", "d.svg"], 1);
     assert!(err.contains("directory"), "{err}");
-    std::fs::write(dir.join("passive-swing.toml"), passive("0.02")).unwrap();
-    std::fs::write(
-        dir.join("spec.toml"),
-        "scenario = \"passive-swing.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [0.1]\n",
-    )
-    .unwrap();
+    swing_sweep(&dir, "0.02", &[0.1]);
     let err = fails(&dir, &["sweep", "spec.toml", "--out", "d.csv"], 1);
     assert!(err.contains("directory"), "{err}");
     // And a file where a folder is expected.
@@ -244,16 +232,8 @@ fn a_full_standard_output_is_one_line_and_exit_1() {
 #[test]
 fn a_closed_pipe_ends_quietly() {
     let dir = fresh_dir("closed-pipe");
-    std::fs::write(dir.join("passive-swing.toml"), passive("0.01")).unwrap();
-    let values: Vec<String> = (0..400).map(|i| format!("{}", i as f64 * 1e-3)).collect();
-    std::fs::write(
-        dir.join("spec.toml"),
-        format!(
-            "scenario = \"passive-swing.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [{}]\n",
-            values.join(", ")
-        ),
-    )
-    .unwrap();
+    let values: Vec<f64> = (0..400).map(|i| i as f64 * 1e-3).collect();
+    swing_sweep(&dir, "0.01", &values);
     let cases: [&[&str]; 4] = [
         &["info"],
         &["info", "--json"],
@@ -360,16 +340,8 @@ fn a_full_disk_leaves_no_temporaries_and_reports_the_first_error() {
     assert_eq!(snapshot(&out), before);
 
     // A sweep whose rows do not fit: the earlier file stays, no temporary is left.
-    std::fs::write(dir.join("passive-swing.toml"), passive("0.001")).unwrap();
-    let values: Vec<String> = (0..3000).map(|i| format!("{}", i as f64 * 1e-4)).collect();
-    std::fs::write(
-        dir.join("spec.toml"),
-        format!(
-            "scenario = \"passive-swing.toml\"\n[[vary]]\nkey = \"initial.q[0]\"\nvalues = [{}]\n",
-            values.join(", ")
-        ),
-    )
-    .unwrap();
+    let values: Vec<f64> = (0..3000).map(|i| i as f64 * 1e-4).collect();
+    swing_sweep(&dir, "0.001", &values);
     let csv = small.join("rows.csv");
     std::fs::write(&csv, "an earlier file\n").unwrap();
     let r = elbow_in(&dir, &["sweep", "spec.toml", "--out", s(&csv), "--quiet"]);
@@ -385,13 +357,7 @@ fn a_full_disk_leaves_no_temporaries_and_reports_the_first_error() {
 /// Start a run that takes a while, and wait until it holds its output (its temporary
 /// exists).
 fn start_long(dir: &Path, args: &[&str], holds: &Path) -> std::process::Child {
-    let child = bin()
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn(dir, args);
     let t0 = Instant::now();
     while temporaries(holds).is_empty() {
         assert!(
@@ -403,18 +369,9 @@ fn start_long(dir: &Path, args: &[&str], holds: &Path) -> std::process::Child {
     child
 }
 
-/// Stop a run with SIGTERM and wait; it must end with 130.
-fn stop(mut child: std::process::Child) -> std::process::Output {
-    signal(&child, "TERM");
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("SIGTERM did not stop the run");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let out = child.wait_with_output().unwrap();
+/// Stop a run with SIGTERM; it must end with 130.
+fn stop(child: std::process::Child) -> std::process::Output {
+    let out = interrupt(child, "TERM");
     assert_eq!(
         out.status.code(),
         Some(130),

@@ -9,22 +9,11 @@ mod common;
 use common::*;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 fn passive(duration: &str) -> String {
     shipped("passive-swing.toml").replace("duration = 10.0", &format!("duration = {duration}"))
-}
-
-fn spawn(dir: &Path, args: &[&str]) -> Child {
-    bin()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
 }
 
 /// Wait until a run has a temporary in `dir` (it is writing), then a little more.
@@ -46,20 +35,6 @@ fn wait_writing(child: &mut Child, dir: &Path, more: Duration) {
         child.try_wait().unwrap().is_none(),
         "the run ended before it was interrupted; make it longer"
     );
-}
-
-/// Send the signal and wait for the end (at most a minute).
-fn interrupt(mut child: Child, sig: &str) -> std::process::Output {
-    signal(&child, sig);
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("SIG{sig} did not stop the run within a minute");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.wait_with_output().unwrap()
 }
 
 fn interrupted_run_keeps_its_rows(sig: &str) {

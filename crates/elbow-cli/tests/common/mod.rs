@@ -25,14 +25,7 @@ pub fn elbow_in(dir: &Path, args: &[&str]) -> Output {
 /// Run in `dir`; past `limit`, send SIGTERM (the run must then stop with 130). Returns the
 /// output and whether the limit was hit.
 pub fn elbow_limited(dir: &Path, args: &[&str], limit: Duration) -> (Output, bool) {
-    let mut child = bin()
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
+    let mut child = spawn(dir, args);
     // Read both pipes on threads so a chatty child never blocks.
     let mut so = child.stdout.take().unwrap();
     let mut se = child.stderr.take().unwrap();
@@ -71,6 +64,37 @@ pub fn elbow_limited(dir: &Path, args: &[&str], limit: Duration) -> (Output, boo
         },
         timed_out,
     )
+}
+
+/// Start in `dir` with both outputs piped.
+pub fn spawn(dir: &Path, args: &[&str]) -> Child {
+    bin()
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Send `SIG<name>` to a child we started and wait for its end (at most a minute).
+pub fn interrupt(mut child: Child, name: &str) -> Output {
+    signal(&child, name);
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("SIG{name} did not stop the run within a minute");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Whether `path` itself (not what it links to) is a symlink.
+pub fn is_symlink(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink())
 }
 
 /// Send `SIG<name>` to a child we started.

@@ -258,11 +258,19 @@ pub struct OutputDir {
 impl OutputDir {
     /// Create the folder if needed and take its lock.
     pub fn claim(dir: &Path) -> CliResult<OutputDir> {
-        if dir.is_file() {
-            return Err(CliError::io(format!(
-                "--out {}: it is a file; give a folder",
-                dir.display()
-            )));
+        // Follows symlinks: a link to a folder is that folder.
+        if let Ok(m) = fs::metadata(dir) {
+            if !m.is_dir() {
+                let what = if m.is_file() {
+                    "a file"
+                } else {
+                    "a device or FIFO"
+                };
+                return Err(CliError::io(format!(
+                    "--out {}: it is {what}; give a folder",
+                    dir.display()
+                )));
+            }
         }
         fs::create_dir_all(dir).map_err(|e| io_error(dir, &e))?;
         let lock = Lock::take(&dir.join(DIR_LOCK), dir)?;

@@ -162,6 +162,19 @@ fn a_null_device_is_written_in_place_never_replaced() {
     ok(&dir, &["export", "mjcf", "--out", "null"]);
     swing_sweep(&dir, "0.02", &[0.1, 0.2]);
     ok(&dir, &["sweep", "spec.toml", "--out", "null", "--quiet"]);
+    // A device is not an output folder.
+    let err = fails(
+        &dir,
+        &[
+            "simulate",
+            "passive-swing.toml",
+            "--out",
+            "null",
+            "--no-plots",
+        ],
+        1,
+    );
+    assert!(err.contains("give a folder"), "{err}");
     let m = std::fs::metadata(dir.join("null.svg")).unwrap();
     assert!(m.file_type().is_char_device(), "still a device");
     assert!(is_symlink(&dir.join("null")));

@@ -596,6 +596,15 @@ fn mangled_argument_lists() {
         if args.iter().any(|a| a.starts_with('/') && a != "/dev/zero") {
             continue;
         }
+        // An output named "inf" is echoed as its name ("merged 12 rows into inf"): not a
+        // number the command computed.
+        if args
+            .iter()
+            .any(|a| !non_finite_words(a).is_empty() && !a.starts_with('-'))
+            && args.iter().any(|a| a == "--out")
+        {
+            continue;
+        }
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
         let before = snapshot(&root);
         let out_before = snapshot(&root.join("o"));

@@ -95,23 +95,26 @@ pub fn toml_error(name: &str, text: &str, e: &toml::de::Error) -> CliError {
 impl ArmSpec {
     /// Build the validated arm; a rule broken points at the value's line and column.
     pub fn to_arm(&self, name: &str, text: &str) -> CliResult<Arm> {
+        // `+ 0.0` turns a written -0 into 0, so no output (info, export) says "-0".
+        let z = |v: &Spanned<f64>| *v.get_ref() + 0.0;
+        let z2 = |v: &Spanned<Pair>| v.get_ref().0.map(|x| x + 0.0);
         let link = |s: &LinkSpec| {
-            let (m, l) = (*s.mass.get_ref(), *s.length.get_ref());
+            let (m, l) = (z(&s.mass), z(&s.length));
             let rod = Link::uniform_rod(m, l);
             Link {
                 mass: m,
                 length: l,
-                com: s.com.as_ref().map_or(rod.com, |v| *v.get_ref()),
-                inertia: s.inertia.as_ref().map_or(rod.inertia, |v| *v.get_ref()),
+                com: s.com.as_ref().map_or(rod.com, z),
+                inertia: s.inertia.as_ref().map_or(rod.inertia, z),
             }
         };
-        let g = self.gravity.as_ref().map_or(9.81, |v| *v.get_ref());
+        let g = self.gravity.as_ref().map_or(9.81, z);
         let built = Arm::new(link(self.link1.get_ref()), link(self.link2.get_ref()), g)
             .and_then(|a| match &self.friction {
-                Some(f) => a.with_friction(f.get_ref().0),
+                Some(f) => a.with_friction(z2(f)),
                 None => Ok(a),
             })
-            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| t.get_ref().0)));
+            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(z2)));
         let arm = built.map_err(|e| {
             let span = match &e {
                 elbow::Error::InvalidParameter { field, .. } => self.span_of(field),

@@ -32,7 +32,7 @@ impl Exporter for Mjcf {
   <option gravity="0 0 {g}" timestep="0.001" integrator="RK4"/>
   <worldbody>
 "#,
-            g = -arm.gravity()
+            g = 0.0 - arm.gravity()
         );
         let b = arm.friction();
         body_head(&mut s, "    ", "link1", 0.0, arm.link1(), "joint1", b[0]);

@@ -966,3 +966,34 @@ fn endless_and_huge_inputs_are_refused_quickly() {
     assert!(err.contains("directory"), "{err}");
     assert!(!dir.join("o").exists() && !dir.join("o.csv").exists());
 }
+
+#[test]
+fn no_output_says_minus_zero() {
+    let dir = fresh_dir("named-minus-zero");
+    std::fs::write(
+        dir.join("arm.toml"),
+        "gravity = -0.0\nfriction = [-0.0, -0.0]\n[link1]\nmass = 1.0\nlength = 1.0\ncom = -0.0\n[link2]\nmass = 0.8\nlength = 0.7\n",
+    )
+    .unwrap();
+    let minus_zero = |text: &str| {
+        text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '-' || c == '.'))
+            .any(|w| w == "-0" || w == "-0.0")
+    };
+    for args in [
+        &["info", "--arm", "arm.toml"][..],
+        &["info", "--arm", "arm.toml", "--json"],
+        &["export", "urdf", "--arm", "arm.toml"],
+        &["export", "mjcf", "--arm", "arm.toml"],
+        &["fk", "-0", "-0", "--arm", "arm.toml"],
+        &["fk", "-0", "-0", "--arm", "arm.toml", "--json"],
+        &["dynamics", "-0", "-0", "-0", "-0", "--arm", "arm.toml"],
+        &[
+            "statics", "-0", "-0", "--force", "-0", "-0", "--arm", "arm.toml", "--json",
+        ],
+    ] {
+        let out = elbow_in(&dir, args);
+        assert!(out.status.success(), "{args:?}: {out:?}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(!minus_zero(&text), "{args:?} says -0:\n{text}");
+    }
+}

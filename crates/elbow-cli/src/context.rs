@@ -114,9 +114,15 @@ pub fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Round-trip safe text for a number: shortest digits, like JSON.
+/// Round-trip safe text for a number: shortest digits, like JSON; an exponent for very
+/// large or small magnitudes (`1e308`, not 309 digits).
 pub fn num(v: f64) -> String {
-    let s = format!("{v}");
+    let debug = format!("{v:?}");
+    let s = if debug.contains('e') {
+        debug
+    } else {
+        format!("{v}")
+    };
     if s == "-0" {
         "0".into()
     } else {
@@ -140,6 +146,24 @@ pub fn no_negative_zero(v: &mut serde_json::Value) {
         serde_json::Value::Object(o) => o.values_mut().for_each(no_negative_zero),
         _ => {}
     }
+}
+
+/// Refuse a result that overflowed: finite inputs can give a non-finite result
+/// (`fk 1e308 1e308`: `q1 + q2` is infinite). `what` names the command and the inputs as
+/// the user gave them, e.g. `fk 1e308 1e308`.
+pub fn finite_result(what: &str, values: &[f64]) -> CliResult<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(crate::error::CliError::input(format!(
+            "{what}: the result overflows (it is not a finite number); give smaller values"
+        )))
+    }
+}
+
+/// `q1 q2` as typed, for messages.
+pub fn typed(values: &[f64]) -> String {
+    values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(" ")
 }
 
 /// A whole number ≥ 1 from the command line.

@@ -85,7 +85,7 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 /// A TOML error as `FILE:LINE:COL: message`, on one line.
 pub fn toml_error(name: &str, text: &str, e: &toml::de::Error) -> CliError {
-    let msg = e.message().trim().replace('\n', " ");
+    let msg = crate::scenario::friendly(e.message());
     match e.span() {
         Some(span) => {
             let (l, c) = line_col(text, span.start);
@@ -98,28 +98,31 @@ pub fn toml_error(name: &str, text: &str, e: &toml::de::Error) -> CliError {
 impl ArmSpec {
     /// Build the validated arm; a rule broken points at the value's line and column.
     pub fn to_arm(&self, name: &str, text: &str) -> CliResult<Arm> {
+        // `+ 0.0` turns a written -0 into 0, so no output (info, export) says "-0".
+        let z = |v: &Spanned<f64>| *v.get_ref() + 0.0;
+        let z2 = |v: &Spanned<Pair>| v.get_ref().0.map(|x| x + 0.0);
         let link = |s: &LinkSpec| {
-            let (m, l) = (*s.mass.get_ref(), *s.length.get_ref());
+            let (m, l) = (z(&s.mass), z(&s.length));
             let rod = Link::uniform_rod(m, l);
             Link {
                 mass: m,
                 length: l,
-                com: s.com.as_ref().map_or(rod.com, |v| *v.get_ref()),
-                inertia: s.inertia.as_ref().map_or(rod.inertia, |v| *v.get_ref()),
+                com: s.com.as_ref().map_or(rod.com, z),
+                inertia: s.inertia.as_ref().map_or(rod.inertia, z),
             }
         };
-        let g = self.gravity.as_ref().map_or(9.81, |v| *v.get_ref());
+        let g = self.gravity.as_ref().map_or(9.81, z);
         let built = Arm::new(link(self.link1.get_ref()), link(self.link2.get_ref()), g)
             .and_then(|a| match &self.friction {
-                Some(f) => a.with_friction(f.get_ref().0),
+                Some(f) => a.with_friction(z2(f)),
                 None => Ok(a),
             })
-            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(|t| t.get_ref().0)))
+            .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(z2)))
             .and_then(|a| match &self.actuated {
                 Some(v) => a.with_actuated(*v.get_ref()),
                 None => Ok(a),
             });
-        built.map_err(|e| {
+        let arm = built.map_err(|e| {
             let span = match &e {
                 elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
                 _ => None,
@@ -131,7 +134,25 @@ impl ArmSpec {
                 }
                 None => CliError::input(format!("{name}: {e}")),
             }
-        })
+        })?;
+        // Values the library accepts one by one can still overflow (or underflow) together
+        // in the dynamics: a mass of 1e308, a length of 1e200. Refuse them here, naming the
+        // file, rather than let every result be infinite.
+        let (zero, one) = ([0.0, 0.0], [1.0, 1.0]);
+        let m = elbow::dynamics::mass_matrix(&arm, zero).0;
+        let g = elbow::dynamics::gravity(&arm, zero);
+        let e = elbow::dynamics::energy(&arm, zero, one);
+        let qdd = elbow::dynamics::forward_dynamics(&arm, zero, one, zero);
+        let finite = m.iter().flatten().chain(&g).all(|v| v.is_finite())
+            && e.total.is_finite()
+            && e.kinetic.is_finite()
+            && qdd.is_ok_and(|a| a.iter().all(|v| v.is_finite()));
+        if !finite {
+            return Err(CliError::input(format!(
+                "{name}: the arm's masses, lengths, inertias and gravity are too far from a physical size: its dynamics overflow; give values in kg, m, kg m^2 and m/s^2 of a real arm"
+            )));
+        }
+        Ok(arm)
     }
 
     fn span_of(&self, field: &str) -> Option<Range<usize>> {

@@ -19,6 +19,7 @@ use std::path::Path;
 use toml::Spanned;
 
 pub use controller::KINDS as CONTROLLER_KINDS;
+pub(crate) use spec::friendly;
 
 /// Everything needed to run, built and validated.
 pub struct Scenario {
@@ -57,6 +58,22 @@ impl Scenario {
                 .collect(),
             initial: self.initial,
         }
+    }
+}
+
+/// Refuse a start the simulator accepts but that is already non-finite: torques or
+/// energies that overflow at `t = 0` (a spring target at 1e308 m, gains of 1e300), which
+/// would otherwise put `inf` in the first row and diverge at the first step.
+pub fn check_start(sim: &elbow::sim::Simulation<'_>) -> Result<(), String> {
+    let s = sim.sample();
+    if s.to_row().iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(
+            "at t = 0 the torques or the energy are not finite numbers: a gain, target or \
+             initial value is too large; give values of a physical size"
+                .to_string(),
+        )
     }
 }
 

@@ -131,7 +131,49 @@ pub fn num(v: f64) -> String {
 }
 
 pub fn pair(v: Vec2) -> String {
-    format!("({}, {})", num(v[0]), num(v[1]))
+    format!("({}, {})", sig(v[0]), sig(v[1]))
+}
+
+/// A number for people: 6 significant digits, no trailing zeros, no `-0`
+/// (`72.0783`, not `72.07826307453591`); JSON keeps full precision.
+pub fn sig(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    let s = if (-5..6).contains(&e) {
+        let decimals = (5 - e).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{v:.5e}");
+        match s.split_once('e') {
+            Some((m, x)) if m.contains('.') => {
+                format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        }
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// The rows of a 2×2 matrix for people, columns aligned: `[a  b]` / `[c  d]`.
+pub fn matrix_rows(m: [[f64; 2]; 2]) -> [String; 2] {
+    let cells = m.map(|r| r.map(sig));
+    let w0 = cells[0][0].len().max(cells[1][0].len());
+    let w1 = cells[0][1].len().max(cells[1][1].len());
+    cells.map(|r| format!("[{:>w0$}  {:>w1$}]", r[0], r[1]))
 }
 
 /// Replace every `-0.0` in a JSON value by `0.0` (people read "-0" as a sign error).

@@ -26,7 +26,7 @@ mod report;
 pub mod scenario;
 mod signals;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use context::Context;
 use std::io::{self, Write as _};
 use std::process::ExitCode;
@@ -56,36 +56,70 @@ struct Cli {
 enum Command {
     /// Forward kinematics: elbow and tip positions.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow fk 0.3 0.5\n  elbow fk 30 45 --deg --json\n  elbow fk 0.3 1.2 --absolute --arm spong"
+    )]
     Fk(commands::fk::Args),
     /// Tip Jacobian, its determinant and the manipulability.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow jacobian 0.3 0.5\n  elbow jacobian 0.3 0 --json        # a singular pose\n  elbow jacobian 30 60 --deg --absolute"
+    )]
     Jacobian(commands::jacobian::Args),
     /// Closed-form inverse kinematics for a tip target.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow ik 1.2 0.5\n  elbow ik 1.2 0.5 --branch down --json\n  elbow ik 0.8 0.3 --near 0.5 -1.0"
+    )]
     Ik(commands::ik::Args),
     /// Joint torques that hold a pose while the tip pushes with a force.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow statics 0.3 0.5 --force 20 0\n  elbow statics 0.3 0.5 --force 20 0 --with-gravity --json\n  elbow statics 30 60 --deg --force 0 -10"
+    )]
     Statics(commands::statics::Args),
     /// Mass matrix, Coriolis and gravity torques, accelerations and energy at a state.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow dynamics 0.3 0.5 0 0\n  elbow dynamics 0.3 0.5 1 -2 --tau 5 1 --json\n  elbow dynamics 0.3 0.8 1 -1 --absolute"
+    )]
     Dynamics(commands::dynamics::Args),
     /// Write the arm as a URDF or MuJoCo MJCF model.
+    #[command(
+        after_help = "Examples:\n  elbow export urdf --out arm.urdf\n  elbow export mjcf --arm spong --json\n  elbow export urdf > arm.urdf"
+    )]
     Export(commands::export::Args),
     /// Draw a figure: free-body diagrams, a pose, the workspace, IK branches.
     #[command(subcommand)]
     Draw(commands::draw::What),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
+    #[command(
+        after_help = "Examples:\n  elbow info\n  elbow info --arm spong --json\n  elbow info --deg"
+    )]
     Info,
     /// Linear-quadratic regulator (gain K, cost-to-go S) about an equilibrium.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow lqr --arm spong --json\n  elbow lqr --arm spong --q 10 10 1 1 --r 1 --dt 0.01\n  elbow lqr --at 1.2,0.3 --json"
+    )]
     Lqr(commands::lqr::Args),
     /// Time the hot operations on this machine (ns per call).
+    #[command(after_help = "Examples:\n  elbow bench\n  elbow bench --json --rounds 5")]
     Bench(commands::bench::Args),
     /// Run many variations of a scenario in parallel (or merge shard outputs).
+    #[command(
+        after_help = "Examples:\n  elbow sweep scenarios/sweeps/spring-gains.toml --out gains.csv\n  elbow sweep study.toml --shard 2/8 --out part-2.csv --resume\n  elbow sweep merge part-*.csv --out study.csv"
+    )]
     Sweep(commands::sweep::Args),
     /// Run a scenario (default: the built-in wall push) and write its time series and summary.
+    #[command(
+        after_help = "Examples:\n  elbow simulate\n  elbow simulate scenarios/spring-damped.toml --out spring --no-plots\n  elbow simulate scenarios/passive-swing.toml --json --deg"
+    )]
     Simulate(commands::simulate::Args),
     /// Serve the interactive teaching lab in the browser (until Ctrl-C).
+    #[command(
+        after_help = "Examples:\n  elbow lab\n  elbow lab --port 0 --no-open --arm spong\n  elbow lab scenarios/spring-undamped.toml"
+    )]
     Lab(commands::lab::Args),
 }
 
@@ -126,7 +160,25 @@ pub fn main() -> ExitCode {
                 .collect();
             let said = said.join(" ");
             let said = said.strip_prefix("error: ").unwrap_or(&said);
-            say(&format!("elbow: {said} (see 'elbow --help')"));
+            // An option that takes two values says which (clap: "2 values required for
+            // '--force <FX> <FY>' but 1 was provided").
+            let said = match (e.kind(), said.split_once("values required for '")) {
+                (ErrorKind::WrongNumberOfValues, Some((_, rest))) => match rest.split_once('\'') {
+                    Some((arg, _)) => {
+                        let mut words = arg.split_whitespace();
+                        let flag = words.next().unwrap_or(arg);
+                        let names: Vec<String> = words
+                            .map(|w| w.trim_matches(['<', '>']).to_string())
+                            .collect();
+                        format!("{flag} takes {}", names.join(" "))
+                    }
+                    None => said.to_string(),
+                },
+                _ => said.to_string(),
+            };
+            // Point to the help of the subcommand the arguments were for.
+            let sub = subcommand_path(&Cli::command());
+            say(&format!("elbow: {said} (see 'elbow {sub}--help')"));
             return ExitCode::from(error::EXIT_INPUT);
         }
     };
@@ -151,7 +203,57 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// The subcommands named on the command line (`"draw fbd "`), for pointing at their help.
+fn subcommand_path(cmd: &clap::Command) -> String {
+    let mut path = String::new();
+    let mut cmd = cmd;
+    for arg in std::env::args().skip(1) {
+        match cmd.find_subcommand(&arg) {
+            Some(sub) => {
+                path.push_str(sub.get_name());
+                path.push(' ');
+                cmd = sub;
+            }
+            None if arg.starts_with('-') => continue,
+            None => break,
+        }
+    }
+    path
+}
+
+/// A global flag given to a command where it means nothing is an error, not ignored.
+fn check_flags(cli: &Cli) -> error::CliResult<()> {
+    let g = &cli.ctx;
+    let (name, deg, absolute, json, arm) = match &cli.command {
+        // (command, --deg means something, --absolute, --json, --arm)
+        Command::Export(_) => ("export", false, false, true, true),
+        Command::Bench(_) => ("bench", false, false, true, true),
+        Command::Sweep(a) if a.spec.as_os_str() == "merge" => {
+            ("sweep merge", false, false, true, false)
+        }
+        Command::Sweep(_) => ("sweep", false, false, true, true),
+        Command::Info => ("info", true, false, true, true),
+        Command::Lqr(_) => ("lqr", true, false, true, true),
+        Command::Lab(_) => ("lab", false, false, false, true),
+        _ => return Ok(()),
+    };
+    for (flag, given, means) in [
+        ("--deg", g.deg, deg),
+        ("--absolute", g.absolute, absolute),
+        ("--json", g.json, json),
+        ("--arm", g.arm.is_some(), arm),
+    ] {
+        if given && !means {
+            return Err(error::CliError::input(format!(
+                "{flag} has no meaning for 'elbow {name}'; leave it out (see 'elbow {name} --help')"
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> error::CliResult<()> {
+    check_flags(&cli)?;
     let ctx = Context::new(&cli.ctx)?;
     match cli.command {
         Command::Fk(a) => commands::fk::run(&ctx, &a),

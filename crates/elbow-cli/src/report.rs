@@ -17,13 +17,38 @@ pub struct StateReport {
     pub tip: Vec2,
 }
 
-impl From<&Sample> for StateReport {
-    fn from(s: &Sample) -> Self {
+/// The units a person asked for (`--deg`, `--absolute`): `summary.json`'s states and the
+/// text follow them; the CSV stays SI, radians, relative `q2`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Units {
+    pub deg: bool,
+    pub absolute: bool,
+}
+
+impl Units {
+    /// Angles (rad, relative) and rates in these units.
+    fn state(&self, s: &Sample) -> StateReport {
+        let (mut q, mut qd) = (s.state.q, s.state.qd);
+        if self.absolute {
+            q = elbow::angles::to_absolute(q);
+            qd = [qd[0], qd[0] + qd[1]];
+        }
+        if self.deg {
+            q = q.map(f64::to_degrees);
+            qd = qd.map(f64::to_degrees);
+        }
         StateReport {
             t: s.t,
-            q: s.state.q,
-            qd: s.state.qd,
+            q,
+            qd,
             tip: s.tip,
+        }
+    }
+    fn angle_unit(&self) -> &'static str {
+        if self.deg {
+            "deg"
+        } else {
+            "rad"
         }
     }
 }
@@ -84,6 +109,10 @@ pub struct RunReport {
     pub dt: f64,
     pub steps: u64,
     pub rows: u64,
+    /// The unit of `initial_state` and `final_state`'s `q` (and per second, `qd`).
+    pub angle_unit: &'static str,
+    /// `relative` (link 2 from link 1) or `absolute` (link 2 from +x).
+    pub q2: &'static str,
     pub initial_state: StateReport,
     pub final_state: StateReport,
     pub tracking_error: TrackingReport,
@@ -116,7 +145,7 @@ fn relative(a: Vec2, b: Vec2) -> f64 {
 
 impl RunReport {
     /// The report of `run` of scenario `sc`, which took `run_time` seconds of wall time.
-    pub fn new(sc: &Scenario, run: &Run, run_time: f64) -> RunReport {
+    pub fn new(sc: &Scenario, run: &Run, run_time: f64, units: Units) -> RunReport {
         let s = &run.summary;
         let last = &s.last;
         let e0 = s.initial.energy;
@@ -155,8 +184,14 @@ impl RunReport {
             dt: sc.config.dt,
             steps: s.steps,
             rows: s.rows,
-            initial_state: (&s.initial).into(),
-            final_state: last.into(),
+            angle_unit: units.angle_unit(),
+            q2: if units.absolute {
+                "absolute"
+            } else {
+                "relative"
+            },
+            initial_state: units.state(&s.initial),
+            final_state: units.state(last),
             tracking_error: TrackingReport {
                 joint_max: s.max_joint_error,
                 joint_final: s.final_joint_error,
@@ -181,7 +216,7 @@ impl RunReport {
 
     /// The human summary, a few lines.
     pub fn human(&self, description: Option<&str>) -> String {
-        let f = |x: f64| format!("{x:.6}");
+        let f = crate::context::sig;
         let g = |x: f64| format!("{x:.3e}");
         let o = |x: Option<f64>| x.map_or("-".to_string(), f);
         let mut t = String::new();
@@ -199,10 +234,16 @@ impl RunReport {
         }
         let _ = writeln!(
             t,
-            "  t = {} s, q = [{}, {}] rad, tip = ({}, {}) m",
+            "  t = {} s, q = [{}, {}] {}{}, tip = ({}, {}) m",
             f(fs.t),
             f(fs.q[0]),
             f(fs.q[1]),
+            self.angle_unit,
+            if self.q2 == "absolute" {
+                " (q2 absolute)"
+            } else {
+                ""
+            },
             f(fs.tip[0]),
             f(fs.tip[1])
         );

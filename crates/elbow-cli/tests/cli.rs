@@ -108,7 +108,30 @@ fn degrees_and_absolute_angles() {
 #[test]
 fn jacobian_shape() {
     let v = json(&["jacobian", "0.3", "-0.5", "--json"]);
-    assert_eq!(keys(&v), ["jacobian", "det", "manipulability"]);
+    assert_eq!(
+        keys(&v),
+        [
+            "jacobian",
+            "det",
+            "manipulability",
+            "condition_number",
+            "singular"
+        ]
+    );
+    let k = elbow::kinematics::condition_number(&elbow::Arm::default(), [0.3, -0.5]);
+    assert!((v["condition_number"].as_f64().unwrap() - k).abs() < 1e-12 * k);
+    assert_eq!(v["singular"], false);
+    // Stretched out: singular, the condition number unbounded (null), as the text says.
+    let s = json(&["jacobian", "0.3", "0", "--json"]);
+    assert_eq!(
+        (s["singular"].clone(), s["condition_number"].clone()),
+        (Value::Bool(true), Value::Null)
+    );
+    let text = String::from_utf8(elbow(&["jacobian", "0.3", "0"]).stdout).unwrap();
+    assert!(
+        text.contains("unbounded") && text.contains("singular"),
+        "{text}"
+    );
     let j = elbow::jacobian(&elbow::Arm::default(), [0.3, -0.5]);
     // Equal to the last bits or so: the binary and this test may be built at different
     // optimisation levels, and sin/cos may round differently.
@@ -159,10 +182,16 @@ fn unreachable_target_exits_2_with_one_line() {
 #[test]
 fn statics_shape_and_values() {
     let v = json(&["statics", "0.3", "0.6", "--force", "10", "-5", "--json"]);
-    assert_eq!(keys(&v), ["tau"]);
+    assert_eq!(keys(&v), ["tau", "jt_f", "gravity", "total"]);
     let arm = elbow::Arm::default();
     let want = elbow::statics::joint_torques(&arm, [0.3, 0.6], [10.0, -5.0], false).unwrap();
     assert!(close(v2(&v["tau"]), want, 1e-13));
+    // tau is Jᵀ F here; beside it the gravity load g(q) and the sum.
+    assert_eq!(v["tau"], v["jt_f"]);
+    let g = elbow::dynamics::gravity(&arm, [0.3, 0.6]);
+    assert!(close(v2(&v["gravity"]), g, 1e-13));
+    let (jt, tot) = (v2(&v["jt_f"]), v2(&v["total"]));
+    assert!(close(tot, [jt[0] + g[0], jt[1] + g[1]], 1e-13));
     let g = json(&[
         "statics",
         "0.3",
@@ -175,6 +204,7 @@ fn statics_shape_and_values() {
     ]);
     let want = elbow::statics::joint_torques(&arm, [0.3, 0.6], [10.0, -5.0], true).unwrap();
     assert!(close(v2(&g["tau"]), want, 1e-13));
+    assert_eq!(g["tau"], g["total"]);
     // Absolute convention: [τ1 − τ2, τ2].
     let rel = v2(&v["tau"]);
     let a = json(&[
@@ -458,6 +488,8 @@ fn default_simulation_runs_from_any_folder_and_matches_statics() {
             "dt",
             "steps",
             "rows",
+            "angle_unit",
+            "q2",
             "initial_state",
             "final_state",
             "tracking_error",
@@ -1097,5 +1129,76 @@ fn tracking_runs_write_their_reference_columns() {
     for r in &rows {
         let radius = (r[16] - 1.0).hypot(r[17] - 0.3);
         assert!((radius - 0.4).abs() < 1e-9, "{radius}");
+    }
+}
+
+#[test]
+fn simulate_reports_states_in_the_units_asked_for() {
+    let dir = fresh_dir("sim-units");
+    let sc = scenarios_dir().join("passive-swing.toml");
+    let run = |extra: &[&str]| {
+        let out = dir.join(extra.join("_"));
+        let mut args = vec![
+            "simulate",
+            sc.to_str().unwrap(),
+            "--no-plots",
+            "--json",
+            "--out",
+        ];
+        args.push(out.to_str().unwrap());
+        args.extend(extra);
+        let v = json(&args);
+        (v, csv_rows(&out))
+    };
+    let (rad, rows) = run(&[]);
+    assert_eq!(
+        (rad["angle_unit"].as_str(), rad["q2"].as_str()),
+        (Some("rad"), Some("relative"))
+    );
+    let (deg, deg_rows) = run(&["--deg", "--absolute"]);
+    assert_eq!(
+        (deg["angle_unit"].as_str(), deg["q2"].as_str()),
+        (Some("deg"), Some("absolute"))
+    );
+    let q = v2(&rad["final_state"]["q"]);
+    let want = [q[0].to_degrees(), (q[0] + q[1]).to_degrees()];
+    assert!(close(v2(&deg["final_state"]["q"]), want, 1e-9));
+    // The CSV is a data contract: SI, radians, relative q2 whatever the flags.
+    assert_eq!(rows, deg_rows);
+}
+
+#[test]
+fn flags_without_meaning_are_errors_and_errors_point_to_the_subcommand() {
+    let err = fails(&["export", "urdf", "--deg"], 2);
+    assert!(
+        err.contains("--deg has no meaning for 'elbow export'"),
+        "{err}"
+    );
+    let err = fails(&["sweep", "merge", "a.csv", "--arm", "spong"], 2);
+    assert!(err.contains("--arm has no meaning"), "{err}");
+    let err = fails(&["statics", "1", "2", "--force", "20"], 2);
+    assert!(
+        err.contains("--force takes FX FY") && err.contains("elbow statics --help"),
+        "{err}"
+    );
+    let err = fails(
+        &["draw", "fbd", "1", "2", "--force", "20", "--out", "q.png"],
+        2,
+    );
+    assert!(
+        err.contains("--force takes FX FY") && err.contains("elbow draw fbd --help"),
+        "{err}"
+    );
+    // Every subcommand's help ends with examples.
+    for sub in [
+        "fk", "jacobian", "ik", "statics", "dynamics", "export", "info", "bench", "sweep",
+        "simulate", "lqr", "lab",
+    ] {
+        let help = String::from_utf8(elbow(&[sub, "--help"]).stdout).unwrap();
+        let tail = help.rsplit("Examples:").next().unwrap();
+        assert!(
+            help.contains("Examples:") && tail.matches("elbow ").count() >= 2,
+            "{sub}: {help}"
+        );
     }
 }

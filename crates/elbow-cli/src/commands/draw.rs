@@ -15,7 +15,7 @@ pub enum What {
         #[command(flatten)]
         q: Joints,
         /// Force the tip exerts on its surroundings (N).
-        #[arg(long, num_args = 2, value_names = ["FX", "FY"], value_parser = finite, allow_hyphen_values = true, default_values_t = [0.0, 0.0])]
+        #[arg(long, num_args = 2, value_names = ["FX", "FY"], value_parser = finite, default_values_t = [0.0, 0.0])]
         force: Vec<f64>,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "fbd.svg")]
@@ -34,9 +34,10 @@ pub enum What {
         out: PathBuf,
     },
     /// The reachable annulus with a manipulability heat map.
+    #[command(allow_negative_numbers = true)]
     Workspace {
         /// Draw the arm in this pose on the map (rad, or degrees with --deg).
-        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite, allow_hyphen_values = true)]
+        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite)]
         pose: Option<Vec<f64>>,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "workspace.svg")]

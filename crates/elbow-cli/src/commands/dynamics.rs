@@ -6,7 +6,7 @@
 //! the arm's friction. With `--absolute` every quantity is the absolute-angle form
 //! (`M_abs`, `c_abs`, `g_abs`, `θ̈`) and `--tau` gives the generalised forces `[τ1 − τ2, τ2]`.
 
-use crate::context::{finite, finite_result, num, pair, typed, Context, Joints};
+use crate::context::{finite, finite_result, matrix_rows, pair, sig, typed, Context, Joints};
 use crate::error::CliResult;
 use elbow::angles::{to_absolute, to_relative};
 use elbow::dynamics::{self, absolute};
@@ -23,7 +23,7 @@ pub struct Args {
     #[arg(value_parser = finite, allow_hyphen_values = true)]
     pub qd2: f64,
     /// Applied joint torques (N m).
-    #[arg(long, num_args = 2, value_names = ["T1", "T2"], value_parser = finite, allow_hyphen_values = true)]
+    #[arg(long, num_args = 2, value_names = ["T1", "T2"], value_parser = finite)]
     pub tau: Option<Vec<f64>>,
 }
 
@@ -85,15 +85,17 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         }));
     } else {
         let u = ctx.angle_unit();
-        println!("M    = [{}, {}] kg m^2", pair(m.0[0]), pair(m.0[1]));
+        let [r0, r1] = matrix_rows(m.0);
+        println!("M    = {r0}  kg m^2");
+        println!("       {r1}");
         println!("C qd = {} N m", pair(c));
         println!("g    = {} N m", pair(g));
         println!("qdd  = {} {u}/s^2", pair(qdd));
         println!(
             "energy: kinetic {} J, potential {} J, total {} J",
-            num(e.kinetic),
-            num(e.potential),
-            num(e.total)
+            sig(e.kinetic),
+            sig(e.potential),
+            sig(e.total)
         );
     }
     Ok(())

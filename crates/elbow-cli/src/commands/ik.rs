@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "both")]
     pub branch: Branch,
     /// Return only the solution nearest this configuration (overrides --branch).
-    #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite, allow_hyphen_values = true)]
+    #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite)]
     pub near: Option<Vec<f64>>,
 }
 

@@ -1,6 +1,6 @@
 //! `elbow info`: the arm's parameters, reach, workspace and DH table.
 
-use crate::context::{num, Context};
+use crate::context::{sig, Context};
 use crate::error::CliResult;
 use elbow::Workspace;
 use serde_json::json;
@@ -19,7 +19,8 @@ pub fn run(ctx: &Context) -> CliResult<()> {
             "torque_limit": arm.torque_limit(),
             "actuated": arm.actuated(),
             "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()},
-            "dh": dh.iter().map(|r| json!({"a": r.a, "alpha": r.alpha, "d": r.d, "theta": r.theta})).collect::<Vec<_>>(),
+            // alpha in the user's unit (degrees with --deg).
+            "dh": dh.iter().map(|r| json!({"a": r.a, "alpha": if ctx.deg { r.alpha.to_degrees() } else { r.alpha }, "d": r.d, "theta": r.theta})).collect::<Vec<_>>(),
         }));
         return Ok(());
     }
@@ -27,17 +28,17 @@ pub fn run(ctx: &Context) -> CliResult<()> {
     for (name, l) in [("1", arm.link1()), ("2", arm.link2())] {
         println!(
             "{name:<6} {:<9} {:<10} {:<7} {}",
-            num(l.mass),
-            num(l.length),
-            num(l.com),
-            num(l.inertia)
+            sig(l.mass),
+            sig(l.length),
+            sig(l.com),
+            sig(l.inertia)
         );
     }
-    println!("gravity {} m/s^2 along -y", num(arm.gravity()));
+    println!("gravity {} m/s^2 along -y", sig(arm.gravity()));
     let f = arm.friction();
-    println!("friction [{}, {}] N m s/rad", num(f[0]), num(f[1]));
+    println!("friction [{}, {}] N m s/rad", sig(f[0]), sig(f[1]));
     match arm.torque_limit() {
-        Some(t) => println!("torque limits [{}, {}] N m", num(t[0]), num(t[1])),
+        Some(t) => println!("torque limits [{}, {}] N m", sig(t[0]), sig(t[1])),
         None => println!("torque limits none"),
     }
     let act = arm.actuated();
@@ -50,19 +51,25 @@ pub fn run(ctx: &Context) -> CliResult<()> {
     println!("joints: 1 {}, 2 {}{kind}", says(act[0]), says(act[1]));
     println!(
         "reach: {} m (outer), {} m (inner); workspace area {} m^2",
-        num(w.outer),
-        num(w.inner),
-        num(w.area())
+        sig(w.outer),
+        sig(w.inner),
+        sig(w.area())
     );
     println!("Denavit-Hartenberg (standard):");
-    println!("joint  a(m)   alpha(rad)  d(m)  theta");
+    let unit = ctx.angle_unit();
+    println!("joint  a(m)   {:<11} d(m)  theta", format!("alpha({unit})"));
     for (i, r) in dh.iter().enumerate() {
+        let alpha = if ctx.deg {
+            r.alpha.to_degrees()
+        } else {
+            r.alpha
+        };
         println!(
             "{:<6} {:<6} {:<11} {:<5} {}",
             i + 1,
-            num(r.a),
-            num(r.alpha),
-            num(r.d),
+            sig(r.a),
+            sig(alpha),
+            sig(r.d),
             r.theta
         );
     }

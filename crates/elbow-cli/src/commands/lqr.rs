@@ -7,7 +7,7 @@
 //! equilibrium is printed in the user's units). With `--dt` the design is discrete-time
 //! (zero-order hold) and the eigenvalues are those of `Ad − Bd K` (`|z| < 1`).
 
-use crate::context::{finite, num, Context};
+use crate::context::{finite, sig, Context};
 use crate::error::{CliError, CliResult};
 use elbow::lqr::{design, Weights, UPRIGHT};
 use serde_json::json;
@@ -61,16 +61,16 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let u = ctx.angle_unit();
     println!(
         "equilibrium q = ({}, {}) {u}, holding torque tau_eq = ({}, {}) N m",
-        num(eq[0]),
-        num(eq[1]),
-        num(d.tau_eq[0]),
-        num(d.tau_eq[1])
+        sig(eq[0]),
+        sig(eq[1]),
+        sig(d.tau_eq[0]),
+        sig(d.tau_eq[1])
     );
     match a.dt {
         None => println!("continuous-time LQR, law tau = tau_eq - K (x - x_eq)"),
         Some(dt) => println!(
             "discrete-time LQR for a {} s zero-order hold, law tau = tau_eq - K (x - x_eq)",
-            num(dt)
+            sig(dt)
         ),
     }
     println!("K (N m per rad, per rad/s; columns q1 q2 qd1 qd2):");
@@ -91,9 +91,9 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         .map(|l| {
             format!(
                 "{} {} {}i",
-                num(l[0]),
+                sig(l[0]),
                 if l[1] < 0.0 { "-" } else { "+" },
-                num(l[1].abs())
+                sig(l[1].abs())
             )
         })
         .collect();

@@ -264,7 +264,11 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     if !a.no_plots {
         pictures = put_pictures(&sc, &kept, &mut out)?;
     }
-    let mut report = RunReport::new(&sc, &run, run_time);
+    let units = crate::report::Units {
+        deg: ctx.deg,
+        absolute: ctx.absolute,
+    };
+    let mut report = RunReport::new(&sc, &run, run_time, units);
     report.peak_memory_mb = peak_memory_mb();
     let mut summary = serde_json::to_value(&report).unwrap_or_default();
     crate::context::no_negative_zero(&mut summary);

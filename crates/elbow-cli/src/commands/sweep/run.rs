@@ -121,7 +121,9 @@ fn point_row(plan: &Plan, index: u64, stop: &AtomicBool) -> Option<String> {
             let secs = t0.elapsed().as_secs_f64();
             match run {
                 Ok(r) if matches!(r.outcome, Outcome::Interrupted { .. }) => return None,
-                Ok(r) => RunReport::new(&sc, &r, secs).row().to_vec(),
+                Ok(r) => RunReport::new(&sc, &r, secs, Default::default())
+                    .row()
+                    .to_vec(),
                 Err(e) => {
                     let mut c = vec![String::new(); SWEEP_COLUMNS.len()];
                     c[0] = "invalid".into();

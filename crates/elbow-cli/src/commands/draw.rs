@@ -108,6 +108,11 @@ fn write(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> C
 
 pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
     let arm = &ctx.arm;
+    // Labels in the units asked for.
+    let style = elbow_draw::AngleStyle {
+        degrees: ctx.deg,
+        absolute: ctx.absolute,
+    };
     match what {
         What::Fbd { q, force, out } => {
             let fmt = format_of(out)?;
@@ -121,9 +126,17 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 &[p.tip[0], p.tip[1], tau[0], tau[1]],
             )?;
             let bodies = fbd::free_bodies(arm, q, f)?;
-            let bytes = render(fmt, 1100, 640, &|c| fbd::draw_fbd(c, arm, q, f, &bodies))
-                .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({ "tau": tau }))
+            let bytes = render(fmt, 1100, 640, &|c| {
+                fbd::fbd_labels(c, arm, q, f, &bodies, style);
+            })
+            .map_err(draw_err)?;
+            let p = elbow::forward_kinematics(arm, q);
+            write(
+                ctx,
+                out,
+                &bytes,
+                json!({ "tau": tau, "q": ctx.q_out(q), "force": f, "tip": p.tip }),
+            )
         }
         What::Pose { q, title, out } => {
             let fmt = format_of(out)?;
@@ -134,16 +147,29 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 &format!("draw pose {typed_q}"),
                 &[p.elbow[0], p.elbow[1], p.tip[0], p.tip[1]],
             )?;
-            let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, title))
-                .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({}))
+            let bytes = render(fmt, 640, 640, &|c| {
+                arm_view::pose_labels(c, arm, q, title, style);
+            })
+            .map_err(draw_err)?;
+            write(
+                ctx,
+                out,
+                &bytes,
+                json!({ "q": ctx.q_out(q), "elbow": p.elbow, "tip": p.tip }),
+            )
         }
         What::Workspace { pose, out } => {
             let fmt = format_of(out)?;
             let q = pose.as_ref().map(|p| ctx.q_in([p[0], p[1]]));
             let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q))
                 .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({}))
+            let w = elbow::Workspace::of(arm);
+            write(
+                ctx,
+                out,
+                &bytes,
+                json!({ "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()} }),
+            )
         }
         What::IkTriangle { x, y, branch, out } => {
             let fmt = format_of(out)?;
@@ -167,10 +193,14 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 .map(|s| (s.branch.name().to_string(), s.q))
                 .collect();
             let bytes = render(fmt, 640, 640, &|c| {
-                arm_view::draw_ik(c, arm, [*x, *y], &named)
+                arm_view::ik_labels(c, arm, [*x, *y], &named, style);
             })
             .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({}))
+            let solutions: Vec<_> = named
+                .iter()
+                .map(|(b, q)| json!({"branch": b, "q": ctx.q_out(*q)}))
+                .collect();
+            write(ctx, out, &bytes, json!({ "solutions": solutions }))
         }
     }
 }

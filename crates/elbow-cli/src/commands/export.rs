@@ -27,11 +27,25 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         Format::Mjcf => &Mjcf,
     };
     let text = exporter.export(&ctx.arm);
+    let format = match a.format {
+        Format::Urdf => "urdf",
+        Format::Mjcf => "mjcf",
+    };
     match &a.out {
+        None if ctx.json => ctx.print_json(&serde_json::json!({
+            "format": format, "path": null, "bytes": text.len(), "model": text,
+        })),
         None => print!("{text}"),
         Some(p) => {
             let _lock = crate::output::Lock::for_file(p)?;
-            crate::output::write_file(p, text.as_bytes())?
+            crate::output::write_file(p, text.as_bytes())?;
+            if ctx.json {
+                ctx.print_json(&serde_json::json!({
+                    "format": format, "path": p.display().to_string(), "bytes": text.len(),
+                }));
+            } else {
+                println!("wrote {} ({} bytes, {format})", p.display(), text.len());
+            }
         }
     }
     Ok(())

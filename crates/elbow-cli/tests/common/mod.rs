@@ -178,8 +178,9 @@ pub fn non_finite_words(text: &str) -> Vec<String> {
 }
 
 /// Keys whose value may be `null` in JSON output: the ones that are absent by nature.
-pub const NULL_OK: [&str; 8] = [
+pub const NULL_OK: [&str; 9] = [
     "message",
+    "path",
     "condition_number",
     "switched_at",
     "tracking_error",

@@ -5,7 +5,7 @@ use crate::files::read_text;
 use std::path::{Path, PathBuf};
 
 /// Combine shard outputs: same header, rows sorted by index, no duplicates.
-pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool) -> CliResult<()> {
+pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> CliResult<()> {
     if files.is_empty() {
         return Err(CliError::input(
             "elbow sweep merge needs the shard files: elbow sweep merge a.csv b.csv --out all.csv",
@@ -83,7 +83,17 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool) -> CliResult<()> {
     }
     let _lock = crate::output::Lock::for_file(out)?;
     crate::output::write_file(out, text.as_bytes())?;
-    if gaps > 0 {
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "rows": rows.len(),
+                "files": files.len(),
+                "gaps": gaps,
+                "out": out.display().to_string(),
+            })
+        );
+    } else if gaps > 0 {
         println!(
             "merged {} rows into {} ({gaps} gaps in the indices: some shards are missing)",
             rows.len(),

@@ -52,7 +52,7 @@ pub struct Args {
 
 pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     if a.spec.as_os_str() == "merge" {
-        return merge::merge(&a.files, &a.out, a.allow_gaps);
+        return merge::merge(&a.files, &a.out, a.allow_gaps, ctx.json);
     }
     if !a.files.is_empty() {
         return Err(CliError::input("extra arguments after the sweep spec; did you mean 'elbow sweep merge FILES... --out FILE'?"));

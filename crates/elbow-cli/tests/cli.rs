@@ -356,7 +356,7 @@ fn export_writes_the_arm_parameters() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(r.status.success() && r.stdout.is_empty());
+    assert!(r.status.success() && String::from_utf8_lossy(&r.stdout).starts_with("wrote "));
     let m = std::fs::read_to_string(&out).unwrap();
     for needle in [
         r#"gravity="0 0 -9.81""#,

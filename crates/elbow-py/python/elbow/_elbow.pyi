@@ -1,0 +1,162 @@
+"""Type stubs of the compiled module ``elbow._elbow`` (re-exported by ``elbow``).
+
+Arrays: ``ArrayLike`` inputs of shape ``(..., 2)`` are converted to float64 (any layout);
+outputs are new float64 arrays with the inputs' broadcast leading shape. SI units, radians.
+"""
+
+from os import PathLike
+from typing import Literal, TypedDict
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+PARALLEL_MIN: int
+
+F64 = NDArray[np.float64]
+
+class LinkDict(TypedDict, total=False):
+    mass: float  # kg, > 0
+    length: float  # m, > 0
+    com: float  # m from the link's own joint, 0 <= com <= length (default length/2)
+    inertia: float  # kg m^2 about the centre of mass (default mass*length^2/12)
+
+class Arm:
+    """A validated planar 2R arm (SI units)."""
+
+    def __init__(
+        self,
+        link1: LinkDict | None = None,
+        link2: LinkDict | None = None,
+        gravity: float = 9.81,
+        friction: tuple[float, float] = (0.0, 0.0),
+        torque_limit: tuple[float, float] | None = None,
+    ) -> None: ...
+    @staticmethod
+    def from_toml(text: str, name: str = "<string>") -> Arm:
+        """Parse an arm file's text; errors read ``NAME:LINE:COL: message``."""
+    @staticmethod
+    def from_file(path: str | PathLike[str]) -> Arm:
+        """Read an arm file (TOML)."""
+    @staticmethod
+    def preset(name: str) -> Arm:
+        """``"default"``, ``"spong"`` or ``"gymnasium"``."""
+    @staticmethod
+    def presets() -> list[str]: ...
+    @property
+    def link1(self) -> dict[str, float]:
+        """mass (kg), length (m), com (m), inertia (kg m^2) of link 1."""
+    @property
+    def link2(self) -> dict[str, float]:
+        """mass (kg), length (m), com (m), inertia (kg m^2) of link 2."""
+    @property
+    def gravity(self) -> float:
+        """g (m/s^2), along -y."""
+    @property
+    def friction(self) -> tuple[float, float]:
+        """Viscous joint friction (N m s/rad)."""
+    @property
+    def torque_limit(self) -> tuple[float, float] | None:
+        """Symmetric joint torque limits (N m)."""
+    @property
+    def lengths(self) -> tuple[float, float]:
+        """(l1, l2) (m)."""
+    @property
+    def reach(self) -> float:
+        """l1 + l2 (m)."""
+    @property
+    def inner_reach(self) -> float:
+        """|l1 - l2| (m)."""
+    def to_toml(self) -> str:
+        """The arm as an arm file that ``from_toml`` reads back equal."""
+
+def forward_kinematics(arm: Arm, q: ArrayLike) -> tuple[F64, F64]:
+    """(elbow, tip) positions (m), each (..., 2), from joint angles q (rad) (..., 2)."""
+
+def jacobian(arm: Arm, q: ArrayLike) -> F64:
+    """Tip Jacobian (m/rad), (..., 2, 2)."""
+
+def ik(
+    arm: Arm,
+    target: ArrayLike,
+    branch: Literal["up", "down"] = "up",
+    errors: Literal["raise", "nan"] = "raise",
+) -> F64:
+    """Joint angles (rad) (..., 2) putting the tip at target (m) (..., 2)."""
+
+def ik_all(arm: Arm, target: ArrayLike, errors: Literal["raise", "nan"] = "raise") -> F64:
+    """Both IK solutions (rad), (..., 2, 2): [..., 0, :] elbow up, [..., 1, :] elbow down."""
+
+def joint_torques(arm: Arm, q: ArrayLike, force: ArrayLike, with_gravity: bool = False) -> F64:
+    """tau = J^T F (+ g(q)) (N m) (..., 2) for the tip force F (N) the tip exerts."""
+
+def mass_matrix(arm: Arm, q: ArrayLike) -> F64:
+    """M(q) (kg m^2), (..., 2, 2)."""
+
+def coriolis(arm: Arm, q: ArrayLike, qd: ArrayLike) -> F64:
+    """C(q, qd) qd (N m), (..., 2)."""
+
+def gravity(arm: Arm, q: ArrayLike) -> F64:
+    """g(q) (N m), (..., 2)."""
+
+def forward_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> F64:
+    """qdd (rad/s^2) (..., 2) from q (rad), qd (rad/s), tau (N m)."""
+
+def inverse_dynamics(arm: Arm, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> F64:
+    """tau (N m) (..., 2) from q (rad), qd (rad/s), qdd (rad/s^2)."""
+
+def energy(arm: Arm, q: ArrayLike, qd: ArrayLike) -> tuple[F64, F64]:
+    """(kinetic, potential) energies (J), each of the leading shape."""
+
+def linearize(arm: Arm, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> tuple[F64, F64]:
+    """(A (..., 4, 4), B (..., 4, 2)) of x' = f(x, tau), x = (q1, q2, qd1, qd2)."""
+
+class AcrobotDynamics:
+    """Gymnasium's Acrobot-v1 dynamics with fixed settings (used by elbow.envs)."""
+
+    def __init__(
+        self,
+        m1: float,
+        m2: float,
+        l1: float,
+        lc1: float,
+        lc2: float,
+        i1: float,
+        i2: float,
+        g: float,
+        max_vel1: float,
+        max_vel2: float,
+        dt: float,
+        book: bool,
+        torques: list[float],
+    ) -> None: ...
+    def step(
+        self, state: list[float], action: int
+    ) -> tuple[NDArray[np.float32], list[float], bool]: ...
+    def vec_step(
+        self,
+        state: F64,
+        actions: NDArray[np.int64],
+        skip: NDArray[np.bool_],
+        obs: NDArray[np.float32],
+        reward: F64,
+        terminated: NDArray[np.bool_],
+        truncated: NDArray[np.bool_],
+        steps: NDArray[np.int64],
+        max_steps: int,
+    ) -> None: ...
+
+def arm_env_step(
+    arm: Arm,
+    integrator: str,
+    dt: float,
+    state: F64,
+    tau: F64,
+    tip: F64,
+    force: F64,
+    wall: tuple[tuple[float, float], tuple[float, float], float, float, float] | None = None,
+) -> None: ...
+def check_wall(
+    wall: tuple[tuple[float, float], tuple[float, float], float, float, float],
+) -> None: ...
+def check_integrator(name: str) -> None: ...

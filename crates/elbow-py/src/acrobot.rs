@@ -1,0 +1,346 @@
+//! Gymnasium's `Acrobot-v1` dynamics, operation for operation, for one env or a batch.
+//!
+//! `gymnasium/envs/classic_control/acrobot.py` integrates Sutton and Barto's acrobot with one
+//! classic RK4 step of `dt` (0.2 s) per action on the augmented state `(θ1, θ2, θ̇1, θ̇2, τ)`,
+//! then wraps the angles to `[−π, π]` and clips the rates to `±4π`, `±9π` rad/s. `θ1` is
+//! measured from the downward vertical, `θ2` relative to link 1; only joint 2 is actuated.
+//!
+//! To give the same floating-point results as that Python code, every expression below keeps
+//! its operation order, `x**2` is libm's `pow(x, 2.0)` (what NumPy's float64 scalar power
+//! calls; it differs from `x*x` in the last bit for about one argument in a thousand), and
+//! `sin`/`cos` are libm's (which NumPy's float64 loops match on this platform; tested).
+
+use crate::value_error;
+use numpy::{PyArray1, PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Rows per parallel task of the batched step.
+const ROWS: usize = 512;
+
+/// The acrobot's parameters and settings, as the class attributes of Gymnasium's `AcrobotEnv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// `LINK_MASS_1`, `LINK_MASS_2` (kg).
+    pub m1: f64,
+    /// Mass of link 2 (kg).
+    pub m2: f64,
+    /// `LINK_LENGTH_1` (m).
+    pub l1: f64,
+    /// `LINK_COM_POS_1` (m from joint 1).
+    pub lc1: f64,
+    /// `LINK_COM_POS_2` (m from joint 2).
+    pub lc2: f64,
+    /// `LINK_MOI` of link 1 (kg·m²).
+    pub i1: f64,
+    /// `LINK_MOI` of link 2 (kg·m²).
+    pub i2: f64,
+    /// Gravity (m/s²); Gymnasium hard-codes 9.8.
+    pub g: f64,
+    /// `MAX_VEL_1` (rad/s).
+    pub max_vel1: f64,
+    /// `MAX_VEL_2` (rad/s).
+    pub max_vel2: f64,
+    /// Time step of one action (s).
+    pub dt: f64,
+    /// `book_or_nips == "book"`: the book's equations (default) rather than the NIPS paper's.
+    pub book: bool,
+    /// `AVAIL_TORQUE`: the torque (N·m) of each discrete action.
+    pub torques: [f64; 3],
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            m1: 1.0,
+            m2: 1.0,
+            l1: 1.0,
+            lc1: 0.5,
+            lc2: 0.5,
+            i1: 1.0,
+            i2: 1.0,
+            g: 9.8,
+            max_vel1: 4.0 * PI,
+            max_vel2: 9.0 * PI,
+            dt: 0.2,
+            book: true,
+            torques: [-1.0, 0.0, 1.0],
+        }
+    }
+}
+
+/// Python's `x**2`: libm's `pow(x, 2.0)`. The exponent goes through `black_box` so that the
+/// compiler does not turn the call into `x * x`, which rounds differently in rare cases.
+#[inline(always)]
+fn sq(x: f64) -> f64 {
+    x.powf(std::hint::black_box(2.0))
+}
+
+/// `AcrobotEnv._dsdt`: `(θ̇1, θ̇2, θ̈1, θ̈2)` of the augmented state `(s, a)`.
+#[inline(always)]
+fn dsdt(p: &Params, s: [f64; 4], a: f64) -> [f64; 4] {
+    let (m1, m2, l1, lc1, lc2, i1, i2, g) = (p.m1, p.m2, p.l1, p.lc1, p.lc2, p.i1, p.i2, p.g);
+    let [theta1, theta2, dtheta1, dtheta2] = s;
+    let d1 = m1 * sq(lc1) + m2 * (sq(l1) + sq(lc2) + 2.0 * l1 * lc2 * theta2.cos()) + i1 + i2;
+    let d2 = m2 * (sq(lc2) + l1 * lc2 * theta2.cos()) + i2;
+    let phi2 = m2 * lc2 * g * (theta1 + theta2 - PI / 2.0).cos();
+    let phi1 = -m2 * l1 * lc2 * sq(dtheta2) * theta2.sin()
+        - 2.0 * m2 * l1 * lc2 * dtheta2 * dtheta1 * theta2.sin()
+        + (m1 * lc1 + m2 * l1) * g * (theta1 - PI / 2.0).cos()
+        + phi2;
+    let ddtheta2 = if p.book {
+        (a + d2 / d1 * phi1 - m2 * l1 * lc2 * sq(dtheta1) * theta2.sin() - phi2)
+            / (m2 * sq(lc2) + i2 - sq(d2) / d1)
+    } else {
+        (a + d2 / d1 * phi1 - phi2) / (m2 * sq(lc2) + i2 - sq(d2) / d1)
+    };
+    let ddtheta1 = -(d2 * ddtheta2 + phi1) / d1;
+    [dtheta1, dtheta2, ddtheta1, ddtheta2]
+}
+
+/// Gymnasium's `wrap(x, m, M)`: add or subtract `M − m` until `m ≤ x ≤ M`.
+#[inline(always)]
+fn wrap(mut x: f64, m: f64, big_m: f64) -> f64 {
+    let diff = big_m - m;
+    while x > big_m {
+        x -= diff;
+    }
+    while x < m {
+        x += diff;
+    }
+    x
+}
+
+/// Gymnasium's `bound(x, m, M)`: Python's `min(max(x, m), M)` (NaN passes through).
+#[inline(always)]
+fn bound(x: f64, m: f64, big_m: f64) -> f64 {
+    let v = if m > x { m } else { x };
+    if big_m < v {
+        big_m
+    } else {
+        v
+    }
+}
+
+/// One `AcrobotEnv.step` of the state with torque `a` (N·m): RK4 over `dt`, wrap, bound.
+#[inline(always)]
+pub fn step(p: &Params, s: [f64; 4], a: f64) -> [f64; 4] {
+    // rk4(derivs, y0, [0, dt]): dt = t[1] - t[0], dt2 = dt / 2.0.
+    let dt = p.dt - 0.0;
+    let dt2 = dt / 2.0;
+    let add = |y: [f64; 4], h: f64, k: [f64; 4]| {
+        [
+            y[0] + h * k[0],
+            y[1] + h * k[1],
+            y[2] + h * k[2],
+            y[3] + h * k[3],
+        ]
+    };
+    let k1 = dsdt(p, s, a);
+    let k2 = dsdt(p, add(s, dt2, k1), a);
+    let k3 = dsdt(p, add(s, dt2, k2), a);
+    let k4 = dsdt(p, add(s, dt, k3), a);
+    let h = dt / 6.0;
+    let mut ns = [0.0; 4];
+    for j in 0..4 {
+        ns[j] = s[j] + h * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    }
+    ns[0] = wrap(ns[0], -PI, PI);
+    ns[1] = wrap(ns[1], -PI, PI);
+    ns[2] = bound(ns[2], -p.max_vel1, p.max_vel1);
+    ns[3] = bound(ns[3], -p.max_vel2, p.max_vel2);
+    ns
+}
+
+/// `AcrobotEnv._get_ob` (float64 state): `(cos θ1, sin θ1, cos θ2, sin θ2, θ̇1, θ̇2)` as float32,
+/// and `_terminal`: `−cos θ1 − cos(θ2 + θ1) > 1` (the tip above the target height).
+#[inline(always)]
+pub fn observe(s: [f64; 4]) -> ([f32; 6], bool) {
+    let c1 = s[0].cos();
+    let ob = [
+        c1 as f32,
+        s[0].sin() as f32,
+        s[1].cos() as f32,
+        s[1].sin() as f32,
+        s[2] as f32,
+        s[3] as f32,
+    ];
+    (ob, -c1 - (s[1] + s[0]).cos() > 1.0)
+}
+
+/// `elbow._elbow.AcrobotDynamics(m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt,
+/// book, torques)`: the settings of one Gymnasium acrobot (see [`Params`]), fixed when built.
+#[pyclass(frozen, module = "elbow._elbow")]
+pub struct AcrobotDynamics {
+    p: Params,
+}
+
+#[pymethods]
+impl AcrobotDynamics {
+    #[new]
+    #[pyo3(signature = (m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt, book, torques))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        m1: f64,
+        m2: f64,
+        l1: f64,
+        lc1: f64,
+        lc2: f64,
+        i1: f64,
+        i2: f64,
+        g: f64,
+        max_vel1: f64,
+        max_vel2: f64,
+        dt: f64,
+        book: bool,
+        torques: [f64; 3],
+    ) -> PyResult<AcrobotDynamics> {
+        let p = Params {
+            m1,
+            m2,
+            l1,
+            lc1,
+            lc2,
+            i1,
+            i2,
+            g,
+            max_vel1,
+            max_vel2,
+            dt,
+            book,
+            torques,
+        };
+        if !(p.dt.is_finite() && p.dt > 0.0) {
+            return Err(value_error(format!(
+                "invalid setting dt = {}: time step must be finite and > 0 (s)",
+                p.dt
+            )));
+        }
+        Ok(AcrobotDynamics { p })
+    }
+
+    /// One step of one acrobot from `state` (θ1, θ2, θ̇1, θ̇2) with discrete `action`:
+    /// `(observation float32[6], new state, terminated)`.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        state: [f64; 4],
+        action: i64,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, [f64; 4], bool)> {
+        let p = &self.p;
+        let torque = usize::try_from(action)
+            .ok()
+            .and_then(|a| p.torques.get(a).copied())
+            .ok_or_else(|| value_error(format!("action must be 0, 1 or 2, got {action}")))?;
+        let ns = step(p, state, torque);
+        let (ob, term) = observe(ns);
+        Ok((PyArray1::from_slice(py, &ob), ns, term))
+    }
+
+    /// One step of `N` acrobots in place. Rows with `skip[i]` are left alone (the caller resets
+    /// them). Each stepped row: new `state`, `obs`, `reward` (−1, or 0 when terminated),
+    /// `terminated`, `steps += 1`, `truncated = steps ≥ max_steps`.
+    #[allow(clippy::too_many_arguments)]
+    fn vec_step(
+        &self,
+        py: Python<'_>,
+        mut state: PyReadwriteArray2<'_, f64>,
+        actions: PyReadonlyArray1<'_, i64>,
+        skip: PyReadonlyArray1<'_, bool>,
+        mut obs: PyReadwriteArray2<'_, f32>,
+        mut reward: PyReadwriteArray1<'_, f64>,
+        mut terminated: PyReadwriteArray1<'_, bool>,
+        mut truncated: PyReadwriteArray1<'_, bool>,
+        mut steps: PyReadwriteArray1<'_, i64>,
+        max_steps: i64,
+    ) -> PyResult<()> {
+        let p = self.p;
+        let bad = || value_error("vec_step: arrays must be C-contiguous with matching N");
+        let st = state.as_slice_mut().map_err(|_| bad())?;
+        let n = st.len() / 4;
+        let act = actions.as_slice().map_err(|_| bad())?;
+        let sk = skip.as_slice().map_err(|_| bad())?;
+        let ob = obs.as_slice_mut().map_err(|_| bad())?;
+        let rw = reward.as_slice_mut().map_err(|_| bad())?;
+        let te = terminated.as_slice_mut().map_err(|_| bad())?;
+        let tr = truncated.as_slice_mut().map_err(|_| bad())?;
+        let sp = steps.as_slice_mut().map_err(|_| bad())?;
+        if [
+            act.len(),
+            sk.len(),
+            ob.len() / 6,
+            rw.len(),
+            te.len(),
+            tr.len(),
+            sp.len(),
+        ]
+        .iter()
+        .any(|&l| l != n)
+            || ob.len() != 6 * n
+            || st.len() != 4 * n
+        {
+            return Err(bad());
+        }
+        if let Some(a) = act
+            .iter()
+            .zip(sk)
+            .find(|(a, s)| !**s && !(0..3).contains(*a))
+        {
+            return Err(value_error(format!(
+                "action must be 0, 1 or 2, got {}",
+                a.0
+            )));
+        }
+        py.detach(|| {
+            let rows = |st: &mut [f64],
+                        act: &[i64],
+                        sk: &[bool],
+                        ob: &mut [f32],
+                        rw: &mut [f64],
+                        te: &mut [bool],
+                        tr: &mut [bool],
+                        sp: &mut [i64]| {
+                for i in 0..act.len() {
+                    if sk[i] {
+                        continue;
+                    }
+                    let s = [st[4 * i], st[4 * i + 1], st[4 * i + 2], st[4 * i + 3]];
+                    // `act` was checked to lie in 0..3 above.
+                    let ns = step(&p, s, p.torques[act[i] as usize]);
+                    st[4 * i..4 * i + 4].copy_from_slice(&ns);
+                    let (o, t) = observe(ns);
+                    ob[6 * i..6 * i + 6].copy_from_slice(&o);
+                    rw[i] = if t { 0.0 } else { -1.0 };
+                    te[i] = t;
+                    sp[i] += 1;
+                    tr[i] = sp[i] >= max_steps;
+                }
+            };
+            if n < 2 * ROWS {
+                rows(st, act, sk, ob, rw, te, tr, sp);
+            } else {
+                (
+                    st.par_chunks_mut(4 * ROWS),
+                    act.par_chunks(ROWS),
+                    sk.par_chunks(ROWS),
+                    ob.par_chunks_mut(6 * ROWS),
+                    rw.par_chunks_mut(ROWS),
+                    te.par_chunks_mut(ROWS),
+                    tr.par_chunks_mut(ROWS),
+                    sp.par_chunks_mut(ROWS),
+                )
+                    .into_par_iter()
+                    .for_each(|(st, act, sk, ob, rw, te, tr, sp)| {
+                        rows(st, act, sk, ob, rw, te, tr, sp)
+                    });
+            }
+        });
+        Ok(())
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<AcrobotDynamics>()?;
+    Ok(())
+}

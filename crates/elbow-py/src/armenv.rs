@@ -1,0 +1,139 @@
+//! One control step of many arms at once, for the `Reach` and `WallPush` environments.
+//!
+//! Each env `i` holds a state `(q1, q2, q̇1, q̇2)` (rad, rad/s) and gets joint torques `τ_i`
+//! (N·m, clamped to the arm's limits) held over the step. With a wall, the joints also feel
+//! the wall's push on the tip, `Jᵀ N` with `N = −F` and `F` the force the tip exerts on the
+//! wall ([`elbow::Wall::contact_force`]). The step is the library's
+//! [`elbow::Integrator::advance`]; the loop runs with the GIL released, in parallel for
+//! large batches.
+
+use crate::arm::PyArm;
+use crate::value_error;
+use elbow::kinematics::{jacobian, tip_position, tip_velocity};
+use elbow::{Integrator, State, Wall};
+use numpy::{PyReadonlyArray2, PyReadwriteArray2};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+/// Rows per parallel task.
+const ROWS: usize = 256;
+
+/// A wall as Python passes it: `(point, normal, stiffness, damping, friction)`.
+type PyWall = ([f64; 2], [f64; 2], f64, f64, f64);
+
+/// Build a wall, with the library's checks (ValueError for a bad one).
+fn wall_of(w: PyWall) -> PyResult<Wall> {
+    Wall::new(w.0, w.1, w.2, w.3, w.4).map_err(value_error)
+}
+
+/// Check an integrator name: `"euler"`, `"semi_implicit_euler"`, `"rk4"`, `"dopri45"`.
+fn integrator_of(name: &str) -> PyResult<Integrator> {
+    Integrator::from_name(name).ok_or_else(|| {
+        value_error(format!(
+            "unknown integrator '{name}' (euler, semi_implicit_euler, rk4, dopri45)"
+        ))
+    })
+}
+
+/// Advance every env's `state` (N×4) by `dt` (s) under torques `tau` (N×2, N·m), in place;
+/// write the tip position (m) and the force the tip exerts on the wall (N, zero without a
+/// wall) at the new state into `tip` and `force` (N×2 each). Raises ValueError for a bad
+/// setting or a non-finite torque.
+#[pyfunction]
+#[pyo3(signature = (arm, integrator, dt, state, tau, tip, force, wall=None))]
+#[allow(clippy::too_many_arguments)]
+fn arm_env_step(
+    py: Python<'_>,
+    arm: PyRef<'_, PyArm>,
+    integrator: &str,
+    dt: f64,
+    mut state: PyReadwriteArray2<'_, f64>,
+    tau: PyReadonlyArray2<'_, f64>,
+    mut tip: PyReadwriteArray2<'_, f64>,
+    mut force: PyReadwriteArray2<'_, f64>,
+    wall: Option<PyWall>,
+) -> PyResult<()> {
+    let arm = arm.inner.clone();
+    let integ = integrator_of(integrator)?;
+    let wall = wall.map(wall_of).transpose()?;
+    let bad = || value_error("arm_env_step: arrays must be C-contiguous, N×4 and N×2");
+    let st = state.as_slice_mut().map_err(|_| bad())?;
+    let n = st.len() / 4;
+    let ta = tau.as_slice().map_err(|_| bad())?;
+    let tp = tip.as_slice_mut().map_err(|_| bad())?;
+    let fo = force.as_slice_mut().map_err(|_| bad())?;
+    if st.len() != 4 * n || ta.len() != 2 * n || tp.len() != 2 * n || fo.len() != 2 * n {
+        return Err(bad());
+    }
+    if let Some(c) = ta
+        .chunks_exact(2)
+        .find(|c| !(c[0].is_finite() && c[1].is_finite()))
+    {
+        return Err(value_error(elbow::Error::NonFinite {
+            what: "tau",
+            value: [c[0], c[1]],
+        }));
+    }
+    let res = py.detach(|| {
+        let rows = |st: &mut [f64], ta: &[f64], tp: &mut [f64], fo: &mut [f64]| {
+            for i in 0..ta.len() / 2 {
+                let x = State::new([st[4 * i], st[4 * i + 1]], [st[4 * i + 2], st[4 * i + 3]]);
+                let motor = arm.saturate([ta[2 * i], ta[2 * i + 1]]);
+                let torque = |_t: f64, s: &State| match &wall {
+                    None => motor,
+                    Some(w) => {
+                        let f =
+                            w.contact_force(tip_position(&arm, s.q), tip_velocity(&arm, s.q, s.qd));
+                        let jt = jacobian(&arm, s.q).tr_mul_vec([-f[0], -f[1]]);
+                        [motor[0] + jt[0], motor[1] + jt[1]]
+                    }
+                };
+                let mut hint = dt;
+                let nx = integ.advance(&arm, torque, 0.0, &x, dt, &mut hint)?;
+                st[4 * i..4 * i + 4].copy_from_slice(&nx.to_array());
+                let p = tip_position(&arm, nx.q);
+                let f = match &wall {
+                    None => [0.0, 0.0],
+                    Some(w) => w.contact_force(p, tip_velocity(&arm, nx.q, nx.qd)),
+                };
+                tp[2 * i..2 * i + 2].copy_from_slice(&p);
+                fo[2 * i..2 * i + 2].copy_from_slice(&f);
+            }
+            Ok::<(), elbow::Error>(())
+        };
+        if n < 2 * ROWS {
+            rows(st, ta, tp, fo)
+        } else {
+            (
+                st.par_chunks_mut(4 * ROWS),
+                ta.par_chunks(2 * ROWS),
+                tp.par_chunks_mut(2 * ROWS),
+                fo.par_chunks_mut(2 * ROWS),
+            )
+                .into_par_iter()
+                .map(|(st, ta, tp, fo)| rows(st, ta, tp, fo))
+                .collect::<Result<(), _>>()
+        }
+    });
+    res.map_err(value_error)
+}
+
+/// Check a wall's settings now (ValueError with the library's message) rather than at the
+/// first step.
+#[pyfunction]
+fn check_wall(wall: PyWall) -> PyResult<()> {
+    wall_of(wall).map(|_| ())
+}
+
+/// Check an integrator's name (ValueError if unknown).
+#[pyfunction]
+fn check_integrator(name: &str) -> PyResult<()> {
+    integrator_of(name).map(|_| ())
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(arm_env_step, m)?)?;
+    m.add_function(wrap_pyfunction!(check_wall, m)?)?;
+    m.add_function(wrap_pyfunction!(check_integrator, m)?)?;
+    Ok(())
+}

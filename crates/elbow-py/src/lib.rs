@@ -1,0 +1,34 @@
+//! `elbow._elbow`: the compiled half of the Python package `elbow`.
+//!
+//! Everything here is a thin layer over the `elbow` library: an [`arm::PyArm`] wrapping
+//! [`elbow::Arm`], free functions vectorised over leading array axes ([`vectorized`]), the
+//! batched Gymnasium Acrobot dynamics ([`acrobot`]) and the batched arm environments
+//! ([`armenv`]). The pure-Python half (`python/elbow`) adds the Gymnasium classes.
+//!
+//! Rules kept throughout: every error that user input can cause is a Python `ValueError`
+//! (or `TypeError` for a wrong type) carrying the library's one-line message; loops over many
+//! states run with the GIL released, on several threads above a size threshold.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+pub mod acrobot;
+pub mod arm;
+pub mod armenv;
+pub mod vectorized;
+
+/// A `ValueError` with the message `e` (the library's `Display`).
+pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// The extension module.
+#[pymodule]
+fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<arm::PyArm>()?;
+    vectorized::register(m)?;
+    acrobot::register(m)?;
+    armenv::register(m)?;
+    Ok(())
+}

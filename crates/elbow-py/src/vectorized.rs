@@ -1,0 +1,568 @@
+//! The library's per-state functions, vectorised over leading array axes.
+//!
+//! Each input is an array-like of shape `(..., 2)` (converted to float64; any layout or
+//! strides); the leading shapes broadcast as in NumPy. Each output is a new C-contiguous
+//! array of shape `lead + out`. The loop runs with the GIL released, split over threads
+//! (rayon) above [`PARALLEL_MIN`] states; forward dynamics goes through
+//! [`elbow::batch::forward_dynamics`] (SIMD), everything else through the scalar closed forms.
+//!
+//! Errors: the first bad row (in C order) raises `ValueError` with the library's message,
+//! followed by ` (at index (i, j))` when the input has leading axes.
+
+use crate::arm::PyArm;
+use crate::value_error;
+use elbow::batch::Batch;
+use elbow::{Error, Vec2};
+use numpy::ndarray::{ArrayD, ArrayViewD, Axis, IxDyn, Slice};
+use numpy::{AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+use std::borrow::Cow;
+
+/// An input: any array-like convertible to float64.
+type In<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// An output array.
+type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
+
+/// Inputs of at least this many states are split over the thread pool.
+pub const PARALLEL_MIN: usize = 1 << 14;
+/// States per parallel task.
+const CHUNK: usize = 4096;
+
+/// Inputs brought to one broadcast leading shape, each as `n × 2` contiguous values.
+struct Prepared<'a> {
+    lead: Vec<usize>,
+    n: usize,
+    names: Vec<&'static str>,
+    data: Vec<Cow<'a, [f64]>>,
+}
+
+fn shape_str(s: &[usize]) -> String {
+    match s.len() {
+        1 => format!("({},)", s[0]),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+impl<'a> Prepared<'a> {
+    fn new(inputs: &[(&'static str, &'a ArrayViewD<'a, f64>)]) -> PyResult<Prepared<'a>> {
+        let mut lead: Vec<usize> = Vec::new();
+        for (name, v) in inputs {
+            let s = v.shape();
+            if s.last() != Some(&2) {
+                return Err(value_error(format!(
+                    "{name} must have shape (..., 2), got {}",
+                    shape_str(s)
+                )));
+            }
+            let l = &s[..s.len() - 1];
+            // NumPy broadcasting, aligned on the right.
+            let k = lead.len().max(l.len());
+            let mut out = vec![1; k];
+            for (i, o) in out.iter_mut().enumerate() {
+                let a = (i + lead.len())
+                    .checked_sub(k)
+                    .map(|j| lead[j])
+                    .unwrap_or(1);
+                let b = (i + l.len()).checked_sub(k).map(|j| l[j]).unwrap_or(1);
+                *o = if a == b || b == 1 {
+                    a
+                } else if a == 1 {
+                    b
+                } else {
+                    let shapes: Vec<String> = inputs
+                        .iter()
+                        .map(|(n, v)| format!("{n} {}", shape_str(v.shape())))
+                        .collect();
+                    return Err(value_error(format!(
+                        "shapes do not broadcast: {}",
+                        shapes.join(", ")
+                    )));
+                };
+            }
+            lead = out;
+        }
+        let n = lead.iter().product();
+        let mut full = lead.clone();
+        full.push(2);
+        let mut data = Vec::with_capacity(inputs.len());
+        for (_, v) in inputs {
+            let b = v
+                .broadcast(IxDyn(&full))
+                .ok_or_else(|| value_error("shapes do not broadcast"))?;
+            data.push(match b.to_slice() {
+                Some(s) => Cow::Borrowed(s),
+                None => Cow::Owned(b.iter().copied().collect()),
+            });
+        }
+        Ok(Prepared {
+            lead,
+            n,
+            names: inputs.iter().map(|(n, _)| *n).collect(),
+            data,
+        })
+    }
+
+    #[inline]
+    fn get(&self, k: usize, i: usize) -> Vec2 {
+        [self.data[k][2 * i], self.data[k][2 * i + 1]]
+    }
+
+    /// Row `i`'s inputs, checked finite (the library's [`Error::NonFinite`] otherwise).
+    #[inline]
+    fn row(&self, i: usize) -> Result<[Vec2; 3], Error> {
+        let mut x = [[0.0; 2]; 3];
+        for (k, slot) in x.iter_mut().enumerate().take(self.data.len()) {
+            let v = self.get(k, i);
+            if !(v[0].is_finite() && v[1].is_finite()) {
+                return Err(Error::NonFinite {
+                    what: self.names[k],
+                    value: v,
+                });
+            }
+            *slot = v;
+        }
+        Ok(x)
+    }
+
+    /// The error message for row `i`: the library's, with the row's index when batched.
+    fn error(&self, i: usize, e: &Error) -> PyErr {
+        if self.lead.is_empty() {
+            return value_error(e);
+        }
+        let mut idx = vec![0; self.lead.len()];
+        let mut r = i;
+        for (d, slot) in self.lead.iter().zip(idx.iter_mut()).rev() {
+            *slot = r % d;
+            r /= d;
+        }
+        value_error(format!("{e} (at index {})", shape_str(&idx)))
+    }
+
+    /// `f(row)` for every row into an `n × W` buffer, GIL released, threads above the threshold.
+    fn run<const W: usize, F>(&self, py: Python<'_>, f: F) -> PyResult<Vec<f64>>
+    where
+        F: Fn(&[Vec2; 3]) -> Result<[f64; W], Error> + Sync,
+    {
+        let n = self.n;
+        let res = py.detach(|| {
+            let mut out = vec![0.0; n * W];
+            let chunk = |start: usize, buf: &mut [f64]| -> Option<(usize, Error)> {
+                for (j, o) in buf.chunks_exact_mut(W).enumerate() {
+                    let i = start + j;
+                    match self.row(i).and_then(|x| f(&x)) {
+                        Ok(v) => o.copy_from_slice(&v),
+                        Err(e) => return Some((i, e)),
+                    }
+                }
+                None
+            };
+            let err = if n < PARALLEL_MIN {
+                chunk(0, &mut out)
+            } else {
+                out.par_chunks_mut(CHUNK * W)
+                    .enumerate()
+                    .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
+                    .min_by_key(|(i, _)| *i)
+            };
+            match err {
+                None => Ok(out),
+                Some(e) => Err(e),
+            }
+        });
+        res.map_err(|(i, e)| self.error(i, &e))
+    }
+
+    /// The buffer as an array of shape `lead + dims`.
+    fn output<'py>(&self, py: Python<'py>, buf: Vec<f64>, dims: &[usize]) -> PyResult<Out<'py>> {
+        let mut shape = self.lead.clone();
+        shape.extend_from_slice(dims);
+        let a = ArrayD::from_shape_vec(IxDyn(&shape), buf).map_err(value_error)?;
+        Ok(a.into_pyarray(py))
+    }
+
+    /// An `n × W` buffer split along its last axis into arrays of shape `lead + dims_k`.
+    fn outputs<'py>(
+        &self,
+        py: Python<'py>,
+        buf: Vec<f64>,
+        parts: &[&[usize]],
+    ) -> PyResult<Vec<Out<'py>>> {
+        let w: usize = parts.iter().map(|d| d.iter().product::<usize>()).sum();
+        let mut shape = self.lead.clone();
+        shape.push(w);
+        let a = ArrayD::from_shape_vec(IxDyn(&shape), buf).map_err(value_error)?;
+        let ax = Axis(shape.len() - 1);
+        let mut start = 0;
+        let mut res = Vec::new();
+        for d in parts {
+            let k: usize = d.iter().product();
+            let part = a
+                .slice_axis(ax, Slice::from(start..start + k))
+                .as_standard_layout()
+                .into_owned();
+            let mut s = self.lead.clone();
+            s.extend_from_slice(d);
+            let part = part.into_shape_with_order(IxDyn(&s)).map_err(value_error)?;
+            res.push(part.into_pyarray(py));
+            start += k;
+        }
+        Ok(res)
+    }
+}
+
+fn flat2(m: elbow::Mat2) -> [f64; 4] {
+    [m.0[0][0], m.0[0][1], m.0[1][0], m.0[1][1]]
+}
+
+/// Forward kinematics: `(elbow, tip)` positions (m), each of shape `(..., 2)`.
+///
+/// `elbow = l1 (cos q1, sin q1)`, `tip = elbow + l2 (cos(q1+q2), sin(q1+q2))`; `q` (rad) of
+/// shape `(..., 2)`, relative convention.
+#[pyfunction]
+fn forward_kinematics<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+) -> PyResult<(Out<'py>, Out<'py>)> {
+    let (arm, q) = (&arm.inner, q.as_array());
+    let p = Prepared::new(&[("q", &q)])?;
+    let buf = p.run::<4, _>(py, |x| {
+        let pose = elbow::forward_kinematics(arm, x[0]);
+        Ok([pose.elbow[0], pose.elbow[1], pose.tip[0], pose.tip[1]])
+    })?;
+    let mut o = p.outputs(py, buf, &[&[2], &[2]])?.into_iter();
+    match (o.next(), o.next()) {
+        (Some(a), Some(b)) => Ok((a, b)),
+        _ => Err(value_error("internal: missing output")),
+    }
+}
+
+/// Tip Jacobian `J = ∂tip/∂q` (m/rad), shape `(..., 2, 2)`, rows x and y.
+#[pyfunction]
+fn jacobian<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<Out<'py>> {
+    let (arm, q) = (&arm.inner, q.as_array());
+    let p = Prepared::new(&[("q", &q)])?;
+    let buf = p.run::<4, _>(py, |x| Ok(flat2(elbow::jacobian(arm, x[0]))))?;
+    p.output(py, buf, &[2, 2])
+}
+
+fn parse_branch(branch: &str) -> PyResult<elbow::ElbowBranch> {
+    match branch {
+        "up" => Ok(elbow::ElbowBranch::Up),
+        "down" => Ok(elbow::ElbowBranch::Down),
+        other => Err(value_error(format!(
+            "branch must be 'up' or 'down', got '{other}'"
+        ))),
+    }
+}
+
+fn parse_errors(errors: &str) -> PyResult<bool> {
+    match errors {
+        "raise" => Ok(false),
+        "nan" => Ok(true),
+        other => Err(value_error(format!(
+            "errors must be 'raise' or 'nan', got '{other}'"
+        ))),
+    }
+}
+
+/// With `errors="nan"`, an unreachable target gives NaN angles instead of an error.
+fn nan_if_unreachable<const W: usize>(
+    r: Result<[f64; W], Error>,
+    nan: bool,
+) -> Result<[f64; W], Error> {
+    match r {
+        Err(Error::Unreachable { .. } | Error::TargetAtBase) if nan => Ok([f64::NAN; W]),
+        r => r,
+    }
+}
+
+/// Inverse kinematics on one elbow branch: joint angles `q` (rad, each in (−π, π]) that put
+/// the tip at `target` (m), shape `(..., 2)`.
+///
+/// `branch="up"|"down"` (on the workspace boundary both are the one solution). An unreachable
+/// target raises ValueError, or with `errors="nan"` gives a NaN row.
+#[pyfunction]
+#[pyo3(signature = (arm, target, branch="up", errors="raise"))]
+fn ik<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    target: In<'py>,
+    branch: &str,
+    errors: &str,
+) -> PyResult<Out<'py>> {
+    let (b, nan) = (parse_branch(branch)?, parse_errors(errors)?);
+    let (arm, t) = (&arm.inner, target.as_array());
+    let p = Prepared::new(&[("target", &t)])?;
+    let buf = p.run::<2, _>(py, |x| nan_if_unreachable(elbow::ik(arm, x[0], b), nan))?;
+    p.output(py, buf, &[2])
+}
+
+/// Both inverse-kinematics solutions, shape `(..., 2, 2)`: `[..., 0, :]` the elbow-up and
+/// `[..., 1, :]` the elbow-down joint angles (rad); equal on the workspace boundary.
+/// Errors as for `ik`.
+#[pyfunction]
+#[pyo3(signature = (arm, target, errors="raise"))]
+fn ik_all<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    target: In<'py>,
+    errors: &str,
+) -> PyResult<Out<'py>> {
+    let nan = parse_errors(errors)?;
+    let (arm, t) = (&arm.inner, target.as_array());
+    let p = Prepared::new(&[("target", &t)])?;
+    let buf = p.run::<4, _>(py, |x| {
+        nan_if_unreachable(
+            elbow::ik_all(arm, x[0]).map(|s| {
+                let s = s.as_slice();
+                let (u, d) = (s[0].q, s[s.len() - 1].q);
+                [u[0], u[1], d[0], d[1]]
+            }),
+            nan,
+        )
+    })?;
+    p.output(py, buf, &[2, 2])
+}
+
+/// Joint torques (N·m) that hold pose `q` while the tip exerts `force` (N) on its
+/// surroundings: `τ = Jᵀ F`, plus the gravity load `g(q)` when `with_gravity`.
+#[pyfunction]
+#[pyo3(signature = (arm, q, force, with_gravity=false))]
+fn joint_torques<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+    force: In<'py>,
+    with_gravity: bool,
+) -> PyResult<Out<'py>> {
+    let (arm, q, f) = (&arm.inner, q.as_array(), force.as_array());
+    let p = Prepared::new(&[("q", &q), ("force", &f)])?;
+    let buf = p.run::<2, _>(py, |x| {
+        elbow::statics::joint_torques(arm, x[0], x[1], with_gravity)
+    })?;
+    p.output(py, buf, &[2])
+}
+
+/// Joint-space mass matrix `M(q)` (kg·m²), shape `(..., 2, 2)`.
+#[pyfunction]
+fn mass_matrix<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<Out<'py>> {
+    let (arm, q) = (&arm.inner, q.as_array());
+    let p = Prepared::new(&[("q", &q)])?;
+    let buf = p.run::<4, _>(py, |x| Ok(flat2(elbow::dynamics::mass_matrix(arm, x[0]))))?;
+    p.output(py, buf, &[2, 2])
+}
+
+/// Coriolis and centrifugal torques `C(q, q̇) q̇` (N·m), shape `(..., 2)`.
+#[pyfunction]
+fn coriolis<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+    qd: In<'py>,
+) -> PyResult<Out<'py>> {
+    let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
+    let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
+    let buf = p.run::<2, _>(py, |x| Ok(elbow::dynamics::coriolis(arm, x[0], x[1])))?;
+    p.output(py, buf, &[2])
+}
+
+/// Gravity torques `g(q)` (N·m), shape `(..., 2)`: what the joints must supply to hold `q`.
+#[pyfunction]
+fn gravity<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<Out<'py>> {
+    let (arm, q) = (&arm.inner, q.as_array());
+    let p = Prepared::new(&[("q", &q)])?;
+    let buf = p.run::<2, _>(py, |x| Ok(elbow::dynamics::gravity(arm, x[0])))?;
+    p.output(py, buf, &[2])
+}
+
+/// Reusable buffers of one batch chunk (struct of arrays).
+struct FdScratch {
+    x: Batch,
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+    a1: Vec<f64>,
+    a2: Vec<f64>,
+}
+
+/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − b ⊙ q̇)` (rad/s²), shape `(..., 2)`, from joint
+/// angles `q` (rad), rates `qd` (rad/s) and joint torques `tau` (N·m), through the batch (SIMD)
+/// code. Torque limits are not applied (saturate first if wanted).
+#[pyfunction]
+fn forward_dynamics<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+    qd: In<'py>,
+    tau: In<'py>,
+) -> PyResult<Out<'py>> {
+    let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
+    let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
+    let n = p.n;
+    let res = py.detach(|| {
+        let mut out = vec![0.0; 2 * n];
+        let chunk = |s: &mut FdScratch, start: usize, buf: &mut [f64]| -> Option<(usize, Error)> {
+            let m = buf.len() / 2;
+            for v in [
+                &mut s.x.q1,
+                &mut s.x.q2,
+                &mut s.x.qd1,
+                &mut s.x.qd2,
+                &mut s.t1,
+                &mut s.t2,
+                &mut s.a1,
+                &mut s.a2,
+            ] {
+                v.resize(m, 0.0);
+            }
+            let (q, qd, tau) = (&p.data[0], &p.data[1], &p.data[2]);
+            for j in 0..m {
+                let i = 2 * (start + j);
+                s.x.q1[j] = q[i];
+                s.x.q2[j] = q[i + 1];
+                s.x.qd1[j] = qd[i];
+                s.x.qd2[j] = qd[i + 1];
+                s.t1[j] = tau[i];
+                s.t2[j] = tau[i + 1];
+            }
+            let finite = [&s.x.q1, &s.x.q2, &s.x.qd1, &s.x.qd2, &s.t1, &s.t2]
+                .iter()
+                .all(|v| v.iter().fold(true, |ok, x| ok & x.is_finite()));
+            if !finite {
+                for j in 0..m {
+                    if let Err(e) = p.row(start + j) {
+                        return Some((start + j, e));
+                    }
+                }
+            }
+            if let Err(e) =
+                elbow::batch::forward_dynamics(arm, &s.x, &s.t1, &s.t2, &mut s.a1, &mut s.a2)
+            {
+                return Some((start, e));
+            }
+            for j in 0..m {
+                buf[2 * j] = s.a1[j];
+                buf[2 * j + 1] = s.a2[j];
+            }
+            None
+        };
+        let scratch = || FdScratch {
+            x: Batch::zeros(0),
+            t1: Vec::new(),
+            t2: Vec::new(),
+            a1: Vec::new(),
+            a2: Vec::new(),
+        };
+        let err = if n < PARALLEL_MIN {
+            let mut s = scratch();
+            out.chunks_mut(2 * CHUNK)
+                .enumerate()
+                .find_map(|(c, buf)| chunk(&mut s, c * CHUNK, buf))
+        } else {
+            out.par_chunks_mut(2 * CHUNK)
+                .enumerate()
+                .map_init(scratch, |s, (c, buf)| chunk(s, c * CHUNK, buf))
+                .flatten()
+                .min_by_key(|(i, _)| *i)
+        };
+        match err {
+            None => Ok(out),
+            Some(e) => Err(e),
+        }
+    });
+    let buf = res.map_err(|(i, e)| p.error(i, &e))?;
+    p.output(py, buf, &[2])
+}
+
+/// Inverse dynamics `τ = M q̈ + C q̇ + g + b ⊙ q̇` (N·m), shape `(..., 2)`, from `q` (rad),
+/// `qd` (rad/s) and `qdd` (rad/s²).
+#[pyfunction]
+fn inverse_dynamics<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+    qd: In<'py>,
+    qdd: In<'py>,
+) -> PyResult<Out<'py>> {
+    let (arm, q, qd, qdd) = (&arm.inner, q.as_array(), qd.as_array(), qdd.as_array());
+    let p = Prepared::new(&[("q", &q), ("qd", &qd), ("qdd", &qdd)])?;
+    let buf = p.run::<2, _>(py, |x| {
+        elbow::dynamics::inverse_dynamics(arm, x[0], x[1], x[2])
+    })?;
+    p.output(py, buf, &[2])
+}
+
+/// Energies (J): `(kinetic, potential)`, each of the leading shape. `T = ½ q̇ᵀ M q̇`,
+/// `V = g (m1 y_c1 + m2 y_c2)` with the base at height 0.
+#[pyfunction]
+fn energy<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+    qd: In<'py>,
+) -> PyResult<(Out<'py>, Out<'py>)> {
+    let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
+    let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
+    let buf = p.run::<2, _>(py, |x| {
+        let e = elbow::dynamics::energy(arm, x[0], x[1]);
+        Ok([e.kinetic, e.potential])
+    })?;
+    let mut o = p.outputs(py, buf, &[&[], &[]])?.into_iter();
+    match (o.next(), o.next()) {
+        (Some(a), Some(b)) => Ok((a, b)),
+        _ => Err(value_error("internal: missing output")),
+    }
+}
+
+/// Linearisation of `ẋ = f(x, τ)`, `x = (q1, q2, q̇1, q̇2)`, about `(q, qd, tau)`:
+/// `(A, B)` with `A = ∂f/∂x` of shape `(..., 4, 4)` (1/s, 1/s²) and `B = ∂f/∂τ` of shape
+/// `(..., 4, 2)` (rad/(N·m·s²) in the lower rows).
+#[pyfunction]
+fn linearize<'py>(
+    py: Python<'py>,
+    arm: PyRef<'_, PyArm>,
+    q: In<'py>,
+    qd: In<'py>,
+    tau: In<'py>,
+) -> PyResult<(Out<'py>, Out<'py>)> {
+    let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
+    let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
+    let buf = p.run::<24, _>(py, |x| {
+        let l = elbow::statespace::linearize(arm, &elbow::State::new(x[0], x[1]), x[2])?;
+        let mut o = [0.0; 24];
+        for r in 0..4 {
+            o[4 * r..4 * r + 4].copy_from_slice(&l.a[r]);
+            o[16 + 2 * r..16 + 2 * r + 2].copy_from_slice(&l.b[r]);
+        }
+        Ok(o)
+    })?;
+    let mut o = p.outputs(py, buf, &[&[4, 4], &[4, 2]])?.into_iter();
+    match (o.next(), o.next()) {
+        (Some(a), Some(b)) => Ok((a, b)),
+        _ => Err(value_error("internal: missing output")),
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(forward_kinematics, m)?)?;
+    m.add_function(wrap_pyfunction!(jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(ik, m)?)?;
+    m.add_function(wrap_pyfunction!(ik_all, m)?)?;
+    m.add_function(wrap_pyfunction!(joint_torques, m)?)?;
+    m.add_function(wrap_pyfunction!(mass_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(coriolis, m)?)?;
+    m.add_function(wrap_pyfunction!(gravity, m)?)?;
+    m.add_function(wrap_pyfunction!(forward_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(inverse_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(energy, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize, m)?)?;
+    m.add("PARALLEL_MIN", PARALLEL_MIN)?;
+    Ok(())
+}

@@ -7,7 +7,8 @@
 //!
 //! To give the same floating-point results as that Python code, every expression below keeps
 //! its operation order, `x**2` is libm's `pow(x, 2.0)` (what NumPy's float64 scalar power
-//! calls; it differs from `x*x` in the last bit for about one argument in a thousand), and
+//! calls; it differs from `x*x` in the last bit for about one argument in a thousand; see
+//! [`sq`] for how it is reproduced cheaply), and
 //! `sin`/`cos` are libm's (which NumPy's float64 loops match on this platform; tested).
 
 use crate::value_error;
@@ -48,11 +49,21 @@ pub struct Params {
     pub book: bool,
     /// `AVAIL_TORQUE`: the torque (N·m) of each discrete action.
     pub torques: [f64; 3],
+    /// `lc1**2, l1**2, lc2**2` as Python computes them (libm `pow`); set by [`Params::new`].
+    sq: [f64; 3],
+}
+
+impl Params {
+    /// Fill in the derived constants.
+    fn new(mut p: Params) -> Params {
+        p.sq = [pow2_libm(p.lc1), pow2_libm(p.l1), pow2_libm(p.lc2)];
+        p
+    }
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params {
+        Params::new(Params {
             m1: 1.0,
             m2: 1.0,
             l1: 1.0,
@@ -66,24 +77,54 @@ impl Default for Params {
             dt: 0.2,
             book: true,
             torques: [-1.0, 0.0, 1.0],
-        }
+            sq: [0.0; 3],
+        })
     }
 }
 
-/// Python's `x**2`: libm's `pow(x, 2.0)`. The exponent goes through `black_box` so that the
-/// compiler does not turn the call into `x * x`, which rounds differently in rare cases.
+/// libm's `pow(x, 2.0)`, what Python's `x**2` calls. The exponent goes through `black_box`
+/// so that the compiler does not turn the call into `x * x`.
+#[inline(never)]
+fn pow2_libm(x: f64) -> f64 {
+    x.powf(std::hint::black_box(2.0))
+}
+
+/// Python's `x**2` (= libm's `pow(x, 2.0)`), bit for bit, mostly without calling `pow`.
+///
+/// glibc's `pow` is accurate to 0.52 ulp, so it returns the correctly rounded `hi = x·x`
+/// unless the exact square lies within 0.02 ulp of a rounding midpoint. The exact rounding
+/// error `lo = x² − hi` (Dekker's product, no FMA needed) tells how far it lies: with
+/// `|lo| < 0.45 ulp(hi)` the answer is `hi`; otherwise (about one call in ten), near powers of
+/// two, and for tiny or huge `x`, `pow` itself is called.
 #[inline(always)]
 fn sq(x: f64) -> f64 {
-    x.powf(std::hint::black_box(2.0))
+    let hi = x * x;
+    let bits = hi.to_bits();
+    let a = x.abs();
+    if (1e-140..1e140).contains(&a) && bits & 0x000f_ffff_ffff_ffff != 0 {
+        const SPLIT: f64 = 134_217_729.0; // 2^27 + 1
+        let c = SPLIT * x;
+        let xh = c - (c - x);
+        let xl = x - xh;
+        let lo = ((xh * xh - hi) + 2.0 * xh * xl) + xl * xl;
+        // ulp(hi) = 2^(e − 52), from hi's exponent bits.
+        let ulp = f64::from_bits(bits & 0x7ff0_0000_0000_0000) * f64::EPSILON;
+        if lo.abs() < 0.45 * ulp {
+            return hi;
+        }
+    }
+    pow2_libm(x)
 }
 
 /// `AcrobotEnv._dsdt`: `(θ̇1, θ̇2, θ̈1, θ̈2)` of the augmented state `(s, a)`.
 #[inline(always)]
 fn dsdt(p: &Params, s: [f64; 4], a: f64) -> [f64; 4] {
     let (m1, m2, l1, lc1, lc2, i1, i2, g) = (p.m1, p.m2, p.l1, p.lc1, p.lc2, p.i1, p.i2, p.g);
+    // lc1**2, l1**2, lc2**2 of constants: the same `pow` values, computed once per Params.
+    let (lc1_2, l1_2, lc2_2) = (p.sq[0], p.sq[1], p.sq[2]);
     let [theta1, theta2, dtheta1, dtheta2] = s;
-    let d1 = m1 * sq(lc1) + m2 * (sq(l1) + sq(lc2) + 2.0 * l1 * lc2 * theta2.cos()) + i1 + i2;
-    let d2 = m2 * (sq(lc2) + l1 * lc2 * theta2.cos()) + i2;
+    let d1 = m1 * lc1_2 + m2 * (l1_2 + lc2_2 + 2.0 * l1 * lc2 * theta2.cos()) + i1 + i2;
+    let d2 = m2 * (lc2_2 + l1 * lc2 * theta2.cos()) + i2;
     let phi2 = m2 * lc2 * g * (theta1 + theta2 - PI / 2.0).cos();
     let phi1 = -m2 * l1 * lc2 * sq(dtheta2) * theta2.sin()
         - 2.0 * m2 * l1 * lc2 * dtheta2 * dtheta1 * theta2.sin()
@@ -91,9 +132,9 @@ fn dsdt(p: &Params, s: [f64; 4], a: f64) -> [f64; 4] {
         + phi2;
     let ddtheta2 = if p.book {
         (a + d2 / d1 * phi1 - m2 * l1 * lc2 * sq(dtheta1) * theta2.sin() - phi2)
-            / (m2 * sq(lc2) + i2 - sq(d2) / d1)
+            / (m2 * lc2_2 + i2 - sq(d2) / d1)
     } else {
-        (a + d2 / d1 * phi1 - phi2) / (m2 * sq(lc2) + i2 - sq(d2) / d1)
+        (a + d2 / d1 * phi1 - phi2) / (m2 * lc2_2 + i2 - sq(d2) / d1)
     };
     let ddtheta1 = -(d2 * ddtheta2 + phi1) / d1;
     [dtheta1, dtheta2, ddtheta1, ddtheta2]
@@ -196,7 +237,7 @@ impl AcrobotDynamics {
         book: bool,
         torques: [f64; 3],
     ) -> PyResult<AcrobotDynamics> {
-        let p = Params {
+        let p = Params::new(Params {
             m1,
             m2,
             l1,
@@ -210,7 +251,8 @@ impl AcrobotDynamics {
             dt,
             book,
             torques,
-        };
+            sq: [0.0; 3],
+        });
         if !(p.dt.is_finite() && p.dt > 0.0) {
             return Err(value_error(format!(
                 "invalid setting dt = {}: time step must be finite and > 0 (s)",
@@ -340,7 +382,14 @@ impl AcrobotDynamics {
     }
 }
 
+/// `[x**2 for x in xs]` as [`sq`] computes it (for the test that it equals Python's).
+#[pyfunction]
+fn _python_square(xs: Vec<f64>) -> Vec<f64> {
+    xs.into_iter().map(sq).collect()
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<AcrobotDynamics>()?;
+    m.add_function(wrap_pyfunction!(_python_square, m)?)?;
     Ok(())
 }

@@ -28,6 +28,8 @@ type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
 pub const PARALLEL_MIN: usize = 1 << 14;
 /// States per parallel task.
 const CHUNK: usize = 4096;
+/// States per batch call of forward dynamics: its eight arrays (64 KiB) stay in L1/L2.
+const FD_CHUNK: usize = 1024;
 
 /// Inputs brought to one broadcast leading shape, each as `n × 2` contiguous values.
 struct Prepared<'a> {
@@ -423,18 +425,18 @@ fn forward_dynamics<'py>(
                 v.resize(m, 0.0);
             }
             let (q, qd, tau) = (&p.data[0], &p.data[1], &p.data[2]);
+            let mut finite = true;
             for j in 0..m {
                 let i = 2 * (start + j);
-                s.x.q1[j] = q[i];
-                s.x.q2[j] = q[i + 1];
-                s.x.qd1[j] = qd[i];
-                s.x.qd2[j] = qd[i + 1];
-                s.t1[j] = tau[i];
-                s.t2[j] = tau[i + 1];
+                let v = [q[i], q[i + 1], qd[i], qd[i + 1], tau[i], tau[i + 1]];
+                finite &= v.iter().fold(true, |ok, x| ok & x.is_finite());
+                s.x.q1[j] = v[0];
+                s.x.q2[j] = v[1];
+                s.x.qd1[j] = v[2];
+                s.x.qd2[j] = v[3];
+                s.t1[j] = v[4];
+                s.t2[j] = v[5];
             }
-            let finite = [&s.x.q1, &s.x.q2, &s.x.qd1, &s.x.qd2, &s.t1, &s.t2]
-                .iter()
-                .all(|v| v.iter().fold(true, |ok, x| ok & x.is_finite()));
             if !finite {
                 for j in 0..m {
                     if let Err(e) = p.row(start + j) {
@@ -462,13 +464,13 @@ fn forward_dynamics<'py>(
         };
         let err = if n < PARALLEL_MIN {
             let mut s = scratch();
-            out.chunks_mut(2 * CHUNK)
+            out.chunks_mut(2 * FD_CHUNK)
                 .enumerate()
-                .find_map(|(c, buf)| chunk(&mut s, c * CHUNK, buf))
+                .find_map(|(c, buf)| chunk(&mut s, c * FD_CHUNK, buf))
         } else {
-            out.par_chunks_mut(2 * CHUNK)
+            out.par_chunks_mut(2 * FD_CHUNK)
                 .enumerate()
-                .map_init(scratch, |s, (c, buf)| chunk(s, c * CHUNK, buf))
+                .map_init(scratch, |s, (c, buf)| chunk(s, c * FD_CHUNK, buf))
                 .flatten()
                 .min_by_key(|(i, _)| *i)
         };
@@ -550,7 +552,43 @@ fn linearize<'py>(
     }
 }
 
+/// Seconds per call of the library's own batch loop, [`elbow::batch::forward_dynamics`], on
+/// `n` states already in struct-of-arrays form (one thread; the median of `repeats`). For
+/// `benches/python`, to measure what the Python layer adds.
+#[pyfunction]
+fn _bench_batch_forward_dynamics(
+    py: Python<'_>,
+    arm: PyRef<'_, PyArm>,
+    n: usize,
+    repeats: usize,
+) -> PyResult<f64> {
+    let arm = arm.inner.clone();
+    py.detach(|| {
+        let mut x = Batch::zeros(n);
+        for i in 0..n {
+            let f = i as f64 / n.max(1) as f64;
+            x.q1[i] = 6.0 * f - 3.0;
+            x.q2[i] = 2.5 - 5.0 * f;
+            x.qd1[i] = f;
+            x.qd2[i] = -f;
+        }
+        let (t1, t2) = (vec![0.5; n], vec![-0.2; n]);
+        let (mut a1, mut a2) = (vec![0.0; n], vec![0.0; n]);
+        let mut times = Vec::new();
+        for _ in 0..repeats.max(1) {
+            let t = std::time::Instant::now();
+            elbow::batch::forward_dynamics(&arm, &x, &t1, &t2, &mut a1, &mut a2)
+                .map_err(value_error)?;
+            times.push(t.elapsed().as_secs_f64());
+            std::hint::black_box(&a1);
+        }
+        times.sort_by(f64::total_cmp);
+        Ok(times[times.len() / 2])
+    })
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_bench_batch_forward_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(forward_kinematics, m)?)?;
     m.add_function(wrap_pyfunction!(jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(ik, m)?)?;

@@ -156,3 +156,17 @@ def test_reach_kwargs_and_errors():
 @pytest.mark.parametrize("env_id", ["elbow/Acrobot-v1", "elbow/Reach-v0", "elbow/WallPush-v0"])
 def test_check_env(env_id):
     check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+
+
+def test_square_is_pythons_pow():
+    """The acrobot's x**2 shortcut equals libm's pow(x, 2.0) (what Python and NumPy's
+    float64 scalars compute), including the arguments where x*x rounds differently."""
+    rng = np.random.default_rng(0)
+    xs = np.concatenate([
+        rng.uniform(-30, 30, 200_000), rng.normal(0, 1e-3, 20_000), 10.0 ** rng.uniform(-160, 160, 20_000),
+        [0.0, -0.0, 1.0, 2.0, 0.5, np.inf, -np.inf, np.nan, 1e-300, 1e300, 5e-324],
+    ])
+    got = np.array(elbow._elbow._python_square(xs.tolist()))
+    want = np.array([np.float64(x) ** 2 for x in xs])  # NumPy scalar power: libm pow
+    np.testing.assert_array_equal(got, want)
+    assert (xs * xs != want).sum() > 100  # the cases that matter are in the sample

@@ -141,9 +141,19 @@ fn dsdt(p: &Params, s: [f64; 4], a: f64) -> [f64; 4] {
 }
 
 /// Gymnasium's `wrap(x, m, M)`: add or subtract `M − m` until `m ≤ x ≤ M`.
+///
+/// Where Gymnasium's loop would never end (`x` infinite) or take more than ~10⁴ rounds
+/// (`|x| > 10⁴ (M − m)`, only after a diverged state), the answer is `x` itself, or the
+/// remainder computed in one step.
 #[inline(always)]
 fn wrap(mut x: f64, m: f64, big_m: f64) -> f64 {
     let diff = big_m - m;
+    if !x.is_finite() {
+        return x;
+    }
+    if x.abs() > 1e4 * diff {
+        x = m + (x - m).rem_euclid(diff);
+    }
     while x > big_m {
         x -= diff;
     }
@@ -210,17 +220,187 @@ pub fn observe(s: [f64; 4]) -> ([f32; 6], bool) {
     (ob, -c1 - (s[1] + s[0]).cos() > 1.0)
 }
 
+/// Envs per vectorised group of the fast path.
+const LANES: usize = 8;
+
+/// One value per env of a [`LANES`]-wide group (struct of arrays, for the vectoriser).
+type V = [f64; LANES];
+
+/// `f(i)` for each lane.
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f64) -> V {
+    std::array::from_fn(f)
+}
+
+/// `(sin, cos)` of each lane with the library's branch-free kernel.
+#[inline(always)]
+fn sin_cos_v(x: &V) -> (V, V) {
+    let (mut s, mut c) = ([0.0; LANES], [0.0; LANES]);
+    for i in 0..LANES {
+        (s[i], c[i]) = elbow::trig::sin_cos_reduced(x[i]);
+    }
+    (s, c)
+}
+
+/// `AcrobotEnv._dsdt` over a group, in fast arithmetic (see [`step_fast`]).
+#[inline(always)]
+fn dsdt_v(p: &Params, s: &[V; 4], a: &V) -> [V; 4] {
+    let (m1, m2, l1, lc1, lc2, i1, i2, g) = (p.m1, p.m2, p.l1, p.lc1, p.lc2, p.i1, p.i2, p.g);
+    let (lc1_2, l1_2, lc2_2) = (p.sq[0], p.sq[1], p.sq[2]);
+    let book = if p.book { 1.0 } else { 0.0 };
+    let [t1, t2, w1, w2] = s;
+    let (s1, c1) = sin_cos_v(t1);
+    let (s2, c2) = sin_cos_v(t2);
+    let mut dd1 = [0.0; LANES];
+    let mut dd2 = [0.0; LANES];
+    for i in 0..LANES {
+        // cos(θ1 + θ2 − π/2) = sin(θ1 + θ2); cos(θ1 − π/2) = sin θ1.
+        let s12 = s1[i] * c2[i] + c1[i] * s2[i];
+        let d1 = m1 * lc1_2 + m2 * (l1_2 + lc2_2 + 2.0 * l1 * lc2 * c2[i]) + i1 + i2;
+        let d2 = m2 * (lc2_2 + l1 * lc2 * c2[i]) + i2;
+        let phi2 = m2 * lc2 * g * s12;
+        let phi1 = -m2 * l1 * lc2 * (w2[i] * w2[i]) * s2[i]
+            - 2.0 * m2 * l1 * lc2 * w2[i] * w1[i] * s2[i]
+            + (m1 * lc1 + m2 * l1) * g * s1[i]
+            + phi2;
+        let extra = book * m2 * l1 * lc2 * (w1[i] * w1[i]) * s2[i];
+        dd2[i] = (a[i] + d2 / d1 * phi1 - extra - phi2) / (m2 * lc2_2 + i2 - d2 * d2 / d1);
+        dd1[i] = -(d2 * dd2[i] + phi1) / d1;
+    }
+    [*w1, *w2, dd1, dd2]
+}
+
+/// One step of a group in fast arithmetic: the same equations as [`step`] and [`observe`]
+/// with the library's branch-free `sin_cos` (fdlibm kernels, within an ulp or two of libm's),
+/// `x*x` for `x**2` and the angle sums by the addition theorems, so that the compiler
+/// vectorises it. The angle wrap folds once (exact for `|θ| ≤ 3π`; [`fast_rows`] finishes
+/// larger ones as Gymnasium does). Returns the new states, observations and terminations.
+#[inline(always)]
+fn step_fast(p: &Params, s: &[V; 4], a: &V) -> ([V; 4], [[f32; LANES]; 6], [bool; LANES]) {
+    let dt = p.dt;
+    let dt2 = dt / 2.0;
+    let add = |y: &[V; 4], h: f64, k: &[V; 4]| -> [V; 4] {
+        std::array::from_fn(|j| lanes(|i| y[j][i] + h * k[j][i]))
+    };
+    let k1 = dsdt_v(p, s, a);
+    let k2 = dsdt_v(p, &add(s, dt2, &k1), a);
+    let k3 = dsdt_v(p, &add(s, dt2, &k2), a);
+    let k4 = dsdt_v(p, &add(s, dt, &k3), a);
+    let h = dt / 6.0;
+    let mut ns: [V; 4] = std::array::from_fn(|j| {
+        lanes(|i| s[j][i] + h * (k1[j][i] + 2.0 * k2[j][i] + 2.0 * k3[j][i] + k4[j][i]))
+    });
+    for x in ns[..2].iter_mut().flatten() {
+        *x = if *x > PI { *x - 2.0 * PI } else { *x };
+        *x = if *x < -PI { *x + 2.0 * PI } else { *x };
+    }
+    ns[2] = lanes(|i| bound(ns[2][i], -p.max_vel1, p.max_vel1));
+    ns[3] = lanes(|i| bound(ns[3][i], -p.max_vel2, p.max_vel2));
+    let (s0, c0) = sin_cos_v(&ns[0]);
+    let (s1, c1) = sin_cos_v(&ns[1]);
+    let mut ob = [[0.0f32; LANES]; 6];
+    let mut term = [false; LANES];
+    for i in 0..LANES {
+        ob[0][i] = c0[i] as f32;
+        ob[1][i] = s0[i] as f32;
+        ob[2][i] = c1[i] as f32;
+        ob[3][i] = s1[i] as f32;
+        ob[4][i] = ns[2][i] as f32;
+        ob[5][i] = ns[3][i] as f32;
+        term[i] = -c0[i] - (c0[i] * c1[i] - s0[i] * s1[i]) > 1.0;
+    }
+    (ns, ob, term)
+}
+
+/// The fast path over whole rows, [`LANES`] envs at a time (see [`step_fast`]). A group whose
+/// state is not finite and small (`|θ|`, `|θ̇| < 1e4`) takes the exact path instead, where the
+/// branch-free `sin_cos` would be out of its range.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fast_rows(
+    p: &Params,
+    st: &mut [f64],
+    act: &[i64],
+    sk: &[bool],
+    ob: &mut [f32],
+    rw: &mut [f64],
+    te: &mut [bool],
+    tr: &mut [bool],
+    sp: &mut [i64],
+    max_steps: i64,
+) {
+    let n = act.len();
+    let mut start = 0;
+    while start < n {
+        let m = LANES.min(n - start);
+        let mut s = [[0.0f64; LANES]; 4];
+        let mut torque = [0.0f64; LANES];
+        let mut ok = true;
+        for j in 0..m {
+            let i = start + j;
+            for (k, sk) in s.iter_mut().enumerate() {
+                sk[j] = st[4 * i + k];
+                ok &= sk[j].abs() < 1e4;
+            }
+            // `act` was checked to lie in 0..3 (skipped rows may hold anything).
+            torque[j] = p.torques[act[i].clamp(0, 2) as usize];
+        }
+        let (ns, o, t) = step_fast(p, &s, &torque);
+        for j in 0..m {
+            let i = start + j;
+            if sk[i] {
+                continue;
+            }
+            let mut x = [ns[0][j], ns[1][j], ns[2][j], ns[3][j]];
+            let mut oj = [o[0][j], o[1][j], o[2][j], o[3][j], o[4][j], o[5][j]];
+            let mut tj = t[j];
+            if !(ok && (-PI..=PI).contains(&x[0]) && (-PI..=PI).contains(&x[1])) {
+                // Out of the fast path's range: this row exactly as Gymnasium steps it.
+                x = step(p, [s[0][j], s[1][j], s[2][j], s[3][j]], torque[j]);
+                (oj, tj) = observe(x);
+            }
+            st[4 * i..4 * i + 4].copy_from_slice(&x);
+            ob[6 * i..6 * i + 6].copy_from_slice(&oj);
+            rw[i] = if tj { 0.0 } else { -1.0 };
+            te[i] = tj;
+            sp[i] += 1;
+            tr[i] = sp[i] >= max_steps;
+        }
+        start += m;
+    }
+}
+
+/// [`fast_rows`] compiled for AVX2 (4 lanes per instruction instead of SSE2's 2).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn fast_rows_avx2(
+    p: &Params,
+    st: &mut [f64],
+    act: &[i64],
+    sk: &[bool],
+    ob: &mut [f32],
+    rw: &mut [f64],
+    te: &mut [bool],
+    tr: &mut [bool],
+    sp: &mut [i64],
+    max_steps: i64,
+) {
+    fast_rows(p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+}
+
 /// `elbow._elbow.AcrobotDynamics(m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt,
 /// book, torques)`: the settings of one Gymnasium acrobot (see [`Params`]), fixed when built.
 #[pyclass(frozen, module = "elbow._elbow")]
 pub struct AcrobotDynamics {
     p: Params,
+    fast: bool,
 }
 
 #[pymethods]
 impl AcrobotDynamics {
     #[new]
-    #[pyo3(signature = (m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt, book, torques))]
+    #[pyo3(signature = (m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt, book, torques, fast=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         m1: f64,
@@ -236,6 +416,7 @@ impl AcrobotDynamics {
         dt: f64,
         book: bool,
         torques: [f64; 3],
+        fast: bool,
     ) -> PyResult<AcrobotDynamics> {
         let p = Params::new(Params {
             m1,
@@ -259,7 +440,7 @@ impl AcrobotDynamics {
                 p.dt
             )));
         }
-        Ok(AcrobotDynamics { p })
+        Ok(AcrobotDynamics { p, fast })
     }
 
     /// One step of one acrobot from `state` (θ1, θ2, θ̇1, θ̇2) with discrete `action`:
@@ -359,8 +540,33 @@ impl AcrobotDynamics {
                     tr[i] = sp[i] >= max_steps;
                 }
             };
+            let fast = self.fast;
+            #[cfg(target_arch = "x86_64")]
+            let avx2 = std::is_x86_feature_detected!("avx2");
+            let run = |st: &mut [f64],
+                       act: &[i64],
+                       sk: &[bool],
+                       ob: &mut [f32],
+                       rw: &mut [f64],
+                       te: &mut [bool],
+                       tr: &mut [bool],
+                       sp: &mut [i64]| {
+                if !fast {
+                    return rows(st, act, sk, ob, rw, te, tr, sp);
+                }
+                #[cfg(target_arch = "x86_64")]
+                if avx2 {
+                    // SAFETY: `fast_rows_avx2` only needs AVX2, which the CPU was just found to have.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        fast_rows_avx2(&p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+                    };
+                    return;
+                }
+                fast_rows(&p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+            };
             if n < 2 * ROWS {
-                rows(st, act, sk, ob, rw, te, tr, sp);
+                run(st, act, sk, ob, rw, te, tr, sp);
             } else {
                 (
                     st.par_chunks_mut(4 * ROWS),
@@ -374,7 +580,7 @@ impl AcrobotDynamics {
                 )
                     .into_par_iter()
                     .for_each(|(st, act, sk, ob, rw, te, tr, sp)| {
-                        rows(st, act, sk, ob, rw, te, tr, sp)
+                        run(st, act, sk, ob, rw, te, tr, sp)
                     });
             }
         });

@@ -170,3 +170,28 @@ def test_square_is_pythons_pow():
     want = np.array([np.float64(x) ** 2 for x in xs])  # NumPy scalar power: libm pow
     np.testing.assert_array_equal(got, want)
     assert (xs * xs != want).sum() > 100  # the cases that matter are in the sample
+
+
+def test_fast_vector_acrobot_follows_the_exact_one():
+    """fast=True: the same equations in vectorised arithmetic. Observations agree with the
+    exact env to float32 rounding over the first steps (before chaos amplifies the ulp-level
+    differences), terminations too, and states stay within 1e-9 for 20 steps."""
+    n = 300
+    exact = gym.make_vec("elbow/Acrobot-v1", num_envs=n, vectorization_mode="vector_entry_point")
+    fast = gym.make_vec("elbow/Acrobot-v1", num_envs=n, vectorization_mode="vector_entry_point",
+                        fast=True)
+    o1, _ = exact.reset(seed=4)
+    o2, _ = fast.reset(seed=4)
+    np.testing.assert_array_equal(o1, o2)
+    rng = np.random.default_rng(2)
+    for t in range(60):
+        a = rng.integers(3, size=n)
+        r1, r2 = exact.step(a), fast.step(a)
+        np.testing.assert_allclose(r2[0], r1[0], rtol=0, atol=2e-6 * (1 + t))
+        if t < 20:
+            np.testing.assert_allclose(fast.unwrapped.state, exact.unwrapped.state, atol=1e-9)
+            np.testing.assert_array_equal(r1[2], r2[2])
+    # Far from the fast range (|θ̇| ≥ 1e4), rows take the exact path.
+    exact.unwrapped.state[:] = fast.unwrapped.state[:] = [0.1, 0.2, 2e4, -1.0]
+    a = np.ones(n, dtype=np.int64)
+    np.testing.assert_array_equal(exact.step(a)[0], fast.step(a)[0])

@@ -47,9 +47,10 @@ fn kernel(y: f64) -> (f64, f64) {
     (s, c)
 }
 
-/// `(sin x, cos x)` without the range check: valid for `|x| <` [`FAST_RANGE`].
+/// `(sin x, cos x)` without the range check: valid for `|x| <` [`FAST_RANGE`] (a larger or
+/// non-finite `x` gives wrong values, never a panic). Branch-free, so loops over it vectorise.
 #[inline(always)]
-pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
+pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     let t = x * FRAC_2_PI + ROUNDER;
     let quadrant = t.to_bits() & 3; // n mod 4, from the low bits of the rounded value
     let n = t - ROUNDER;

@@ -129,6 +129,7 @@ class AcrobotDynamics:
         dt: float,
         book: bool,
         torques: list[float],
+        fast: bool = False,
     ) -> None: ...
     def step(
         self, state: list[float], action: int

@@ -41,7 +41,7 @@ class _Settings:
     AVAIL_TORQUE = [-1.0, 0.0, +1]  # [N m] per action
     GRAVITY = 9.8  # [m/s^2]
 
-    def _dynamics(self, dt: float, book_or_nips: str) -> AcrobotDynamics:
+    def _dynamics(self, dt: float, book_or_nips: str, fast: bool = False) -> AcrobotDynamics:
         if book_or_nips not in ("book", "nips"):
             raise ValueError(f"book_or_nips must be 'book' or 'nips', got {book_or_nips!r}")
         return AcrobotDynamics(
@@ -58,6 +58,7 @@ class _Settings:
             float(dt),
             book_or_nips == "book",
             [float(t) for t in self.AVAIL_TORQUE],
+            fast=bool(fast),
         )
 
     def _spaces(self) -> tuple[spaces.Box, spaces.Discrete]:
@@ -145,6 +146,11 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
     same seeds and actions. ``autoreset_mode``: ``AutoresetMode.NEXT_STEP`` (default),
     ``SAME_STEP`` or ``DISABLED`` (or their names). ``copy=False`` returns the internal
     observation array itself (overwritten by the next step).
+
+    ``fast=True`` trades the last bits for speed: the same equations with the library's
+    vectorised ``sin_cos`` (within an ulp or two of libm's) and ``x*x`` for ``x**2``, several
+    envs per SIMD instruction. Observations then agree with Gymnasium's to float32 rounding
+    until chaotic motion amplifies the difference; episodes are no longer bit-identical.
     """
 
     metadata = {"render_modes": [], "render_fps": 15}
@@ -157,6 +163,7 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
         book_or_nips: str = "book",
         dt: float = 0.2,
         copy: bool = True,
+        fast: bool = False,
         render_mode: str | None = None,
     ):
         if render_mode is not None:
@@ -165,7 +172,8 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
         self._setup(num_envs, autoreset_mode, copy)
         self.book_or_nips = book_or_nips
         self.dt = float(dt)
-        self._dyn = self._dynamics(self.dt, book_or_nips)
+        self.fast = bool(fast)
+        self._dyn = self._dynamics(self.dt, book_or_nips, self.fast)
         self.max_episode_steps = int(max_episode_steps)
         self.single_observation_space, self.single_action_space = self._spaces()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)

@@ -45,6 +45,33 @@ pub trait Controller {
     fn tip_reference(&self, _t: f64) -> Option<Vec2> {
         None
     }
+
+    /// Energy the controller stores (J) at state `x`, if it behaves like a conservative
+    /// element (a virtual spring): then `T + V + stored` is the closed loop's energy, which
+    /// the controller conserves when it adds no damping.
+    fn stored_energy(&self, _arm: &Arm, _t: f64, _x: &State) -> Option<f64> {
+        None
+    }
+}
+
+/// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
+/// [`crate::sim::Simulation`] and read the controller's state after the run.
+impl<C: Controller + ?Sized> Controller for &mut C {
+    fn torque(&self, arm: &Arm, t: f64, x: &State, contact: Vec2) -> Result<Vec2> {
+        (**self).torque(arm, t, x, contact)
+    }
+    fn update(&mut self, arm: &Arm, t: f64, x: &State, contact: Vec2, dt: f64) -> Result<()> {
+        (**self).update(arm, t, x, contact, dt)
+    }
+    fn joint_reference(&self, arm: &Arm, t: f64) -> Option<Vec2> {
+        (**self).joint_reference(arm, t)
+    }
+    fn tip_reference(&self, t: f64) -> Option<Vec2> {
+        (**self).tip_reference(t)
+    }
+    fn stored_energy(&self, arm: &Arm, t: f64, x: &State) -> Option<f64> {
+        (**self).stored_energy(arm, t, x)
+    }
 }
 
 fn gain(name: &'static str, v: f64) -> Result<f64> {
@@ -141,6 +168,16 @@ impl Controller for JointPd {
             add(tau, gravity(arm, x.q))
         } else {
             tau
+        })
+    }
+    /// The joint springs `½ Σ kp_i e_i²`, and with gravity compensation also `−V(q)`.
+    fn stored_energy(&self, arm: &Arm, _: f64, x: &State) -> Option<f64> {
+        let e = sub(x.q, self.target);
+        let spring = 0.5 * (self.kp[0] * e[0] * e[0] + self.kp[1] * e[1] * e[1]);
+        Some(if self.gravity_compensation {
+            spring - crate::dynamics::potential_energy(arm, x.q)
+        } else {
+            spring
         })
     }
     fn joint_reference(&self, _: &Arm, _: f64) -> Option<Vec2> {
@@ -275,6 +312,16 @@ impl Controller for CartesianStiffness {
             add(tau, gravity(arm, x.q))
         } else {
             tau
+        })
+    }
+    /// The virtual spring `½ eᵀ K e`, and with gravity compensation also `−V(q)`: the
+    /// compensating torque `g(q)` is the force of that potential.
+    fn stored_energy(&self, arm: &Arm, _: f64, x: &State) -> Option<f64> {
+        let spring = self.spring_energy(tip_position(arm, x.q));
+        Some(if self.gravity_compensation {
+            spring - crate::dynamics::potential_energy(arm, x.q)
+        } else {
+            spring
         })
     }
     fn tip_reference(&self, _: f64) -> Option<Vec2> {

@@ -14,9 +14,9 @@
 //! - [`statespace`]: `ẋ = f(x, τ)`, linearisation, equilibria.
 //! - [`integrate`]: Euler, semi-implicit Euler, RK4, Dormand–Prince 5(4).
 //! - [`control`]: the [`Controller`] trait and the controllers.
-//! - [`environment`]: a wall with penalty contact.
+//! - [`environment`]: the [`Environment`] trait and a wall with penalty contact.
 //! - [`trajectory`]: joint polynomials, Cartesian lines and circles.
-//! - [`sim`]: the simulation loop and its recorder.
+//! - [`sim`]: the stepping [`Simulation`], [`simulate`], outcomes, recorders, the energy account.
 //! - [`batch`]: forward dynamics and RK4 over many states at once (struct of arrays).
 //! - [`trig`]: the branch-free `sin_cos` the hot paths use.
 
@@ -38,13 +38,16 @@ pub mod trig;
 
 pub use arm::{Arm, DhRow, Link};
 pub use control::Controller;
-pub use environment::Wall;
+pub use environment::{Environment, Wall};
 pub use error::{Error, Result};
-pub use integrate::{Integrator, Tolerances};
+pub use integrate::{Integrator, Tolerances, Torques, Work};
 pub use kinematics::{
     forward_kinematics, ik, ik_all, ik_near, jacobian, ElbowBranch, IkSolution, IkSolutions, Pose,
     Workspace, SINGULARITY_TOLERANCE,
 };
 pub use linalg::{Mat2, Vec2};
-pub use sim::{simulate, RunSummary, Sample, SimConfig};
+pub use sim::{
+    simulate, Divergence, Outcome, Recorder, Run, RunOptions, RunSummary, Sample, SimConfig,
+    SimSetup, Simulation,
+};
 pub use statespace::State;

@@ -7,8 +7,8 @@ Times, on this machine and in this one process:
   ``SyncVectorEnv`` over 16 of them;
 - EnvPool ``Acrobot-v1`` (when ``import envpool`` works) at 16, 256 and 4096 envs, sync mode;
 - ``elbow/Acrobot-v1`` vectorised (``gymnasium.make_vec(..., vectorization_mode=
-  "vector_entry_point")``) at 1, 16, 256 and 4096 envs, and its single env's ``step()`` (µs),
-  made and unwrapped;
+  "vector_entry_point")``) at 1, 16, 256 and 4096 envs (bit-identical to Gymnasium), with
+  ``fast=True`` at 256 and 4096, and its single env's ``step()`` (µs), made and unwrapped;
 - ``elbow.forward_dynamics`` on 1e6 states against the library's own batch loop.
 
 Every configuration steps random actions, resets as its API requires, and runs for at least
@@ -116,6 +116,10 @@ def main() -> None:
     for n in (1, 16, 256, 4096):
         env = gym.make_vec("elbow/Acrobot-v1", num_envs=n, vectorization_mode="vector_entry_point")
         rows.append(("elbow/Acrobot-v1 vector", n, vec_rate(env, n, s)))
+    for n in (256, 4096):
+        env = gym.make_vec("elbow/Acrobot-v1", num_envs=n, vectorization_mode="vector_entry_point",
+                           fast=True)
+        rows.append(("elbow/Acrobot-v1 vector fast=True", n, vec_rate(env, n, s)))
     best_gym = max(r for name, _, r in rows if name.startswith("Gymnasium"))
     pools = [r for name, _, r in rows if name.startswith("EnvPool")]
     best_pool = max(pools) if pools else None
@@ -144,13 +148,13 @@ def main() -> None:
         print("| configuration | envs | env steps/s | × best Gymnasium | × best EnvPool |")
         print("|---|---:|---:|---:|---:|")
     else:
-        print(f"{'configuration':<30} {'envs':>5} {'env steps/s':>14} {'x Gym':>8} {'x EnvPool':>10}")
+        print(f"{'configuration':<34} {'envs':>5} {'env steps/s':>14} {'x Gym':>8} {'x EnvPool':>10}")
     for name, n_envs, r in rows:
         xp = f"{r / best_pool:.2f}" if best_pool else "-"
         if a.markdown:
             print(f"| {name} | {n_envs} | {r:,.0f} | {r / best_gym:.1f} | {xp} |")
         else:
-            print(f"{name:<30} {n_envs:>5} {r:>14,.0f} {r / best_gym:>8.1f} {xp:>10}")
+            print(f"{name:<34} {n_envs:>5} {r:>14,.0f} {r / best_gym:>8.1f} {xp:>10}")
     print()
     print(f"single env step(): elbow made {made:.2f} µs, elbow unwrapped {bare:.2f} µs, "
           f"Gymnasium unwrapped {gym_bare:.2f} µs")

@@ -79,14 +79,18 @@ fn arm_env_step(
             for i in 0..ta.len() / 2 {
                 let x = State::new([st[4 * i], st[4 * i + 1]], [st[4 * i + 2], st[4 * i + 3]]);
                 let motor = arm.saturate([ta[2 * i], ta[2 * i + 1]]);
-                let torque = |_t: f64, s: &State| match &wall {
-                    None => motor,
-                    Some(w) => {
-                        let f =
-                            w.contact_force(tip_position(&arm, s.q), tip_velocity(&arm, s.q, s.qd));
-                        let jt = jacobian(&arm, s.q).tr_mul_vec([-f[0], -f[1]]);
-                        [motor[0] + jt[0], motor[1] + jt[1]]
-                    }
+                let torque = |_t: f64, s: &State| -> elbow::Result<[f64; 2]> {
+                    Ok(match &wall {
+                        None => motor,
+                        Some(w) => {
+                            let f = w.contact_force(
+                                tip_position(&arm, s.q),
+                                tip_velocity(&arm, s.q, s.qd),
+                            );
+                            let jt = jacobian(&arm, s.q).tr_mul_vec([-f[0], -f[1]]);
+                            [motor[0] + jt[0], motor[1] + jt[1]]
+                        }
+                    })
                 };
                 let mut hint = dt;
                 let nx = integ.advance(&arm, torque, 0.0, &x, dt, &mut hint)?;

@@ -219,6 +219,15 @@ impl<'a> Prepared<'a> {
     }
 }
 
+/// The two arrays of a two-output function.
+fn two(v: Vec<Out<'_>>) -> PyResult<(Out<'_>, Out<'_>)> {
+    let mut o = v.into_iter();
+    match (o.next(), o.next()) {
+        (Some(a), Some(b)) => Ok((a, b)),
+        _ => Err(value_error("internal: missing output")),
+    }
+}
+
 fn flat2(m: elbow::Mat2) -> [f64; 4] {
     [m.0[0][0], m.0[0][1], m.0[1][0], m.0[1][1]]
 }
@@ -239,11 +248,7 @@ fn forward_kinematics<'py>(
         let pose = elbow::forward_kinematics(arm, x[0]);
         Ok([pose.elbow[0], pose.elbow[1], pose.tip[0], pose.tip[1]])
     })?;
-    let mut o = p.outputs(py, buf, &[&[2], &[2]])?.into_iter();
-    match (o.next(), o.next()) {
-        (Some(a), Some(b)) => Ok((a, b)),
-        _ => Err(value_error("internal: missing output")),
-    }
+    two(p.outputs(py, buf, &[&[2], &[2]])?)
 }
 
 /// Tip Jacobian `J = ∂tip/∂q` (m/rad), shape `(..., 2, 2)`, rows x and y.
@@ -516,11 +521,7 @@ fn energy<'py>(
         let e = elbow::dynamics::energy(arm, x[0], x[1]);
         Ok([e.kinetic, e.potential])
     })?;
-    let mut o = p.outputs(py, buf, &[&[], &[]])?.into_iter();
-    match (o.next(), o.next()) {
-        (Some(a), Some(b)) => Ok((a, b)),
-        _ => Err(value_error("internal: missing output")),
-    }
+    two(p.outputs(py, buf, &[&[], &[]])?)
 }
 
 /// Linearisation of `ẋ = f(x, τ)`, `x = (q1, q2, q̇1, q̇2)`, about `(q, qd, tau)`:
@@ -545,11 +546,7 @@ fn linearize<'py>(
         }
         Ok(o)
     })?;
-    let mut o = p.outputs(py, buf, &[&[4, 4], &[4, 2]])?.into_iter();
-    match (o.next(), o.next()) {
-        (Some(a), Some(b)) => Ok((a, b)),
-        _ => Err(value_error("internal: missing output")),
-    }
+    two(p.outputs(py, buf, &[&[4, 4], &[4, 2]])?)
 }
 
 /// Seconds per call of the library's own batch loop, [`elbow::batch::forward_dynamics`], on

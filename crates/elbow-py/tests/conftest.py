@@ -19,11 +19,11 @@ def _target_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def cli_path() -> Path:
-    """The `elbow` binary of this checkout: an existing build, else `cargo build --release`."""
-    for profile in ("release", "debug"):
-        p = _target_dir() / profile / "elbow"
-        if p.exists():
-            return p
+    """The `elbow` binary of this checkout: the newest existing build (release or debug, e.g.
+    the one `cargo test` made), else `cargo build --release`."""
+    built = [p for p in (_target_dir() / d / "elbow" for d in ("release", "debug")) if p.exists()]
+    if built:
+        return max(built, key=lambda p: p.stat().st_mtime)
     subprocess.run(
         ["cargo", "build", "--release", "-q", "-p", "elbow-cli"], cwd=ROOT, check=True
     )

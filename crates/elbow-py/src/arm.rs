@@ -1,45 +1,13 @@
 //! `elbow.Arm`: a validated arm, built from keyword arguments, an arm file (TOML), or a preset.
 //!
-//! The arm-file reader here accepts exactly the CLI's format (`crates/elbow-cli/src/files.rs`:
-//! same keys, same defaults, unknown keys rejected, errors as `NAME:LINE:COL: message`). It is
-//! a second reader of that format because the CLI's lives in a binary crate that Python
-//! cannot link to; the tests hold the two to the same messages.
+//! Arm files are read by the CLI's own reader (`elbow_cli::files::parse_arm`: same keys,
+//! defaults, unknown keys rejected, errors as `NAME:LINE:COL: message`).
 
 use crate::value_error;
 use elbow::{Arm, Link};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use serde::Deserialize;
-use std::ops::Range;
-use toml::Spanned;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct LinkSpec {
-    mass: Spanned<f64>,
-    length: Spanned<f64>,
-    com: Option<Spanned<f64>>,
-    inertia: Option<Spanned<f64>>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ArmSpec {
-    gravity: Option<Spanned<f64>>,
-    friction: Option<Spanned<[f64; 2]>>,
-    torque_limit: Option<Spanned<[f64; 2]>>,
-    link1: Spanned<LinkSpec>,
-    link2: Spanned<LinkSpec>,
-}
-
-/// 1-based line and column of byte `offset` in `text`.
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
 
 /// A link from the file's or the keywords' values: `com` defaults to `l/2`, `inertia` to
 /// `m l²/12` (a uniform rod), as in the arm file format.
@@ -68,68 +36,10 @@ fn build(
         .and_then(|a| a.with_torque_limits(limit))
 }
 
-/// Parse an arm file's `text`; `name` prefixes every message (`NAME:LINE:COL: message`).
+/// Parse an arm file's `text` with the CLI's own reader; `name` prefixes every message
+/// (`NAME:LINE:COL: message`).
 pub fn parse_arm(name: &str, text: &str) -> Result<Arm, String> {
-    let spec: ArmSpec = toml::from_str(text).map_err(|e| {
-        let msg = e.message().trim().replace('\n', " ");
-        match e.span() {
-            Some(span) => {
-                let (l, c) = line_col(text, span.start);
-                format!("{name}:{l}:{c}: {msg}")
-            }
-            None => format!("{name}: {msg}"),
-        }
-    })?;
-    let link = |s: &LinkSpec| {
-        link_from(
-            *s.mass.get_ref(),
-            *s.length.get_ref(),
-            s.com.as_ref().map(|v| *v.get_ref()),
-            s.inertia.as_ref().map(|v| *v.get_ref()),
-        )
-    };
-    build(
-        link(spec.link1.get_ref()),
-        link(spec.link2.get_ref()),
-        spec.gravity.as_ref().map_or(9.81, |v| *v.get_ref()),
-        spec.friction.as_ref().map(|f| *f.get_ref()),
-        spec.torque_limit.as_ref().map(|t| *t.get_ref()),
-    )
-    .map_err(|e| {
-        let span = match &e {
-            elbow::Error::InvalidParameter { field, .. } => spec.span_of(field),
-            _ => None,
-        };
-        match span {
-            Some(s) => {
-                let (l, c) = line_col(text, s.start);
-                format!("{name}:{l}:{c}: {e}")
-            }
-            None => format!("{name}: {e}"),
-        }
-    })
-}
-
-impl ArmSpec {
-    fn span_of(&self, field: &str) -> Option<Range<usize>> {
-        let link_span = |s: &Spanned<LinkSpec>, f: &str| {
-            let l = s.get_ref();
-            Some(match f {
-                "mass" => l.mass.span(),
-                "length" => l.length.span(),
-                "com" => l.com.as_ref().map_or(l.length.span(), |v| v.span()),
-                _ => l.inertia.as_ref().map_or(l.mass.span(), |v| v.span()),
-            })
-        };
-        match field.split_once('.') {
-            Some(("link1", f)) => link_span(&self.link1, f),
-            Some(("link2", f)) => link_span(&self.link2, f),
-            _ if field == "gravity" => self.gravity.as_ref().map(|g| g.span()),
-            _ if field.starts_with("friction") => self.friction.as_ref().map(|g| g.span()),
-            _ if field.starts_with("torque_limit") => self.torque_limit.as_ref().map(|g| g.span()),
-            _ => None,
-        }
-    }
+    elbow_cli::files::parse_arm(name, text).map_err(|e| e.to_string())
 }
 
 /// A float as TOML writes it and reads back bit for bit (`1.0`, `0.08333333333333333`, `inf`).

@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 pub mod acrobot;
 pub mod arm;
 pub mod armenv;
+pub mod simulation;
 pub mod vectorized;
 
 /// A `ValueError` with the message `e` (the library's `Display`).
@@ -30,5 +31,6 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     vectorized::register(m)?;
     acrobot::register(m)?;
     armenv::register(m)?;
+    simulation::register(m)?;
     Ok(())
 }

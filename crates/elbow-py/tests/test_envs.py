@@ -195,3 +195,28 @@ def test_fast_vector_acrobot_follows_the_exact_one():
     exact.unwrapped.state[:] = fast.unwrapped.state[:] = [0.1, 0.2, 2e4, -1.0]
     a = np.ones(n, dtype=np.int64)
     np.testing.assert_array_equal(exact.step(a)[0], fast.step(a)[0])
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_junk = st.one_of(
+    st.none(), st.integers(-10, 10), st.floats(), st.text(max_size=3),
+    st.lists(st.floats(), max_size=5), st.lists(st.integers(-5, 5), min_size=3, max_size=3),
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(action=_junk)
+def test_envs_never_panic_on_bad_actions(action):
+    """Bad actions raise ValueError/TypeError (Gymnasium's own would raise IndexError or
+    step with a wrapped index); a PanicException would escape and fail the test."""
+    envs = [gym.make("elbow/Acrobot-v1").unwrapped, gym.make("elbow/Reach-v0").unwrapped,
+            gym.make_vec("elbow/Acrobot-v1", num_envs=3, vectorization_mode="vector_entry_point"),
+            gym.make_vec("elbow/WallPush-v0", num_envs=3, vectorization_mode="vector_entry_point")]
+    for env in envs:
+        env.reset(seed=0)
+        try:
+            env.step(action)
+        except (ValueError, TypeError, OverflowError):
+            pass

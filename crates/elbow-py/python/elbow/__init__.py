@@ -15,6 +15,7 @@ Importing ``elbow`` registers the Gymnasium environments ``elbow/Acrobot-v1``,
 
 from elbow._elbow import (
     Arm,
+    Simulation,
     __version__,
     coriolis,
     energy,
@@ -30,8 +31,13 @@ from elbow._elbow import (
     mass_matrix,
 )
 
+from elbow._simulation import SimulationResult, simulate
+
 __all__ = [
     "Arm",
+    "Simulation",
+    "SimulationResult",
+    "simulate",
     "__version__",
     "coriolis",
     "energy",

@@ -161,3 +161,31 @@ def check_wall(
     wall: tuple[tuple[float, float], tuple[float, float], float, float, float],
 ) -> None: ...
 def check_integrator(name: str) -> None: ...
+
+def _simulate(
+    scenario: str | dict, arm: Arm | None = None
+) -> tuple[F64, list[str], dict, str, str]: ...
+
+class Simulation:
+    """A scenario being stepped; ``controller`` is an optional ``tau = f(t, q, qd)``."""
+
+    def __init__(self, scenario: str | dict, controller: object = None, arm: Arm | None = None) -> None: ...
+    def step(self) -> str | None:
+        """One dt; None while running, else the outcome's status."""
+    def run_until(self, t: float) -> str | None:
+        """Advance to time t (s)."""
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+    @property
+    def state(self) -> tuple[F64, F64]:
+        """(q (rad), qd (rad/s))."""
+    def set_state(self, q: tuple[float, float], qd: tuple[float, float]) -> None: ...
+    def apply_tip_force(self, force: tuple[float, float]) -> None:
+        """External force on the tip (N), held until changed."""
+    def sample(self) -> dict[str, float]: ...
+    def summary(self) -> dict: ...
+    @property
+    def outcome(self) -> tuple[str, str] | None: ...
+    @property
+    def arm(self) -> Arm: ...

@@ -1,0 +1,49 @@
+"""``elbow.simulate``: run a scenario file to the end and get its time series as arrays."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from elbow._elbow import Arm, _simulate
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A finished run.
+
+    ``columns``: the CSV's columns of ``elbow simulate`` (``t`` s, ``q1 q2`` rad, ``qd1 qd2``
+    rad/s, ``tau1 tau2`` N·m, ``x y`` m, ``xd yd`` m/s, ``fx fy`` N the tip exerts on the
+    obstacles, ``energy`` J) as float64 arrays, each a contiguous view of one (14, rows) block
+    (also attributes: ``result.q1``). ``summary``: steps, rows, initial and final samples,
+    tracking errors, peak contact force. ``status``: ``"completed"``, ``"diverged"``,
+    ``"controller_failed"`` or ``"interrupted"``; ``outcome``: its one-line message.
+    """
+
+    columns: dict[str, np.ndarray]
+    summary: dict[str, Any]
+    status: str
+    outcome: str
+    data: np.ndarray = field(repr=False)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        cols = object.__getattribute__(self, "columns")
+        if name in cols:
+            return cols[name]
+        raise AttributeError(name)
+
+
+def simulate(scenario: str | os.PathLike | dict, arm: Arm | None = None) -> SimulationResult:
+    """Run a scenario (a path to a scenario file, its TOML text, or a dict of the same
+    keys) as ``elbow simulate`` does, with the GIL released; ``arm`` overrides the
+    scenario's arm. Raises ValueError (with ``NAME:LINE:COL``) for a bad scenario."""
+    data, names, summary, status, outcome = _simulate(
+        os.fspath(scenario) if isinstance(scenario, os.PathLike) else scenario, arm
+    )
+    return SimulationResult(
+        columns={n: data[i] for i, n in enumerate(names)},
+        summary=summary, status=status, outcome=outcome, data=data,
+    )

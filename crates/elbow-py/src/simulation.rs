@@ -1,0 +1,294 @@
+//! `elbow.simulate` and `elbow.Simulation`: scenario files run from Python.
+//!
+//! A scenario is read exactly as `elbow simulate` reads it (`elbow_cli::scenario::parse`:
+//! same keys, defaults and `NAME:LINE:COL` errors), from a path, TOML text, or a dict (turned
+//! into TOML). `simulate` runs it to the end with the GIL released and returns the time series
+//! column by column (the CSV's columns, [`elbow::Sample::COLUMNS`]); `Simulation` steps it,
+//! optionally under a Python controller `tau = f(t, q, qd)`.
+
+use crate::value_error;
+use elbow::control::Controller;
+use elbow::sim::{RunOptions, Sample, SimSetup, Simulation};
+use elbow::{Arm, Error, State, Vec2};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use std::path::{Path, PathBuf};
+
+use crate::arm::PyArm;
+
+/// A Python dict/list/scalar as a TOML value.
+fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(v.extract()?));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(toml::Value::String(s.to_str()?.to_owned()));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, x) in d.iter() {
+            t.insert(k.extract::<String>()?, to_toml(&x)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.extract()?;
+        return Ok(toml::Value::Array(
+            items.iter().map(to_toml).collect::<PyResult<_>>()?,
+        ));
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
+        "scenario values must be dicts, lists, strings, numbers or booleans, got {}",
+        v.get_type().name()?
+    )))
+}
+
+/// A scenario from a path, TOML text or a dict, parsed as the CLI parses it.
+fn scenario_of(
+    scenario: &Bound<'_, PyAny>,
+    arm: Option<&PyArm>,
+) -> PyResult<elbow_cli::scenario::Scenario> {
+    let (name, text, base) = if let Ok(d) = scenario.cast::<PyDict>() {
+        let text = toml::to_string(&to_toml(d.as_any())?).map_err(value_error)?;
+        ("<dict>".to_string(), text, PathBuf::from("."))
+    } else {
+        let s: PathBuf = scenario.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err("scenario must be a path, TOML text or a dict")
+        })?;
+        let as_text = s.to_string_lossy().into_owned();
+        let is_file = !as_text.contains('\n') && !as_text.contains('=') && s.is_file();
+        if is_file {
+            let text = std::fs::read_to_string(&s).map_err(|e| {
+                pyo3::exceptions::PyOSError::new_err(format!("cannot read {}: {e}", s.display()))
+            })?;
+            let base = s.parent().map_or(PathBuf::from("."), Path::to_path_buf);
+            (s.display().to_string(), text, base)
+        } else if as_text.contains('=') || as_text.contains('[') {
+            ("<string>".to_string(), as_text, PathBuf::from("."))
+        } else {
+            return Err(value_error(format!(
+                "scenario {as_text}: no such file (give a path, TOML text or a dict)"
+            )));
+        }
+    };
+    elbow_cli::scenario::parse(&name, &text, &base, arm.map(|a| &a.inner)).map_err(value_error)
+}
+
+/// The run's samples as a `(14, rows)` array, one contiguous row per CSV column.
+fn columns<'py>(py: Python<'py>, samples: &[Sample]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = samples.len();
+    let mut a = Array2::<f64>::zeros((Sample::COLUMNS.len(), n));
+    for (j, s) in samples.iter().enumerate() {
+        for (i, v) in s.to_row().iter().enumerate() {
+            a[[i, j]] = *v;
+        }
+    }
+    Ok(a.into_pyarray(py))
+}
+
+fn sample_dict<'py>(py: Python<'py>, s: &Sample) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in Sample::COLUMNS.iter().zip(s.to_row()) {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("steps", s.steps)?;
+    d.set_item("rows", s.rows)?;
+    d.set_item("initial", sample_dict(py, &s.initial)?)?;
+    d.set_item("final", sample_dict(py, &s.last)?)?;
+    d.set_item("max_joint_error", s.max_joint_error)?;
+    d.set_item("final_joint_error", s.final_joint_error)?;
+    d.set_item("max_tip_error", s.max_tip_error)?;
+    d.set_item("final_tip_error", s.final_tip_error)?;
+    d.set_item("peak_contact_force", s.peak_contact_force)?;
+    Ok(d)
+}
+
+/// Run a scenario to its end: `(columns (14, rows) float64, column names, summary dict,
+/// status, outcome message)`. `elbow.simulate` wraps this in a `SimulationResult`.
+#[pyfunction]
+#[pyo3(signature = (scenario, arm=None))]
+#[allow(clippy::type_complexity)]
+fn _simulate<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    arm: Option<PyRef<'py, PyArm>>,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Vec<&'static str>,
+    Bound<'py, PyDict>,
+    &'static str,
+    String,
+)> {
+    let mut sc = scenario_of(scenario, arm.as_deref())?;
+    let res = py.detach(|| {
+        let mut sim = Simulation::new(sc.setup())?;
+        let mut samples: Vec<Sample> = Vec::new();
+        let run = sim.run(&mut samples, RunOptions::default());
+        Ok::<_, Error>((samples, run))
+    });
+    let (samples, run) = res.map_err(value_error)?;
+    Ok((
+        columns(py, &samples)?,
+        Sample::COLUMNS.to_vec(),
+        summary_dict(py, &run.summary)?,
+        run.outcome.status(),
+        run.outcome.to_string(),
+    ))
+}
+
+/// A controller written in Python: `tau = f(t, q, qd)` with `t` (s), `q` (rad) and `qd`
+/// (rad/s) as float64 arrays of 2; returns two joint torques (N·m). An exception, or a result
+/// that is not two finite numbers, fails the run with [`Error::Controller`].
+struct PyController {
+    f: Py<PyAny>,
+}
+
+impl Controller for PyController {
+    fn torque(&self, _arm: &Arm, t: f64, x: &State, _contact: Vec2) -> elbow::Result<Vec2> {
+        Python::attach(|py| {
+            let q = PyArray1::from_slice(py, &x.q);
+            let qd = PyArray1::from_slice(py, &x.qd);
+            let r = self
+                .f
+                .call1(py, (t, q, qd))
+                .and_then(|r| r.extract::<[f64; 2]>(py));
+            match r {
+                Ok(tau) if tau[0].is_finite() && tau[1].is_finite() => Ok(tau),
+                Ok(tau) => Err(Error::Controller {
+                    reason: format!("returned non-finite torques [{}, {}]", tau[0], tau[1]),
+                }),
+                Err(e) => Err(Error::Controller {
+                    reason: e.to_string(),
+                }),
+            }
+        })
+    }
+}
+
+/// A scenario being stepped: `Simulation(scenario, controller=None, arm=None)`.
+///
+/// `scenario` is a path, TOML text or a dict (the `elbow simulate` format); `controller`, if
+/// given, is a Python callable `tau = f(t, q, qd)` (N·m) that replaces the scenario's.
+/// `step()` advances one `dt`, `run_until(t)` to time `t` (s); both return None while running
+/// and the outcome's status once it has ended (`"completed"`, `"diverged"`,
+/// `"controller_failed"`, `"interrupted"`).
+#[pyclass(unsendable, module = "elbow", name = "Simulation")]
+pub struct PySimulation {
+    sim: Simulation<'static>,
+}
+
+fn status(o: Option<&elbow::sim::Outcome>) -> Option<&'static str> {
+    o.map(|o| o.status())
+}
+
+#[pymethods]
+impl PySimulation {
+    #[new]
+    #[pyo3(signature = (scenario, controller=None, arm=None))]
+    fn new(
+        scenario: &Bound<'_, PyAny>,
+        controller: Option<Py<PyAny>>,
+        arm: Option<PyRef<'_, PyArm>>,
+    ) -> PyResult<PySimulation> {
+        let sc = scenario_of(scenario, arm.as_deref())?;
+        let ctl: Box<dyn Controller + Send> = match controller {
+            Some(f) => Box::new(PyController { f }),
+            None => sc.controller,
+        };
+        let setup = SimSetup {
+            arm: sc.arm,
+            config: sc.config,
+            controller: ctl,
+            environments: sc
+                .wall
+                .into_iter()
+                .map(|w| Box::new(w) as Box<dyn elbow::Environment>)
+                .collect(),
+            initial: sc.initial,
+        };
+        let sim = Simulation::new(setup).map_err(value_error)?;
+        Ok(PySimulation { sim })
+    }
+
+    /// Advance one step `dt` (the last one shortened to land on the duration).
+    fn step(&mut self) -> Option<&'static str> {
+        status(self.sim.step())
+    }
+
+    /// Advance to time `t` (s), or until the run ends.
+    fn run_until(&mut self, t: f64) -> Option<&'static str> {
+        status(self.sim.run_until(t))
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// `(q, qd)`: joint angles (rad) and rates (rad/s), float64 arrays of 2.
+    #[getter]
+    fn state<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let s = self.sim.state();
+        (
+            PyArray1::from_slice(py, &s.q),
+            PyArray1::from_slice(py, &s.qd),
+        )
+    }
+
+    /// Set the state `(q, qd)` (rad, rad/s). ValueError for non-finite values.
+    fn set_state(&mut self, q: [f64; 2], qd: [f64; 2]) -> PyResult<()> {
+        self.sim.set_state(State::new(q, qd)).map_err(value_error)
+    }
+
+    /// Apply an external force (N) on the tip, held until changed; `(0, 0)` releases it.
+    fn apply_tip_force(&mut self, force: [f64; 2]) -> PyResult<()> {
+        self.sim.apply_tip_force(force).map_err(value_error)
+    }
+
+    /// The present instant as a dict of the CSV's columns (t, q1, ..., energy).
+    fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        sample_dict(py, &self.sim.sample())
+    }
+
+    /// The run's summary so far (a dict).
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        summary_dict(py, &self.sim.summary())
+    }
+
+    /// How the run ended (the status word and the message), or None while it runs.
+    #[getter]
+    fn outcome(&self) -> Option<(&'static str, String)> {
+        self.sim.outcome().map(|o| (o.status(), o.to_string()))
+    }
+
+    /// The arm.
+    #[getter]
+    fn arm(&self) -> PyArm {
+        PyArm {
+            inner: self.sim.arm().clone(),
+        }
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_simulate, m)?)?;
+    m.add_class::<PySimulation>()?;
+    Ok(())
+}

@@ -4,6 +4,7 @@
 
 use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
 use super::trajectory;
+use super::underactuated;
 use crate::error::{CliError, CliResult};
 use elbow::control::{
     CartesianImpedance, CartesianStiffness, ComputedTorque, Controller, ForceControl,
@@ -23,7 +24,7 @@ pub struct Built {
 }
 
 impl Built {
-    fn of(c: impl Controller + Send + 'static) -> CliResult<Built> {
+    pub(super) fn of(c: impl Controller + Send + 'static) -> CliResult<Built> {
         Ok(Built {
             controller: Box::new(c),
             force_command: None,
@@ -88,6 +89,18 @@ pub const KINDS: &[Kind] = &[
         required: &["force"],
         build: force,
     },
+    Kind {
+        name: "lqr",
+        keys: underactuated::LQR_KEYS,
+        required: &[],
+        build: underactuated::lqr,
+    },
+    Kind {
+        name: "swing_up",
+        keys: underactuated::SWING_UP_KEYS,
+        required: &[],
+        build: underactuated::swing_up,
+    },
 ];
 
 /// The `[controller]` table of one scenario, with the arm it drives.
@@ -99,10 +112,12 @@ pub struct Params<'a> {
     pub span: Range<usize>,
     pub trajectory: Option<&'a Spanned<TrajectorySpec>>,
     pub arm: &'a Arm,
+    /// The scenario's control period (s), if the controller is sampled.
+    pub control_period: Option<f64>,
 }
 
 impl Params<'_> {
-    fn get(&self, key: &str) -> Option<&Spanned<toml::Value>> {
+    pub(super) fn get(&self, key: &str) -> Option<&Spanned<toml::Value>> {
         self.table
             .iter()
             .find(|(k, _)| k.get_ref() == key)
@@ -131,7 +146,7 @@ impl Params<'_> {
     fn point(&self, key: &str) -> CliResult<Vec2> {
         self.loc.pair(&self.key(key), self.need(key)?)
     }
-    fn angles(&self, key: &str) -> CliResult<Vec2> {
+    pub(super) fn angles(&self, key: &str) -> CliResult<Vec2> {
         let q = self.point(key)?;
         Ok([q[0] * self.loc.angle, q[1] * self.loc.angle])
     }
@@ -140,7 +155,7 @@ impl Params<'_> {
             .map_or(Ok(default), |v| self.loc.boolean(&self.key(key), v))
     }
     /// The position to blame for a library error about these keys.
-    fn span_of(&self, key: &str) -> Range<usize> {
+    pub(super) fn span_of(&self, key: &str) -> Range<usize> {
         self.get(key).map_or(self.span.clone(), |v| v.span())
     }
 }
@@ -152,6 +167,7 @@ pub fn build(
     table: &Spanned<ControllerTable>,
     trajectory: Option<&Spanned<TrajectorySpec>>,
     arm: &Arm,
+    control_period: Option<f64>,
 ) -> CliResult<(Built, String)> {
     let t = table.get_ref();
     let Some((_, kind_value)) = t.iter().find(|(k, _)| k.get_ref() == "kind") else {
@@ -223,6 +239,7 @@ pub fn build(
         span: table.span(),
         trajectory,
         arm,
+        control_period,
     };
     Ok(((kind.build)(&params)?, kind_name.to_string()))
 }

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import subprocess
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import elbow
-from conftest import ROOT
+
+ROOT = Path(__file__).resolve().parents[3]
 
 SCENARIOS = ["spring-damped", "passive-swing", "wall-push"]
 

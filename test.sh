@@ -15,8 +15,10 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 py="$venv/bin/python"
 "$py" -m pip install -q --disable-pip-version-check -r requirements-test.txt
-# The Python package (built by the pinned maturin above, in release mode).
-"$py" -m pip install -q --disable-pip-version-check --no-build-isolation ./crates/elbow-py
+# The Python package (built by the pinned maturin above, in release mode; maturin's build
+# hook runs the `maturin` command, so the environment's bin goes first on PATH).
+PATH="$(cd "$(dirname "$py")" && pwd):$PATH" \
+  "$py" -m pip install -q --disable-pip-version-check --no-build-isolation ./crates/elbow-py
 
 # Each folder below holds pytest tests; a folder that does not exist yet is skipped.
 dirs=()

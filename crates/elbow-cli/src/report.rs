@@ -59,6 +59,16 @@ pub struct TrackingReport {
     pub joint_final: Option<f64>,
     pub tip_max: Option<f64>,
     pub tip_final: Option<f64>,
+    /// Root mean square of the joint error over the run (rad).
+    pub joint_rms: Option<f64>,
+    /// Root mean square of the tip error (m).
+    pub tip_rms: Option<f64>,
+    /// The 2 % settling time of the error the controller steers (the tip's when it has a
+    /// tip reference, else the joints') (s).
+    pub settling_time: Option<f64>,
+    /// The overshoot of that error, past the reference along its initial direction
+    /// (a fraction of the initial error).
+    pub overshoot: Option<f64>,
 }
 
 /// The energy account (J): `balance_error = final − initial − (actuator_work +
@@ -197,6 +207,10 @@ impl RunReport {
                 joint_final: s.final_joint_error,
                 tip_max: s.max_tip_error,
                 tip_final: s.final_tip_error,
+                joint_rms: s.joint_error.map(|e| e.rms),
+                tip_rms: s.tip_error.map(|e| e.rms),
+                settling_time: s.tip_error.or(s.joint_error).map(|e| e.settling_time),
+                overshoot: s.tip_error.or(s.joint_error).map(|e| e.overshoot),
             },
             energy: EnergyReport {
                 initial: e0,
@@ -336,13 +350,20 @@ impl RunReport {
             n(self.energy.balance_error),
             n(force[0]),
             n(force[1]),
+            o(self.tracking_error.settling_time),
+            o(self.tracking_error.overshoot),
+            o(self
+                .tracking_error
+                .tip_rms
+                .or(self.tracking_error.joint_rms)),
+            o(self.contact.as_ref().map(|c| c.peak_force)),
             n(self.run_time_s),
         ]
     }
 }
 
 /// The sweep CSV's columns after `index` and one per varied key (a contract: README).
-pub const SWEEP_COLUMNS: [&str; 16] = [
+pub const SWEEP_COLUMNS: [&str; 20] = [
     "status",
     "reason",
     "t_final",
@@ -358,6 +379,10 @@ pub const SWEEP_COLUMNS: [&str; 16] = [
     "energy_balance_error",
     "fx",
     "fy",
+    "settling_time",
+    "overshoot",
+    "error_rms",
+    "contact_force_peak",
     "run_time_s",
 ];
 

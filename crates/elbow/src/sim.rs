@@ -322,6 +322,56 @@ pub struct RunSummary {
     pub final_tip_error: Option<f64>,
     /// Largest contact force magnitude `max_t ‖F‖` over the steps (N); 0 without contact.
     pub peak_contact_force: f64,
+    /// The joint error's statistics (rad), if the controller has a joint reference.
+    pub joint_error: Option<ErrorStats>,
+    /// The tip error's statistics (m), if the controller has a tip reference.
+    pub tip_error: Option<ErrorStats>,
+}
+
+/// How a tracking error `e(t)` evolved: what a step response is judged by.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ErrorStats {
+    /// Root mean square over the run, `√(∫ ‖e‖² dt / t)` (0 at `t = 0`).
+    pub rms: f64,
+    /// The last time `‖e‖` was outside the band `SETTLING_BAND · ‖e(0)‖` (s): the 2 %
+    /// settling time; 0 when it never left the band.
+    pub settling_time: f64,
+    /// The largest excursion past the reference along the initial error,
+    /// `max_t max(0, −e(t)·e(0)) / ‖e(0)‖²` (a fraction; 0 for a start on the reference).
+    pub overshoot: f64,
+    /// `e(0)` and `∫ ‖e‖² dt`, to update the others.
+    initial: Vec2,
+    integral: f64,
+}
+
+impl ErrorStats {
+    /// The settling band as a fraction of the initial error (the customary 2 %).
+    pub const SETTLING_BAND: f64 = 0.02;
+
+    fn start(e: Vec2) -> ErrorStats {
+        ErrorStats {
+            initial: e,
+            ..ErrorStats::default()
+        }
+    }
+
+    /// Take the error `e` at time `t`, `h` after the previous one.
+    fn update(&mut self, e: Vec2, t: f64, h: f64) {
+        let e0 = self.initial;
+        let n0 = e0[0] * e0[0] + e0[1] * e0[1];
+        let n = e[0] * e[0] + e[1] * e[1];
+        self.integral += n * h;
+        if t > 0.0 {
+            self.rms = (self.integral / t).sqrt();
+        }
+        if n.sqrt() > ErrorStats::SETTLING_BAND * n0.sqrt() {
+            self.settling_time = t;
+        }
+        if n0 > 0.0 {
+            let past = -(e[0] * e0[0] + e[1] * e0[1]) / n0;
+            self.overshoot = self.overshoot.max(past);
+        }
+    }
 }
 
 /// A finished run: its summary and how it ended.
@@ -504,6 +554,8 @@ impl<'a> Simulation<'a> {
                 max_tip_error: None,
                 final_tip_error: None,
                 peak_contact_force: 0.0,
+                joint_error: None,
+                tip_error: None,
             },
             recorded_step: None,
             outcome: None,
@@ -512,7 +564,7 @@ impl<'a> Simulation<'a> {
         sim.summary.initial = s;
         sim.summary.last = s;
         sim.summary.peak_contact_force = norm(f0);
-        sim.track();
+        sim.track(0.0);
         Ok(sim)
     }
 
@@ -619,7 +671,7 @@ impl<'a> Simulation<'a> {
 
     /// Tracking errors at the present state (every step; the tip only for controllers
     /// with a tip reference).
-    fn track(&mut self) {
+    fn track(&mut self, h: f64) {
         let (arm, ctl, x, t, s) = (
             &self.arm,
             &self.controller,
@@ -628,14 +680,22 @@ impl<'a> Simulation<'a> {
             &mut self.summary,
         );
         if let Some(qr) = ctl.joint_reference(arm, t) {
-            let e = norm(sub(x.q, qr));
+            let ev = sub(x.q, qr);
+            let e = norm(ev);
             s.max_joint_error = Some(s.max_joint_error.map_or(e, |m| m.max(e)));
             s.final_joint_error = Some(e);
+            s.joint_error
+                .get_or_insert_with(|| ErrorStats::start(ev))
+                .update(ev, t, h);
         }
         if let Some(pr) = ctl.tip_reference(t) {
-            let e = norm(sub(tip_position(arm, x.q), pr));
+            let ev = sub(tip_position(arm, x.q), pr);
+            let e = norm(ev);
             s.max_tip_error = Some(s.max_tip_error.map_or(e, |m| m.max(e)));
             s.final_tip_error = Some(e);
+            s.tip_error
+                .get_or_insert_with(|| ErrorStats::start(ev))
+                .update(ev, t, h);
         }
     }
 
@@ -875,7 +935,7 @@ impl<'a> Simulation<'a> {
                 error,
             });
         }
-        self.track();
+        self.track(h);
         if rate > self.config.max_rate {
             self.end(Outcome::Diverged {
                 time: self.t,

@@ -673,3 +673,60 @@ fn an_open_ended_run_steps_forever_and_a_second_wall_needs_no_new_loop() {
     );
     assert!(sim.summary().peak_contact_force >= s.contact_force[0].hypot(s.contact_force[1]));
 }
+
+#[test]
+fn error_statistics_agree_with_the_recorded_response() {
+    // An underdamped joint PD step: the settling time, overshoot and RMS error that the
+    // simulator keeps step by step, recomputed here from the recorded samples.
+    let arm = Arm::default();
+    let target = [0.6, -0.4];
+    let mut ctl = JointPd::new([60.0, 30.0], [6.0, 3.0], target, true).unwrap();
+    let (rec, r) = run(
+        &arm,
+        &cfg(6.0),
+        &mut ctl,
+        None,
+        State::new([0.0, 0.0], [0.0, 0.0]),
+    );
+    let s = done(r);
+    let stats = s.joint_error.unwrap();
+    assert!(s.tip_error.is_none());
+    let err = |x: &Sample| [x.state.q[0] - target[0], x.state.q[1] - target[1]];
+    let e0 = err(&rec[0]);
+    let n0 = e0[0].hypot(e0[1]);
+    let settle = rec
+        .iter()
+        .filter(|x| {
+            let e = err(x);
+            e[0].hypot(e[1]) > 0.02 * n0
+        })
+        .map(|x| x.t)
+        .fold(0.0, f64::max);
+    let overshoot = rec
+        .iter()
+        .map(|x| {
+            let e = err(x);
+            -(e[0] * e0[0] + e[1] * e0[1]) / (n0 * n0)
+        })
+        .fold(0.0, f64::max);
+    let mean_sq: f64 = rec
+        .windows(2)
+        .map(|w| {
+            let e = err(&w[1]);
+            (e[0] * e[0] + e[1] * e[1]) * (w[1].t - w[0].t)
+        })
+        .sum::<f64>()
+        / 6.0;
+    assert!(
+        (stats.settling_time - settle).abs() < 1e-12,
+        "{} vs {settle}",
+        stats.settling_time
+    );
+    assert!((stats.overshoot - overshoot).abs() < 1e-12);
+    assert!((stats.rms - mean_sq.sqrt()).abs() < 1e-12);
+    // Underdamped: it does overshoot, and settles well before the end.
+    assert!(
+        stats.overshoot > 0.05 && stats.settling_time > 0.5 && stats.settling_time < 5.0,
+        "{stats:?}"
+    );
+}

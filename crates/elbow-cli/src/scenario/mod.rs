@@ -63,9 +63,21 @@ impl Scenario {
 /// Refuse a start the simulator accepts but that is already non-finite: torques or
 /// energies that overflow at `t = 0` (a spring target at 1e308 m, gains of 1e300), which
 /// would otherwise put `inf` in the first row and diverge at the first step.
+///
+/// Checked: every number of the first CSV row, the reference (joint and tip) and the
+/// energy stored in the controller (a virtual spring's).
 pub fn check_start(sim: &elbow::sim::Simulation<'_>) -> Result<(), String> {
     let s = sim.sample();
-    if s.to_row().iter().all(|v| v.is_finite()) {
+    let extra = [s.reference_q, s.reference_tip]
+        .into_iter()
+        .flatten()
+        .flatten()
+        .chain(s.controller_energy);
+    if s.to_row()
+        .iter()
+        .chain(&extra.collect::<Vec<_>>())
+        .all(|v| v.is_finite())
+    {
         Ok(())
     } else {
         Err(

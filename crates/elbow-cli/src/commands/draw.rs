@@ -85,10 +85,9 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
             let f = [force[0], force[1]];
             let p = elbow::forward_kinematics(arm, q);
             let tau = elbow::statics::joint_torques(arm, q, f, true)?;
-            finite_result(
-                &format!("draw fbd {typed_q} --force {}", typed(force)),
-                &[p.tip[0], p.tip[1], tau[0], tau[1]],
-            )?;
+            let what = format!("draw fbd {typed_q} --force {}", typed(force));
+            finite_result(&what, &[p.tip[0], p.tip[1], tau[0], tau[1]])?;
+            drawable(&what, q)?;
             let bodies = fbd::free_bodies(arm, q, f)?;
             let bytes = render(fmt, 1100, 640, &|c| fbd::draw_fbd(c, arm, q, f, &bodies))
                 .map_err(draw_err)?;
@@ -103,6 +102,7 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 &format!("draw pose {typed_q}"),
                 &[p.elbow[0], p.elbow[1], p.tip[0], p.tip[1]],
             )?;
+            drawable(&format!("draw pose {typed_q}"), q)?;
             let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, "Pose"))
                 .map_err(draw_err)?;
             write(ctx, out, &bytes, json!({}))
@@ -127,6 +127,19 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
             .map_err(draw_err)?;
             write(ctx, out, &bytes, json!({}))
         }
+    }
+}
+
+/// The angle arcs of a picture are sampled between `0`, `q1` and `q1 + q2`: angles so
+/// large that those differences overflow (|q| near 1e308) cannot be drawn.
+fn drawable(what: &str, q: elbow::Vec2) -> CliResult<()> {
+    let arcs = [q[0], q[1], q[0] + q[1]].map(|a| a * 64.0);
+    if arcs.iter().all(|a| a.is_finite()) {
+        Ok(())
+    } else {
+        Err(CliError::input(format!(
+            "{what}: the angles are too large to draw their arcs; give angles of a sane size (the pose repeats every 2 pi)"
+        )))
     }
 }
 

@@ -771,6 +771,14 @@ fn results_that_overflow_are_errors_naming_the_input() {
         );
         assert!(err.contains("overflow"), "{err}");
     }
+    // Finite poses whose angle arcs cannot be drawn.
+    for args in [
+        &["draw", "pose", "0.3", "1e308", "--out", "p.svg"][..],
+        &["draw", "fbd", "1e308", "0.3", "--out", "p.svg"],
+    ] {
+        let err = input_error(&dir, args);
+        assert!(err.contains("1e308") && err.contains("too large"), "{err}");
+    }
     assert!(!dir.join("p.svg").exists());
     // Large but harmless inputs still work.
     let out = elbow_in(&dir, &["jacobian", "1e300", "1", "--json"]);

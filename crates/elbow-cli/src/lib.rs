@@ -76,12 +76,17 @@ enum Command {
     Draw(commands::draw::What),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
     Info,
+    /// Linear-quadratic regulator (gain K, cost-to-go S) about an equilibrium.
+    #[command(allow_negative_numbers = true)]
+    Lqr(commands::lqr::Args),
     /// Time the hot operations on this machine (ns per call).
     Bench(commands::bench::Args),
     /// Run many variations of a scenario in parallel (or merge shard outputs).
     Sweep(commands::sweep::Args),
     /// Run a scenario (default: the built-in wall push) and write its time series and summary.
     Simulate(commands::simulate::Args),
+    /// Serve the interactive teaching lab in the browser (until Ctrl-C).
+    Lab(commands::lab::Args),
 }
 
 /// The whole command line: parse the arguments, run the command, report.
@@ -157,8 +162,10 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Export(a) => commands::export::run(&ctx, &a),
         Command::Draw(w) => commands::draw::run(&ctx, &w),
         Command::Info => commands::info::run(&ctx),
+        Command::Lqr(a) => commands::lqr::run(&ctx, &a),
         Command::Bench(a) => commands::bench::run(&ctx, &a),
         Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
+        Command::Lab(a) => commands::lab::run(&ctx, &a),
     }
 }

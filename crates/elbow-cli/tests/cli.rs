@@ -463,6 +463,7 @@ fn default_simulation_runs_from_any_folder_and_matches_statics() {
             "tracking_error",
             "energy",
             "contact",
+            "switched_at",
             "run_time_s",
             "peak_memory_mb"
         ]
@@ -948,7 +949,9 @@ fn bench_reports_every_operation() {
             "inverse_dynamics",
             "forward_dynamics",
             "step_rk4",
-            "step_semi_implicit_euler"
+            "step_semi_implicit_euler",
+            "lqr_solve",
+            "controller_swing_up"
         ]
     );
     for r in v["results"].as_array().unwrap() {

@@ -8,6 +8,8 @@ pub mod fk;
 pub mod ik;
 pub mod info;
 pub mod jacobian;
+pub mod lab;
+pub mod lqr;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;

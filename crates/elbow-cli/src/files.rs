@@ -111,6 +111,24 @@ impl ArmSpec {
                 inertia: s.inertia.as_ref().map_or(rod.inertia, z),
             }
         };
+        // The default inertia m l^2 / 12 can overflow from finite values: say so at the
+        // mass as written, not as "inertia = inf" (a value the user never wrote).
+        for (which, s) in [("link1", &self.link1), ("link2", &self.link2)] {
+            let s = s.get_ref();
+            let (m, l) = (z(&s.mass), z(&s.length));
+            if s.inertia.is_none()
+                && m.is_finite()
+                && l.is_finite()
+                && !Link::uniform_rod(m, l).inertia.is_finite()
+            {
+                let (line, col) = line_col(text, s.mass.span().start);
+                return Err(CliError::input(format!(
+                    "{name}:{line}:{col}: {which}.mass = {} with length = {}: the default inertia m l^2/12 overflows; give values of a physical size",
+                    crate::context::num(m),
+                    crate::context::num(l)
+                )));
+            }
+        }
         let g = self.gravity.as_ref().map_or(9.81, z);
         let built = Arm::new(link(self.link1.get_ref()), link(self.link2.get_ref()), g)
             .and_then(|a| match &self.friction {

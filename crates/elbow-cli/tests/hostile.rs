@@ -1005,3 +1005,40 @@ fn no_output_says_minus_zero() {
         assert!(!minus_zero(&text), "{args:?} says -0:\n{text}");
     }
 }
+
+#[test]
+fn an_arm_whose_values_overflow_together_is_refused() {
+    let dir = fresh_dir("named-arm-overflow");
+    let arm = |link1: &str| format!("[link1]\n{link1}\n[link2]\nmass = 0.8\nlength = 0.7\n");
+    for (file, link1, needle) in [
+        (
+            "a.toml",
+            "mass = 1e308\nlength = 1e308",
+            "a.toml:2:8: link1.mass = 1e308",
+        ),
+        (
+            "b.toml",
+            "mass = 1e308\nlength = 0.7",
+            "b.toml: the arm's masses",
+        ),
+        (
+            "c.toml",
+            "mass = 1.0\nlength = 1e200",
+            "c.toml:2:8: link1.mass = 1 with length = 1e200",
+        ),
+        (
+            "d.toml",
+            "mass = 1.0\nlength = 1e200\ninertia = 0.1",
+            "d.toml: the arm's masses",
+        ),
+    ] {
+        std::fs::write(dir.join(file), arm(link1)).unwrap();
+        for args in [
+            &["info", "--arm", file][..],
+            &["dynamics", "0.3", "0.2", "1", "-1", "--arm", file, "--json"],
+        ] {
+            let err = input_error(&dir, args);
+            assert!(err.contains(needle), "{args:?}: {err}");
+        }
+    }
+}

@@ -55,7 +55,10 @@ impl Writer {
 }
 
 /// The rows already in an earlier output with the same header (for `--resume`), by index.
-fn earlier_rows(path: &Path, header: &str) -> CliResult<HashMap<u64, String>> {
+/// Rows that are not whole (a cut line, a cell too many or too few), that belong to no
+/// point of this sweep, or whose values are not that point's, are left out: their points
+/// run again.
+fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<HashMap<u64, String>> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Default::default()),
@@ -77,6 +80,7 @@ fn earlier_rows(path: &Path, header: &str) -> CliResult<HashMap<u64, String>> {
             ))
         }
     }
+    let width = split_cells(header).len();
     let mut rows = HashMap::new();
     for (n, line) in lines.enumerate() {
         let line = line.map_err(|e| bad(format!("line {}: {e}", n + 2)))?;
@@ -88,9 +92,37 @@ fn earlier_rows(path: &Path, header: &str) -> CliResult<HashMap<u64, String>> {
             .next()
             .and_then(|s| s.parse::<u64>().ok())
             .ok_or_else(|| bad(format!("line {}: a row must start with its index", n + 2)))?;
-        rows.entry(idx).or_insert(line);
+        let cells = split_cells(&line);
+        let values: Vec<String> = if idx < plan.total {
+            plan.values(idx).iter().map(cell).collect()
+        } else {
+            Vec::new()
+        };
+        let whole =
+            idx < plan.total && cells.len() == width && cells[1..=plan.keys.len()] == values[..];
+        if whole {
+            rows.entry(idx).or_insert(line);
+        }
     }
     Ok(rows)
+}
+
+/// The cells of a CSV line; a quoted cell (with `""` for a quote) may hold commas.
+fn split_cells(line: &str) -> Vec<&str> {
+    let mut cells = Vec::new();
+    let (mut start, mut quoted) = (0, false);
+    for (i, c) in line.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => {
+                cells.push(&line[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    cells.push(&line[start..]);
+    cells
 }
 
 /// One point's row: `index, values..., status, reason, metrics...`; the same number of
@@ -154,7 +186,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     // One writer per output file.
     let _lock = Lock::for_file(&s.out)?;
     let carried = if s.resume {
-        earlier_rows(&s.out, &header)?
+        earlier_rows(&s.out, &header, plan)?
     } else {
         HashMap::new()
     };

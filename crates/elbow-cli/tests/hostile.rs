@@ -519,6 +519,16 @@ fn mangled_argument_lists() {
             "1/3",
         ],
         &["sweep", "merge", "p1.csv", "p2.csv", "--out", "m.csv"],
+        &["sweep", "merge", "p1.csv", "r.csv", "--out", "m.csv"],
+        &[
+            "sweep",
+            "sweeps/sw.toml",
+            "--out",
+            "r.csv",
+            "--shard",
+            "1/2",
+            "--resume",
+        ],
     ];
     let extra: &[&str] = &[
         "1e308",
@@ -604,6 +614,12 @@ fn mangled_argument_lists() {
             && args.iter().any(|a| a == "--out")
         {
             continue;
+        }
+        // r.csv: a mangled shard output, to resume or merge.
+        if args.iter().any(|a| a == "r.csv") {
+            let p1 = String::from_utf8(inputs[3].1.clone()).unwrap();
+            let _ = std::fs::remove_file(root.join("r.csv"));
+            std::fs::write(root.join("r.csv"), mutate(&mut rng, &p1)).unwrap();
         }
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
         let before = snapshot(&root);

@@ -148,8 +148,14 @@ fn interrupted_sweep_resumes(sig: &str) {
     assert!(!kept.is_empty(), "the finished rows are kept");
     assert!(kept.len() < 6000, "interrupted before the end");
 
-    let r = elbow_in(&dir, &[&args[..], &["--resume"]].concat());
+    let r = elbow_in(&dir, &[&args[..], &["--resume", "--json"]].concat());
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(
+        report["ran"].as_u64(),
+        Some(6000 - kept.len() as u64),
+        "only the missing points run: {report}"
+    );
     let resumed = std::fs::read_to_string(dir.join("rows.csv")).unwrap();
     assert!(
         csv_problems(&resumed).is_empty(),

@@ -241,3 +241,42 @@ fn sweep_bounds_are_checked_before_anything_runs() {
     assert!(String::from_utf8_lossy(&r.stderr)
         .contains("twice.toml:6:7: key = \"initial.q[0]\" is varied twice"));
 }
+
+#[test]
+fn resume_runs_again_the_rows_that_are_not_whole() {
+    let dir = fresh_dir("sweep-resume-cut");
+    grid_spec(&dir, "spec.toml", 10);
+    let run = |extra: &[&str]| {
+        let mut a = vec!["sweep", "spec.toml", "--out", "r.csv", "--quiet", "--json"];
+        a.extend(extra);
+        let r = elbow_in(&dir, &a);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        serde_json::from_slice::<serde_json::Value>(&r.stdout).unwrap()
+    };
+    let strip = |t: &str| -> Vec<String> {
+        t.lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    run(&[]);
+    let whole = std::fs::read_to_string(dir.join("r.csv")).unwrap();
+    let lines: Vec<&str> = whole.lines().collect();
+    // The last row cut in half (a job killed mid-write), and row 3 with a value that is
+    // not point 3's.
+    let mut damaged: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    let last = damaged.len() - 1;
+    let half = damaged[last].len() / 2;
+    damaged[last].truncate(half);
+    let cells: Vec<&str> = lines[4].split(',').collect();
+    damaged[4] = format!("{},42,{}", cells[0], cells[2..].join(","));
+    std::fs::write(dir.join("r.csv"), damaged.join("\n")).unwrap();
+    let report = run(&["--resume"]);
+    assert_eq!(report["ran"], 2, "{report}");
+    let resumed = std::fs::read_to_string(dir.join("r.csv")).unwrap();
+    assert!(
+        csv_problems(&resumed).is_empty(),
+        "{:?}",
+        csv_problems(&resumed)
+    );
+    assert_eq!(strip(&resumed), strip(&whole));
+}

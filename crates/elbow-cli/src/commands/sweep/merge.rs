@@ -37,7 +37,16 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool) -> CliResult<()> {
             }
             _ => {}
         }
+        let width = super::run::split_cells(header.as_deref().unwrap_or_default()).len();
         for (n, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
+            let cells = super::run::split_cells(line).len();
+            if cells != width {
+                return Err(CliError::input(format!(
+                    "{}:{}:1: a row of {cells} cells under a header of {width}: the file is cut or damaged; run its shard again with --resume",
+                    f.display(),
+                    n + 2
+                )));
+            }
             let idx = line
                 .split(',')
                 .next()

@@ -108,7 +108,7 @@ fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<HashMap<u64
 }
 
 /// The cells of a CSV line; a quoted cell (with `""` for a quote) may hold commas.
-fn split_cells(line: &str) -> Vec<&str> {
+pub(super) fn split_cells(line: &str) -> Vec<&str> {
     let mut cells = Vec::new();
     let (mut start, mut quoted) = (0, false);
     for (i, c) in line.char_indices() {

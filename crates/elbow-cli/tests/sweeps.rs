@@ -177,6 +177,23 @@ fn merge_refuses_gaps_unless_allowed() {
             .count(),
         7
     );
+    // A cut shard (its last row half written) is refused, naming the line.
+    let p2 = std::fs::read_to_string(dir.join("p2.csv")).unwrap();
+    let cut = &p2[..p2.trim_end().len() - 30];
+    std::fs::write(dir.join("cut.csv"), cut).unwrap();
+    let r = elbow_in(
+        &dir,
+        &[
+            "sweep", "merge", "p1.csv", "cut.csv", "p3.csv", "--out", "m2.csv",
+        ],
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("cut.csv:4:1") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(!dir.join("m2.csv").exists());
     // An empty input is an error.
     std::fs::write(dir.join("empty.csv"), "").unwrap();
     let r = elbow_in(&dir, &["sweep", "merge", "empty.csv", "--out", "e.csv"]);

@@ -15,7 +15,7 @@ pub enum What {
         #[command(flatten)]
         q: Joints,
         /// Force the tip exerts on its surroundings (N).
-        #[arg(long, num_args = 2, value_names = ["FX", "FY"], value_parser = finite, allow_hyphen_values = true, default_values_t = [0.0, 0.0])]
+        #[arg(long, num_args = 2, value_names = ["FX", "FY"], value_parser = finite, default_values_t = [0.0, 0.0])]
         force: Vec<f64>,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "fbd.svg")]
@@ -34,9 +34,10 @@ pub enum What {
         out: PathBuf,
     },
     /// The reachable annulus with a manipulability heat map.
+    #[command(allow_negative_numbers = true)]
     Workspace {
         /// Draw the arm in this pose on the map (rad, or degrees with --deg).
-        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite, allow_hyphen_values = true)]
+        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite)]
         pose: Option<Vec<f64>>,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "workspace.svg")]
@@ -107,6 +108,11 @@ fn write(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> C
 
 pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
     let arm = &ctx.arm;
+    // Labels in the units asked for.
+    let style = elbow_draw::AngleStyle {
+        degrees: ctx.deg,
+        absolute: ctx.absolute,
+    };
     match what {
         What::Fbd { q, force, out } => {
             let fmt = format_of(out)?;
@@ -119,9 +125,16 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
             finite_result(&what, &[p.tip[0], p.tip[1], tau[0], tau[1]])?;
             drawable(&what, q)?;
             let bodies = fbd::free_bodies(arm, q, f)?;
-            let bytes = render(fmt, 1100, 640, &|c| fbd::draw_fbd(c, arm, q, f, &bodies))
-                .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({ "tau": tau }))
+            let bytes = render(fmt, 1100, 640, &|c| {
+                fbd::fbd_labels(c, arm, q, f, &bodies, style);
+            })
+            .map_err(draw_err)?;
+            write(
+                ctx,
+                out,
+                &bytes,
+                json!({ "tau": tau, "q": ctx.q_out(q), "force": f, "tip": p.tip }),
+            )
         }
         What::Pose { q, title, out } => {
             let fmt = format_of(out)?;
@@ -133,16 +146,29 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 &[p.elbow[0], p.elbow[1], p.tip[0], p.tip[1]],
             )?;
             drawable(&format!("draw pose {typed_q}"), q)?;
-            let bytes = render(fmt, 640, 640, &|c| arm_view::draw_pose(c, arm, q, title))
-                .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({}))
+            let bytes = render(fmt, 640, 640, &|c| {
+                arm_view::pose_labels(c, arm, q, title, style);
+            })
+            .map_err(draw_err)?;
+            write(
+                ctx,
+                out,
+                &bytes,
+                json!({ "q": ctx.q_out(q), "elbow": p.elbow, "tip": p.tip }),
+            )
         }
         What::Workspace { pose, out } => {
             let fmt = format_of(out)?;
             let q = pose.as_ref().map(|p| ctx.q_in([p[0], p[1]]));
             let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q))
                 .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({}))
+            let w = elbow::Workspace::of(arm);
+            write(
+                ctx,
+                out,
+                &bytes,
+                json!({ "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()} }),
+            )
         }
         What::IkTriangle { x, y, branch, out } => {
             let fmt = format_of(out)?;
@@ -166,10 +192,14 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 .map(|s| (s.branch.name().to_string(), s.q))
                 .collect();
             let bytes = render(fmt, 640, 640, &|c| {
-                arm_view::draw_ik(c, arm, [*x, *y], &named)
+                arm_view::ik_labels(c, arm, [*x, *y], &named, style);
             })
             .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({}))
+            let solutions: Vec<_> = named
+                .iter()
+                .map(|(b, q)| json!({"branch": b, "q": ctx.q_out(*q)}))
+                .collect();
+            write(ctx, out, &bytes, json!({ "solutions": solutions }))
         }
     }
 }

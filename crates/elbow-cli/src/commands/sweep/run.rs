@@ -12,7 +12,7 @@ use crate::error::{CliError, CliResult, EXIT_INTERRUPTED};
 use crate::output::{Lock, OutFile};
 use crate::report::{RunReport, SWEEP_COLUMNS};
 use elbow::sim::{Discard, Outcome, RunOptions, Simulation};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -55,13 +55,35 @@ impl Writer {
 }
 
 /// The rows already in an earlier output with the same header (for `--resume`), by index.
+/// The rows an earlier output holds (for `--resume`): where each is in that file, sorted
+/// by index, so that memory holds 20 bytes per row, not the row. The file stays open (an
+/// atomic write replaces it only at the end), and a row is read back when its turn comes.
+#[derive(Default)]
+struct Earlier {
+    file: Option<std::fs::File>,
+    /// `(index, byte offset, length)`.
+    rows: Vec<(u64, u64, u32)>,
+}
+
+impl Earlier {
+    /// Row `index` as it was written, without its newline.
+    fn get(&self, index: u64) -> Option<String> {
+        use std::os::unix::fs::FileExt;
+        let i = self.rows.binary_search_by_key(&index, |r| r.0).ok()?;
+        let (_, offset, len) = self.rows[i];
+        let mut buf = vec![0; len as usize];
+        self.file.as_ref()?.read_exact_at(&mut buf, offset).ok()?;
+        String::from_utf8(buf).ok()
+    }
+}
+
 /// Rows that are not whole (a cut line, a cell too many or too few), that belong to no
 /// point of this sweep, or whose values are not that point's, are left out: their points
 /// run again.
-fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<HashMap<u64, String>> {
+fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<Earlier> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Default::default()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Earlier::default()),
         Err(e) => {
             return Err(CliError::io(format!(
                 "--resume: cannot read {}: {e}",
@@ -69,11 +91,20 @@ fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<HashMap<u64
             )))
         }
     };
-    let mut lines = std::io::BufReader::new(file).lines();
     let bad = |what: String| CliError::input(format!("--resume: {}: {what}", path.display()));
-    match lines.next() {
-        None => return Ok(Default::default()),
-        Some(Ok(h)) if h == header => {}
+    let mut reader = std::io::BufReader::new(file.try_clone().map_err(|e| bad(e.to_string()))?);
+    let mut line = String::new();
+    let mut offset: u64 = 0;
+    let mut next = |line: &mut String, offset: &mut u64| -> CliResult<Option<u64>> {
+        line.clear();
+        let start = *offset;
+        let n = reader.read_line(line).map_err(|e| bad(format!("{e}")))?;
+        *offset += n as u64;
+        Ok((n > 0).then_some(start))
+    };
+    match next(&mut line, &mut offset)? {
+        None => return Ok(Earlier::default()),
+        Some(_) if line.trim_end_matches(['\n', '\r']) == header => {}
         Some(_) => {
             return Err(bad(
                 "its header is not this sweep's; resume into the file the same spec wrote".into(),
@@ -81,18 +112,23 @@ fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<HashMap<u64
         }
     }
     let width = split_cells(header).len();
-    let mut rows = HashMap::new();
-    for (n, line) in lines.enumerate() {
-        let line = line.map_err(|e| bad(format!("line {}: {e}", n + 2)))?;
-        if line.is_empty() {
+    let mut rows = Vec::new();
+    let mut n = 1;
+    while let Some(start) = next(&mut line, &mut offset)? {
+        n += 1;
+        // A line without its newline was cut: its point runs again.
+        let Some(text) = line.strip_suffix('\n') else {
+            continue;
+        };
+        if text.is_empty() {
             continue;
         }
-        let idx = line
+        let idx = text
             .split(',')
             .next()
             .and_then(|s| s.parse::<u64>().ok())
-            .ok_or_else(|| bad(format!("line {}: a row must start with its index", n + 2)))?;
-        let cells = split_cells(&line);
+            .ok_or_else(|| bad(format!("line {n}: a row must start with its index")))?;
+        let cells = split_cells(text);
         let values: Vec<String> = if idx < plan.total {
             plan.values(idx).iter().map(cell).collect()
         } else {
@@ -101,10 +137,18 @@ fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<HashMap<u64
         let whole =
             idx < plan.total && cells.len() == width && cells[1..=plan.keys.len()] == values[..];
         if whole {
-            rows.entry(idx).or_insert(line);
+            let len =
+                u32::try_from(text.len()).map_err(|_| bad(format!("line {n} is too long")))?;
+            rows.push((idx, start, len));
         }
     }
-    Ok(rows)
+    // The first row of an index wins (a stable sort keeps the file's order).
+    rows.sort_by_key(|r| r.0);
+    rows.dedup_by_key(|r| r.0);
+    Ok(Earlier {
+        file: Some(file),
+        rows,
+    })
 }
 
 /// The cells of a CSV line; a quoted cell (with `""` for a quote) may hold commas.
@@ -190,7 +234,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     let carried = if s.resume {
         earlier_rows(&s.out, &header, plan)?
     } else {
-        HashMap::new()
+        Earlier::default()
     };
     let mut out = OutFile::create(&s.out)?;
     out.write(header.as_bytes());
@@ -198,11 +242,15 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     // Rows of points outside this shard stay, first; this shard's rows are written in
     // their place in the index order, as the workers reach them.
     let mine = |idx: u64| idx >= k && (idx - k).is_multiple_of(n) && (idx - k) / n < count;
-    let mut outside: Vec<(&u64, &String)> = carried.iter().filter(|(i, _)| !mine(**i)).collect();
-    outside.sort();
-    for (_, r) in &outside {
-        out.write(r.as_bytes());
-        out.write(b"\n");
+    let mut outside = 0u64;
+    for &(idx, _, _) in &carried.rows {
+        if !mine(idx) {
+            if let Some(r) = carried.get(idx) {
+                out.write(r.as_bytes());
+                out.write(b"\n");
+                outside += 1;
+            }
+        }
     }
     let reused = AtomicU64::new(0);
     let stop = crate::signals::stop_flag();
@@ -240,7 +288,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
                         };
                     }
                 }
-                let row = match carried.get(&index) {
+                let row = match carried.get(index) {
                     Some(r) => {
                         reused.fetch_add(1, Ordering::Relaxed);
                         Some(format!("{r}\n"))
@@ -286,7 +334,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     let seconds = started.elapsed().as_secs_f64();
     if s.json {
         let v = serde_json::json!({
-            "rows": written + outside.len() as u64,
+            "rows": written + outside,
             "ran": ran,
             "failed": failed,
             "points": plan.total,

@@ -23,10 +23,11 @@ fn grid_spec(dir: &Path, name: &str, points: u64) {
     .unwrap();
 }
 
-/// Peak RSS (MB) of `elbow sweep SPEC`, and its output's row count.
-fn sweep_peak(dir: &Path, spec: &str, out: &str) -> (f64, usize) {
+/// Peak RSS (MB) of `elbow sweep SPEC --out OUT EXTRA...`, and its output's row count.
+fn sweep_peak(dir: &Path, spec: &str, out: &str, extra: &[&str]) -> (f64, usize) {
     let mut child = bin()
         .args(["sweep", spec, "--out", out, "--quiet", "--threads", "2"])
+        .args(extra)
         .current_dir(dir)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -51,10 +52,19 @@ fn sweep_memory_is_flat_in_the_number_of_points() {
     let dir = fresh_dir("sweep-memory");
     grid_spec(&dir, "small.toml", 1_000);
     grid_spec(&dir, "large.toml", 100_000);
-    let (small, n_small) = sweep_peak(&dir, "small.toml", "small.csv");
-    let (large, n_large) = sweep_peak(&dir, "large.toml", "large.csv");
+    let (small, n_small) = sweep_peak(&dir, "small.toml", "small.csv", &[]);
+    let (large, n_large) = sweep_peak(&dir, "large.toml", "large.csv", &[]);
+    // Resuming a finished 1e5-row file keeps where its rows are, not the rows.
+    let (resumed, n_resumed) = sweep_peak(&dir, "large.toml", "large.csv", &["--resume"]);
+    assert_eq!(n_resumed, 100_000);
+    assert!(
+        resumed < 1.5 * small + 8.0,
+        "--resume holds the earlier rows: {resumed:.1} MB for 1e5 rows"
+    );
     assert_eq!((n_small, n_large), (1_000, 100_000));
-    eprintln!("peak RSS: {small:.1} MB for 1e3 points, {large:.1} MB for 1e5 points");
+    eprintln!(
+        "peak RSS: {small:.1} MB for 1e3 points, {large:.1} MB for 1e5, {resumed:.1} MB resuming 1e5"
+    );
     assert!(large < 100.0, "1e5 points took {large:.1} MB");
     // 100 times the points, well under twice the memory (a row kept per point would be
     // ~20 MB more here).

@@ -77,9 +77,9 @@ impl Earlier {
     }
 }
 
-/// Rows that are not whole (a cut line, a cell too many or too few), that belong to no
-/// point of this sweep, or whose values are not that point's, are left out: their points
-/// run again.
+/// Rows that are not whole (a cut line, a cell too many or too few, a status or number
+/// that elbow does not write), that belong to no point of this sweep, or whose values are
+/// not that point's, are left out: their points run again.
 fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<Earlier> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
@@ -134,8 +134,15 @@ fn earlier_rows(path: &Path, header: &str, plan: &Plan) -> CliResult<Earlier> {
         } else {
             Vec::new()
         };
-        let whole =
-            idx < plan.total && cells.len() == width && cells[1..=plan.keys.len()] == values[..];
+        let k = plan.keys.len();
+        // index, values, status, reason, then numbers (or empty cells).
+        let whole = idx < plan.total
+            && cells.len() == width
+            && cells[1..=k] == values[..]
+            && ["completed", "diverged", "controller_failed", "invalid"].contains(&cells[k + 1])
+            && cells[k + 3..]
+                .iter()
+                .all(|c| c.is_empty() || c.parse::<f64>().is_ok_and(f64::is_finite));
         if whole {
             let len =
                 u32::try_from(text.len()).map_err(|_| bad(format!("line {n} is too long")))?;

@@ -519,6 +519,16 @@ fn mangled_argument_lists() {
             "1/3",
         ],
         &["sweep", "merge", "p1.csv", "p2.csv", "--out", "m.csv"],
+        &["sweep", "merge", "p1.csv", "r.csv", "--out", "m.csv"],
+        &[
+            "sweep",
+            "sweeps/sw.toml",
+            "--out",
+            "r.csv",
+            "--shard",
+            "1/2",
+            "--resume",
+        ],
     ];
     let extra: &[&str] = &[
         "1e308",
@@ -604,6 +614,12 @@ fn mangled_argument_lists() {
             && args.iter().any(|a| a == "--out")
         {
             continue;
+        }
+        // r.csv: a mangled shard output, to resume or merge.
+        if args.iter().any(|a| a == "r.csv") {
+            let p1 = String::from_utf8(inputs[3].1.clone()).unwrap();
+            let _ = std::fs::remove_file(root.join("r.csv"));
+            std::fs::write(root.join("r.csv"), mutate(&mut rng, &p1)).unwrap();
         }
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
         let before = snapshot(&root);
@@ -770,6 +786,14 @@ fn results_that_overflow_are_errors_naming_the_input() {
             "{args:?}: names the input: {err}"
         );
         assert!(err.contains("overflow"), "{err}");
+    }
+    // Finite poses whose angle arcs cannot be drawn.
+    for args in [
+        &["draw", "pose", "0.3", "1e308", "--out", "p.svg"][..],
+        &["draw", "fbd", "1e308", "0.3", "--out", "p.svg"],
+    ] {
+        let err = input_error(&dir, args);
+        assert!(err.contains("1e308") && err.contains("too large"), "{err}");
     }
     assert!(!dir.join("p.svg").exists());
     // Large but harmless inputs still work.
@@ -995,5 +1019,42 @@ fn no_output_says_minus_zero() {
         assert!(out.status.success(), "{args:?}: {out:?}");
         let text = String::from_utf8_lossy(&out.stdout);
         assert!(!minus_zero(&text), "{args:?} says -0:\n{text}");
+    }
+}
+
+#[test]
+fn an_arm_whose_values_overflow_together_is_refused() {
+    let dir = fresh_dir("named-arm-overflow");
+    let arm = |link1: &str| format!("[link1]\n{link1}\n[link2]\nmass = 0.8\nlength = 0.7\n");
+    for (file, link1, needle) in [
+        (
+            "a.toml",
+            "mass = 1e308\nlength = 1e308",
+            "a.toml:2:8: link1.mass = 1e308",
+        ),
+        (
+            "b.toml",
+            "mass = 1e308\nlength = 0.7",
+            "b.toml: the arm's masses",
+        ),
+        (
+            "c.toml",
+            "mass = 1.0\nlength = 1e200",
+            "c.toml:2:8: link1.mass = 1 with length = 1e200",
+        ),
+        (
+            "d.toml",
+            "mass = 1.0\nlength = 1e200\ninertia = 0.1",
+            "d.toml: the arm's masses",
+        ),
+    ] {
+        std::fs::write(dir.join(file), arm(link1)).unwrap();
+        for args in [
+            &["info", "--arm", file][..],
+            &["dynamics", "0.3", "0.2", "1", "-1", "--arm", file, "--json"],
+        ] {
+            let err = input_error(&dir, args);
+            assert!(err.contains(needle), "{args:?}: {err}");
+        }
     }
 }

@@ -23,10 +23,11 @@ fn grid_spec(dir: &Path, name: &str, points: u64) {
     .unwrap();
 }
 
-/// Peak RSS (MB) of `elbow sweep SPEC`, and its output's row count.
-fn sweep_peak(dir: &Path, spec: &str, out: &str) -> (f64, usize) {
+/// Peak RSS (MB) of `elbow sweep SPEC --out OUT EXTRA...`, and its output's row count.
+fn sweep_peak(dir: &Path, spec: &str, out: &str, extra: &[&str]) -> (f64, usize) {
     let mut child = bin()
         .args(["sweep", spec, "--out", out, "--quiet", "--threads", "2"])
+        .args(extra)
         .current_dir(dir)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -51,10 +52,19 @@ fn sweep_memory_is_flat_in_the_number_of_points() {
     let dir = fresh_dir("sweep-memory");
     grid_spec(&dir, "small.toml", 1_000);
     grid_spec(&dir, "large.toml", 100_000);
-    let (small, n_small) = sweep_peak(&dir, "small.toml", "small.csv");
-    let (large, n_large) = sweep_peak(&dir, "large.toml", "large.csv");
+    let (small, n_small) = sweep_peak(&dir, "small.toml", "small.csv", &[]);
+    let (large, n_large) = sweep_peak(&dir, "large.toml", "large.csv", &[]);
+    // Resuming a finished 1e5-row file keeps where its rows are, not the rows.
+    let (resumed, n_resumed) = sweep_peak(&dir, "large.toml", "large.csv", &["--resume"]);
+    assert_eq!(n_resumed, 100_000);
+    assert!(
+        resumed < 1.5 * small + 8.0,
+        "--resume holds the earlier rows: {resumed:.1} MB for 1e5 rows"
+    );
     assert_eq!((n_small, n_large), (1_000, 100_000));
-    eprintln!("peak RSS: {small:.1} MB for 1e3 points, {large:.1} MB for 1e5 points");
+    eprintln!(
+        "peak RSS: {small:.1} MB for 1e3 points, {large:.1} MB for 1e5, {resumed:.1} MB resuming 1e5"
+    );
     assert!(large < 100.0, "1e5 points took {large:.1} MB");
     // 100 times the points, well under twice the memory (a row kept per point would be
     // ~20 MB more here).
@@ -177,6 +187,23 @@ fn merge_refuses_gaps_unless_allowed() {
             .count(),
         7
     );
+    // A cut shard (its last row half written) is refused, naming the line.
+    let p2 = std::fs::read_to_string(dir.join("p2.csv")).unwrap();
+    let cut = &p2[..p2.trim_end().len() - 30];
+    std::fs::write(dir.join("cut.csv"), cut).unwrap();
+    let r = elbow_in(
+        &dir,
+        &[
+            "sweep", "merge", "p1.csv", "cut.csv", "p3.csv", "--out", "m2.csv",
+        ],
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("cut.csv:4:1") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(!dir.join("m2.csv").exists());
     // An empty input is an error.
     std::fs::write(dir.join("empty.csv"), "").unwrap();
     let r = elbow_in(&dir, &["sweep", "merge", "empty.csv", "--out", "e.csv"]);
@@ -240,4 +267,43 @@ fn sweep_bounds_are_checked_before_anything_runs() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr)
         .contains("twice.toml:6:7: key = \"initial.q[0]\" is varied twice"));
+}
+
+#[test]
+fn resume_runs_again_the_rows_that_are_not_whole() {
+    let dir = fresh_dir("sweep-resume-cut");
+    grid_spec(&dir, "spec.toml", 10);
+    let run = |extra: &[&str]| {
+        let mut a = vec!["sweep", "spec.toml", "--out", "r.csv", "--quiet", "--json"];
+        a.extend(extra);
+        let r = elbow_in(&dir, &a);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        serde_json::from_slice::<serde_json::Value>(&r.stdout).unwrap()
+    };
+    let strip = |t: &str| -> Vec<String> {
+        t.lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    run(&[]);
+    let whole = std::fs::read_to_string(dir.join("r.csv")).unwrap();
+    let lines: Vec<&str> = whole.lines().collect();
+    // The last row cut in half (a job killed mid-write), and row 3 with a value that is
+    // not point 3's.
+    let mut damaged: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    let last = damaged.len() - 1;
+    let half = damaged[last].len() / 2;
+    damaged[last].truncate(half);
+    let cells: Vec<&str> = lines[4].split(',').collect();
+    damaged[4] = format!("{},42,{}", cells[0], cells[2..].join(","));
+    std::fs::write(dir.join("r.csv"), damaged.join("\n")).unwrap();
+    let report = run(&["--resume"]);
+    assert_eq!(report["ran"], 2, "{report}");
+    let resumed = std::fs::read_to_string(dir.join("r.csv")).unwrap();
+    assert!(
+        csv_problems(&resumed).is_empty(),
+        "{:?}",
+        csv_problems(&resumed)
+    );
+    assert_eq!(strip(&resumed), strip(&whole));
 }

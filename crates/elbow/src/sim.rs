@@ -230,10 +230,8 @@ pub enum Divergence {
 impl fmt::Display for Divergence {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Divergence::NonFinite { q, qd } => write!(
-                f,
-                "the state became non-finite (q = [{}, {}], qd = [{}, {}]); reduce dt or the gains",
-                q[0], q[1], qd[0], qd[1]
+            Divergence::NonFinite { .. } => f.write_str(
+                "the state became non-finite (the last finite state is kept); reduce dt or the gains",
             ),
             Divergence::RateLimit { rate, limit } => write!(
                 f,
@@ -529,6 +527,8 @@ impl<'a> Simulation<'a> {
             .collect();
         let (f0, _) = external(&arm, &environments, &engaged, [0.0, 0.0], &initial);
         let tau = arm.saturate(controller.torque(&arm, 0.0, &initial, f0)?);
+        // A start whose torque overflows (huge gains far from the set point) cannot run.
+        check_finite("initial torque", tau)?;
         let mut sim = Simulation {
             hint: config.dt,
             next_control: config.control_period,

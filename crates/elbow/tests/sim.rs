@@ -589,6 +589,26 @@ fn setup_errors_come_before_the_first_step() {
         "{r:?}"
     );
     assert!(rec.is_empty());
+    // A start whose torque overflows.
+    let mut huge = JointPd::new([1e308, 1e308], [0.0, 0.0], [3.0, -3.0], false).unwrap();
+    let (rec, r) = run(
+        &arm,
+        &cfg(1.0),
+        &mut huge,
+        None,
+        State::new([-3.0, 3.0], [0.0, 0.0]),
+    );
+    assert!(
+        matches!(
+            r,
+            Err(Error::NonFinite {
+                what: "initial torque",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+    assert!(rec.is_empty());
     // Tolerances that double precision cannot meet.
     assert!(Integrator::dormand_prince(1e-16, 1e-12).is_err());
     assert!(Integrator::dormand_prince(1e-13, 1e-300).is_ok());

@@ -304,7 +304,11 @@ fn deriv<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
 
 #[inline]
 fn axpy<const N: usize>(x: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
-    std::array::from_fn(|i| x[i] + h * k[i])
+    let mut out = *x;
+    for i in 0..N {
+        out[i] += h * k[i];
+    }
+    out
 }
 
 /// An infallible closure as a fallible one, and its result back: the error type

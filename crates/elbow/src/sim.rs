@@ -187,6 +187,12 @@ impl Sample {
 pub trait Recorder {
     /// Take one sample.
     fn record(&mut self, sample: &Sample);
+
+    /// Whether this recorder looks at the samples at all (a [`Discard`] does not, and then
+    /// the simulator does not build them).
+    fn wants_samples(&self) -> bool {
+        true
+    }
 }
 
 impl Recorder for Vec<Sample> {
@@ -201,6 +207,9 @@ pub struct Discard;
 
 impl Recorder for Discard {
     fn record(&mut self, _: &Sample) {}
+    fn wants_samples(&self) -> bool {
+        false
+    }
 }
 
 /// Why a run counts as diverged.
@@ -353,21 +362,28 @@ impl ErrorStats {
         }
     }
 
-    /// Take the error `e` at time `t`, `h` after the previous one.
+    /// Take the error `e` at time `t`, `h` after the previous one (no square root here: it
+    /// runs every step; [`ErrorStats::rms`] is filled when a summary is taken).
+    #[inline]
     fn update(&mut self, e: Vec2, t: f64, h: f64) {
         let e0 = self.initial;
         let n0 = e0[0] * e0[0] + e0[1] * e0[1];
         let n = e[0] * e[0] + e[1] * e[1];
         self.integral += n * h;
-        if t > 0.0 {
-            self.rms = (self.integral / t).sqrt();
-        }
-        if n.sqrt() > ErrorStats::SETTLING_BAND * n0.sqrt() {
+        const BAND2: f64 = ErrorStats::SETTLING_BAND * ErrorStats::SETTLING_BAND;
+        if n > BAND2 * n0 {
             self.settling_time = t;
         }
-        if n0 > 0.0 {
-            let past = -(e[0] * e0[0] + e[1] * e0[1]) / n0;
-            self.overshoot = self.overshoot.max(past);
+        let along = e[0] * e0[0] + e[1] * e0[1];
+        if along < 0.0 {
+            self.overshoot = self.overshoot.max(-along / n0);
+        }
+    }
+
+    /// The RMS at time `t`.
+    fn finish(&mut self, t: f64) {
+        if t > 0.0 {
+            self.rms = (self.integral / t).sqrt();
         }
     }
 }
@@ -605,6 +621,9 @@ impl<'a> Simulation<'a> {
     pub fn summary(&self) -> RunSummary {
         let mut s = self.summary;
         s.steps = self.steps;
+        for e in [&mut s.joint_error, &mut s.tip_error].into_iter().flatten() {
+            e.finish(self.t);
+        }
         if self.outcome.is_none() {
             s.last = self.sample();
         }
@@ -664,6 +683,13 @@ impl<'a> Simulation<'a> {
     }
 
     fn end(&mut self, outcome: Outcome) {
+        let t = self.t;
+        for e in [&mut self.summary.joint_error, &mut self.summary.tip_error]
+            .into_iter()
+            .flatten()
+        {
+            e.finish(t);
+        }
         self.summary.last = self.sample();
         self.summary.steps = self.steps;
         self.outcome = Some(outcome);
@@ -959,6 +985,11 @@ impl<'a> Simulation<'a> {
 
     fn record(&mut self, recorder: &mut dyn Recorder) {
         if self.recorded_step == Some(self.steps) {
+            return;
+        }
+        if !recorder.wants_samples() {
+            self.recorded_step = Some(self.steps);
+            self.summary.rows += 1;
             return;
         }
         let s = if self.outcome.is_some() {

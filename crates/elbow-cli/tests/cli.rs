@@ -1215,3 +1215,34 @@ fn flags_without_meaning_are_errors_and_errors_point_to_the_subcommand() {
         );
     }
 }
+
+#[test]
+fn a_sweep_draws_its_answer_next_to_its_csv() {
+    let dir = fresh_dir("sweep-picture");
+    // Two keys: a heat map of the settling time; one key: a line chart.
+    for (spec, keys) in [
+        ("sweeps/spring-gains.toml", 2),
+        ("sweeps/swing-starts.toml", 1),
+    ] {
+        let spec = scenarios_dir().join(spec);
+        let out = dir.join(format!("k{keys}.csv"));
+        let v = json(&[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        let png = dir.join(format!("k{keys}.png"));
+        assert_eq!(v["picture"].as_str(), Some(png.to_str().unwrap()), "{v}");
+        let bytes = std::fs::read(&png).unwrap();
+        assert!(
+            bytes.starts_with(b"\x89PNG") && bytes.len() > 2000,
+            "{keys} keys"
+        );
+    }
+    // Written to standard output, the CSV has no file to sit next to: no picture.
+    let spec = scenarios_dir().join("sweeps/spring-gains.toml");
+    let r = elbow(&["sweep", spec.to_str().unwrap(), "--out", "-", "--quiet"]);
+    assert!(r.status.success());
+}

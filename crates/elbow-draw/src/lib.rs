@@ -8,6 +8,7 @@ pub mod figures;
 pub mod labels;
 pub mod player;
 pub mod plot;
+pub mod sweep;
 pub mod theme;
 
 use canvas::{Canvas, Raster, Svg};

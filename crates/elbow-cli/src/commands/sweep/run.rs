@@ -339,8 +339,13 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     w.out.commit()?;
     let ran = written.saturating_sub(reused.into_inner());
     let seconds = started.elapsed().as_secs_f64();
+    let picture = if interrupted {
+        None
+    } else {
+        picture(plan, &s.out)?
+    };
     if s.json {
-        let v = serde_json::json!({
+        let mut v = serde_json::json!({
             "rows": written + outside,
             "ran": ran,
             "failed": failed,
@@ -350,6 +355,9 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
             "interrupted": interrupted,
             "run_time_s": seconds,
         });
+        if let (Some(p), Some(o)) = (&picture, v.as_object_mut()) {
+            o.insert("picture".into(), serde_json::json!(p.display().to_string()));
+        }
         println!("{v}");
     } else {
         println!(
@@ -358,6 +366,9 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
             plan.total,
             s.out.display()
         );
+        if let Some(p) = &picture {
+            println!("  picture: {}", p.display());
+        }
     }
     if interrupted {
         return Err(CliError {
@@ -369,4 +380,77 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
         });
     }
     Ok(())
+}
+
+/// The most rows drawn; a larger sweep gets no picture (its CSV is the result).
+const MAX_PICTURE_ROWS: usize = 200_000;
+
+/// Draw the sweep's CSV next to it (`study.csv` → `study.png`): the first metric every
+/// completed row has, of settling time, final tip error, largest joint error and energy
+/// balance error, against the first one or two varied keys. None for an output that is not a
+/// regular file, non-numeric values, or more than [`MAX_PICTURE_ROWS`] rows.
+fn picture(plan: &Plan, out: &Path) -> CliResult<Option<PathBuf>> {
+    use elbow_draw::sweep::{draw_sweep, SweepPoint};
+    if !std::fs::metadata(out).is_ok_and(|m| m.is_file()) {
+        return Ok(None);
+    }
+    let Ok(text) = std::fs::read_to_string(out) else {
+        return Ok(None);
+    };
+    let mut lines = text.lines();
+    let Some(header) = lines.next() else {
+        return Ok(None);
+    };
+    let cols: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| cols.iter().position(|c| *c == name);
+    let Some(status) = at("status") else {
+        return Ok(None);
+    };
+    let rows: Vec<Vec<&str>> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r.len() == cols.len() && r[status] == "completed")
+        .take(MAX_PICTURE_ROWS + 1)
+        .collect();
+    if rows.is_empty() || rows.len() > MAX_PICTURE_ROWS || plan.keys.is_empty() {
+        return Ok(None);
+    }
+    let metrics = [
+        ("settling_time", "settling time (s)"),
+        ("tip_error_final", "final tip error (m)"),
+        ("joint_error_max", "largest joint error (rad)"),
+        ("energy_balance_error", "energy balance error (J)"),
+    ];
+    let Some((m, label)) = metrics.iter().find_map(|(name, label)| {
+        let i = at(name)?;
+        rows.iter()
+            .all(|r| r[i].parse::<f64>().is_ok())
+            .then_some((i, *label))
+    }) else {
+        return Ok(None);
+    };
+    let num = |r: &Vec<&str>, i: usize| r[i].parse::<f64>().ok();
+    let points: Option<Vec<SweepPoint>> = rows
+        .iter()
+        .map(|r| {
+            Some(SweepPoint {
+                x: num(r, 1)?,
+                y: if plan.keys.len() >= 2 {
+                    Some(num(r, 2)?)
+                } else {
+                    None
+                },
+                value: num(r, m)?,
+            })
+        })
+        .collect();
+    let Some(points) = points else {
+        return Ok(None);
+    };
+    let bytes = elbow_draw::render(elbow_draw::Format::Png, 900, 600, &|c| {
+        draw_sweep(c, &plan.keys, label, &points);
+    })
+    .map_err(|e| CliError::io(format!("cannot draw the sweep: {e}")))?;
+    let path = out.with_extension("png");
+    crate::output::write_file(&path, &bytes)?;
+    Ok(Some(path))
 }

@@ -72,7 +72,7 @@ enum Command {
         after_help = "Examples:\n  elbow ik 1.2 0.5\n  elbow ik 1.2 0.5 --branch down --json\n  elbow ik 0.8 0.3 --near 0.5 -1.0"
     )]
     Ik(commands::ik::Args),
-    /// Joint torques that hold a pose while the tip pushes with a force.
+    /// Joint torques for a tip force: J^T F, the gravity load g(q) and their sum.
     #[command(allow_negative_numbers = true)]
     #[command(
         after_help = "Examples:\n  elbow statics 0.3 0.5 --force 20 0\n  elbow statics 0.3 0.5 --force 20 0 --with-gravity --json\n  elbow statics 30 60 --deg --force 0 -10"

@@ -311,7 +311,7 @@ impl RunReport {
         if let Some(c) = &self.contact {
             let _ = writeln!(
                 t,
-                "  contact force ({}, {}) N; tau = ({}, {}) N m vs statics J^T F + g = ({}, {}) N m",
+                "  force of the tip on the wall ({}, {}) N (the wall pushes back with the opposite); tau = ({}, {}) N m vs statics J^T F + g = ({}, {}) N m",
                 f(c.force[0]),
                 f(c.force[1]),
                 f(c.tau[0]),

@@ -382,8 +382,10 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     Ok(())
 }
 
-/// The most rows drawn; a larger sweep gets no picture (its CSV is the result).
-const MAX_PICTURE_ROWS: usize = 200_000;
+/// The most rows drawn; a larger sweep gets no picture (its CSV is the result, and a
+/// picture of more cells than pixels says nothing more). Checked while streaming the file,
+/// so a large sweep costs no memory here.
+const MAX_PICTURE_ROWS: usize = 20_000;
 
 /// Draw the sweep's CSV next to it (`study.csv` → `study.png`): the first metric every
 /// completed row has, of settling time, final tip error, largest joint error and energy
@@ -391,63 +393,62 @@ const MAX_PICTURE_ROWS: usize = 200_000;
 /// regular file, non-numeric values, or more than [`MAX_PICTURE_ROWS`] rows.
 fn picture(plan: &Plan, out: &Path) -> CliResult<Option<PathBuf>> {
     use elbow_draw::sweep::{draw_sweep, SweepPoint};
-    if !std::fs::metadata(out).is_ok_and(|m| m.is_file()) {
-        return Ok(None);
-    }
-    let Ok(text) = std::fs::read_to_string(out) else {
-        return Ok(None);
-    };
-    let mut lines = text.lines();
-    let Some(header) = lines.next() else {
-        return Ok(None);
-    };
-    let cols: Vec<&str> = header.split(',').collect();
-    let at = |name: &str| cols.iter().position(|c| *c == name);
-    let Some(status) = at("status") else {
-        return Ok(None);
-    };
-    let rows: Vec<Vec<&str>> = lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|r| r.len() == cols.len() && r[status] == "completed")
-        .take(MAX_PICTURE_ROWS + 1)
-        .collect();
-    if rows.is_empty() || rows.len() > MAX_PICTURE_ROWS || plan.keys.is_empty() {
-        return Ok(None);
-    }
-    let metrics = [
+    use std::io::BufRead;
+    const METRICS: [(&str, &str); 4] = [
         ("settling_time", "settling time (s)"),
         ("tip_error_final", "final tip error (m)"),
         ("joint_error_max", "largest joint error (rad)"),
         ("energy_balance_error", "energy balance error (J)"),
     ];
-    let Some((m, label)) = metrics.iter().find_map(|(name, label)| {
-        let i = at(name)?;
-        rows.iter()
-            .all(|r| r[i].parse::<f64>().is_ok())
-            .then_some((i, *label))
-    }) else {
+    if plan.keys.is_empty() || !std::fs::metadata(out).is_ok_and(|m| m.is_file()) {
+        return Ok(None);
+    }
+    let Ok(file) = std::fs::File::open(out) else {
         return Ok(None);
     };
-    let num = |r: &Vec<&str>, i: usize| r[i].parse::<f64>().ok();
-    let points: Option<Vec<SweepPoint>> = rows
+    let mut lines = std::io::BufReader::new(file).lines();
+    let Some(Ok(header)) = lines.next() else {
+        return Ok(None);
+    };
+    let cols: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| cols.iter().position(|c| *c == name);
+    let (Some(status), metric_cols) = (at("status"), METRICS.map(|(m, _)| at(m))) else {
+        return Ok(None);
+    };
+    let two = plan.keys.len() >= 2;
+    // Per completed row: the first two varied values and every candidate metric (NaN where
+    // a row has none).
+    let mut rows: Vec<(f64, Option<f64>, [f64; 4])> = Vec::new();
+    for line in lines {
+        let Ok(line) = line else { return Ok(None) };
+        let r: Vec<&str> = line.split(',').collect();
+        if r.len() != cols.len() || r[status] != "completed" {
+            continue;
+        }
+        if rows.len() == MAX_PICTURE_ROWS {
+            return Ok(None);
+        }
+        let num = |i: usize| r[i].parse::<f64>().ok();
+        let (Some(x), y) = (num(1), if two { num(2) } else { None }) else {
+            return Ok(None);
+        };
+        if two && y.is_none() {
+            return Ok(None);
+        }
+        let m = metric_cols.map(|c| c.and_then(num).unwrap_or(f64::NAN));
+        rows.push((x, y, m));
+    }
+    let Some(k) =
+        (0..METRICS.len()).find(|&k| !rows.is_empty() && rows.iter().all(|r| r.2[k].is_finite()))
+    else {
+        return Ok(None);
+    };
+    let points: Vec<SweepPoint> = rows
         .iter()
-        .map(|r| {
-            Some(SweepPoint {
-                x: num(r, 1)?,
-                y: if plan.keys.len() >= 2 {
-                    Some(num(r, 2)?)
-                } else {
-                    None
-                },
-                value: num(r, m)?,
-            })
-        })
+        .map(|&(x, y, m)| SweepPoint { x, y, value: m[k] })
         .collect();
-    let Some(points) = points else {
-        return Ok(None);
-    };
     let bytes = elbow_draw::render(elbow_draw::Format::Png, 900, 600, &|c| {
-        draw_sweep(c, &plan.keys, label, &points);
+        draw_sweep(c, &plan.keys, METRICS[k].1, &points);
     })
     .map_err(|e| CliError::io(format!("cannot draw the sweep: {e}")))?;
     let path = out.with_extension("png");

@@ -63,6 +63,19 @@ fn target_of(path: &Path) -> CliResult<Target> {
     )))
 }
 
+/// A file's folder (`.` for a bare name) and its name: where its temporary and lock go.
+fn dir_and_name(p: &Path) -> (&Path, String) {
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    (dir, name)
+}
+
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 enum Sink {
@@ -110,14 +123,7 @@ impl OutFile {
                 (Sink::File(f), None)
             }
             Target::Atomic(p) => {
-                let dir = p
-                    .parent()
-                    .filter(|d| !d.as_os_str().is_empty())
-                    .unwrap_or(Path::new("."));
-                let name = p
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
+                let (dir, name) = dir_and_name(&p);
                 let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
                 let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
                 let f = OpenOptions::new()
@@ -230,14 +236,7 @@ impl Lock {
     pub fn for_file(path: &Path) -> CliResult<Option<Lock>> {
         match target_of(path)? {
             Target::Atomic(p) => {
-                let dir = p
-                    .parent()
-                    .filter(|d| !d.as_os_str().is_empty())
-                    .unwrap_or(Path::new("."));
-                let name = p
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
+                let (dir, name) = dir_and_name(&p);
                 Lock::take(&dir.join(format!(".{name}.lock")), path).map(Some)
             }
             _ => Ok(None),

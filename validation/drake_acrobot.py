@@ -18,6 +18,7 @@ either fails to balance.
 """
 import argparse
 import csv
+import json
 import math
 import pathlib
 import subprocess
@@ -88,16 +89,17 @@ def elbow_run(binary, duration, dt):
     sc = tmp / "drake-acrobot.toml"
     q1 = THETA0[0] - math.pi / 2
     sc.write_text(SCENARIO.format(duration=duration, dt=dt, q1=q1, q2=THETA0[1], qd1=THETA0[2], qd2=THETA0[3]))
-    subprocess.run(
+    done = subprocess.run(
         [binary, "simulate", str(sc), "--out", str(tmp / "out"), "--no-plots", "--quiet", "--json"],
         check=True,
         capture_output=True,
     )
+    summary = json.loads(done.stdout)
     with open(tmp / "out" / "timeseries.csv") as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t"]) for r in rows])
     x = np.array([[float(r[k]) for k in ("q1", "q2", "qd1", "qd2")] for r in rows])
-    return t, x
+    return t, x, summary
 
 
 def wrap(a):
@@ -116,15 +118,19 @@ def balanced_from(t, x, tol=1e-2):
 
 
 def compare(binary, duration=10.0, early_s=1.0, dt=1e-3):
-    """(largest state difference up to early_s, [(s, difference up to s)], balanced-from Drake, elbow)."""
+    """(largest state difference up to early_s, [(s, difference up to s)], balanced-from Drake,
+    elbow). Elbow's is its summary's `balance.held_from`, checked here against the same rule
+    applied to its CSV."""
     td, xd = drake_run(duration, dt)
-    te, xe = elbow_run(binary, duration, dt)
+    te, xe, summary = elbow_run(binary, duration, dt)
+    held = summary["balance"]["held_from"]
+    assert held == balanced_from(te, xe), f"summary says {held}, the CSV {balanced_from(te, xe)}"
     n = min(len(td), len(te))
     assert np.allclose(td[:n], te[:n], atol=1e-9), "sample times differ"
     diff = np.max(np.abs(xd[:n] - xe[:n]), axis=1)
     early = float(diff[td[:n] <= early_s].max())
     upto = [(s, float(diff[td[:n] <= s].max())) for s in (0.5, 1.0, 2.0, 3.0, 5.0, duration)]
-    return early, upto, balanced_from(td, xd), balanced_from(te, xe)
+    return early, upto, balanced_from(td, xd), held
 
 
 def main():

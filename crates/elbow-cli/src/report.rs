@@ -26,6 +26,17 @@ pub struct Units {
 }
 
 impl Units {
+    /// A configuration (rad, relative) in these units.
+    fn q(&self, mut q: Vec2) -> Vec2 {
+        if self.absolute {
+            q = elbow::angles::to_absolute(q);
+        }
+        if self.deg {
+            q = q.map(f64::to_degrees);
+        }
+        q
+    }
+
     /// Angles (rad, relative) and rates in these units.
     fn state(&self, s: &Sample) -> StateReport {
         let (mut q, mut qd) = (s.state.q, s.state.qd);
@@ -106,6 +117,23 @@ pub struct ContactReport {
     pub peak_force: f64,
 }
 
+/// `summary.json`'s `balance`: when a regulated arm (lqr, swing_up) reached its equilibrium
+/// and from when it held it, at rest, to the end (`elbow::sim::Balance`).
+#[derive(Debug, Clone, Serialize)]
+pub struct BalanceReport {
+    /// The equilibrium `q` in the summary's angle units and `q2` convention.
+    pub target: Vec2,
+    /// Balanced means every wrapped joint-angle error below this (rad) ...
+    pub angle_tolerance_rad: f64,
+    /// ... and every joint rate below this (rad/s).
+    pub rate_tolerance_rad_s: f64,
+    /// The first instant it was balanced (s), or `null`.
+    pub reached_at: Option<f64>,
+    /// The instant from which it stayed balanced to the end (s), or `null` when it was not
+    /// balanced at the end: the time to reach and hold the equilibrium.
+    pub held_from: Option<f64>,
+}
+
 /// Everything a run reports (the shape of `summary.json`, a contract: README).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
@@ -130,6 +158,8 @@ pub struct RunReport {
     pub contact: Option<ContactReport>,
     /// When a `swing_up` controller first handed over to its LQR (s); `null` otherwise.
     pub switched_at: Option<f64>,
+    /// For regulators about an equilibrium; `null` otherwise.
+    pub balance: Option<BalanceReport>,
     pub run_time_s: f64,
     pub peak_memory_mb: Option<f64>,
 }
@@ -223,6 +253,13 @@ impl RunReport {
             },
             contact,
             switched_at: sc.controller.switched_at(),
+            balance: s.balance.map(|b| BalanceReport {
+                target: units.q(b.target),
+                angle_tolerance_rad: elbow::sim::Balance::ANGLE_TOLERANCE,
+                rate_tolerance_rad_s: elbow::sim::Balance::RATE_TOLERANCE,
+                reached_at: b.reached_at,
+                held_from: b.held_from,
+            }),
             run_time_s: run_time,
             peak_memory_mb: None,
         }
@@ -323,6 +360,23 @@ impl RunReport {
         if let Some(ts) = self.switched_at {
             let _ = writeln!(t, "  handed over to the LQR at t = {} s", f(ts));
         }
+        if let Some(b) = &self.balance {
+            let at = format!(
+                "[{}, {}] {}",
+                f(b.target[0]),
+                f(b.target[1]),
+                self.angle_unit
+            );
+            let _ = match (b.reached_at, b.held_from) {
+                (_, Some(h)) => writeln!(t, "  balanced at {at} from t = {} s to the end", f(h)),
+                (Some(r), None) => writeln!(
+                    t,
+                    "  reached {at} at t = {} s but did not stay balanced to the end",
+                    f(r)
+                ),
+                (None, None) => writeln!(t, "  never balanced at {at}"),
+            };
+        }
         let _ = write!(t, "  {} steps in {:.3} s", self.steps, self.run_time_s);
         t
     }
@@ -357,13 +411,14 @@ impl RunReport {
                 .tip_rms
                 .or(self.tracking_error.joint_rms)),
             o(self.contact.as_ref().map(|c| c.peak_force)),
+            o(self.balance.as_ref().and_then(|b| b.held_from)),
             n(self.run_time_s),
         ]
     }
 }
 
 /// The sweep CSV's columns after `index` and one per varied key (a contract: README).
-pub const SWEEP_COLUMNS: [&str; 20] = [
+pub const SWEEP_COLUMNS: [&str; 21] = [
     "status",
     "reason",
     "t_final",
@@ -383,6 +438,7 @@ pub const SWEEP_COLUMNS: [&str; 20] = [
     "overshoot",
     "error_rms",
     "contact_force_peak",
+    "balanced_from",
     "run_time_s",
 ];
 

@@ -496,6 +496,7 @@ fn default_simulation_runs_from_any_folder_and_matches_statics() {
             "energy",
             "contact",
             "switched_at",
+            "balance",
             "run_time_s",
             "peak_memory_mb"
         ]
@@ -833,12 +834,12 @@ fn sweeps_run_shard_and_merge() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let text = std::fs::read_to_string(&all).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,reason,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_balance_error,fx,fy,settling_time,overshoot,error_rms,contact_force_peak,run_time_s");
+    assert_eq!(lines.next().unwrap(), "index,controller.stiffness,controller.damping,status,reason,t_final,q1,q2,qd1,qd2,tip_x,tip_y,joint_error_max,tip_error_max,tip_error_final,energy_balance_error,fx,fy,settling_time,overshoot,error_rms,contact_force_peak,balanced_from,run_time_s");
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 12);
     assert!(rows
         .iter()
-        .all(|r| r.len() == 23 && r[3] == "completed" && r[4].is_empty()));
+        .all(|r| r.len() == 24 && r[3] == "completed" && r[4].is_empty()));
     // The sweep studies settling, and says it: every spring settles (2 % band) within the
     // run, none overshoots by more than its whole initial error, and the RMS error is there.
     for r in &rows {

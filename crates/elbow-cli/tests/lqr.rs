@@ -228,6 +228,48 @@ fn shipped_underactuated_scenarios_balance() {
         let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
         let mut lines = csv.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        // The time to reach and hold upright, recomputed from the CSV (every step is a row):
+        // the first row of the final unbroken run of rows within 0.01 rad and 0.1 rad/s.
+        let b = &v["balance"];
+        assert_eq!(
+            b["target"],
+            serde_json::json!([std::f64::consts::FRAC_PI_2, 0.0])
+        );
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (c1, c2, c3, c4) = (col("q1"), col("q2"), col("qd1"), col("qd2"));
+        let rows: Vec<(f64, bool)> = csv
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let x: Vec<f64> = l
+                    .split(',')
+                    .map(|c| c.parse().unwrap_or(f64::NAN))
+                    .collect();
+                let ok = wrap(x[c1] - std::f64::consts::FRAC_PI_2)
+                    .abs()
+                    .max(wrap(x[c2]).abs())
+                    < 0.01
+                    && x[c3].abs().max(x[c4].abs()) < 0.1;
+                (x[0], ok)
+            })
+            .collect();
+        assert_eq!(
+            rows.len() as u64,
+            v["steps"].as_u64().unwrap() + 1,
+            "{file}"
+        );
+        let last_bad = rows.iter().rposition(|r| !r.1).unwrap();
+        let held = b["held_from"].as_f64().unwrap();
+        assert_eq!(held, rows[last_bad + 1].0, "{file}: {b}");
+        assert_eq!(
+            b["reached_at"].as_f64().unwrap(),
+            rows.iter().find(|r| r.1).unwrap().0,
+            "{file}"
+        );
+        assert!(
+            held < v["final_state"]["t"].as_f64().unwrap() - 1.0,
+            "{file}: {b}"
+        );
         if let Some(p) = passive {
             let col = header
                 .iter()

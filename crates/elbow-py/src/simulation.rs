@@ -113,6 +113,19 @@ fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'
     d.set_item("max_tip_error", s.max_tip_error)?;
     d.set_item("final_tip_error", s.final_tip_error)?;
     d.set_item("peak_contact_force", s.peak_contact_force)?;
+    // For regulators about an equilibrium: when the arm reached it and from when it held it
+    // (`elbow::sim::Balance`: 0.01 rad, 0.1 rad/s), else None.
+    let balance = match &s.balance {
+        Some(b) => {
+            let bd = PyDict::new(py);
+            bd.set_item("target", b.target)?;
+            bd.set_item("reached_at", b.reached_at)?;
+            bd.set_item("held_from", b.held_from)?;
+            Some(bd)
+        }
+        None => None,
+    };
+    d.set_item("balance", balance)?;
     Ok(d)
 }
 

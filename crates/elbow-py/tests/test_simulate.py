@@ -93,3 +93,19 @@ def test_python_controller_failure_is_an_outcome():
         elbow.Simulation(path, controller=lambda t, q, qd: 1 / 0)
     with pytest.raises(ValueError, match="non-finite"):
         elbow.Simulation(path, controller=lambda t, q, qd: (np.nan, 0.0))
+
+
+def test_balance_times_equal_the_clis(cli_path, tmp_path):
+    """The swing-up's time to reach and hold upright, from Python and from summary.json."""
+    import json
+
+    path = ROOT / "scenarios" / "acrobot-swingup.toml"
+    r = subprocess.run([str(cli_path), "simulate", str(path), "--out", str(tmp_path),
+                        "--no-plots", "--quiet", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    cli = json.loads(r.stdout)["balance"]
+    py = elbow.simulate(path).summary["balance"]
+    assert py["held_from"] is not None
+    assert (py["reached_at"], py["held_from"]) == (cli["reached_at"], cli["held_from"])
+    assert list(py["target"]) == cli["target"]
+    assert elbow.simulate(ROOT / "scenarios" / "passive-swing.toml").summary["balance"] is None

@@ -58,6 +58,13 @@ pub trait Controller {
     fn switched_at(&self) -> Option<f64> {
         None
     }
+
+    /// For a regulator that balances the arm at rest at an equilibrium (the LQR, the
+    /// swing-up): that configuration `q_eq` (rad). The simulator then reports when the arm
+    /// reached it and from when it held it ([`crate::sim::Balance`]).
+    fn equilibrium(&self) -> Option<Vec2> {
+        None
+    }
 }
 
 /// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
@@ -80,6 +87,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     }
     fn switched_at(&self) -> Option<f64> {
         (**self).switched_at()
+    }
+    fn equilibrium(&self) -> Option<Vec2> {
+        (**self).equilibrium()
     }
 }
 

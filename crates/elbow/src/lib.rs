@@ -51,7 +51,7 @@ pub use kinematics::{
 };
 pub use linalg::{Mat2, Vec2};
 pub use sim::{
-    simulate, Divergence, ErrorStats, Outcome, Recorder, Run, RunOptions, RunSummary, Sample,
-    SimConfig, SimSetup, Simulation,
+    simulate, Balance, Divergence, ErrorStats, Outcome, Recorder, Run, RunOptions, RunSummary,
+    Sample, SimConfig, SimSetup, Simulation,
 };
 pub use statespace::State;

@@ -333,6 +333,63 @@ pub struct RunSummary {
     pub joint_error: Option<ErrorStats>,
     /// The tip error's statistics (m), if the controller has a tip reference.
     pub tip_error: Option<ErrorStats>,
+    /// When the arm reached and held the controller's equilibrium, for regulators that have
+    /// one ([`Controller::equilibrium`]: the LQR, the swing-up).
+    pub balance: Option<Balance>,
+}
+
+/// When a regulated arm came to rest at its equilibrium `q_eq` and whether it stayed.
+///
+/// The arm is *balanced* at an instant when both joint angles are within
+/// [`Balance::ANGLE_TOLERANCE`] of `q_eq` (errors wrapped into `[−π, π]`, so a swing-up that
+/// arrives a turn away counts) and both rates are below [`Balance::RATE_TOLERANCE`]:
+/// `max_i |wrap(q_i − q_eq,i)| < 0.01 rad` and `max_i |q̇_i| < 0.1 rad/s`, checked at every
+/// step (and at `t = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Balance {
+    /// The equilibrium `q_eq` (rad), at rest.
+    pub target: Vec2,
+    /// The first instant (s) the arm was balanced, if ever.
+    pub reached_at: Option<f64>,
+    /// The instant (s) from which the arm stayed balanced up to the present (the end of the
+    /// run): the time to reach *and hold* the equilibrium; `None` when it is not balanced
+    /// now.
+    pub held_from: Option<f64>,
+}
+
+impl Balance {
+    /// Largest wrapped joint-angle error (rad) that counts as balanced.
+    pub const ANGLE_TOLERANCE: f64 = 1e-2;
+    /// Largest joint rate (rad/s) that counts as at rest.
+    pub const RATE_TOLERANCE: f64 = 0.1;
+
+    fn start(target: Vec2) -> Balance {
+        Balance {
+            target,
+            reached_at: None,
+            held_from: None,
+        }
+    }
+
+    /// Whether state `x` is balanced at `target`.
+    #[inline]
+    pub fn holds(target: Vec2, x: &State) -> bool {
+        let e = crate::lqr::wrap(x.q[0] - target[0])
+            .abs()
+            .max(crate::lqr::wrap(x.q[1] - target[1]).abs());
+        let r = x.qd[0].abs().max(x.qd[1].abs());
+        e < Balance::ANGLE_TOLERANCE && r < Balance::RATE_TOLERANCE
+    }
+
+    #[inline]
+    fn update(&mut self, x: &State, t: f64) {
+        if Balance::holds(self.target, x) {
+            self.reached_at.get_or_insert(t);
+            self.held_from.get_or_insert(t);
+        } else {
+            self.held_from = None;
+        }
+    }
 }
 
 /// How a tracking error `e(t)` evolved: what a step response is judged by.
@@ -545,6 +602,7 @@ impl<'a> Simulation<'a> {
         let tau = arm.saturate(controller.torque(&arm, 0.0, &initial, f0)?);
         // A start whose torque overflows (huge gains far from the set point) cannot run.
         check_finite("initial torque", tau)?;
+        let balance = controller.equilibrium().map(Balance::start);
         let mut sim = Simulation {
             hint: config.dt,
             next_control: config.control_period,
@@ -572,6 +630,7 @@ impl<'a> Simulation<'a> {
                 peak_contact_force: 0.0,
                 joint_error: None,
                 tip_error: None,
+                balance,
             },
             recorded_step: None,
             outcome: None,
@@ -722,6 +781,9 @@ impl<'a> Simulation<'a> {
             s.tip_error
                 .get_or_insert_with(|| ErrorStats::start(ev))
                 .update(ev, t, h);
+        }
+        if let Some(b) = &mut s.balance {
+            b.update(x, t);
         }
     }
 

@@ -65,6 +65,9 @@ impl Controller for Lqr {
     fn joint_reference(&self, _: &Arm, _: f64) -> Option<Vec2> {
         Some(self.design.equilibrium)
     }
+    fn equilibrium(&self) -> Option<Vec2> {
+        Some(self.design.equilibrium)
+    }
 }
 
 /// Gains of the swing-up law (see the module docs).
@@ -263,6 +266,9 @@ impl Controller for SwingUp {
     }
     fn switched_at(&self) -> Option<f64> {
         self.switched_at
+    }
+    fn equilibrium(&self) -> Option<Vec2> {
+        Some(self.lqr.equilibrium)
     }
     fn update(&mut self, _: &Arm, t: f64, x: &State, _: Vec2, _: f64) -> Result<()> {
         let inside = self.in_basin(x);

@@ -254,3 +254,105 @@ fn swing_up_reaches_and_holds_upright_from_a_grid() {
         }
     }
 }
+
+/// The summary's balance times, recomputed from every step's recorded state: `reached_at`
+/// is the first balanced sample, `held_from` the first of the final unbroken run of balanced
+/// samples; a swing-up and an LQR that succeed both hold, an LQR started too far away with
+/// too little torque falls and holds nothing, and a controller without an equilibrium
+/// reports no balance at all.
+#[test]
+fn balance_times_match_the_recorded_states() {
+    use elbow::sim::Balance;
+    let acro = Arm::spong_acrobot()
+        .with_actuated([false, true])
+        .unwrap()
+        .with_torque_limits(Some([20.0, 20.0]))
+        .unwrap()
+        .with_friction([0.1, 0.1])
+        .unwrap();
+    let full = Arm::spong_acrobot()
+        .with_torque_limits(Some([2.0, 2.0]))
+        .unwrap();
+    let config = SimConfig {
+        duration: 15.0,
+        ..SimConfig::default()
+    };
+    let d_acro = design(&acro, UPRIGHT, &Weights::default(), None).unwrap();
+    let d_full = design(&full, UPRIGHT, &Weights::default(), None).unwrap();
+    // (name, arm, controller, start, whether it ends balanced)
+    type Case = (&'static str, Arm, Box<dyn Controller + Send>, State, bool);
+    let cases: Vec<Case> = vec![
+        (
+            "swing-up",
+            acro.clone(),
+            Box::new(SwingUp::new(&acro, d_acro, SwingUpGains::for_arm(&acro)).unwrap()),
+            State::new([-UPRIGHT[0] + 0.1, -0.1], [0.0, 0.02]),
+            true,
+        ),
+        (
+            "lqr, near",
+            full.clone(),
+            Box::new(Lqr::new(d_full)),
+            State::new([UPRIGHT[0] + 0.05, -0.05], [0.0, 0.0]),
+            true,
+        ),
+        (
+            "lqr, too far for 2 N m",
+            full.clone(),
+            Box::new(Lqr::new(d_full)),
+            State::new([UPRIGHT[0] + 1.0, -0.5], [0.0, 0.0]),
+            false,
+        ),
+    ];
+    for (name, arm, controller, x0, holds) in cases {
+        let mut rec: Vec<Sample> = Vec::new();
+        let setup = SimSetup {
+            arm,
+            config,
+            controller,
+            environments: Vec::new(),
+            initial: x0,
+        };
+        let r = simulate(setup, &mut rec, RunOptions::default()).unwrap();
+        assert_eq!(
+            rec.len() as u64,
+            r.summary.steps + 1,
+            "{name}: every step recorded"
+        );
+        let b = r
+            .summary
+            .balance
+            .unwrap_or_else(|| panic!("{name}: no balance"));
+        assert_eq!(b.target, UPRIGHT);
+        let ok = |s: &Sample| {
+            upright_error(s) < Balance::ANGLE_TOLERANCE
+                && s.state.qd[0].abs().max(s.state.qd[1].abs()) < Balance::RATE_TOLERANCE
+        };
+        let reached = rec.iter().find(|s| ok(s)).map(|s| s.t);
+        let held = match rec.iter().rposition(|s| !ok(s)) {
+            None => Some(rec[0].t),
+            Some(i) if i + 1 < rec.len() => Some(rec[i + 1].t),
+            Some(_) => None,
+        };
+        assert_eq!(b.reached_at, reached, "{name}");
+        assert_eq!(b.held_from, held, "{name}");
+        assert_eq!(b.held_from.is_some(), holds, "{name}: {b:?}");
+        if holds {
+            assert!(
+                b.held_from.unwrap() > 0.0 && b.held_from.unwrap() < 15.0,
+                "{name}: {b:?}"
+            );
+        }
+    }
+    // No equilibrium, no balance block.
+    let mut pd = JointPd::new([10.0, 10.0], [1.0, 1.0], [0.0, 0.0], true).unwrap();
+    let setup = SimSetup {
+        arm: full,
+        config,
+        controller: Box::new(&mut pd),
+        environments: Vec::new(),
+        initial: State::new(UPRIGHT, [0.0, 0.0]),
+    };
+    let r = simulate(setup, &mut elbow::sim::Discard, RunOptions::default()).unwrap();
+    assert_eq!(r.summary.balance, None);
+}

@@ -19,7 +19,10 @@ class SimulationResult:
     rad/s, ``tau1 tau2`` N·m, ``x y`` m, ``xd yd`` m/s, ``fx fy`` N the tip exerts on the
     obstacles, ``energy`` J) as float64 arrays, each a contiguous view of one (14, rows) block
     (also attributes: ``result.q1``). ``summary``: steps, rows, initial and final samples,
-    tracking errors, peak contact force. ``status``: ``"completed"``, ``"diverged"``,
+    tracking errors, peak contact force, and ``balance`` (for ``lqr``/``swing_up``:
+    ``target`` rad, ``reached_at`` and ``held_from`` s, the first instant within 0.01 rad and
+    0.1 rad/s of the target and the one from which it stayed so to the end; else ``None``).
+    ``status``: ``"completed"``, ``"diverged"``,
     ``"controller_failed"`` or ``"interrupted"``; ``outcome``: its one-line message.
     """
 

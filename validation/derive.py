@@ -497,6 +497,70 @@ def _section10(m):
     need(is_zero(H.diff(p1s) - v[0]) and is_zero(H.diff(p2s) - v[1]), "dH/dp = M^-1 p")
 
 
+@check("§11 underactuated arms: collocated PFL makes qdd_a = y, dE/dt = qd^T (tau - B qd), no gravity = uncontrollable")
+def _section11(m):
+    B = sp.diag(b1, b2)
+    qd = Matrix([qd1, qd2])
+    n = m.Cqd + m.G + B * qd
+    y, ke, Et = sp.symbols("y k_e Etilde", real=True)
+    for a in (0, 1):  # the actuated joint: 1 = acrobot (elbow driven), 0 = pendubot
+        p = 1 - a
+        # The document's torque, as printed: tau_a = (M_aa - M_ap^2/M_pp) y + n_a - (M_ap/M_pp) n_p.
+        Maa, Map, Mpp = m.M[a, a], m.M[a, p], m.M[p, p]
+        tau_a = (Maa - Map**2 / Mpp) * y + n[a] - Map / Mpp * n[p]
+        tau = sp.zeros(2, 1)
+        tau[a] = tau_a
+        qdd = m.M.adjugate() * (tau - n) / m.M.det()
+        need(is_zero(qdd[a] - y), f"PFL: qdd_{a + 1} = y with joint {p + 1} passive")
+        # Adding the pumping torque u_e to tau_a adds M^-1_aa u_e to qdd_a, not zero: the
+        # pumping disturbs the PFL, which is why the law is tuned, not exact.
+        tau_e = tau.copy()
+        tau_e[a] += ke
+        qdd_e = m.M.adjugate() * (tau_e - n) / m.M.det()
+        need(is_zero(qdd_e[a] - y - m.M.inv()[a, a] * ke), "u_e enters through M^-1_aa")
+    # Passivity: along the motion dE/dt = qd^T tau - qd^T B qd, so with tau_p = 0 only the
+    # actuated joint moves energy: dE/dt = qd_a tau_a - qd^T B qd.
+    E = m.T + m.V
+    qdd = m.M.inv() * (Matrix([tau1, tau2]) - n)
+    dE = sum(E.diff(v) * d for v, d in zip((q1, q2, qd1, qd2), (qd1, qd2, qdd[0], qdd[1])))
+    need(is_zero(dE - (qd.T * Matrix([tau1, tau2]))[0] + (qd.T * B * qd)[0]), "dE/dt = qd^T tau - qd^T B qd")
+    # With u_e = -k_e (E - E_eq) qd_a alone on a frictionless arm, d/dt (E - E_eq)^2 / 2 =
+    # -k_e (E - E_eq)^2 qd_a^2 <= 0: the energy error never grows.
+    need(is_zero(Et * (qd1 * (-ke * Et * qd1)) + ke * Et**2 * qd1**2), "energy Lyapunov rate")
+    # Linearised at rest anywhere with g = 0 and one passive joint: A = [[0, I], [0, -M^-1 B]],
+    # B_u = [0; M^-1 e_a]; the controllability matrix has rank 2 < 4 (no gain can balance).
+    at = exact({m1: 1.0, m2: 1.0, l1: 1.0, l2: 2.0, lc1: 0.5, lc2: 1.0, I1: 0.083, I2: 0.33,
+                b1: 0.1, b2: 0.1, q1: 0.7, q2: -0.4})
+    Mi = m.M.subs(at).inv()
+    A = sp.zeros(4, 4)
+    A[0:2, 2:4] = sp.eye(2)
+    A[2:4, 2:4] = -Mi * B.subs(at)
+    for a in (0, 1):
+        Bu = sp.zeros(4, 1)
+        Bu[2:4, 0] = Mi[:, a]
+        ctrb = Bu.row_join(A * Bu).row_join(A**2 * Bu).row_join(A**3 * Bu)
+        # Friction couples the passive joint's rate in (rank 3); without it, rank 2. Either
+        # way a mode at s = 0 (where the arm rests) is out of reach.
+        need(ctrb.rank() == 3, "g = 0 with a passive joint and friction: rank 3")
+        A0 = A.copy()
+        A0[2:4, 2:4] = sp.zeros(2, 2)
+        c0 = Bu.row_join(A0 * Bu).row_join(A0**2 * Bu).row_join(A0**3 * Bu)
+        need(c0.rank() == 2, "g = 0 with a passive joint, frictionless: rank 2")
+    # With gravity, at upright, the acrobot (a = 2) is controllable: rank 4.
+    up = dict(at)
+    up.update({q1: pi / 2, q2: 0, g: sp.Rational(981, 100)})
+    Mu = m.M.subs(up).inv()
+    Kg = m.G.jacobian([q1, q2]).subs(up)
+    Au = sp.zeros(4, 4)
+    Au[0:2, 2:4] = sp.eye(2)
+    Au[2:4, 0:2] = -Mu * Kg
+    Au[2:4, 2:4] = -Mu * B.subs(up)
+    Bu = sp.zeros(4, 1)
+    Bu[2:4, 0] = Mu[:, 1]
+    ctrb = Bu.row_join(Au * Bu).row_join(Au**2 * Bu).row_join(Au**3 * Bu)
+    need(ctrb.rank() == 4, "acrobot at upright with gravity: controllable")
+
+
 def run_checks(verbose=False):
     """Run every check; raise AssertionError naming the first formula that fails. Returns the
     sections checked."""

@@ -259,8 +259,14 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
                 return Err(Error::InvalidSetting {
                     name: "equilibrium",
                     value: g[i],
-                    rule: "is not an equilibrium of this arm: the passive joint would need this gravity torque (N m); \
-                           an underactuated arm balances where cos q1 = 0 and cos(q1 + q2) = 0, e.g. upright",
+                    rule: if i == 0 {
+                        "is not an equilibrium of this arm: the passive shoulder would need this gravity torque (N m); \
+                         an acrobot rests where its centre of mass is straight above or below the shoulder, \
+                         G1 cos q1 + G2 cos(q1 + q2) = 0, e.g. upright"
+                    } else {
+                        "is not an equilibrium of this arm: the passive elbow would need this gravity torque (N m); \
+                         a pendubot rests where link 2 is vertical, cos(q1 + q2) = 0, e.g. upright"
+                    },
                 });
             }
             tau_eq[i] = 0.0;
@@ -808,8 +814,11 @@ fn check_stabilizable(a: &Mat4, b: &Mat4x2, discrete: bool) -> Result<()> {
             l[0] >= -1e-9
         };
         if bad {
+            // A mode at the origin comes out of the eigen-solver as ±1e-15: report it as 0
+            // (it is within the tolerance that made it count), not as a "negative" mode.
+            let snap = |x: f64| if x.abs() < 1e-9 { 0.0 } else { x };
             return Err(Error::Unstabilizable {
-                mode: *l,
+                mode: [snap(l[0]), snap(l[1])],
                 controllable_rank: 4 - d,
                 discrete,
             });

@@ -516,3 +516,68 @@ fn odd_settings_are_answers_or_errors_never_panics() {
         }
     }
 }
+
+/// An underactuated arm rests wherever its passive joint needs no gravity torque, not only at
+/// the four poses of a fully actuated arm without torque: the acrobot wherever the whole arm's
+/// centre of mass is straight above the shoulder (`G1 cos q1 + G2 cos(q1 + q2) = 0`), the
+/// pendubot wherever link 2 is vertical (`cos(q1 + q2) = 0`). Off that curve the design is
+/// refused with a message naming the right condition. On it, the LQR stabilises and a
+/// simulation from a nearby state comes back (with the motor holding the pose).
+#[test]
+fn underactuated_equilibria_are_curves_and_the_lqr_balances_on_them() {
+    use elbow::underactuated::Lqr;
+    use elbow::{simulate, RunOptions, SimConfig, SimSetup, State};
+    let spong = Arm::spong_acrobot();
+    let (l1, l2, g) = (spong.link1(), spong.link2(), spong.gravity());
+    let (g1, g2) = (
+        g * (l1.mass * l1.com + l2.mass * l1.length),
+        g * l2.mass * l2.com,
+    );
+    let acrobot = spong.clone().with_actuated([false, true]).unwrap();
+    let pendubot = spong.with_actuated([true, false]).unwrap();
+    // Acrobot: q1 = 1.2, cos(q1 + q2) = −G1 cos q1 / G2 with q1 + q2 in (0, π).
+    let q1: f64 = 1.2;
+    let at_a = [q1, (-g1 * q1.cos() / g2).acos() - q1];
+    // Pendubot: q1 = 0.8, q1 + q2 = π/2.
+    let at_p = [0.8, std::f64::consts::FRAC_PI_2 - 0.8];
+    for (name, arm, at, passive) in [
+        ("acrobot", &acrobot, at_a, 0),
+        ("pendubot", &pendubot, at_p, 1),
+    ] {
+        let d =
+            design(arm, at, &Weights::default(), None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            d.closed_loop_eigenvalues.iter().all(|l| l[0] < 0.0),
+            "{name}: {d:?}"
+        );
+        let mut lqr = Lqr::new(d);
+        let setup = SimSetup {
+            arm: arm.clone(),
+            config: SimConfig {
+                duration: 10.0,
+                ..SimConfig::default()
+            },
+            controller: Box::new(&mut lqr),
+            environments: Vec::new(),
+            initial: State::new([at[0] + 0.01, at[1] - 0.01], [0.0, 0.0]),
+        };
+        let r = simulate(setup, &mut elbow::sim::Discard, RunOptions::default()).unwrap();
+        let last = r.summary.last;
+        let err = (last.state.q[0] - at[0])
+            .abs()
+            .max((last.state.q[1] - at[1]).abs());
+        assert!(err < 1e-6, "{name}: ended {err} rad away");
+        assert_eq!(last.tau[passive], 0.0);
+        assert!(r.summary.balance.unwrap().held_from.is_some(), "{name}");
+        // Off the curve: refused, and the message names the condition for this arm.
+        let off = [at[0] + 0.1, at[1]];
+        let e = design(arm, off, &Weights::default(), None)
+            .unwrap_err()
+            .to_string();
+        let want = ["G1 cos q1 + G2 cos(q1 + q2) = 0", "cos(q1 + q2) = 0"][passive];
+        assert!(
+            e.contains("not an equilibrium") && e.contains(want),
+            "{name}: {e}"
+        );
+    }
+}

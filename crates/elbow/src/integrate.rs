@@ -56,7 +56,9 @@ impl Tolerances {
 pub enum Integrator {
     /// Explicit Euler: `x ← x + dt f(x)`.
     Euler,
-    /// Semi-implicit (symplectic) Euler: `q̇ ← q̇ + dt q̈(q, q̇)`, then `q ← q + dt q̇`.
+    /// Semi-implicit (symplectic) Euler in momentum form: with `p = M(q) q̇`, the new rate
+    /// `v` solves `M(q) v = p + dt (τ − B v − τ_g(q) + ∂T/∂q(q, v))` (a 2×2 Newton solve),
+    /// then `q ← q + dt v` ([`semi_implicit_euler`]).
     SemiImplicitEuler,
     /// Classic fourth-order Runge–Kutta.
     Rk4,

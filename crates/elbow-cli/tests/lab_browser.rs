@@ -262,6 +262,36 @@ async fn lab_page_in_headless_chromium() {
     assert!(r["push"][1].as_f64().unwrap() > 10.0, "{r}");
     assert_eq!(v2(&r["released"]), [0.0, 0.0]);
 
+    // The acrobot: the page drew the shoulder as passive, the server holds it with no
+    // torque, and the live swing-up never drove it while it pumped energy in within the
+    // elbow's 20 N·m.
+    let a = &r["acrobot"];
+    assert_eq!(a["still"]["actuated"], json!([false, true]), "{a}");
+    assert_eq!(a["still"]["tau"][0].as_f64(), Some(0.0), "{a}");
+    assert_eq!(a["still"]["drawn"], json!(["true", "false"]), "{a}");
+    assert_eq!(a["still"]["cross"], json!([true, false]), "{a}");
+    assert_eq!(a["sim"], json!("running"), "{a}");
+    assert!(a["t"].as_f64().unwrap() > 2.5, "{a}");
+    let taus = a["shoulder_tau"].as_array().unwrap();
+    assert!(
+        taus.len() >= 10 && taus.iter().all(|t| t.as_f64() == Some(0.0)),
+        "{a}"
+    );
+    let elbow_max = a["elbow_tau_max"].as_f64().unwrap();
+    assert!(elbow_max > 0.1 && elbow_max <= 20.0, "{a}");
+    assert!(
+        a["e"].as_f64().unwrap() > a["e0"].as_f64().unwrap() + 1.0,
+        "{a}"
+    );
+    let sc = a["scenario"].as_str().unwrap();
+    assert!(
+        sc.contains("kind = \"swing_up\"")
+            && sc.contains("actuated = [false, true]")
+            && sc.contains("friction = [0.1, 0.1]")
+            && sc.contains("torque_limit = [20.0, 20.0]"),
+        "{sc}"
+    );
+
     // The set-up the page ran, exported, is a scenario `elbow simulate` runs.
     let exported = r["exported"].as_str().unwrap();
     assert!(exported.contains("kind = \"stiffness\"") && exported.contains("[arm.link1]"));

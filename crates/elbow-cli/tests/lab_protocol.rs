@@ -327,6 +327,54 @@ async fn arm_sets_the_arm_and_reports_bad_files_with_place() {
     assert_eq!(v2(&v["workspace"]), [1.0, 2.0]);
 }
 
+/// An acrobot: `state` says which joints have a motor, a static pose reports no torque at
+/// the passive shoulder, and a live swing-up (from the shipped scenario, its arm inline)
+/// never drives the shoulder.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_acrobot_has_a_passive_shoulder_at_rest_and_running() {
+    let s = Server::start(&[]);
+    let mut c = s.client().await;
+    let arm = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/arms/drake-acrobot.toml"),
+    )
+    .unwrap();
+    let v = c.ask(json!({"cmd":"arm","toml":arm}), 1).await;
+    assert_eq!(v["actuated"], json!([false, true]), "{v}");
+    let v = c.ask(json!({"cmd":"pose","q":[0.3, 0.4]}), 2).await;
+    assert_eq!(v["tau"][0].as_f64(), Some(0.0), "{v}");
+    let arm = elbow_cli::files::parse_arm("arm", &arm).unwrap();
+    assert_eq!(
+        v["tau"][1].as_f64(),
+        Some(elbow::dynamics::gravity(&arm, [0.3, 0.4])[1])
+    );
+    let sc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/acrobot-swingup.toml"),
+    )
+    .unwrap();
+    let v = c.ask(json!({"cmd":"run","scenario":sc}), 3).await;
+    assert_eq!(v["sim"], "running", "{v}");
+    c.send(json!({"cmd":"speed","factor":5.0,"id":4})).await;
+    let mut n = 0;
+    let mut elbow_max: f64 = 0.0;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(1) {
+        let f = c.frame().await;
+        if f["type"] != "state" {
+            continue;
+        }
+        assert_eq!(f["actuated"], json!([false, true]));
+        assert_eq!(f["tau"][0].as_f64(), Some(0.0), "{f}");
+        elbow_max = elbow_max.max(f["tau"][1].as_f64().unwrap().abs());
+        n += 1;
+    }
+    assert!(
+        n >= 30 && elbow_max > 1.0 && elbow_max <= 20.0,
+        "{n} frames, {elbow_max}"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn live_run_streams_pauses_steps_pushes_and_changes_speed() {
     let s = Server::start(&[]);

@@ -233,6 +233,10 @@ const PARAMS = {
   stiffness: [["stiffness", 200], ["damping", 10], ["gravity_compensation", true]],
   impedance: [["stiffness", 200], ["damping", 30], ["inertia", 2]],
   force: [["force_x", 20], ["force_y", 0], ["damping", 30], ["integral_gain", 0]],
+  // The library's defaults: LQR Q = diag(10, 10, 1, 1), R = 1 about upright; the swing-up's
+  // gains for the arm's actuation (Drake's acrobot gains, or the pendubot's).
+  lqr: [],
+  swing_up: [],
 };
 function showParams() {
   const kind = $("controller").value;
@@ -258,6 +262,9 @@ function armToml(prefix) {
   const a = readArmFields();
   const t = [];
   t.push(`${prefix ? "[arm]\n" : ""}gravity = ${tomlNum(a.gravity)}`);
+  t.push(`friction = ${tomlPair(a.friction)}`);
+  if (a.torque_limit !== null) t.push(`torque_limit = ${tomlPair([a.torque_limit, a.torque_limit])}`);
+  t.push(`actuated = [${a.actuated.join(", ")}]`);
   for (const k of ["link1", "link2"]) {
     t.push(`[${prefix ? "arm." : ""}${k}]`);
     for (const f of ["mass", "length", "com", "inertia"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
@@ -267,10 +274,22 @@ function armToml(prefix) {
 function readArmFields() {
   const v = (id) => parseFloat($(id).value);
   const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia") });
-  return { gravity: v("gravity"), link1: link("l1"), link2: link("l2") };
+  // An empty torque limit is "no limit"; anything else must be a number the server checks.
+  const lim = $("torque-limit").value.trim();
+  return {
+    gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
+    friction: [v("b1"), v("b2")],
+    torque_limit: lim === "" ? null : parseFloat(lim),
+    actuated: $("actuated").value.split(",").map((x) => x === "true"),
+  };
 }
 function fillArmFields(a) {
   $("gravity").value = a.gravity;
+  const fr = a.friction || [0, 0];
+  $("b1").value = fr[0]; $("b2").value = fr[1];
+  // One limit field for both joints: the larger of the two (an arm file's limits usually match).
+  $("torque-limit").value = a.torque_limit ? Math.max(a.torque_limit[0], a.torque_limit[1]) : "";
+  $("actuated").value = (a.actuated || [true, true]).join(",");
   for (const [p, k] of [["l1", "link1"], ["l2", "link2"]])
     for (const f of ["mass", "length", "com", "inertia"]) $(`${p}-${f}`).value = +a[k][f].toPrecision(6);
 }
@@ -389,6 +408,17 @@ function draw() {
   set($("elbow"), { cx: m.elbow[0], cy: m.elbow[1], r: u });
   set($("base"), { r: 1.2 * u });
   set($("arm"), { points: pts([[0, 0], m.elbow, m.tip]) });
+  // A passive joint (no motor) is a dashed ring with a cross, as in elbow's pictures.
+  const act = m.actuated || [true, true];
+  [["base", [0, 0], 1.2 * u], ["elbow", m.elbow, u]].forEach(([id, c, r], i) => {
+    const passive = !act[i];
+    $(id).classList.toggle("passive", passive);
+    $(id).dataset.passive = passive;
+    const cross = $(id + "-cross");
+    cross.classList.toggle("passive", passive);
+    const d = 0.7 * r;
+    cross.setAttribute("d", `M ${c[0] - d} ${c[1] - d} L ${c[0] + d} ${c[1] + d} M ${c[0] - d} ${c[1] + d} L ${c[0] + d} ${c[1] - d}`);
+  });
   $("world").classList.toggle("singular", m.singular);
   // The other IK branch, ghosted (only for a static pose reached by IK).
   const other = m.sim === "idle" && lab.ik ? lab.ik.solutions.find((s) => s.branch !== lab.ik.chosen) : null;
@@ -622,6 +652,29 @@ async function selftest() {
     pointer("pointerup", [0, 0]);
     await until(() => lab.state.push[1] === 0, 3000);
     out.released = lab.state.push;
+    send({ cmd: "pause" });
+    // 6. An acrobot through the arm editor: Spong's links, elbow motor only, Drake's
+    // friction and limit; hanging, a little off; the swing-up pumps energy in.
+    fillArmFields(lab.setup.presets.spong);
+    $("actuated").value = "false,true";
+    $("b1").value = "0.1"; $("b2").value = "0.1"; $("torque-limit").value = "20";
+    await applyArm();
+    await request({ cmd: "pose", q: [-Math.PI / 2 + 0.1, -0.1] }, "state");
+    await until(() => $("base").dataset.passive === "true", 3000); // drawn on the next frame
+    const still = { actuated: lab.state.actuated, tau: lab.state.tau,
+      drawn: [$("base").dataset.passive, $("elbow").dataset.passive],
+      cross: [$("base-cross").classList.contains("passive"), $("elbow-cross").classList.contains("passive")] };
+    $("controller").value = "swing_up"; showParams();
+    await request({ cmd: "speed", factor: 2 }, "state");
+    lab.history = [];
+    await runFromHere();
+    const e0 = lab.state.energy.total;
+    await until(() => lab.state.t > 2.5 || lab.state.sim === "failed", 15000);
+    const live = lab.history.filter((h) => h.sim === "running");
+    out.acrobot = { still, e0, e: lab.state.energy.total, t: lab.state.t, sim: lab.state.sim,
+      frames: live.length, shoulder_tau: live.map((h) => h.tau[0]),
+      elbow_tau_max: Math.max(...live.map((h) => Math.abs(h.tau[1]))),
+      scenario: lab.scenarioText, status: $("status").textContent };
     send({ cmd: "pause" });
     out.ok = true;
   } catch (e) {

@@ -268,6 +268,7 @@ pub fn arm_json(a: &Arm) -> serde_json::Value {
         "gravity": a.gravity(),
         "friction": a.friction(),
         "torque_limit": a.torque_limit(),
+        "actuated": a.actuated(),
         "link1": link(a.link1()),
         "link2": link(a.link2()),
     })

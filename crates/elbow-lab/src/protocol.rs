@@ -187,8 +187,12 @@ pub struct StateMsg {
     /// Tip position (m).
     pub tip: Vec2,
     /// Motor torques (N·m): the controller's, saturated, while simulating; the gravity load
-    /// `g(q)` that holds a static pose otherwise.
+    /// `τ_g(q)` that holds a static pose otherwise. Always 0 for a passive joint (it has no
+    /// motor: a static pose of an acrobot that needs shoulder torque would fall).
     pub tau: Vec2,
+    /// Which joints have a motor (the arm file's `actuated`): `[true, true]`, or an acrobot's
+    /// `[false, true]`, a pendubot's `[true, false]`.
+    pub actuated: [bool; 2],
     /// Mechanical energy of the arm.
     pub energy: EnergyMsg,
     /// Force the tip exerts on the wall (N).
@@ -244,7 +248,14 @@ impl StateMsg {
             qd: x.qd,
             elbow: pose.elbow,
             tip: pose.tip,
-            tau,
+            tau: {
+                let act = arm.actuated();
+                [
+                    if act[0] { tau[0] } else { 0.0 },
+                    if act[1] { tau[1] } else { 0.0 },
+                ]
+            },
+            actuated: arm.actuated(),
             energy: EnergyMsg {
                 kinetic: e.kinetic,
                 potential: e.potential,
@@ -263,7 +274,8 @@ impl StateMsg {
         }
     }
 
-    /// A static pose: at rest, holding torque `g(q)`, no contact, no push.
+    /// A static pose: at rest, holding torque `τ_g(q)` (0 at a passive joint), no contact,
+    /// no push.
     pub fn at_rest(arm: &Arm, q: Vec2, speed: f64) -> StateMsg {
         let x = State::new(q, [0.0, 0.0]);
         StateMsg::new(

@@ -271,6 +271,11 @@ async fn lab_page_in_headless_chromium() {
     assert_eq!(a["still"]["drawn"], json!(["true", "false"]), "{a}");
     assert_eq!(a["still"]["cross"], json!([true, false]), "{a}");
     assert_eq!(a["sim"], json!("running"), "{a}");
+    // A field that is not a number is named on the page, not thrown away silently.
+    assert!(
+        a["badField"].as_str().unwrap().contains("torque-limit = \"lots\""),
+        "{a}"
+    );
     assert!(a["t"].as_f64().unwrap() > 2.5, "{a}");
     let taus = a["shoulder_tau"].as_array().unwrap();
     assert!(

@@ -272,14 +272,18 @@ function armToml(prefix) {
   return t.join("\n") + "\n";
 }
 function readArmFields() {
-  const v = (id) => parseFloat($(id).value);
+  const v = (id) => {
+    const x = parseFloat($(id).value);
+    if (!Number.isFinite(x)) throw new Error(`arm: ${id} = "${$(id).value}" is not a number`);
+    return x;
+  };
   const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia") });
   // An empty torque limit is "no limit"; anything else must be a number the server checks.
   const lim = $("torque-limit").value.trim();
   return {
     gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
     friction: [v("b1"), v("b2")],
-    torque_limit: lim === "" ? null : parseFloat(lim),
+    torque_limit: lim === "" ? null : v("torque-limit"),
     actuated: $("actuated").value.split(",").map((x) => x === "true"),
   };
 }
@@ -294,7 +298,10 @@ function fillArmFields(a) {
     for (const f of ["mass", "length", "com", "inertia"]) $(`${p}-${f}`).value = +a[k][f].toPrecision(6);
 }
 function applyArm() {
-  return request({ cmd: "arm", toml: armToml(false) }, "state");
+  let toml;
+  try { toml = armToml(false); }
+  catch (e) { $("status").textContent = e.message; return Promise.resolve(null); }
+  return request({ cmd: "arm", toml }, "state");
 }
 
 // The current set-up as a scenario file `elbow simulate` runs.
@@ -656,6 +663,9 @@ async function selftest() {
     // 6. An acrobot through the arm editor: Spong's links, elbow motor only, Drake's
     // friction and limit; hanging, a little off; the swing-up pumps energy in.
     fillArmFields(lab.setup.presets.spong);
+    $("torque-limit").value = "lots";
+    await applyArm();
+    const badField = $("status").textContent;
     $("actuated").value = "false,true";
     $("b1").value = "0.1"; $("b2").value = "0.1"; $("torque-limit").value = "20";
     await applyArm();
@@ -674,7 +684,7 @@ async function selftest() {
     out.acrobot = { still, e0, e: lab.state.energy.total, t: lab.state.t, sim: lab.state.sim,
       frames: live.length, shoulder_tau: live.map((h) => h.tau[0]),
       elbow_tau_max: Math.max(...live.map((h) => Math.abs(h.tau[1]))),
-      scenario: lab.scenarioText, status: $("status").textContent };
+      scenario: lab.scenarioText, status: $("status").textContent, badField };
     send({ cmd: "pause" });
     out.ok = true;
   } catch (e) {

@@ -178,11 +178,12 @@ pub fn non_finite_words(text: &str) -> Vec<String> {
 }
 
 /// Keys whose value may be `null` in JSON output: the ones that are absent by nature.
-pub const NULL_OK: [&str; 9] = [
+pub const NULL_OK: [&str; 10] = [
     "message",
     "path",
     "condition_number",
     "switched_at",
+    "balance",
     "tracking_error",
     "contact",
     "command",

@@ -25,6 +25,7 @@ pub mod output;
 mod report;
 pub mod scenario;
 mod signals;
+pub mod sweep;
 
 use clap::{CommandFactory, Parser, Subcommand};
 use context::Context;

@@ -12,7 +12,7 @@
 //! the shard defaults to the array task (`SLURM_ARRAY_TASK_ID`, `_MIN`, `_COUNT`/`_MAX`).
 
 mod merge;
-mod plan;
+pub(crate) mod plan;
 mod run;
 
 use crate::context::{at_least_one, positive, Context};
@@ -74,7 +74,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         Some(s) => plan::parse_shard(s)?,
         None => plan::slurm_shard()?.unwrap_or((0, 1)),
     };
-    let plan = plan::Plan::read(ctx, &a.spec)?;
+    let plan = plan::Plan::read(&a.spec, ctx.arm_given.then_some(&ctx.arm))?;
     run::run(
         &plan,
         &run::Settings {

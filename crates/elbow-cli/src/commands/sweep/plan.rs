@@ -1,6 +1,5 @@
 //! Stage 1 of a sweep: the spec, its axes and the numbering of its points.
 
-use crate::context::Context;
 use crate::error::{CliError, CliResult};
 use crate::files::{line_col, read_text, toml_error};
 use crate::scenario::{self, Scenario};
@@ -189,20 +188,30 @@ pub fn cell(v: &toml::Value) -> String {
 }
 
 impl Plan {
-    /// Read and check a spec: every key, every axis, the point count; point 0 is built to
-    /// check that every key applies.
-    pub fn read(ctx: &Context, spec_path: &Path) -> CliResult<Plan> {
-        let name = spec_path.display().to_string();
+    /// Read and check the spec file `spec_path` (see [`Plan::from_text`]). `arm` replaces
+    /// the scenario's arm, as the command line's `--arm` does.
+    pub fn read(spec_path: &Path, arm: Option<&elbow::Arm>) -> CliResult<Plan> {
         let text = read_text(spec_path)?;
-        let spec: SweepSpec = toml::from_str(&text).map_err(|e| toml_error(&name, &text, &e))?;
+        let base_dir = spec_path.parent().unwrap_or(Path::new(""));
+        Plan::from_text(&spec_path.display().to_string(), &text, base_dir, arm)
+    }
+
+    /// Read and check a spec from its text: every key, every axis, the point count; point 0
+    /// is built to check that every key applies. `name` names the spec in messages
+    /// (`NAME:LINE:COL: ...`); the spec's `scenario = "..."` is relative to `base_dir`.
+    /// `arm` replaces the scenario's arm (the command line's `--arm`).
+    pub fn from_text(
+        name: &str,
+        text: &str,
+        base_dir: &Path,
+        arm: Option<&elbow::Arm>,
+    ) -> CliResult<Plan> {
+        let name = name.to_string();
+        let spec: SweepSpec = toml::from_str(text).map_err(|e| toml_error(&name, text, &e))?;
         let at = |span: std::ops::Range<usize>, msg: String| {
-            let (l, c) = line_col(&text, span.start);
+            let (l, c) = line_col(text, span.start);
             CliError::input(format!("{name}:{l}:{c}: {msg}"))
         };
-        let base_dir = spec_path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
         let scenario_path = base_dir.join(spec.scenario.get_ref());
         let scenario_text = read_text(&scenario_path).map_err(|e| {
             at(
@@ -238,7 +247,7 @@ impl Plan {
         }
         // Varying arm parameters needs the arm as an inline table: materialise a file, preset
         // or default arm from the values it resolves to.
-        let arm_override = ctx.arm_given.then(|| ctx.arm.clone());
+        let arm_override = arm.cloned();
         let varies_arm = keys.iter().any(|k| k.starts_with("arm."));
         if varies_arm
             && (arm_override.is_some() || !matches!(base.get("arm"), Some(toml::Value::Table(_))))
@@ -420,14 +429,21 @@ impl Plan {
         format!("point {index} ({})", parts.join(", "))
     }
 
-    /// The scenario of point `index`. Errors name the point and its values, not the text
-    /// generated for it.
-    pub fn build(&self, index: u64) -> CliResult<Scenario> {
+    /// Point `index`'s scenario as a TOML table: the base scenario with the point's values
+    /// set. Errors name the point and its values.
+    fn table(&self, index: u64) -> CliResult<toml::Table> {
         let mut t = self.base.clone();
         for (k, v) in self.keys.iter().zip(self.values(index)) {
             set(&mut t, k, v)
                 .map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))?;
         }
+        Ok(t)
+    }
+
+    /// The scenario of point `index`. Errors name the point and its values, not the text
+    /// generated for it.
+    pub fn build(&self, index: u64) -> CliResult<Scenario> {
+        let t = self.table(index)?;
         let text = toml::to_string(&t)
             .map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))?;
         // Once materialised, the (varied) inline arm is the one to use.
@@ -445,6 +461,18 @@ impl Plan {
                 .map_or(e.message.as_str(), str::trim);
             CliError::input(format!("{}: {msg}", self.describe(index)))
         })
+    }
+
+    /// Point `index`'s scenario as self-contained TOML text: the scenario file with the
+    /// point's values set and the arm it runs with (the scenario's file or preset, or the
+    /// `arm` override) written inline, so that the text reads the same in any folder and on
+    /// any machine ([`scenario::parse`] of it builds the same scenario as [`Plan::build`]).
+    /// An invalid point gives the error [`Plan::build`] gives.
+    pub fn point_text(&self, index: u64) -> CliResult<String> {
+        let sc = self.build(index)?;
+        let mut t = self.table(index)?;
+        t.insert("arm".into(), toml::Value::Table(arm_table(&sc.arm)));
+        toml::to_string(&t).map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))
     }
 }
 

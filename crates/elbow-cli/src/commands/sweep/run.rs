@@ -10,12 +10,11 @@
 use super::plan::{cell, Plan};
 use crate::error::{CliError, CliResult, EXIT_INTERRUPTED};
 use crate::output::{Lock, OutFile};
-use crate::report::{RunReport, SWEEP_COLUMNS};
-use elbow::sim::{Discard, Outcome, RunOptions, Simulation};
+use crate::report::SWEEP_COLUMNS;
 use std::collections::BTreeMap;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
@@ -176,58 +175,11 @@ pub(super) fn split_cells(line: &str) -> Vec<&str> {
     cells
 }
 
-/// One point's row: `index, values..., status, reason, metrics...`; the same number of
-/// cells whatever happened. `None` when the run was interrupted (the point is not done).
-fn point_row(plan: &Plan, index: u64, stop: &AtomicBool) -> Option<String> {
-    let values: Vec<String> = plan.values(index).iter().map(cell).collect();
-    let cells: Vec<String> = match plan.build(index) {
-        Err(e) => {
-            let mut c = vec![String::new(); SWEEP_COLUMNS.len()];
-            c[0] = "invalid".into();
-            c[1] = crate::report::csv_text(&e.message);
-            c
-        }
-        Ok(mut sc) => {
-            let t0 = std::time::Instant::now();
-            let run = Simulation::new(sc.setup())
-                .map_err(|e| e.to_string())
-                .and_then(|sim| crate::scenario::check_start(&sim).map(|()| sim))
-                .map(|mut sim| {
-                    sim.run(
-                        &mut Discard,
-                        RunOptions {
-                            progress: None,
-                            stop: Some(stop),
-                        },
-                    )
-                });
-            let secs = t0.elapsed().as_secs_f64();
-            match run {
-                Ok(r) if matches!(r.outcome, Outcome::Interrupted { .. }) => return None,
-                Ok(r) => RunReport::new(&sc, &r, secs, Default::default())
-                    .row()
-                    .to_vec(),
-                Err(e) => {
-                    let mut c = vec![String::new(); SWEEP_COLUMNS.len()];
-                    c[0] = "invalid".into();
-                    c[1] = crate::report::csv_text(&format!("{}: {e}", plan.describe(index)));
-                    c
-                }
-            }
-        }
-    };
-    Some(format!(
-        "{index},{},{}\n",
-        values.join(","),
-        cells.join(",")
-    ))
-}
-
 pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     let (k, n) = s.shard;
     // This shard's points: index = k + n·position.
     let count = plan.total.saturating_sub(k).div_ceil(n);
-    let header = format!("index,{},{}", plan.keys.join(","), SWEEP_COLUMNS.join(","));
+    let header = plan.header();
     let row_bytes = 24.0 * (1 + plan.keys.len() + SWEEP_COLUMNS.len()) as f64 + 200.0;
     let gb = count as f64 * row_bytes / 1e9;
     if gb > s.max_output_gb {
@@ -300,7 +252,9 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
                         reused.fetch_add(1, Ordering::Relaxed);
                         Some(format!("{r}\n"))
                     }
-                    None => point_row(plan, index, stop),
+                    // One point's row: `index, values..., status, reason, metrics...`; the
+                    // same number of cells whatever happened (`None`: interrupted).
+                    None => plan.run_row(index, Some(stop)).map(|r| r + "\n"),
                 };
                 let Some(row) = row else { break };
                 let Ok(mut w) = writer.lock() else { break };

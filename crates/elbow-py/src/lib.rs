@@ -16,6 +16,7 @@ pub mod acrobot;
 pub mod arm;
 pub mod armenv;
 pub mod simulation;
+pub mod sweep;
 pub mod vectorized;
 
 /// A `ValueError` with the message `e` (the library's `Display`).
@@ -32,5 +33,6 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     acrobot::register(m)?;
     armenv::register(m)?;
     simulation::register(m)?;
+    sweep::register(m)?;
     Ok(())
 }

@@ -117,7 +117,10 @@ fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'
 }
 
 /// Run a scenario to its end: `(columns (14, rows) float64, column names, summary dict,
-/// status, outcome message)`. `elbow.simulate` wraps this in a `SimulationResult`.
+/// status, outcome message, sweep cells)`. `elbow.simulate` wraps this in a
+/// `SimulationResult`. The start is checked as `elbow simulate` checks it (torques and
+/// energy finite at `t = 0`); the sweep cells are the run's `elbow sweep` row after the index
+/// and the values ([`elbow_cli::sweep::run_cells`]).
 #[pyfunction]
 #[pyo3(signature = (scenario, arm=None))]
 #[allow(clippy::type_complexity)]
@@ -131,21 +134,26 @@ fn _simulate<'py>(
     Bound<'py, PyDict>,
     &'static str,
     String,
+    Vec<String>,
 )> {
     let mut sc = scenario_of(scenario, arm.as_deref())?;
     let res = py.detach(|| {
-        let mut sim = Simulation::new(sc.setup())?;
+        // Timed as `elbow sweep` times a point: from building the simulator to the end.
+        let t0 = std::time::Instant::now();
+        let mut sim = elbow_cli::sweep::start(&mut sc)?;
         let mut samples: Vec<Sample> = Vec::new();
         let run = sim.run(&mut samples, RunOptions::default());
-        Ok::<_, Error>((samples, run))
+        Ok::<_, String>((samples, run, t0.elapsed().as_secs_f64()))
     });
-    let (samples, run) = res.map_err(value_error)?;
+    let (samples, run, secs) = res.map_err(value_error)?;
+    let cells = elbow_cli::sweep::run_cells(&sc, &run, secs);
     Ok((
         columns(py, &samples)?,
         Sample::COLUMNS.to_vec(),
         summary_dict(py, &run.summary)?,
         run.outcome.status(),
         run.outcome.to_string(),
+        cells,
     ))
 }
 

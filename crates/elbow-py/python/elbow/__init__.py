@@ -16,6 +16,7 @@ Importing ``elbow`` registers the Gymnasium environments ``elbow/Acrobot-v1``,
 from elbow._elbow import (
     Arm,
     Simulation,
+    SweepPlan,
     __version__,
     coriolis,
     energy,
@@ -32,12 +33,15 @@ from elbow._elbow import (
 )
 
 from elbow._simulation import SimulationResult, simulate
+from elbow._sweep import run_sweep_points
 
 __all__ = [
     "Arm",
     "Simulation",
     "SimulationResult",
     "simulate",
+    "SweepPlan",
+    "run_sweep_points",
     "__version__",
     "coriolis",
     "energy",

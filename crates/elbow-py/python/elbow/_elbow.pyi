@@ -4,11 +4,14 @@ Arrays: ``ArrayLike`` inputs of shape ``(..., 2)`` are converted to float64 (any
 outputs are new float64 arrays with the inputs' broadcast leading shape. SI units, radians.
 """
 
+from collections.abc import Sequence
 from os import PathLike
 from typing import Literal, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from elbow._simulation import SimulationResult
 
 __version__: str
 PARALLEL_MIN: int
@@ -164,7 +167,7 @@ def check_integrator(name: str) -> None: ...
 
 def _simulate(
     scenario: str | dict, arm: Arm | None = None
-) -> tuple[F64, list[str], dict, str, str]: ...
+) -> tuple[F64, list[str], dict, str, str, list[str]]: ...
 
 class Simulation:
     """A scenario being stepped; ``controller`` is an optional ``tau = f(t, q, qd)``."""
@@ -189,3 +192,43 @@ class Simulation:
     def outcome(self) -> tuple[str, str] | None: ...
     @property
     def arm(self) -> Arm: ...
+
+class SweepPlan:
+    """The points of an ``elbow sweep`` spec, numbered as the command numbers them;
+    ``plan.row(i, elbow.simulate(plan.point(i)))`` is the command's CSV line of point i."""
+
+    @staticmethod
+    def from_file(path: str | PathLike[str], arm: Arm | None = None) -> SweepPlan:
+        """Read a spec file; its ``scenario`` is relative to the spec's folder. ValueError
+        (``PATH:LINE:COL: ...``) for a bad spec, OSError for an unreadable file."""
+    @staticmethod
+    def from_toml(
+        text: str,
+        base_dir: str | PathLike[str] = ".",
+        arm: Arm | None = None,
+        name: str = "<string>",
+    ) -> SweepPlan:
+        """A spec from its text; its ``scenario`` is relative to ``base_dir``."""
+    def __len__(self) -> int:
+        """The number of points."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def keys(self) -> list[str]:
+        """The varied keys, in the spec's order."""
+    @property
+    def columns(self) -> list[str]:
+        """``index``, the keys, ``status``, ``reason``, ``t_final`` (s), ..., ``run_time_s`` (s)."""
+    @property
+    def header(self) -> str:
+        """The CSV's first line (no newline)."""
+    def point(self, index: int) -> str:
+        """Point ``index``'s scenario as self-contained TOML text (arm inline, no paths).
+        ValueError (the row's reason) for an invalid point, IndexError out of range."""
+    def value_cells(self, index: int) -> list[str]:
+        """Point ``index``'s values as the CSV writes them."""
+    def row(
+        self, index: int, outcome: SimulationResult | Sequence[str] | BaseException
+    ) -> str:
+        """Point ``index``'s CSV line (no newline) from its ``SimulationResult``, its
+        ``sweep_cells``, or the exception ``point``/``simulate`` raised (an invalid row)."""

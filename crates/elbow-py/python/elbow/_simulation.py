@@ -21,6 +21,10 @@ class SimulationResult:
     (also attributes: ``result.q1``). ``summary``: steps, rows, initial and final samples,
     tracking errors, peak contact force. ``status``: ``"completed"``, ``"diverged"``,
     ``"controller_failed"`` or ``"interrupted"``; ``outcome``: its one-line message.
+    ``sweep_cells``: the run's row of an ``elbow sweep`` CSV after the index and the varied
+    values (``status``, ``reason``, ``t_final`` s, ..., ``run_time_s`` s: the columns of
+    ``SweepPlan.columns`` after the keys), as the command writes them; ``SweepPlan.row``
+    makes the whole line.
     """
 
     columns: dict[str, np.ndarray]
@@ -28,6 +32,7 @@ class SimulationResult:
     status: str
     outcome: str
     data: np.ndarray = field(repr=False)
+    sweep_cells: tuple[str, ...] = field(default=(), repr=False)
 
     def __getattr__(self, name: str) -> np.ndarray:
         cols = object.__getattribute__(self, "columns")
@@ -39,11 +44,13 @@ class SimulationResult:
 def simulate(scenario: str | os.PathLike | dict, arm: Arm | None = None) -> SimulationResult:
     """Run a scenario (a path to a scenario file, its TOML text, or a dict of the same
     keys) as ``elbow simulate`` does, with the GIL released; ``arm`` overrides the
-    scenario's arm. Raises ValueError (with ``NAME:LINE:COL``) for a bad scenario."""
-    data, names, summary, status, outcome = _simulate(
+    scenario's arm. Raises ValueError (with ``NAME:LINE:COL``) for a bad scenario, and for a
+    start whose torques or energy are not finite (as ``elbow simulate`` refuses it)."""
+    data, names, summary, status, outcome, cells = _simulate(
         os.fspath(scenario) if isinstance(scenario, os.PathLike) else scenario, arm
     )
     return SimulationResult(
         columns={n: data[i] for i, n in enumerate(names)},
         summary=summary, status=status, outcome=outcome, data=data,
+        sweep_cells=tuple(cells),
     )

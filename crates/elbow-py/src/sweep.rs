@@ -28,12 +28,15 @@ pub struct PySweepPlan {
 impl PySweepPlan {
     /// `index` as a point number, or IndexError.
     fn index(&self, index: i64) -> PyResult<u64> {
+        let n = self.plan.total();
         match u64::try_from(index) {
-            Ok(i) if i < self.plan.total() => Ok(i),
+            Ok(i) if i < n => Ok(i),
+            _ if n == 0 => Err(PyIndexError::new_err(format!(
+                "point {index}: the sweep has no points"
+            ))),
             _ => Err(PyIndexError::new_err(format!(
-                "point {index}: the sweep has points 0 to {} ({} points)",
-                self.plan.total() as i128 - 1,
-                self.plan.total()
+                "point {index}: the sweep has points 0 to {} ({n} points)",
+                n - 1
             ))),
         }
     }

@@ -15,6 +15,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import elbow
 
@@ -245,6 +247,39 @@ def test_the_plan_api(specs):
                                   name=str(specs / "grid.toml"))
     with pytest.raises(OSError):
         elbow.SweepPlan.from_file(specs / "missing.toml")
+
+
+garbage = st.one_of(
+    st.none(), st.booleans(), st.integers(-2**70, 2**70), st.floats(allow_nan=True),
+    st.text(max_size=8), st.lists(st.text(max_size=30), max_size=25),
+    st.builds(ValueError, st.text(max_size=5)), st.builds(KeyboardInterrupt),
+)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tail=st.text(max_size=60), i=st.integers(-2**70, 2**70), outcome=garbage)
+def test_no_panic_in_sweep_plans(specs, tail, i, outcome):
+    """Garbage specs, indices and outcomes give ValueError/TypeError/IndexError/OverflowError,
+    never a PanicException (a BaseException, which `except Exception` would not catch)."""
+    for text in (tail, "scenario = 'spring.toml'\n[[vary]]\nkey = " + tail,
+                 "scenario = 'spring.toml'\nmode = 'random'\nsamples = 3\n[[vary]]\n"
+                 "key = 'dt'\nrange = [" + tail):
+        try:
+            plan = elbow.SweepPlan.from_toml(text, base_dir=specs)
+        except ValueError:
+            continue
+        for call in (lambda: plan.point(i), lambda: plan.row(i, outcome),
+                     lambda: plan.value_cells(i), lambda: plan.point(i % max(len(plan), 1)),
+                     lambda: plan.row(i % max(len(plan), 1), outcome)):
+            try:
+                call()
+            except (ValueError, TypeError, IndexError, OverflowError):
+                pass
+    plan = elbow.SweepPlan.from_file(specs / "grid.toml")
+    try:
+        plan.row(i % 16, outcome)
+    except (ValueError, TypeError, IndexError, OverflowError):
+        pass
 
 
 def test_slurm_job_script_is_well_formed():

@@ -3,7 +3,8 @@
 use crate::plot::{Chart, Overlay, Series};
 use crate::theme::PALETTE;
 use crate::RunExtras;
-use elbow::{Arm, Sample, Wall};
+use elbow::angles::wrap_angle;
+use elbow::{Arm, Sample, Vec2, Wall};
 
 fn series(name: &str, color: usize, samples: &[Sample], f: impl Fn(&Sample) -> f64) -> Series {
     Series {
@@ -142,6 +143,26 @@ pub fn energy_chart(arm: &Arm, samples: &[Sample]) -> Chart {
 /// [`energy_chart`] with the simulator's own work terms when given (see
 /// [`energy_account_with`]); the balance's legend says which.
 pub fn energy_chart_with(arm: &Arm, samples: &[Sample], work: Option<&[[f64; 3]]>) -> Chart {
+    energy_chart_towards(arm, samples, work, None)
+}
+
+/// The energy of the arm at rest at `q_eq` (J): `E_eq = T + V = V(q_eq)`, on the same zero as
+/// the samples' energy (`T + V`, `V = 0` with both centres of mass at the base's height; see
+/// [`elbow::dynamics::energy`]). For the upright equilibrium this is the energy a swing-up
+/// pumps towards, [`elbow::underactuated::SwingUp::target_energy`].
+pub fn equilibrium_energy(arm: &Arm, q_eq: Vec2) -> f64 {
+    elbow::dynamics::energy(arm, q_eq, [0.0, 0.0]).total
+}
+
+/// [`energy_chart_with`], and with an equilibrium `q_eq` (of an `lqr` or `swing_up` run) a
+/// dashed horizontal line at `E_eq − E0` ([`equilibrium_energy`], on the plot's `E − E0`
+/// scale), labelled with `E_eq`: the energy a swing-up pumps the arm towards.
+pub fn energy_chart_towards(
+    arm: &Arm,
+    samples: &[Sample],
+    work: Option<&[[f64; 3]]>,
+    equilibrium: Option<Vec2>,
+) -> Chart {
     let exact = work.is_some_and(|w| w.len() == samples.len());
     let acc = energy_account_with(arm, samples, work);
     let e0 = samples.first().map_or(0.0, |s| s.energy);
@@ -176,7 +197,16 @@ pub fn energy_chart_with(arm: &Arm, samples: &[Sample], work: Option<&[[f64; 3]]
     } else {
         "Energy E − E0 (no work done: a drift is integration error)".to_string()
     };
-    time_chart(&title, "energy (J)", series)
+    let mut chart = time_chart(&title, "energy (J)", series);
+    if let Some(q) = equilibrium {
+        let e = equilibrium_energy(arm, q);
+        chart.overlays.push(Overlay::HLine {
+            y: e - e0,
+            label: format!("at rest at the equilibrium: E = {} J", sig(e)),
+            color: PALETTE[5],
+        });
+    }
+    chart
 }
 
 /// `v` to 6 significant digits, without a trailing `.0` or `-0`.
@@ -200,29 +230,82 @@ fn sig(v: f64) -> String {
 
 /// Phase portraits: `q̇ᵢ` against `qᵢ` for each joint, with the start marked.
 pub fn phase_chart(samples: &[Sample]) -> Chart {
+    phase_chart_about(samples, None)
+}
+
+/// [`phase_chart`]; with an equilibrium `q_eq` (of an `lqr` or `swing_up` run) the angles are
+/// wrapped into `(−π, π]` ([`elbow::angles::wrap_angle`]), so that an orbit swung up to the
+/// equilibrium closes on it however many turns the arm made, the curve is broken where an
+/// angle wraps (no line across the plot), and `(q_eq,ᵢ, 0)` is marked for each joint.
+pub fn phase_chart_about(samples: &[Sample], equilibrium: Option<Vec2>) -> Chart {
+    let wrap = |a: f64| {
+        if equilibrium.is_some() {
+            wrap_angle(a)
+        } else {
+            a
+        }
+    };
+    let mut series = Vec::new();
+    for j in 0..2 {
+        let mut piece: Vec<[f64; 2]> = Vec::new();
+        let mut first = true;
+        for s in samples {
+            let p = [wrap(s.state.q[j]), s.state.qd[j]];
+            if let Some(prev) = piece.last() {
+                if (p[0] - prev[0]).abs() > std::f64::consts::PI {
+                    // Wrapped: end this piece, start another (unnamed: one legend entry).
+                    series.push(Series {
+                        name: if first {
+                            format!("joint {}", j + 1)
+                        } else {
+                            String::new()
+                        },
+                        points: std::mem::take(&mut piece),
+                        color: PALETTE[j],
+                        dashed: false,
+                    });
+                    first = false;
+                }
+            }
+            piece.push(p);
+        }
+        series.push(Series {
+            name: if first {
+                format!("joint {}", j + 1)
+            } else {
+                String::new()
+            },
+            points: piece,
+            color: PALETTE[j],
+            dashed: false,
+        });
+    }
     let mut chart = Chart {
-        title: "Phase portraits".into(),
+        title: if equilibrium.is_some() {
+            "Phase portraits (angles wrapped to (−π, π])".into()
+        } else {
+            "Phase portraits".into()
+        },
         x_label: "q (rad)".into(),
         y_label: "q̇ (rad/s)".into(),
-        series: (0..2)
-            .map(|j| Series {
-                name: format!("joint {}", j + 1),
-                points: samples
-                    .iter()
-                    .map(|s| [s.state.q[j], s.state.qd[j]])
-                    .collect(),
-                color: PALETTE[j],
-                dashed: false,
-            })
-            .collect(),
+        series,
         overlays: vec![],
         equal_aspect: false,
     };
     if let Some(s) = samples.first() {
         for (j, color) in PALETTE.iter().take(2).enumerate() {
             chart.overlays.push(Overlay::Marker {
-                at: [s.state.q[j], s.state.qd[j]],
+                at: [wrap(s.state.q[j]), s.state.qd[j]],
                 label: format!("start {}", j + 1),
+                color: *color,
+            });
+        }
+    }
+    if let Some(q) = equilibrium {
+        for (j, color) in PALETTE.iter().take(2).enumerate() {
+            chart.overlays.push(Overlay::Marker {
+                at: [wrap(q[j]), 0.0],
+                label: format!("equilibrium {}", j + 1),
                 color: *color,
             });
         }
@@ -300,8 +383,11 @@ pub fn run_figures_with(
                 ],
             ),
         ),
-        ("energy", energy_chart_with(arm, samples, extras.work)),
-        ("phase", phase_chart(samples)),
+        (
+            "energy",
+            energy_chart_towards(arm, samples, extras.work, extras.equilibrium),
+        ),
+        ("phase", phase_chart_about(samples, extras.equilibrium)),
         ("joint_power", power_chart(samples)),
     ];
     let mut path = Chart {

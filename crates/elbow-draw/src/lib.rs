@@ -8,6 +8,7 @@ pub mod figures;
 pub mod labels;
 pub mod player;
 pub mod plot;
+pub mod strobe;
 pub mod sweep;
 pub mod theme;
 
@@ -253,11 +254,16 @@ pub struct RunExtras<'a> {
     /// samples (see [`figures::EnergyAccount`]), which cannot resolve a contact force
     /// switching on between two samples.
     pub work: Option<&'a [[f64; 3]]>,
+    /// The equilibrium an `lqr` or `swing_up` controller balances about (rad, relative `q2`):
+    /// the phase portrait wraps the angles into `(−π, π]` and marks it, and the energy plot
+    /// draws the energy at rest there, `V(q_eq)` (the upright energy a swing-up pumps
+    /// towards; see [`figures::energy_chart_towards`]).
+    pub equilibrium: Option<Vec2>,
 }
 
 impl RunExtras<'_> {
-    /// Every series has one finite value per sample of a run of `n` samples, and `x0` is
-    /// finite.
+    /// Every series has one finite value per sample of a run of `n` samples, and `x0` and
+    /// `equilibrium` are finite.
     pub fn check(&self, n: usize) -> Result<()> {
         for (name, r) in [
             ("reference_q", self.reference_q),
@@ -294,19 +300,19 @@ impl RunExtras<'_> {
                 });
             }
         }
-        if let Some(x) = self.x0 {
-            if !x[0].is_finite() || !x[1].is_finite() {
-                return Err(DrawError::NonFiniteExtra {
-                    name: "x0",
-                    index: 0,
-                });
+        for (name, v) in [("x0", self.x0), ("equilibrium", self.equilibrium)] {
+            if let Some(x) = v {
+                if !x[0].is_finite() || !x[1].is_finite() {
+                    return Err(DrawError::NonFiniteExtra { name, index: 0 });
+                }
             }
         }
         Ok(())
     }
 }
 
-/// Every picture of a run: `plots/*.svg` and `*.png`, `animation.gif`, `player.html`.
+/// Every picture of a run: `plots/*.svg` and `*.png` (the charts of
+/// [`figures::run_figures_with`] and the [`strobe`] figure), `animation.gif`, `player.html`.
 /// `command` is a commanded contact force to show beside the measured one.
 pub fn render_run(
     arm: &Arm,
@@ -340,6 +346,15 @@ pub fn render_run_with(
                 bytes,
             });
         }
+    }
+    for format in [Format::Svg, Format::Png] {
+        let bytes = render(format, strobe::SIZE.0, strobe::SIZE.1, &|c| {
+            strobe::draw_strobe(c, arm, wall, samples);
+        })?;
+        files.push(RunFile {
+            path: format!("plots/strobe.{}", format.ext()),
+            bytes,
+        });
     }
     files.push(RunFile {
         path: "animation.gif".into(),

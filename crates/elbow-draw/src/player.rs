@@ -6,7 +6,10 @@
 //! labelled arrow, the desired tip path when the run tracks one, the set point `x0`; live readouts of q, q̇, τ
 //! and (only while in contact) the contact force; a plot of a chosen quantity (q, q̇, τ, the
 //! energy account, the contact force, the tracking error) with time ticks and a cursor. The
-//! canvases are drawn at the screen's pixel density (HiDPI).
+//! canvases are drawn at the screen's pixel density (HiDPI). A passive joint (acrobot,
+//! pendubot) is drawn as in the still pictures, a dashed ring with a cross, its torque reads
+//! "(passive)", and `<div id="joints" data-actuated="passive motor">` says which joint is
+//! which, with a legend when one is passive.
 //!
 //! Opening it with `#selftest` makes the page exercise those controls and write the result
 //! into `<pre id="selftest">`, which the tests read through headless Chromium.
@@ -55,6 +58,8 @@ pub fn html_with(
     let mut data = String::from("{");
     let [l1, l2] = arm.lengths();
     let _ = write!(data, "\"l1\":{l1},\"l2\":{l2},");
+    let [a1, a2] = arm.actuated();
+    let _ = write!(data, "\"actuated\":[{a1},{a2}],");
     match wall {
         Some(w) => {
             let (p, n) = (w.point(), w.normal());
@@ -142,7 +147,7 @@ const TEMPLATE: &str = r##"<!doctype html>
   #time { white-space: nowrap; display: inline-block; min-width: 11em; font-variant-numeric: tabular-nums; }
   #readout { font: 13px "DejaVu Sans Mono", monospace; background: #f6f6f6; padding: 10px; margin: 0; white-space: pre; }
   #force { font: 13px "DejaVu Sans Mono", monospace; color: #c81e1e; background: #f6f6f6; padding: 0 10px 10px; margin: 0 0 10px; white-space: pre; }
-  #keys { color: #6e6e6e; font-size: 12px; margin-top: 4px; }
+  #keys, #joints { color: #6e6e6e; font-size: 12px; margin-top: 4px; }
   button { font: inherit; padding: 3px 10px; }
 </style>
 </head>
@@ -165,6 +170,7 @@ const TEMPLATE: &str = r##"<!doctype html>
       <span id="time"></span>
     </div>
     <div id="keys">keys: space play/pause · ←/→ one frame (shift: ten) · ↑/↓ speed · Home/End start/end</div>
+    <div id="joints"></div>
   </div>
   <div>
     <pre id="readout"></pre>
@@ -187,6 +193,12 @@ const cv = $("view"), pl = $("plot");
 const scrub = $("scrub"), playBtn = $("play"), speedSel = $("speed"), timeEl = $("time");
 const readout = $("readout"), forceEl = $("force"), qSel = $("quantity");
 const N = D.t.length, reach = D.l1 + D.l2;
+// Which joints have a motor; a passive one is drawn as a dashed ring with a cross.
+const ACT = D.actuated, jointsEl = $("joints");
+jointsEl.dataset.actuated = ACT.map(a => a ? "motor" : "passive").join(" ");
+if (!ACT.every(a => a)) jointsEl.textContent = "joints: " + ACT.map((a, j) =>
+  `${j + 1} ${a ? "motor (ring)" : "passive, no motor (dashed ring with a cross)"}`).join(" · ");
+const tauName = j => ACT[j] ? `τ${j + 1}` : `τ${j + 1} (passive)`;
 scrub.max = N - 1;
 // HiDPI: the backing store has devicePixelRatio pixels per CSS pixel; drawing is in CSS px.
 const dpr = Math.max(1, window.devicePixelRatio || 1);
@@ -217,7 +229,7 @@ const C = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00"];
 const Q = [
   { key: "q", label: "joint angles", unit: "rad", series: [["q1", "q1"], ["q2", "q2 (relative)"]] },
   { key: "qd", label: "joint rates", unit: "rad/s", series: [["qd1", "q̇1"], ["qd2", "q̇2"]] },
-  { key: "tau", label: "joint torques", unit: "N m", series: [["tau1", "τ1"], ["tau2", "τ2"]] },
+  { key: "tau", label: "joint torques", unit: "N m", series: [["tau1", tauName(0)], ["tau2", tauName(1)]] },
   { key: "energy", label: "energy account", unit: "J",
     series: [["dE", "E − E0"], ["Wm", "motors"], ["Wc", "wall"], ["Wf", "friction"], ["bal", "balance"]] },
   { key: "force", label: "contact force (tip on wall)", unit: "N", series: [["fx", "fx"], ["fy", "fy"]], when: () => D.wall !== null },
@@ -320,10 +332,19 @@ function draw(i) {
   const f = fk(i);
   line([0, 0], f.elbow, "#0072b2", 9);
   line(f.elbow, f.tip, "#d55e00", 9);
-  for (const p of [[0, 0], f.elbow]) {
-    ctx.fillStyle = "#fff"; ctx.strokeStyle = "#282828"; ctx.lineWidth = 2;
-    ctx.beginPath(); ctx.arc(...px(p), 6, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
-  }
+  [[0, 0], f.elbow].forEach((p, j) => {
+    const [x, y] = px(p);
+    ctx.fillStyle = "#fff"; ctx.strokeStyle = "#282828"; ctx.lineWidth = ACT[j] ? 2 : 1.5;
+    ctx.setLineDash(ACT[j] ? [] : [4.5, 3]);
+    ctx.beginPath(); ctx.arc(x, y, 6, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+    ctx.setLineDash([]);
+    if (!ACT[j]) {
+      // A pin with nothing driving it: a cross inside the ring.
+      const d = 3.3;
+      ctx.beginPath(); ctx.moveTo(x - d, y - d); ctx.lineTo(x + d, y + d);
+      ctx.moveTo(x - d, y + d); ctx.lineTo(x + d, y - d); ctx.stroke();
+    }
+  });
   const F = Math.hypot(D.fx[i], D.fy[i]);
   if (F > 1e-9 && fmax > 0) {
     // The wall's push on the tip, −F, labelled so beyond the arrowhead.
@@ -341,7 +362,8 @@ function draw(i) {
     `t      ${D.t[i].toFixed(4)} s   frame ${i + 1} of ${N}\n` +
     `q1     ${fmtNum(D.q1[i], 4)} rad\nq2     ${fmtNum(D.q2[i], 4)} rad (relative)\n` +
     `qd1    ${fmtNum(D.qd1[i], 4)} rad/s\nqd2    ${fmtNum(D.qd2[i], 4)} rad/s\n` +
-    `tau1   ${fmtNum(D.tau1[i], 3)} N m\ntau2   ${fmtNum(D.tau2[i], 3)} N m\n` +
+    `tau1   ${fmtNum(D.tau1[i], 3)} N m${ACT[0] ? "" : " (passive)"}\n` +
+    `tau2   ${fmtNum(D.tau2[i], 3)} N m${ACT[1] ? "" : " (passive)"}\n` +
     `tip    (${fmtNum(f.tip[0], 4)}, ${fmtNum(f.tip[1], 4)}) m`;
   // The force line only while in contact; its place is kept so that nothing jumps.
   const contact = F > 1e-9;
@@ -461,12 +483,20 @@ if (location.hash === "#selftest") {
     // Every plotted quantity draws, with time ticks.
     const quantities = {};
     for (const o of qSel.options) { qSel.value = o.value; qSel.dispatchEvent(new Event("change")); quantities[o.value] = { series: quantity.series.length, ticks: plotTicks }; }
+    // Each joint's centre pixel: dark where a cross is drawn (passive), white in a motor's ring.
+    seek(0);
+    const f0 = fk(0), centre = [[0, 0], f0.elbow].map(p => {
+      const [x, y] = px(p), d = ctx.getImageData(Math.round(x * dpr), Math.round(y * dpr), 1, 1).data;
+      return d[0] + d[1] + d[2] < 3 * 128;
+    });
+    const joints = { actuated: jointsEl.dataset.actuated, legend: jointsEl.textContent, centreDark: centre,
+      tauLines: readout.textContent.split("\n").filter(l => l.startsWith("tau")) };
     const result = {
       frames: N, drawn: framesDrawn, drawnWhilePlaying, index: scrubbed, target,
       moved, readout: readout.textContent.split("\n")[0], errors,
       dpr, viewPixels: cv.width, viewCss: V.w, plotPixels: pl.width,
       maxSpeed: Math.max(...[...speedSel.options].map(o => Number(o.value))),
-      keys: k, timeLines, forceNoContact, forceContact, quantities,
+      keys: k, timeLines, forceNoContact, forceContact, quantities, joints,
       ok: errors.length === 0 && framesDrawn > 1 && scrubbed === target && readout.textContent.includes("q1"),
     };
     out.textContent = JSON.stringify(result);

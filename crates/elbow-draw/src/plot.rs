@@ -44,6 +44,16 @@ pub enum Overlay {
         /// Where (data units).
         at: [f64; 2],
     },
+    /// A horizontal dashed line at `y` (data units) across the plot, labelled near its right
+    /// end (e.g. a target value); kept in view.
+    HLine {
+        /// Its height (data units).
+        y: f64,
+        /// Label.
+        label: String,
+        /// Colour.
+        color: Color,
+    },
     /// A labelled dot.
     Marker {
         /// Where.
@@ -192,7 +202,12 @@ fn bounds(chart: &Chart) -> ([f64; 2], [f64; 2]) {
                 take(&[center[0] - radius, center[1] - radius]);
                 take(&[center[0] + radius, center[1] + radius]);
             }
-            Overlay::Line { .. } => {}
+            Overlay::HLine { .. } | Overlay::Line { .. } => {}
+        }
+    }
+    for o in &chart.overlays {
+        if let Overlay::HLine { y: v, .. } = o {
+            y = [y[0].min(*v), y[1].max(*v)];
         }
     }
     let pad = |r: [f64; 2]| {
@@ -240,6 +255,91 @@ fn clip(a: [f64; 2], d: [f64; 2], bx: [f64; 2], by: [f64; 2]) -> Option<([f64; 2
     })
 }
 
+/// Where a chart's data land on a `w × h` canvas, exactly as [`chart_labels`] lays it out:
+/// the plot area (px, y down) and the data ranges it spans, so that a test (or an overlay)
+/// can find the pixel of a data point with [`PlotScale::px`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlotScale {
+    /// Left edge of the plot area (px).
+    pub left: f64,
+    /// Top edge of the plot area (px).
+    pub top: f64,
+    /// Width of the plot area (px).
+    pub width: f64,
+    /// Height of the plot area (px).
+    pub height: f64,
+    /// The x range shown, `[min, max]` (data units).
+    pub x: [f64; 2],
+    /// The y range shown, `[min, max]` (data units).
+    pub y: [f64; 2],
+    /// The power of ten factored out of the y tick labels.
+    y_exp: i32,
+    /// The legend's own row under the title (px), when it does not fit beside the title.
+    legend_row: Option<f64>,
+}
+
+impl PlotScale {
+    /// Data `[x, y]` → pixel `[px, py]`: `px = left + (x − x0)/(x1 − x0)·width`,
+    /// `py = top + (y1 − y)/(y1 − y0)·height`.
+    pub fn px(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            self.left + (p[0] - self.x[0]) / (self.x[1] - self.x[0]) * self.width,
+            self.top + (self.y[1] - p[1]) / (self.y[1] - self.y[0]) * self.height,
+        ]
+    }
+}
+
+/// The [`PlotScale`] of `chart` drawn on a `w × h` canvas. The left margin grows with the
+/// widest y tick label; the legend goes beside the title when there is room and on its own
+/// row under it otherwise (the plot then starts lower); with `equal_aspect` one range is
+/// widened so that a unit is as long across as up.
+pub fn chart_scale(chart: &Chart, w: f64, h: f64) -> PlotScale {
+    let (right, bottom) = (24.0, 56.0);
+    let legend_w: f64 = chart
+        .series
+        .iter()
+        .filter(|s| !s.name.is_empty())
+        .map(|s| text_width(&s.name, theme::TICK) + 40.0)
+        .sum();
+    let (mut bx, mut by) = bounds(chart);
+    // The y ticks depend only on the y range (before any equal-aspect widening, which is
+    // applied below and may add ticks of the same step); their width sets the left margin.
+    let probe = nice_ticks(by[0], by[1], 6);
+    let y_exp = axis_exponent(&probe.0, probe.1);
+    let y_unit = 10f64.powi(y_exp);
+    let scaled: Vec<f64> = probe.0.iter().map(|v| v / y_unit).collect();
+    let left = (tick_texts(&scaled, probe.1 / y_unit).0 + 18.0).max(58.0);
+    let title_w = text_width(&chart.title, theme::TITLE);
+    let legend_row = if left + title_w + 24.0 + legend_w <= w - right {
+        None
+    } else {
+        Some(52.0)
+    };
+    let top = if legend_row.is_some() { 78.0 } else { 58.0 };
+    let (pw, ph) = (w - left - right, h - top - bottom);
+    if chart.equal_aspect {
+        // Widen one range so that a metre is as long across as up.
+        let (sx, sy) = ((bx[1] - bx[0]) / pw, (by[1] - by[0]) / ph);
+        if sx > sy {
+            let mid = 0.5 * (by[0] + by[1]);
+            by = [mid - 0.5 * sx * ph, mid + 0.5 * sx * ph];
+        } else {
+            let mid = 0.5 * (bx[0] + bx[1]);
+            bx = [mid - 0.5 * sy * pw, mid + 0.5 * sy * pw];
+        }
+    }
+    PlotScale {
+        left,
+        top,
+        width: pw,
+        height: ph,
+        x: bx,
+        y: by,
+        y_exp,
+        legend_row,
+    }
+}
+
 /// Draw `chart` over the whole canvas.
 pub fn draw_chart(c: &mut dyn Canvas, chart: &Chart) {
     chart_labels(c, chart);
@@ -262,50 +362,18 @@ fn tick_texts(ts: &[f64], step: f64) -> (f64, Vec<String>) {
 pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
-    let (right, bottom) = (24.0, 56.0);
     let named: Vec<&Series> = chart.series.iter().filter(|s| !s.name.is_empty()).collect();
-    let legend_w: f64 = named
-        .iter()
-        .map(|s| text_width(&s.name, theme::TICK) + 40.0)
-        .sum();
-    let (mut bx, mut by) = bounds(chart);
-    // The y ticks depend only on the y range (before any equal-aspect widening, which is
-    // applied below and may add ticks of the same step); their width sets the left margin.
-    let probe = nice_ticks(by[0], by[1], 6);
-    let y_exp = axis_exponent(&probe.0, probe.1);
+    let sc = chart_scale(chart, w, h);
+    let (left, top, pw, ph, bx, by) = (sc.left, sc.top, sc.width, sc.height, sc.x, sc.y);
+    let (y_exp, legend_row) = (sc.y_exp, sc.legend_row);
     let y_unit = 10f64.powi(y_exp);
     let scaled = |ts: &[f64]| ts.iter().map(|v| v / y_unit).collect::<Vec<f64>>();
-    let left = (tick_texts(&scaled(&probe.0), probe.1 / y_unit).0 + 18.0).max(58.0);
     let y_label = if y_exp == 0 {
         chart.y_label.clone()
     } else {
         format!("{}, tick values × 10{}", chart.y_label, superscript(y_exp))
     };
-    let title_w = text_width(&chart.title, theme::TITLE);
-    let legend_row = if left + title_w + 24.0 + legend_w <= w - right {
-        None
-    } else {
-        Some(52.0)
-    };
-    let top = if legend_row.is_some() { 78.0 } else { 58.0 };
-    let (pw, ph) = (w - left - right, h - top - bottom);
-    if chart.equal_aspect {
-        // Widen one range so that a metre is as long across as up.
-        let (sx, sy) = ((bx[1] - bx[0]) / pw, (by[1] - by[0]) / ph);
-        if sx > sy {
-            let mid = 0.5 * (by[0] + by[1]);
-            by = [mid - 0.5 * sx * ph, mid + 0.5 * sx * ph];
-        } else {
-            let mid = 0.5 * (bx[0] + bx[1]);
-            bx = [mid - 0.5 * sy * pw, mid + 0.5 * sy * pw];
-        }
-    }
-    let to_px = |p: [f64; 2]| {
-        [
-            left + (p[0] - bx[0]) / (bx[1] - bx[0]) * pw,
-            top + (by[1] - p[1]) / (by[1] - by[0]) * ph,
-        ]
-    };
+    let to_px = |p: [f64; 2]| sc.px(p);
     let plot_area = Rect::new(left, top, left + pw, top + ph);
     lay.fixed(
         [left, 30.0],
@@ -421,6 +489,13 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
                 c.circle(p, 3.0, Some(theme::INK), None);
                 lay.avoid_box(Rect::new(p[0] - 13.0, p[1] - 3.0, p[0] + 13.0, p[1] + 15.0));
                 lay.label_in(p, "base", theme::TICK, theme::INK, 6.0, label_region);
+            }
+            Overlay::HLine { y, label, color } => {
+                let (a, b) = (to_px([bx[0], *y]), to_px([bx[1], *y]));
+                c.line(a, b, Stroke::dashed(*color, 1.5));
+                lay.avoid_segment(a, b, 1.5);
+                let at = [left + 0.8 * pw, a[1]];
+                lay.label_in(at, label, theme::TICK, *color, 4.0, label_region);
             }
             Overlay::Marker { .. } => {}
         }

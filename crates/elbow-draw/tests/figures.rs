@@ -121,6 +121,7 @@ fn a_run_renders_to_every_output() {
             "energy",
             "phase",
             "joint_power",
+            "strobe",
         ];
         if with_wall {
             want.push("contact_force");
@@ -133,6 +134,7 @@ fn a_run_renders_to_every_output() {
                 );
             }
         }
+        // The charts and the strobe figure (each as SVG and PNG), the GIF and the player.
         assert_eq!(files.len(), want.len() * 2 + 2);
         for f in &files {
             match f.path.rsplit('.').next().unwrap() {
@@ -215,6 +217,7 @@ fn references_add_their_plots_and_must_match_the_samples() {
         reference_tip: Some(&tip),
         x0: Some([1.5, 0.3]),
         work: None,
+        equilibrium: None,
     };
     let files = render_run_with(&arm, wall.as_ref(), &rec, None, "refs", &extras).unwrap();
     let names: Vec<&str> = files.iter().map(|f| f.path.as_str()).collect();

@@ -190,6 +190,8 @@ fn run_charts_place_labels_without_collisions() {
             reference_tip: (n % 2 == 1).then_some(&reference_tip[..]),
             x0: (n % 2 == 1).then_some([1.0, 0.5]),
             work: None,
+            // An equilibrium adds the energy plot's line and the phase portrait's markers.
+            equilibrium: (n % 2 == 1).then_some([std::f64::consts::FRAC_PI_2, 0.0]),
         };
         for (stem, chart) in
             figures::run_figures_with(&arm, &samples, wall.as_ref(), Some([5.0, 0.0]), &extras)
@@ -202,6 +204,37 @@ fn run_charts_place_labels_without_collisions() {
                     plot::draw_chart(c, &chart)
                 });
             }
+        }
+    }
+    assert_eq!(placed_on_something, 0);
+}
+
+#[test]
+fn strobe_figures_place_labels_without_collisions() {
+    let mut seed = 57;
+    let mut placed_on_something = 0;
+    for n in 0..30 {
+        let mut r = |a: f64, b: f64| a + (b - a) * lcg(&mut seed);
+        let arm = random_arm(&mut r)
+            .with_actuated([[false, true], [true, false], [true, true]][n % 3])
+            .unwrap();
+        let samples = random_run(&mut seed, n % 5 == 0);
+        let wall = (n % 4 == 0).then(|| Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 0.0, 0.0).unwrap());
+        let (w, h) = (640.0, 640.0);
+        let draw =
+            |c: &mut dyn Canvas| elbow_draw::strobe::draw_strobe(c, &arm, wall.as_ref(), &samples);
+        let labels = draw(&mut Svg::new(w, h));
+        placed_on_something += check(&format!("strobe {n}"), &labels, w, h);
+        let passive = arm.actuated() != [true, true];
+        assert_eq!(
+            labels.iter().any(|l| l.text.contains("passive joint")),
+            passive,
+            "{labels:?}"
+        );
+        if n < 3 {
+            preview(&format!("strobe{n}"), 640, 640, &|c| {
+                draw(c);
+            });
         }
     }
     assert_eq!(placed_on_something, 0);

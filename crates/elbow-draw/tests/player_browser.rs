@@ -92,6 +92,7 @@ fn player_runs_in_headless_chromium() {
             reference_tip: Some(&reference_tip),
             x0: Some([1.25, 0.4]),
             work: None,
+            equilibrium: None,
         },
     );
     assert!(

@@ -342,6 +342,7 @@ fn put_pictures(sc: &Scenario, samples: &[Sample], out: &mut OutputDir) -> CliRe
             None
         },
         work: Some(&work),
+        equilibrium: sc.equilibrium,
     };
     let files = elbow_draw::render_run_with(
         &sc.arm,

@@ -21,6 +21,9 @@ pub struct Built {
     pub force_command: Option<Vec2>,
     /// Where the arm starts when the file has no `[initial]` table (on a trajectory's start).
     pub start: Option<State>,
+    /// The equilibrium an `lqr` or `swing_up` controller balances about (rad): the pictures
+    /// mark it and draw its energy.
+    pub equilibrium: Option<Vec2>,
 }
 
 impl Built {
@@ -29,6 +32,7 @@ impl Built {
             controller: Box::new(c),
             force_command: None,
             start: None,
+            equilibrium: None,
         })
     }
 }

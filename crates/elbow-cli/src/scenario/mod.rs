@@ -41,6 +41,8 @@ pub struct Scenario {
     pub wall: Option<Wall>,
     /// The commanded contact force (N), for force control.
     pub force_command: Option<Vec2>,
+    /// The equilibrium an `lqr` or `swing_up` controller balances about (rad, relative `q2`).
+    pub equilibrium: Option<Vec2>,
 }
 
 impl Scenario {
@@ -302,6 +304,7 @@ fn build(
                 controller: Box::new(Passive),
                 force_command: None,
                 start: None,
+                equilibrium: None,
             },
             "none".to_string(),
         ),
@@ -381,5 +384,6 @@ fn build(
         controller_kind: kind,
         wall,
         force_command: built.force_command,
+        equilibrium: built.equilibrium,
     })
 }

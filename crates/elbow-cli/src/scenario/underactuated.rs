@@ -102,7 +102,11 @@ fn lqr_design(p: &Params) -> CliResult<LqrDesign> {
 
 /// `kind = "lqr"`.
 pub fn lqr(p: &Params) -> CliResult<Built> {
-    Built::of(Lqr::new(lqr_design(p)?))
+    let d = lqr_design(p)?;
+    Ok(Built {
+        equilibrium: Some(d.equilibrium),
+        ..Built::of(Lqr::new(d))?
+    })
 }
 
 /// `kind = "swing_up"`.
@@ -116,7 +120,10 @@ pub fn swing_up(p: &Params) -> CliResult<Built> {
     };
     let lqr = lqr_design(p)?;
     match SwingUp::new(p.arm, lqr, gains) {
-        Ok(c) => Built::of(c),
+        Ok(c) => Ok(Built {
+            equilibrium: Some(lqr.equilibrium),
+            ..Built::of(c)?
+        }),
         Err(e) => p.loc.at(blame(p, &e), e),
     }
 }

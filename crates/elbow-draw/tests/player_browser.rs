@@ -43,6 +43,39 @@ fn headless(browser: &PathBuf, profile: &std::path::Path) -> Command {
     c
 }
 
+/// Write `html` into a fresh folder `name`, open it with `#selftest` in headless Chromium
+/// (device pixel ratio 2) and return the folder, the page, the self-test's JSON and the DOM.
+fn selftest(browser: &PathBuf, name: &str, html: &str) -> (PathBuf, PathBuf, String, String) {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("player.html");
+    std::fs::write(&page, html).unwrap();
+    let url = format!("file://{}#selftest", page.display());
+
+    let out = headless(browser, &dir.join("profile"))
+        .arg("--force-device-scale-factor=2")
+        .arg("--dump-dom")
+        .arg(&url)
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let start = dom.find("<pre id=\"selftest\">").unwrap_or_else(|| {
+        panic!(
+            "no self-test output; chromium said: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let rest = &dom[start + "<pre id=\"selftest\">".len()..];
+    let json = &rest[..rest.find("</pre>").unwrap()];
+    let json = json
+        .replace("&quot;", "\"")
+        .replace("&amp;", "&")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">");
+    (dir, page, json, dom.into_owned())
+}
+
 #[test]
 fn player_runs_in_headless_chromium() {
     let Some(browser) = chromium() else {
@@ -100,33 +133,7 @@ fn player_runs_in_headless_chromium() {
         "the run starts free and reaches the wall"
     );
 
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("player-test");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let page = dir.join("player.html");
-    std::fs::write(&page, html).unwrap();
-    let url = format!("file://{}#selftest", page.display());
-
-    let out = headless(&browser, &dir.join("profile"))
-        .arg("--force-device-scale-factor=2")
-        .arg("--dump-dom")
-        .arg(&url)
-        .output()
-        .unwrap();
-    let dom = String::from_utf8_lossy(&out.stdout);
-    let start = dom.find("<pre id=\"selftest\">").unwrap_or_else(|| {
-        panic!(
-            "no self-test output; chromium said: {}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
-    let rest = &dom[start + "<pre id=\"selftest\">".len()..];
-    let json = &rest[..rest.find("</pre>").unwrap()];
-    let json = json
-        .replace("&quot;", "\"")
-        .replace("&amp;", "&")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">");
+    let (dir, page, json, dom) = selftest(&browser, "player-test", &html);
     let v: serde_json_lite::Value = serde_json_lite::parse(&json);
     assert_eq!(v.get("errors"), "[]", "console errors: {json}");
     assert_eq!(v.get("ok"), "true", "{json}");
@@ -199,6 +206,14 @@ fn player_runs_in_headless_chromium() {
         );
     }
 
+    // Both joints have motors: plain rings (a white centre), no "passive" anywhere.
+    let joints = serde_json_lite::parse(&v.get("joints"));
+    assert_eq!(joints.get("actuated"), "\"motor motor\"", "{json}");
+    assert_eq!(joints.get("centreDark"), "[false,false]", "{json}");
+    assert_eq!(joints.get("legend"), "\"\"", "{json}");
+    assert!(!joints.get("tauLines").contains("passive"), "{json}");
+    assert!(dom.contains("data-actuated=\"motor motor\""), "{dom}");
+
     // A screenshot as a test artefact, for a person to look at.
     let shots = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-artifacts");
     std::fs::create_dir_all(&shots).unwrap();
@@ -215,6 +230,66 @@ fn player_runs_in_headless_chromium() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(std::fs::metadata(&shot).unwrap().len() > 10_000);
+}
+
+/// An acrobot (passive shoulder) swinging freely: the player draws the shoulder as a dashed
+/// ring with a cross (its centre pixel dark, the elbow motor's white), says so in a legend
+/// and a data attribute, and reads its torque as passive.
+#[test]
+fn player_marks_passive_joints() {
+    let Some(browser) = chromium() else {
+        if std::env::var_os("CI").is_none() {
+            eprintln!("SKIPPED player_marks_passive_joints: no chromium (apt-get install chromium)");
+            return;
+        }
+        panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
+    };
+    for (actuated, want) in [
+        ([false, true], ["passive motor", "[true,false]"]),
+        ([true, false], ["motor passive", "[false,true]"]),
+    ] {
+        let arm = Arm::spong_acrobot().with_actuated(actuated).unwrap();
+        let mut rec = Vec::new();
+        let setup = elbow::SimSetup {
+            arm: arm.clone(),
+            config: SimConfig {
+                duration: 1.0,
+                ..SimConfig::default()
+            },
+            controller: Box::new(elbow::control::Passive),
+            environments: vec![],
+            initial: State::new([-1.2, 0.8], [0.0, 0.0]),
+        };
+        let run = simulate(setup, &mut rec, elbow::RunOptions::default()).unwrap();
+        assert_eq!(run.outcome, elbow::Outcome::Completed);
+        let html = elbow_draw::player::html(&arm, None, &rec, "acrobot");
+        let name = format!("player-passive-{}", want[0].replace(' ', "-"));
+        let (_, _, json, dom) = selftest(&browser, &name, &html);
+        let v = serde_json_lite::parse(&json);
+        assert_eq!(v.get("errors"), "[]", "console errors: {json}");
+        assert_eq!(v.get("ok"), "true", "{json}");
+        let joints = serde_json_lite::parse(&v.get("joints"));
+        assert_eq!(joints.get("actuated"), format!("\"{}\"", want[0]), "{json}");
+        assert_eq!(joints.get("centreDark"), want[1], "{json}");
+        let passive = actuated.iter().position(|a| !a).unwrap() + 1;
+        assert!(
+            joints.get("legend").contains(&format!("{passive} passive, no motor")),
+            "{json}"
+        );
+        // The passive joint's torque reads 0 and "(passive)", the motor's does not.
+        let tau = joints.get("tauLines");
+        let lines: Vec<&str> = tau.trim_matches(['[', ']']).split("\",\"").collect();
+        assert_eq!(lines.len(), 2, "{tau}");
+        for (j, line) in lines.iter().enumerate() {
+            assert_eq!(line.contains("(passive)"), !actuated[j], "{tau}");
+        }
+        assert!(lines[passive - 1].contains(" 0.000 N m (passive)"), "{tau}");
+        // The DOM itself says which joint is passive.
+        assert!(
+            dom.contains(&format!("data-actuated=\"{}\"", want[0])),
+            "{dom}"
+        );
+    }
 }
 
 /// Just enough JSON reading for one flat object of numbers, booleans and strings.

@@ -687,6 +687,8 @@ fn simulate_writes_pictures_unless_told_not_to() {
         "tip_path",
         "energy",
         "contact_force",
+        "phase",
+        "strobe",
     ] {
         for ext in ["png", "svg"] {
             let p = with.join(format!("plots/{stem}.{ext}"));

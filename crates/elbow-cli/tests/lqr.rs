@@ -285,3 +285,64 @@ fn lqr_and_swing_up_kinds_check_their_keys() {
         );
     }
 }
+
+/// The pictures of the swing-up and of the LQR balance show what they aim at: the energy plot
+/// has the line at the energy at rest upright, `g (m1 lc1 + m2 l1 + m2 lc2)` with the
+/// scenario's numbers (worked out here by hand), the phase portrait is wrapped with the
+/// equilibrium marked, the strobe figure names the passive joint, and the player knows it.
+#[test]
+fn swing_up_pictures_show_the_upright_target() {
+    for (file, upright_energy, passive) in [
+        // Spong links: 9.81 (1 × 0.5 + 1 × 1 + 1 × 1).
+        ("acrobot-swingup.toml", "24.525", Some(1)),
+        // Uniform 1 m, 1 kg rods: 9.81 (0.5 + 1 + 0.5).
+        ("lqr-balance.toml", "19.62", None),
+    ] {
+        let out = std::env::temp_dir().join(format!("elbow-pics-{}-{file}", std::process::id()));
+        let sc = scenarios_dir().join(file);
+        json(&[
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--json",
+        ]);
+        let read = |p: &str| std::fs::read_to_string(out.join(p)).unwrap();
+        for stem in ["strobe", "phase", "energy"] {
+            assert!(out.join(format!("plots/{stem}.png")).exists(), "{file}: {stem}");
+        }
+        let energy = read("plots/energy.svg");
+        let line = format!("at rest at the equilibrium: E = {upright_energy} J");
+        assert!(energy.contains(&line), "{file}: no {line:?}");
+        let phase = read("plots/phase.svg");
+        assert!(phase.contains("wrapped to (−π, π]") && phase.contains("equilibrium 1"));
+        let strobe = read("plots/strobe.svg");
+        let player = read("player.html");
+        match passive {
+            Some(j) => {
+                assert!(strobe.contains(&format!("passive joint {j} (no motor)")), "{file}");
+                assert!(player.contains("\"actuated\":[false,true]"), "{file}");
+            }
+            None => {
+                assert!(!strobe.contains("passive"), "{file}");
+                assert!(player.contains("\"actuated\":[true,true]"), "{file}");
+            }
+        }
+    }
+    // A run with no equilibrium has neither the line nor the wrapping.
+    let out = std::env::temp_dir().join(format!("elbow-pics-{}-swing", std::process::id()));
+    let sc = scenarios_dir().join("passive-swing.toml");
+    json(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    let energy = std::fs::read_to_string(out.join("plots/energy.svg")).unwrap();
+    assert!(!energy.contains("at rest at the equilibrium"));
+    let phase = std::fs::read_to_string(out.join("plots/phase.svg")).unwrap();
+    assert!(!phase.contains("wrapped") && phase.contains("start 1"));
+}

@@ -114,3 +114,34 @@ fn pose_title_and_workspace_pose_change_the_figure() {
     );
     assert!(w1.len() > w0.len(), "the arm is drawn on the map");
 }
+
+/// The README's acrobot figures are `elbow simulate scenarios/acrobot-swingup.toml`'s own
+/// `plots/strobe.png` and `plots/phase.png`, byte for byte: a change to the pictures or to the
+/// run shows here. `ELBOW_UPDATE_FIGURES=1` rewrites them.
+#[test]
+fn readme_acrobot_figures_are_the_shipped_scenarios() {
+    let d = dir("acrobot");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let sc = root.join("scenarios/acrobot-swingup.toml");
+    let o = elbow(
+        &d,
+        &["simulate", sc.to_str().unwrap(), "--out", "run", "--quiet"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let update = std::env::var("ELBOW_UPDATE_FIGURES").as_deref() == Ok("1");
+    for (made, committed) in [
+        ("run/plots/strobe.png", "docs/figures/acrobot-strobe.png"),
+        ("run/plots/phase.png", "docs/figures/acrobot-phase.png"),
+    ] {
+        let bytes = std::fs::read(d.join(made)).unwrap();
+        let path = root.join(committed);
+        if update {
+            std::fs::write(&path, &bytes).unwrap();
+            continue;
+        }
+        assert!(
+            std::fs::read(&path).unwrap_or_default() == bytes,
+            "{committed} is stale: run ELBOW_UPDATE_FIGURES=1 cargo test -p elbow-cli --test draw_docs"
+        );
+    }
+}

@@ -89,7 +89,7 @@ enum Command {
         after_help = "Examples:\n  elbow export urdf --out arm.urdf\n  elbow export mjcf --arm spong --json\n  elbow export urdf > arm.urdf"
     )]
     Export(commands::export::Args),
-    /// Draw a figure: free-body diagrams, a pose, the workspace, IK branches.
+    /// Draw a figure: free-body diagrams, a pose, the workspace, IK branches, a run's strobe.
     #[command(subcommand)]
     Draw(commands::draw::What),
     /// Arm parameters, reach, workspace and Denavit-Hartenberg table.
@@ -235,6 +235,9 @@ fn check_flags(cli: &Cli) -> error::CliResult<()> {
         Command::Info => ("info", true, false, true, true),
         Command::Lqr(_) => ("lqr", true, false, true, true),
         Command::Lab(_) => ("lab", false, false, false, true),
+        Command::Draw(commands::draw::What::Strobe { .. }) => {
+            ("draw strobe", false, false, true, true)
+        }
         _ => return Ok(()),
     };
     for (flag, given, means) in [

@@ -117,7 +117,8 @@ fn pose_title_and_workspace_pose_change_the_figure() {
 
 /// The README's acrobot figures are `elbow simulate scenarios/acrobot-swingup.toml`'s own
 /// `plots/strobe.png` and `plots/phase.png`, byte for byte: a change to the pictures or to the
-/// run shows here. `ELBOW_UPDATE_FIGURES=1` rewrites them.
+/// run shows here. `ELBOW_UPDATE_FIGURES=1` rewrites them. `elbow draw strobe` draws the very
+/// same strobe figure.
 #[test]
 fn readme_acrobot_figures_are_the_shipped_scenarios() {
     let d = dir("acrobot");
@@ -128,6 +129,39 @@ fn readme_acrobot_figures_are_the_shipped_scenarios() {
         &["simulate", sc.to_str().unwrap(), "--out", "run", "--quiet"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // `draw strobe` draws the same figure from the same run, and says when its poses are.
+    let v = json(&elbow(
+        &d,
+        &[
+            "draw",
+            "strobe",
+            sc.to_str().unwrap(),
+            "--out",
+            "strobe.png",
+            "--json",
+        ],
+    ));
+    assert_eq!(
+        std::fs::read(d.join("strobe.png")).unwrap(),
+        std::fs::read(d.join("run/plots/strobe.png")).unwrap()
+    );
+    let times: Vec<f64> = serde_json::from_value(v["times"].clone()).unwrap();
+    assert_eq!(v["poses"], times.len());
+    assert_eq!(times.len(), elbow_draw::strobe::POSES);
+    assert_eq!((times[0], times[times.len() - 1]), (0.0, 10.0));
+    let o = elbow(
+        &d,
+        &[
+            "draw",
+            "strobe",
+            sc.to_str().unwrap(),
+            "--deg",
+            "--out",
+            "x.svg",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!d.join("x.svg").exists());
     let update = std::env::var("ELBOW_UPDATE_FIGURES").as_deref() == Ok("1");
     for (made, committed) in [
         ("run/plots/strobe.png", "docs/figures/acrobot-strobe.png"),

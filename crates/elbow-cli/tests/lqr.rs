@@ -310,7 +310,10 @@ fn swing_up_pictures_show_the_upright_target() {
         ]);
         let read = |p: &str| std::fs::read_to_string(out.join(p)).unwrap();
         for stem in ["strobe", "phase", "energy"] {
-            assert!(out.join(format!("plots/{stem}.png")).exists(), "{file}: {stem}");
+            assert!(
+                out.join(format!("plots/{stem}.png")).exists(),
+                "{file}: {stem}"
+            );
         }
         let energy = read("plots/energy.svg");
         let line = format!("at rest at the equilibrium: E = {upright_energy} J");
@@ -321,7 +324,10 @@ fn swing_up_pictures_show_the_upright_target() {
         let player = read("player.html");
         match passive {
             Some(j) => {
-                assert!(strobe.contains(&format!("passive joint {j} (no motor)")), "{file}");
+                assert!(
+                    strobe.contains(&format!("passive joint {j} (no motor)")),
+                    "{file}"
+                );
                 assert!(player.contains("\"actuated\":[false,true]"), "{file}");
             }
             None => {

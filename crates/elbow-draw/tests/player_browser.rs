@@ -239,7 +239,9 @@ fn player_runs_in_headless_chromium() {
 fn player_marks_passive_joints() {
     let Some(browser) = chromium() else {
         if std::env::var_os("CI").is_none() {
-            eprintln!("SKIPPED player_marks_passive_joints: no chromium (apt-get install chromium)");
+            eprintln!(
+                "SKIPPED player_marks_passive_joints: no chromium (apt-get install chromium)"
+            );
             return;
         }
         panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
@@ -273,7 +275,9 @@ fn player_marks_passive_joints() {
         assert_eq!(joints.get("centreDark"), want[1], "{json}");
         let passive = actuated.iter().position(|a| !a).unwrap() + 1;
         assert!(
-            joints.get("legend").contains(&format!("{passive} passive, no motor")),
+            joints
+                .get("legend")
+                .contains(&format!("{passive} passive, no motor")),
             "{json}"
         );
         // The passive joint's torque reads 0 and "(passive)", the motor's does not.

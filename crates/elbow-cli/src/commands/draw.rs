@@ -1,5 +1,5 @@
-//! `elbow draw fbd|pose|workspace|ik|ik-triangle`: figures of a pose, as SVG or PNG by the
-//! `--out` extension.
+//! `elbow draw fbd|pose|workspace|ik|ik-triangle|strobe`: figures of a pose (and the strobe
+//! figure of a scenario's run), as SVG or PNG by the `--out` extension.
 
 use crate::context::{finite, finite_result, typed, Context, Joints};
 use crate::error::{CliError, CliResult};
@@ -71,6 +71,19 @@ pub enum What {
         branch: TriangleBranch,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "ik-triangle.svg")]
+        out: PathBuf,
+    },
+    /// The strobe figure of a scenario's run: the arm at 30 evenly spaced instants over one
+    /// picture, older poses fainter, on the tip's path (as `simulate` writes to
+    /// plots/strobe.*), without writing the run's other files.
+    #[command(
+        after_help = "Examples:\n  elbow draw strobe scenarios/acrobot-swingup.toml --out strobe.png\n  elbow draw strobe scenarios/pendubot-swingup.toml --json"
+    )]
+    Strobe {
+        /// Scenario file (TOML), as `elbow simulate` takes.
+        scenario: PathBuf,
+        /// Output file, .svg or .png.
+        #[arg(long, default_value = "strobe.svg")]
         out: PathBuf,
     },
 }
@@ -201,7 +214,63 @@ pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
                 .collect();
             write(ctx, out, &bytes, json!({ "solutions": solutions }))
         }
+        What::Strobe { scenario, out } => strobe(ctx, scenario, out),
     }
+}
+
+/// `draw strobe`: run the scenario (writing nothing else), draw what it computed, and fail
+/// as `simulate` does when the run did not complete (the figure shows it up to then).
+fn strobe(ctx: &Context, scenario: &Path, out: &Path) -> CliResult<()> {
+    use crate::error::{EXIT_DIVERGED, EXIT_INPUT, EXIT_INTERRUPTED};
+    use elbow::sim::{Outcome, RunOptions, Simulation};
+    let fmt = format_of(out)?;
+    let label = scenario.display().to_string();
+    let text = crate::files::read_text(scenario)?;
+    let base = scenario.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut sc = crate::scenario::parse(&label, &text, &base, ctx.arm_given.then_some(&ctx.arm))?;
+    let mut sim =
+        Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    crate::scenario::check_start(&sim).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    let mut kept = super::simulate::Thinned::new();
+    let run = sim.run(
+        &mut kept,
+        RunOptions {
+            progress: None,
+            stop: Some(crate::signals::stop_flag()),
+        },
+    );
+    drop(sim);
+    let samples = kept.into_samples();
+    elbow_draw::check_samples(&samples).map_err(draw_err)?;
+    let bytes = render(
+        fmt,
+        elbow_draw::strobe::SIZE.0,
+        elbow_draw::strobe::SIZE.1,
+        &|c| {
+            elbow_draw::strobe::draw_strobe(c, &sc.arm, sc.wall.as_ref(), &samples);
+        },
+    )
+    .map_err(draw_err)?;
+    let times = elbow_draw::strobe::pose_times(&samples);
+    write(
+        ctx,
+        out,
+        &bytes,
+        json!({ "scenario": sc.name, "poses": times.len(), "times": times }),
+    )?;
+    let code = match &run.outcome {
+        Outcome::Completed => return Ok(()),
+        Outcome::Diverged { .. } => EXIT_DIVERGED,
+        Outcome::ControllerFailed { .. } => EXIT_INPUT,
+        Outcome::Interrupted { .. } => EXIT_INTERRUPTED,
+    };
+    Err(CliError {
+        message: format!(
+            "{label}: {}; the figure shows the run up to then",
+            crate::report::outcome_text(&run.outcome)
+        ),
+        code,
+    })
 }
 
 /// The angle arcs of a picture are sampled between `0`, `q1` and `q1 + q2`: angles so

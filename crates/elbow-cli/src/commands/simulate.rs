@@ -56,7 +56,7 @@ const KEEP_FOR_PICTURES: usize = 20_000;
 
 /// Keeps an evenly thinned copy of the run: every sample until the buffer is full, then every
 /// 2nd, 4th, ... (halving what it holds each time), plus always the latest sample.
-struct Thinned {
+pub(crate) struct Thinned {
     kept: Vec<Sample>,
     stride: u64,
     seen: u64,
@@ -64,7 +64,7 @@ struct Thinned {
 }
 
 impl Thinned {
-    fn new() -> Thinned {
+    pub(crate) fn new() -> Thinned {
         Thinned {
             kept: Vec::new(),
             stride: 1,
@@ -89,13 +89,19 @@ impl Thinned {
         self.seen += 1;
         self.latest = Some(*s);
     }
-    fn into_samples(mut self) -> Vec<Sample> {
+    pub(crate) fn into_samples(mut self) -> Vec<Sample> {
         if let Some(l) = self.latest {
             if self.kept.last().map(|k| k.t) != Some(l.t) {
                 self.kept.push(l);
             }
         }
         self.kept
+    }
+}
+
+impl Recorder for Thinned {
+    fn record(&mut self, s: &Sample) {
+        Thinned::record(self, s);
     }
 }
 

@@ -246,7 +246,7 @@ pub fn phase_chart_about(samples: &[Sample], equilibrium: Option<Vec2>) -> Chart
         }
     };
     let mut series = Vec::new();
-    for j in 0..2 {
+    for (j, color) in PALETTE.iter().take(2).enumerate() {
         let mut piece: Vec<[f64; 2]> = Vec::new();
         let mut first = true;
         for s in samples {
@@ -261,7 +261,7 @@ pub fn phase_chart_about(samples: &[Sample], equilibrium: Option<Vec2>) -> Chart
                             String::new()
                         },
                         points: std::mem::take(&mut piece),
-                        color: PALETTE[j],
+                        color: *color,
                         dashed: false,
                     });
                     first = false;
@@ -276,7 +276,7 @@ pub fn phase_chart_about(samples: &[Sample], equilibrium: Option<Vec2>) -> Chart
                 String::new()
             },
             points: piece,
-            color: PALETTE[j],
+            color: *color,
             dashed: false,
         });
     }

@@ -212,8 +212,7 @@ fn the_phase_portrait_marks_start_and_equilibrium_where_the_scale_puts_them() {
         let end = chart
             .series
             .iter()
-            .filter(|s| s.color == PALETTE[j])
-            .next_back()
+            .rfind(|s| s.color == PALETTE[j])
             .and_then(|s| s.points.last())
             .unwrap();
         assert!(

@@ -1,5 +1,6 @@
 //! How long drawing a run takes: a 10 s run recorded at 1 kHz (10 001 samples) rendered to
-//! every output `elbow simulate` writes, and each kind alone.
+//! every output `elbow simulate` writes, and each kind alone (a chart, the strobe figure, the
+//! GIF, the player).
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use elbow::control::CartesianStiffness;
@@ -65,4 +66,16 @@ fn one_png_plot(b: divan::Bencher) {
 fn player_html(b: divan::Bencher) {
     let (arm, rec) = run_10s_1khz();
     b.bench(|| elbow_draw::player::html(&arm, None, &rec, "bench"));
+}
+
+#[divan::bench(sample_count = 10)]
+fn strobe_png(b: divan::Bencher) {
+    let (arm, rec) = run_10s_1khz();
+    let (w, h) = elbow_draw::strobe::SIZE;
+    b.bench(|| {
+        elbow_draw::render(elbow_draw::Format::Png, w, h, &|c| {
+            elbow_draw::strobe::draw_strobe(c, &arm, None, &rec);
+        })
+        .unwrap()
+    });
 }

@@ -292,12 +292,8 @@ fn lqr_and_swing_up_kinds_check_their_keys() {
 /// equilibrium marked, the strobe figure names the passive joint, and the player knows it.
 #[test]
 fn swing_up_pictures_show_the_upright_target() {
-    for (file, upright_energy, passive) in [
-        // Spong links: 9.81 (1 × 0.5 + 1 × 1 + 1 × 1).
-        ("acrobot-swingup.toml", "24.525", Some(1)),
-        // Uniform 1 m, 1 kg rods: 9.81 (0.5 + 1 + 0.5).
-        ("lqr-balance.toml", "19.62", None),
-    ] {
+    // Simulate a shipped scenario with its pictures; the output folder.
+    let simulate = |file: &str| {
         let out = std::env::temp_dir().join(format!("elbow-pics-{}-{file}", std::process::id()));
         let sc = scenarios_dir().join(file);
         json(&[
@@ -308,6 +304,15 @@ fn swing_up_pictures_show_the_upright_target() {
             "--quiet",
             "--json",
         ]);
+        out
+    };
+    for (file, upright_energy, passive) in [
+        // Spong links: 9.81 (1 × 0.5 + 1 × 1 + 1 × 1).
+        ("acrobot-swingup.toml", "24.525", Some(1)),
+        // Uniform 1 m, 1 kg rods: 9.81 (0.5 + 1 + 0.5).
+        ("lqr-balance.toml", "19.62", None),
+    ] {
+        let out = simulate(file);
         let read = |p: &str| std::fs::read_to_string(out.join(p)).unwrap();
         for stem in ["strobe", "phase", "energy"] {
             assert!(
@@ -337,16 +342,7 @@ fn swing_up_pictures_show_the_upright_target() {
         }
     }
     // A run with no equilibrium has neither the line nor the wrapping.
-    let out = std::env::temp_dir().join(format!("elbow-pics-{}-swing", std::process::id()));
-    let sc = scenarios_dir().join("passive-swing.toml");
-    json(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--json",
-    ]);
+    let out = simulate("passive-swing.toml");
     let energy = std::fs::read_to_string(out.join("plots/energy.svg")).unwrap();
     assert!(!energy.contains("at rest at the equilibrium"));
     let phase = std::fs::read_to_string(out.join("plots/phase.svg")).unwrap();

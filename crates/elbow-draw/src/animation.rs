@@ -2,9 +2,7 @@
 //! 25 frames per second; long runs play faster than real time, by a power of two shown on
 //! the frame ("×8").
 
-use crate::arm_view::{
-    avoid_arm, avoid_base, avoid_wall, draw_arm, draw_base, draw_wall, scale_bar, View,
-};
+use crate::arm_view::{avoid_arm, draw_arm, draw_stage, scale_bar, View};
 use crate::canvas::{Anchor, Canvas, Raster, Stroke};
 use crate::labels::{Layout, Placed, Rect};
 use crate::theme;
@@ -127,18 +125,7 @@ pub fn frame_labels(
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
     let v = View::fit(w, h, arm.reach() * 1.1, 12.0);
-    c.circle(
-        v.px([0.0, 0.0]),
-        arm.reach() * v.scale,
-        None,
-        Some(Stroke::dashed(theme::GRID, 1.0)),
-    );
-    if let Some(wl) = wall {
-        draw_wall(c, &v, wl, arm.reach() * 1.2);
-        avoid_wall(&mut lay, &v, wl, arm.reach() * 1.2);
-    }
-    draw_base(c, &v);
-    avoid_base(&mut lay, &v);
+    draw_stage(c, &mut lay, &v, arm, wall);
     if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
         let step = (r.len() / 600).max(1);
         let pts: Vec<[f64; 2]> = r.iter().step_by(step).map(|p| v.px(*p)).collect();

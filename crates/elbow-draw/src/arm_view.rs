@@ -293,6 +293,24 @@ pub fn avoid_wall(lay: &mut Layout, v: &View, wall: &Wall, half_length: f64) {
     }
 }
 
+/// The stage of the arm's moving pictures (animation frames, the strobe figure): the reach
+/// as a faint dashed circle, the wall if any (drawn [`draw_wall`] with a half-length of 1.2
+/// reach) and the base, each kept clear of labels in `lay`.
+pub fn draw_stage(c: &mut dyn Canvas, lay: &mut Layout, v: &View, arm: &Arm, wall: Option<&Wall>) {
+    c.circle(
+        v.px([0.0, 0.0]),
+        arm.reach() * v.scale,
+        None,
+        Some(Stroke::dashed(theme::GRID, 1.0)),
+    );
+    if let Some(wl) = wall {
+        draw_wall(c, v, wl, arm.reach() * 1.2);
+        avoid_wall(lay, v, wl, arm.reach() * 1.2);
+    }
+    draw_base(c, v);
+    avoid_base(lay, v);
+}
+
 /// Keep labels off the base drawn by [`draw_base`].
 pub fn avoid_base(lay: &mut Layout, v: &View) {
     let o = v.px([0.0, 0.0]);

@@ -4,7 +4,7 @@
 //! its way round and where it settles.
 
 use crate::animation::sample_at;
-use crate::arm_view::{avoid_arm, avoid_base, draw_arm, draw_base, draw_wall, scale_bar, View};
+use crate::arm_view::{avoid_arm, draw_arm, draw_stage, scale_bar, View};
 use crate::canvas::{Anchor, Canvas, Stroke};
 use crate::labels::{Layout, Placed};
 use crate::theme;
@@ -87,18 +87,7 @@ pub fn draw_strobe(
         return lay.finish(c);
     };
     let v = view(arm, w, h);
-    c.circle(
-        v.px([0.0, 0.0]),
-        arm.reach() * v.scale,
-        None,
-        Some(Stroke::dashed(theme::GRID, 1.0)),
-    );
-    if let Some(wl) = wall {
-        draw_wall(c, &v, wl, arm.reach() * 1.2);
-        crate::arm_view::avoid_wall(&mut lay, &v, wl, arm.reach() * 1.2);
-    }
-    draw_base(c, &v);
-    avoid_base(&mut lay, &v);
+    draw_stage(c, &mut lay, &v, arm, wall);
     // The tip's path, thinned to a few thousand points (enough at this size).
     let step = (samples.len() / 3000).max(1);
     let mut path: Vec<[f64; 2]> = samples.iter().step_by(step).map(|s| v.px(s.tip)).collect();
@@ -118,21 +107,12 @@ pub fn draw_strobe(
         avoid_arm(&mut lay, &v, arm, s.state.q);
         tips.push(forward_kinematics(arm, s.state.q).tip);
     }
+    // The first and the last pose's times at their tips.
     if let (Some(a), Some(b)) = (tips.first(), tips.last()) {
-        lay.label(
-            v.px(*a),
-            &format!("t = {} s", crate::fixed(first.t, 2)),
-            theme::TICK,
-            theme::MUTED,
-            6.0,
-        );
-        lay.label(
-            v.px(*b),
-            &format!("t = {} s", crate::fixed(last.t, 2)),
-            theme::TICK,
-            theme::INK,
-            6.0,
-        );
+        for (tip, t, color) in [(a, first.t, theme::MUTED), (b, last.t, theme::INK)] {
+            let text = format!("t = {} s", crate::fixed(t, 2));
+            lay.label(v.px(*tip), &text, theme::TICK, color, 6.0);
+        }
     }
     let every = if n > 1 {
         (last.t - first.t) / (n - 1) as f64

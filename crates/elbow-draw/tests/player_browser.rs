@@ -76,16 +76,23 @@ fn selftest(browser: &PathBuf, name: &str, html: &str) -> (PathBuf, PathBuf, Str
     (dir, page, json, dom.into_owned())
 }
 
-#[test]
-fn player_runs_in_headless_chromium() {
-    let Some(browser) = chromium() else {
+/// The browser, or `None` (the test `name` is skipped) when there is none outside CI.
+fn browser_for(name: &str) -> Option<PathBuf> {
+    let found = chromium();
+    if found.is_none() {
         if std::env::var_os("CI").is_none() {
-            eprintln!(
-                "SKIPPED player_runs_in_headless_chromium: no chromium (apt-get install chromium)"
-            );
-            return;
+            eprintln!("SKIPPED {name}: no chromium (apt-get install chromium)");
+            return None;
         }
         panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
+    }
+    found
+}
+
+#[test]
+fn player_runs_in_headless_chromium() {
+    let Some(browser) = browser_for("player_runs_in_headless_chromium") else {
+        return;
     };
     let arm = Arm::default();
     let wall = Wall::new([1.2, 0.0], [-1.0, 0.0], 1e5, 200.0, 0.0).unwrap();
@@ -237,14 +244,8 @@ fn player_runs_in_headless_chromium() {
 /// and a data attribute, and reads its torque as passive.
 #[test]
 fn player_marks_passive_joints() {
-    let Some(browser) = chromium() else {
-        if std::env::var_os("CI").is_none() {
-            eprintln!(
-                "SKIPPED player_marks_passive_joints: no chromium (apt-get install chromium)"
-            );
-            return;
-        }
-        panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
+    let Some(browser) = browser_for("player_marks_passive_joints") else {
+        return;
     };
     for (actuated, want) in [
         ([false, true], ["passive motor", "[true,false]"]),

@@ -19,8 +19,9 @@ pub const SIZE: (u32, u32) = (640, 640);
 /// The poses are evenly spaced in time, the first at the run's start and the last at its
 /// end: every `(t_end − t0) / (POSES − 1)` s, which is every `k = (F − 1) / (POSES − 1)` of
 /// the animation's `F` frames. 30 sits in the middle of the 20–40 that stay readable: for the
-/// 10 s acrobot swing-up it is one pose every 0.34 s, about a sixth of the hanging arm's swing
-/// period, so consecutive poses neither pile into one smear nor leave the swing's shape out.
+/// 10 s acrobot swing-up it is one pose every 0.34 s, about an eighth of the hanging arm's
+/// swing period (2.7 s, both links as one rigid pendulum), so consecutive poses neither pile
+/// into one smear nor leave the swing's shape out.
 pub const POSES: usize = 30;
 
 /// Alpha of the oldest pose (the newest is opaque, the ones between evenly in between).

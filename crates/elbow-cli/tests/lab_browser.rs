@@ -273,7 +273,10 @@ async fn lab_page_in_headless_chromium() {
     assert_eq!(a["sim"], json!("running"), "{a}");
     // A field that is not a number is named on the page, not thrown away silently.
     assert!(
-        a["badField"].as_str().unwrap().contains("torque-limit = \"lots\""),
+        a["badField"]
+            .as_str()
+            .unwrap()
+            .contains("torque-limit = \"lots\""),
         "{a}"
     );
     assert!(a["t"].as_f64().unwrap() > 2.5, "{a}");

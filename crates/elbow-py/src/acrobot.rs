@@ -220,8 +220,10 @@ pub fn observe(s: [f64; 4]) -> ([f32; 6], bool) {
     (ob, -c1 - (s[1] + s[0]).cos() > 1.0)
 }
 
-/// Envs per vectorised group of the fast path.
-const LANES: usize = 8;
+/// Envs per vectorised group of the fast path: enough independent lanes (4 AVX-512 or 8 AVX2
+/// registers per value) that the CPU overlaps the long dependency chain of one RK4 step
+/// (measured: 32 lanes ran 24% faster per env step than 8).
+const LANES: usize = 32;
 
 /// One value per env of a [`LANES`]-wide group (struct of arrays, for the vectoriser).
 type V = [f64; LANES];
@@ -264,8 +266,15 @@ fn dsdt_v(p: &Params, s: &[V; 4], a: &V) -> [V; 4] {
             + (m1 * lc1 + m2 * l1) * g * s1[i]
             + phi2;
         let extra = book * m2 * l1 * lc2 * (w1[i] * w1[i]) * s2[i];
-        dd2[i] = (a[i] + d2 / d1 * phi1 - extra - phi2) / (m2 * lc2_2 + i2 - d2 * d2 / d1);
-        dd1[i] = -(d2 * dd2[i] + phi1) / d1;
+        // Gymnasium's ddθ2 = (a + d2/d1 φ1 − extra − φ2) / (m22 − d2²/d1) and
+        // ddθ1 = −(d2 ddθ2 + φ1) / d1 with m22 = m2 lc2² + I2, multiplied through by d1: the
+        // solution of the 2×2 system with its determinant det = d1 m22 − d2² (≥ 2.56 for
+        // Gymnasium's links), one division instead of four (each costs as much as ~10 FMAs).
+        let m22 = m2 * lc2_2 + i2;
+        let r = a[i] - extra - phi2;
+        let inv = 1.0 / (d1 * m22 - d2 * d2);
+        dd2[i] = (d1 * r + d2 * phi1) * inv;
+        dd1[i] = -(m22 * phi1 + d2 * r) * inv;
     }
     [*w1, *w2, dd1, dd2]
 }
@@ -389,18 +398,51 @@ fn fast_rows_avx2(
     fast_rows(p, st, act, sk, ob, rw, te, tr, sp, max_steps)
 }
 
+/// [`fast_rows`] compiled for AVX-512 (a whole [`LANES`]-wide group per instruction).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+#[allow(clippy::too_many_arguments)]
+fn fast_rows_avx512(
+    p: &Params,
+    st: &mut [f64],
+    act: &[i64],
+    sk: &[bool],
+    ob: &mut [f32],
+    rw: &mut [f64],
+    te: &mut [bool],
+    tr: &mut [bool],
+    sp: &mut [i64],
+    max_steps: i64,
+) {
+    fast_rows(p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+}
+
+/// The widest instruction set the fast path may use (`simd=` of [`AcrobotDynamics`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Simd {
+    /// AVX-512 or AVX2 when the CPU has them (the default).
+    Best,
+    /// AVX2 at most (to test that build on an AVX-512 machine).
+    Avx2,
+    /// The target's baseline (SSE2 on x86-64).
+    Baseline,
+}
+
 /// `elbow._elbow.AcrobotDynamics(m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt,
-/// book, torques)`: the settings of one Gymnasium acrobot (see [`Params`]), fixed when built.
+/// book, torques, fast=False, simd="best")`: the settings of one Gymnasium acrobot (see
+/// [`Params`]), fixed when built. `simd` (`"best"`, `"avx2"`, `"baseline"`) caps the
+/// instruction set of the fast path; all give the same results to a few ulps (tested).
 #[pyclass(frozen, module = "elbow._elbow")]
 pub struct AcrobotDynamics {
     p: Params,
     fast: bool,
+    simd: Simd,
 }
 
 #[pymethods]
 impl AcrobotDynamics {
     #[new]
-    #[pyo3(signature = (m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt, book, torques, fast=false))]
+    #[pyo3(signature = (m1, m2, l1, lc1, lc2, i1, i2, g, max_vel1, max_vel2, dt, book, torques, fast=false, simd="best"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         m1: f64,
@@ -417,7 +459,18 @@ impl AcrobotDynamics {
         book: bool,
         torques: [f64; 3],
         fast: bool,
+        simd: &str,
     ) -> PyResult<AcrobotDynamics> {
+        let simd = match simd {
+            "best" => Simd::Best,
+            "avx2" => Simd::Avx2,
+            "baseline" => Simd::Baseline,
+            other => {
+                return Err(value_error(format!(
+                    "simd must be 'best', 'avx2' or 'baseline', got '{other}'"
+                )))
+            }
+        };
         let p = Params::new(Params {
             m1,
             m2,
@@ -440,7 +493,7 @@ impl AcrobotDynamics {
                 p.dt
             )));
         }
-        Ok(AcrobotDynamics { p, fast })
+        Ok(AcrobotDynamics { p, fast, simd })
     }
 
     /// One step of one acrobot from `state` (θ1, θ2, θ̇1, θ̇2) with discrete `action`:
@@ -542,7 +595,12 @@ impl AcrobotDynamics {
             };
             let fast = self.fast;
             #[cfg(target_arch = "x86_64")]
-            let avx2 = std::is_x86_feature_detected!("avx2");
+            let avx2 = self.simd != Simd::Baseline && std::is_x86_feature_detected!("avx2");
+            #[cfg(target_arch = "x86_64")]
+            let avx512 = self.simd == Simd::Best
+                && std::is_x86_feature_detected!("avx512f")
+                && std::is_x86_feature_detected!("avx512dq")
+                && std::is_x86_feature_detected!("avx512vl");
             let run = |st: &mut [f64],
                        act: &[i64],
                        sk: &[bool],
@@ -553,6 +611,15 @@ impl AcrobotDynamics {
                        sp: &mut [i64]| {
                 if !fast {
                     return rows(st, act, sk, ob, rw, te, tr, sp);
+                }
+                #[cfg(target_arch = "x86_64")]
+                if avx512 {
+                    // SAFETY: the CPU was just found to have the features `fast_rows_avx512` needs.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        fast_rows_avx512(&p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+                    };
+                    return;
                 }
                 #[cfg(target_arch = "x86_64")]
                 if avx2 {

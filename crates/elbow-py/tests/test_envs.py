@@ -220,3 +220,61 @@ def test_envs_never_panic_on_bad_actions(action):
             env.step(action)
         except (ValueError, TypeError, OverflowError):
             pass
+
+
+@pytest.mark.parametrize("simd", ["best", "avx2", "baseline"])
+def test_fast_step_agrees_with_exact_over_the_state_space(simd):
+    """One fast step from states all over the bounded state space (not only near the reset
+    states) equals the exact step to ~1e-12: the fast kernel solves the 2×2 system with its
+    determinant instead of Gymnasium's four divisions, and uses the branch-free sin_cos;
+    each SIMD build the CPU can run (AVX-512, AVX2, baseline) agrees. Rows in groups of 32
+    plus a ragged tail."""
+    from elbow.envs.acrobot import AcrobotVectorEnv
+
+    n = 32 * 40 + 7
+    ex = AcrobotVectorEnv(num_envs=n)
+    fa = AcrobotVectorEnv(num_envs=n, fast=True)
+    fa._dyn = elbow._elbow.AcrobotDynamics(*(
+        1.0, 1.0, 1.0, 0.5, 0.5, 1.0, 1.0, 9.8, 4 * np.pi, 9 * np.pi, 0.2, True,
+        [-1.0, 0.0, 1.0]), fast=True, simd=simd)
+    rng = np.random.default_rng(8)
+    s = np.column_stack([rng.uniform(-np.pi, np.pi, (n, 2)),
+                         rng.uniform(-4 * np.pi, 4 * np.pi, n), rng.uniform(-9 * np.pi, 9 * np.pi, n)])
+    ex.reset(seed=0)
+    fa.reset(seed=0)
+    ex.state[:] = s
+    fa.state[:] = s
+    a = rng.integers(3, size=n)
+    o1, r1, t1, _, _ = ex.step(a)
+    o2, r2, t2, _, _ = fa.step(a)
+    # Angles near ±π may wrap to the other end in one path and not the other.
+    d = np.abs(fa.state - ex.state)
+    d[:, :2] = np.minimum(d[:, :2], 2 * np.pi - d[:, :2])
+    assert d.max() < 1e-11, d.max()
+    np.testing.assert_allclose(o2, o1, rtol=0, atol=1e-6)
+    assert (t1 != t2).sum() <= 2  # only where the tip height is within rounding of the goal
+    with pytest.raises(ValueError, match="simd"):
+        elbow._elbow.AcrobotDynamics(1, 1, 1, .5, .5, 1, 1, 9.8, 1, 1, .2, True, [-1, 0, 1],
+                                     simd="mmx")
+
+
+def test_batched_reset_observations_equal_gymnasiums_formula():
+    """The vector env resets many rows at once with NumPy's float32 sin/cos over arrays; each
+    row equals Gymnasium's _get_ob on that row's float32 state (NumPy's scalar path)."""
+    from elbow.envs.acrobot import _reset_obs, _reset_obs_rows
+
+    rng = np.random.default_rng(1)
+    s = np.concatenate([rng.uniform(-0.1, 0.1, (20000, 4)), rng.uniform(-1e4, 1e4, (5000, 4)),
+                        rng.normal(0, 1e-3, (2000, 4))]).astype(np.float32)
+    got = _reset_obs_rows(s)
+    want = np.array([_reset_obs(r) for r in s])
+    np.testing.assert_array_equal(got.view(np.uint32), want.view(np.uint32))
+    # And the vector env with many simultaneous resets matches SyncVectorEnv's reset.
+    n = 64
+    ours = gym.make_vec("elbow/Acrobot-v1", num_envs=n, vectorization_mode="vector_entry_point")
+    theirs = gym.make_vec("Acrobot-v1", num_envs=n, vectorization_mode="sync")
+    np.testing.assert_array_equal(ours.reset(seed=9)[0], theirs.reset(seed=9)[0])
+    for t in range(501):  # all truncate at step 500 together: 64 rows reset in one step
+        a = np.ones(n, dtype=np.int64)
+        r1, r2 = theirs.step(a), ours.step(a)
+        np.testing.assert_array_equal(r1[0], r2[0], err_msg=f"step {t}")

@@ -76,6 +76,11 @@ class BatchedVectorEnv(VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
 
+    def _new_rng(self, i: int) -> np.random.Generator:
+        """Env ``i``'s generator, made from fresh entropy: its first reset had no seed."""
+        self._rngs[i], _ = seeding.np_random(None)
+        return self._rngs[i]
+
     def reset(
         self,
         *,

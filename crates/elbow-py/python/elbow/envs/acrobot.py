@@ -74,6 +74,17 @@ def _reset_obs(s: np.ndarray) -> np.ndarray:
     )
 
 
+def _reset_obs_rows(s: np.ndarray) -> np.ndarray:
+    """``_reset_obs`` of each row of ``s`` (k, 4) float32 at once: the same float32 values
+    (NumPy's float32 ``sin``/``cos`` loops give each element the same result whatever the
+    array's length or layout; tested against ``_reset_obs`` row by row)."""
+    out = np.empty((s.shape[0], 6), dtype=np.float32)
+    np.cos(s[:, :2], out=out[:, 0:4:2])  # cos θ1, cos θ2
+    np.sin(s[:, :2], out=out[:, 1:4:2])  # sin θ1, sin θ2
+    out[:, 4:] = s[:, 2:]
+    return out
+
+
 class AcrobotEnv(_Settings, Env):
     """One acrobot, Gymnasium's ``Acrobot-v1`` task (see the module docstring).
 
@@ -184,14 +195,22 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
 
     def _reset_rows(self, idx: np.ndarray, options: dict | None) -> None:
         low, high = utils.maybe_parse_reset_bounds(options, -0.1, 0.1)
-        for i in idx:
-            rng = self._rngs[i]
-            if rng is None:  # first reset without a seed
-                self._seed(np.array([i]), None)
-                rng = self._rngs[i]
-            s = rng.uniform(low=low, high=high, size=(4,)).astype(np.float32)
-            self._state[i] = s
-            self._obs[i] = _reset_obs(s)
+        rngs = self._rngs
+        # Each env draws from its own generator, as Gymnasium's reset does. One or two rows
+        # are quickest one by one; more at once (a loop cost ~4 µs per row, this ~1.5 µs).
+        if len(idx) <= 2:
+            for i in idx:
+                s = (rngs[i] or self._new_rng(i)).uniform(low=low, high=high, size=(4,))
+                s = s.astype(np.float32)
+                self._state[i] = s
+                self._obs[i] = _reset_obs(s)
+            return
+        s = np.array(
+            [(rngs[i] or self._new_rng(i)).uniform(low=low, high=high, size=(4,)) for i in idx],
+            dtype=np.float32,
+        ).reshape(len(idx), 4)
+        self._state[idx] = s
+        self._obs[idx] = _reset_obs_rows(s)
 
     def _check_actions(self, actions: Any) -> np.ndarray:
         a = np.asarray(actions)

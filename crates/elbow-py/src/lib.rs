@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 pub mod acrobot;
 pub mod arm;
 pub mod armenv;
+pub mod render;
 pub mod simulation;
 pub mod vectorized;
 
@@ -31,6 +32,7 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     vectorized::register(m)?;
     acrobot::register(m)?;
     armenv::register(m)?;
+    render::register(m)?;
     simulation::register(m)?;
     Ok(())
 }

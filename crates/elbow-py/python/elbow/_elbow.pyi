@@ -130,6 +130,7 @@ class AcrobotDynamics:
         book: bool,
         torques: list[float],
         fast: bool = False,
+        simd: str = "best",
     ) -> None: ...
     def step(
         self, state: list[float], action: int
@@ -161,6 +162,17 @@ def check_wall(
     wall: tuple[tuple[float, float], tuple[float, float], float, float, float],
 ) -> None: ...
 def check_integrator(name: str) -> None: ...
+def render_arms(
+    lengths: tuple[float, float],
+    actuated: tuple[bool, bool],
+    q: F64,
+    size: tuple[int, int],
+    radius: float,
+    targets: F64 | None = None,
+    wall: tuple[tuple[float, float], tuple[float, float]] | None = None,
+    wall_half_length: float = 1.0,
+    goal_y: float | None = None,
+) -> NDArray[np.uint8]: ...
 
 def _simulate(
     scenario: str | dict, arm: Arm | None = None

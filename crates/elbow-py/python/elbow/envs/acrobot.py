@@ -22,7 +22,8 @@ from gymnasium.envs.classic_control import utils
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from elbow._elbow import AcrobotDynamics
+from elbow._elbow import AcrobotDynamics, render_arms
+from elbow.envs._render import RENDER_MODES, SCREEN_DIM, check_render_mode, warn_no_render_mode
 from elbow.envs._vector import BatchedVectorEnv
 
 
@@ -61,6 +62,18 @@ class _Settings:
             fast=bool(fast),
         )
 
+    def _frames(self, states: np.ndarray) -> np.ndarray:
+        """Frames ``(N, 500, 500, 3)`` uint8 of states ``(N, 4)``, drawn as Gymnasium's
+        Acrobot draws them: the base at the centre, ``LINK_LENGTH_1 + LINK_LENGTH_2 + 0.2`` m
+        to each edge, y up, a line at the goal height 1 m; joint 1 (passive) as a dashed ring."""
+        th = np.asarray(states, dtype=np.float64).reshape(-1, 4)
+        # Gymnasium's θ1 is from the downward vertical; elbow's q1 from +x.
+        q = np.stack([th[:, 0] - pi / 2, th[:, 1]], axis=1)
+        l1, l2 = float(self.LINK_LENGTH_1), float(self.LINK_LENGTH_2)
+        return render_arms(
+            (l1, l2), (False, True), q, (SCREEN_DIM, SCREEN_DIM), l1 + l2 + 0.2, goal_y=1.0
+        )
+
     def _spaces(self) -> tuple[spaces.Box, spaces.Discrete]:
         high = np.array([1.0, 1.0, 1.0, 1.0, self.MAX_VEL_1, self.MAX_VEL_2], dtype=np.float32)
         return spaces.Box(low=-high, high=high, dtype=np.float32), spaces.Discrete(3)
@@ -92,14 +105,12 @@ class AcrobotEnv(_Settings, Env):
     dt=0.1)``) or set on the unwrapped env, as Gymnasium's documentation shows.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 15}
 
     def __init__(
         self, render_mode: str | None = None, book_or_nips: str = "book", dt: float = 0.2
     ):
-        if render_mode is not None:
-            raise ValueError("elbow/Acrobot-v1 does not render; use render_mode=None")
-        self.render_mode = None
+        self.render_mode = check_render_mode(render_mode)
         self._dt = float(dt)
         self._book_or_nips = book_or_nips
         self._dyn = self._dynamics(self._dt, book_or_nips)
@@ -148,6 +159,16 @@ class AcrobotEnv(_Settings, Env):
         ob, self._s, terminated = self._dyn.step(self._s, a)
         return ob, (0.0 if terminated else -1.0), terminated, False, {}
 
+    def render(self) -> np.ndarray | None:
+        """The current state as an ``(500, 500, 3)`` uint8 RGB image (``render_mode=
+        "rgb_array"``), or None before the first reset (as Gymnasium's Acrobot)."""
+        if self.render_mode is None:
+            warn_no_render_mode(self)
+            return None
+        if self._s is None:
+            return None
+        return self._frames(np.array([self._s]))[0]
+
 
 class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
     """``num_envs`` acrobots stepped together in one Rust call (GIL released, two threads
@@ -164,7 +185,7 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
     until chaotic motion amplifies the difference; episodes are no longer bit-identical.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 15}
 
     def __init__(
         self,
@@ -177,9 +198,7 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
         fast: bool = False,
         render_mode: str | None = None,
     ):
-        if render_mode is not None:
-            raise ValueError("elbow/Acrobot-v1 does not render; use render_mode=None")
-        self.render_mode = None
+        self.render_mode = check_render_mode(render_mode)
         self._setup(num_envs, autoreset_mode, copy)
         self.book_or_nips = book_or_nips
         self.dt = float(dt)
@@ -234,6 +253,14 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
             self._steps,
             self.max_episode_steps,
         )
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One ``(500, 500, 3)`` uint8 frame per env (``render_mode="rgb_array"``), as
+        ``SyncVectorEnv.render`` returns its envs' frames; drawn in one call, in parallel."""
+        if self.render_mode is None:
+            warn_no_render_mode(self)
+            return None
+        return tuple(self._frames(self._state))
 
     @property
     def state(self) -> np.ndarray:

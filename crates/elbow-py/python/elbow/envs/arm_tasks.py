@@ -29,7 +29,8 @@ from gymnasium import Env, spaces
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from elbow._elbow import Arm, arm_env_step, check_integrator, check_wall
+from elbow._elbow import Arm, arm_env_step, check_integrator, check_wall, render_arms
+from elbow.envs._render import RENDER_MODES, SCREEN_DIM, check_render_mode, warn_no_render_mode
 from elbow.envs._vector import BatchedVectorEnv
 
 
@@ -109,6 +110,9 @@ class _Reach(_Task):
     def _task_reward(self, tip, force, tau):
         return -np.hypot(*(self._goal - tip).T) - self._effort(tau)
 
+    def _render_extras(self) -> dict[str, Any]:
+        return {"targets": self._goal}
+
 
 class _WallPush(_Task):
     obs_dim = 11
@@ -144,6 +148,9 @@ class _WallPush(_Task):
         obs[:, 8:10] = force
         obs[:, 10] = self._goal
 
+    def _render_extras(self) -> dict[str, Any]:
+        return {"wall": ((self.wall_x, 0.0), (-1.0, 0.0)), "wall_half_length": self.arm.reach}
+
     def _task_reward(self, tip, force, tau):
         gap = np.maximum(self.wall_x - tip[:, 0], 0.0)
         return -np.abs(force[:, 0] - self._goal) / self._goal - gap - self._effort(tau)
@@ -152,10 +159,12 @@ class _WallPush(_Task):
 class _ArmVector(BatchedVectorEnv):
     """The vectorised arm task: every env steps in one call of ``arm_env_step``."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
-    def _init_arrays(self, num_envs, autoreset_mode, copy, max_episode_steps):
+    def _init_arrays(self, num_envs, autoreset_mode, copy, max_episode_steps, render_mode):
+        self.render_mode = check_render_mode(render_mode)
         self._setup(num_envs, autoreset_mode, copy)
+        self.metadata["render_fps"] = 1.0 / self.dt  # real time: one frame per step
         self.max_episode_steps = int(max_episode_steps)
         n = self.num_envs
         self.single_observation_space = self._single_obs_space
@@ -190,6 +199,20 @@ class _ArmVector(BatchedVectorEnv):
             self._goal = saved
         self._obs[idx] = obs
 
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One ``(500, 500, 3)`` uint8 frame per env (``render_mode="rgb_array"``): the arm,
+        centred on its base with 1.1 reach to each edge, and the target (Reach) or the wall
+        (WallPush); drawn in one call, in parallel. An env whose state is not finite shows no
+        arm."""
+        if self.render_mode is None:
+            warn_no_render_mode(self)
+            return None
+        frames = render_arms(
+            self.arm.lengths, (True, True), self._state[:, :2], (SCREEN_DIM, SCREEN_DIM),
+            1.1 * self.arm.reach, **self._render_extras(),
+        )
+        return tuple(frames)
+
     def _check_actions(self, actions):
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
@@ -216,16 +239,16 @@ class _ArmVector(BatchedVectorEnv):
 class _ArmSingle(Env):
     """One env of a task: a vector env of one, unwrapped to Gymnasium's single-env API."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
     _vector_cls: type = _ArmVector
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any):
-        if render_mode is not None:
-            raise ValueError("elbow arm environments do not render; use render_mode=None")
-        self.render_mode = None
         self._v = self._vector_cls(
-            num_envs=1, max_episode_steps=2**62, autoreset_mode=AutoresetMode.DISABLED, **kwargs
+            num_envs=1, max_episode_steps=2**62, autoreset_mode=AutoresetMode.DISABLED,
+            render_mode=render_mode, **kwargs,
         )
+        self.render_mode = self._v.render_mode
+        self.metadata = dict(self.metadata, render_fps=self._v.metadata["render_fps"])
         self.observation_space = self._v.single_observation_space
         self.action_space = self._v.single_action_space
 
@@ -251,6 +274,14 @@ class _ArmSingle(Env):
         obs, r, term, trunc, _ = self._v.step(a)
         return obs[0], float(r[0]), bool(term[0]), False, {}
 
+    def render(self) -> np.ndarray | None:
+        """The current state as a ``(500, 500, 3)`` uint8 RGB image (``render_mode=
+        "rgb_array"``); see the vector env's ``render``."""
+        if self.render_mode is None:
+            warn_no_render_mode(self)
+            return None
+        return self._v.render()[0]
+
 
 class ReachVectorEnv(_Reach, _ArmVector):
     """``num_envs`` reaching tasks stepped together (see the module docstring)."""
@@ -269,11 +300,13 @@ class ReachVectorEnv(_Reach, _ArmVector):
         render_mode: str | None = None,
     ):
         self._configure(arm, dt, integrator, max_torque, effort)
-        self._init_arrays(num_envs, autoreset_mode, copy, max_episode_steps)
+        self._init_arrays(num_envs, autoreset_mode, copy, max_episode_steps, render_mode)
 
 
 class WallPushVectorEnv(_WallPush, _ArmVector):
     """``num_envs`` wall-pushing tasks stepped together (see the module docstring)."""
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 100}  # 1 / default dt
 
     def __init__(
         self,
@@ -294,7 +327,7 @@ class WallPushVectorEnv(_WallPush, _ArmVector):
     ):
         self._configure(arm, dt, integrator, max_torque, effort)
         self._configure_wall(wall_x, wall_stiffness, wall_damping, force_range)
-        self._init_arrays(num_envs, autoreset_mode, copy, max_episode_steps)
+        self._init_arrays(num_envs, autoreset_mode, copy, max_episode_steps, render_mode)
 
 
 class ReachEnv(_ArmSingle):
@@ -305,5 +338,7 @@ class ReachEnv(_ArmSingle):
 
 class WallPushEnv(_ArmSingle):
     """One wall-pushing task (``gymnasium.make("elbow/WallPush-v0", arm=..., dt=...)``)."""
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 100}  # 1 / default dt
 
     _vector_cls = WallPushVectorEnv

@@ -9,7 +9,9 @@ Times, on this machine and in this one process:
 - ``elbow/Acrobot-v1`` vectorised (``gymnasium.make_vec(..., vectorization_mode=
   "vector_entry_point")``) at 1, 16, 256 and 4096 envs (bit-identical to Gymnasium), with
   ``fast=True`` at 256 and 4096, and its single env's ``step()`` (µs), made and unwrapped;
-- ``elbow.forward_dynamics`` on 1e6 states against the library's own batch loop.
+- ``elbow.forward_dynamics`` on 1e6 states against the library's own batch loop;
+- ``render()`` with ``render_mode="rgb_array"`` (500×500 frames): elbow's single env, its
+  vector env of 16 (16 frames per call), and Gymnasium's Acrobot (pygame) when installed.
 
 Every configuration steps random actions, resets as its API requires, and runs for at least
 ``--seconds`` of wall time after a warm-up. Steps per second count env steps (a vector step
@@ -98,6 +100,14 @@ def single_step_us(env, seconds: float) -> float:
     return 1e6 / rate(step, 1, seconds)
 
 
+def render_ms(env, seconds: float) -> float:
+    """Milliseconds per ``render()`` call, in a state a few random steps after a reset."""
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(env.action_space.sample())
+    return 1e3 / rate(env.render, 1, seconds)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=2.0, help="wall time per configuration")
@@ -141,6 +151,19 @@ def main() -> None:
     py_fd = sorted(t)[3]
     rust_fd = elbow._elbow._bench_batch_forward_dynamics(arm, n, 7)
 
+    renders = [("elbow/Acrobot-v1", render_ms(gym.make("elbow/Acrobot-v1", render_mode="rgb_array"), s)),
+               ("elbow/WallPush-v0", render_ms(gym.make("elbow/WallPush-v0", render_mode="rgb_array"), s)),
+               ("elbow/Acrobot-v1 vector, 16 frames", render_ms(gym.make_vec(
+                   "elbow/Acrobot-v1", num_envs=16, vectorization_mode="vector_entry_point",
+                   render_mode="rgb_array"), s))]
+    try:
+        import pygame  # noqa: F401
+
+        renders.append(("Gymnasium Acrobot-v1 (pygame)",
+                        render_ms(gym.make("Acrobot-v1", render_mode="rgb_array"), s)))
+    except ImportError:
+        pass
+
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {load:.1f}, {s:g} s per configuration")
@@ -160,6 +183,7 @@ def main() -> None:
           f"Gymnasium unwrapped {gym_bare:.2f} µs")
     print(f"forward_dynamics on 1e6 states: Python call {py_fd * 1e3:.2f} ms, "
           f"Rust batch loop (1 thread) {rust_fd * 1e3:.2f} ms, ratio {py_fd / rust_fd:.2f}")
+    print("render() rgb_array 500x500: " + ", ".join(f"{k} {v:.2f} ms" for k, v in renders))
     if best_pool is None:
         print("EnvPool: not installed (pip install envpool)")
 

@@ -231,7 +231,13 @@ type V = [f64; LANES];
 /// `f(i)` for each lane.
 #[inline(always)]
 fn lanes(f: impl Fn(usize) -> f64) -> V {
-    std::array::from_fn(f)
+    // A plain loop, not `std::array::from_fn`: at 32 lanes that one was not inlined into
+    // the AVX-512 and AVX2 builds and ran as baseline code (seen in a profile; 1.5% faster).
+    let mut v = [0.0; LANES];
+    for (i, x) in v.iter_mut().enumerate() {
+        *x = f(i);
+    }
+    v
 }
 
 /// `(sin, cos)` of each lane with the library's branch-free kernel.
@@ -289,16 +295,21 @@ fn step_fast(p: &Params, s: &[V; 4], a: &V) -> ([V; 4], [[f32; LANES]; 6], [bool
     let dt = p.dt;
     let dt2 = dt / 2.0;
     let add = |y: &[V; 4], h: f64, k: &[V; 4]| -> [V; 4] {
-        std::array::from_fn(|j| lanes(|i| y[j][i] + h * k[j][i]))
+        let mut out = [[0.0; LANES]; 4];
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = lanes(|i| y[j][i] + h * k[j][i]);
+        }
+        out
     };
     let k1 = dsdt_v(p, s, a);
     let k2 = dsdt_v(p, &add(s, dt2, &k1), a);
     let k3 = dsdt_v(p, &add(s, dt2, &k2), a);
     let k4 = dsdt_v(p, &add(s, dt, &k3), a);
     let h = dt / 6.0;
-    let mut ns: [V; 4] = std::array::from_fn(|j| {
-        lanes(|i| s[j][i] + h * (k1[j][i] + 2.0 * k2[j][i] + 2.0 * k3[j][i] + k4[j][i]))
-    });
+    let mut ns = [[0.0; LANES]; 4];
+    for (j, n) in ns.iter_mut().enumerate() {
+        *n = lanes(|i| s[j][i] + h * (k1[j][i] + 2.0 * k2[j][i] + 2.0 * k3[j][i] + k4[j][i]));
+    }
     for x in ns[..2].iter_mut().flatten() {
         *x = if *x > PI { *x - 2.0 * PI } else { *x };
         *x = if *x < -PI { *x + 2.0 * PI } else { *x };
@@ -321,24 +332,26 @@ fn step_fast(p: &Params, s: &[V; 4], a: &V) -> ([V; 4], [[f32; LANES]; 6], [bool
     (ns, ob, term)
 }
 
+/// Rows of the batch: each env's state (`st`, N×4, updated), action (`act`) and skip flag
+/// (`sk`), and its outputs: observation (`ob`, N×6), reward (`rw`), terminated (`te`),
+/// truncated (`tr`) and step count (`sp`, incremented).
+struct Rows<'a> {
+    st: &'a mut [f64],
+    act: &'a [i64],
+    sk: &'a [bool],
+    ob: &'a mut [f32],
+    rw: &'a mut [f64],
+    te: &'a mut [bool],
+    tr: &'a mut [bool],
+    sp: &'a mut [i64],
+}
+
 /// The fast path over whole rows, [`LANES`] envs at a time (see [`step_fast`]). A group whose
 /// state is not finite and small (`|θ|`, `|θ̇| < 1e4`) takes the exact path instead, where the
 /// branch-free `sin_cos` would be out of its range.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn fast_rows(
-    p: &Params,
-    st: &mut [f64],
-    act: &[i64],
-    sk: &[bool],
-    ob: &mut [f32],
-    rw: &mut [f64],
-    te: &mut [bool],
-    tr: &mut [bool],
-    sp: &mut [i64],
-    max_steps: i64,
-) {
-    let n = act.len();
+fn fast_rows(p: &Params, r: Rows<'_>, max_steps: i64) {
+    let n = r.act.len();
     let mut start = 0;
     while start < n {
         let m = LANES.min(n - start);
@@ -347,17 +360,17 @@ fn fast_rows(
         let mut ok = true;
         for j in 0..m {
             let i = start + j;
-            for (k, sk) in s.iter_mut().enumerate() {
-                sk[j] = st[4 * i + k];
-                ok &= sk[j].abs() < 1e4;
+            for (k, sv) in s.iter_mut().enumerate() {
+                sv[j] = r.st[4 * i + k];
+                ok &= sv[j].abs() < 1e4;
             }
             // `act` was checked to lie in 0..3 (skipped rows may hold anything).
-            torque[j] = p.torques[act[i].clamp(0, 2) as usize];
+            torque[j] = p.torques[r.act[i].clamp(0, 2) as usize];
         }
         let (ns, o, t) = step_fast(p, &s, &torque);
         for j in 0..m {
             let i = start + j;
-            if sk[i] {
+            if r.sk[i] {
                 continue;
             }
             let mut x = [ns[0][j], ns[1][j], ns[2][j], ns[3][j]];
@@ -368,54 +381,44 @@ fn fast_rows(
                 x = step(p, [s[0][j], s[1][j], s[2][j], s[3][j]], torque[j]);
                 (oj, tj) = observe(x);
             }
-            st[4 * i..4 * i + 4].copy_from_slice(&x);
-            ob[6 * i..6 * i + 6].copy_from_slice(&oj);
-            rw[i] = if tj { 0.0 } else { -1.0 };
-            te[i] = tj;
-            sp[i] += 1;
-            tr[i] = sp[i] >= max_steps;
+            r.st[4 * i..4 * i + 4].copy_from_slice(&x);
+            r.ob[6 * i..6 * i + 6].copy_from_slice(&oj);
+            r.rw[i] = if tj { 0.0 } else { -1.0 };
+            r.te[i] = tj;
+            r.sp[i] += 1;
+            r.tr[i] = r.sp[i] >= max_steps;
         }
         start += m;
     }
 }
 
-/// [`fast_rows`] compiled for AVX2 (4 lanes per instruction instead of SSE2's 2).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn fast_rows_avx2(
-    p: &Params,
-    st: &mut [f64],
-    act: &[i64],
-    sk: &[bool],
-    ob: &mut [f32],
-    rw: &mut [f64],
-    te: &mut [bool],
-    tr: &mut [bool],
-    sp: &mut [i64],
-    max_steps: i64,
-) {
-    fast_rows(p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+/// [`fast_rows`]'s signature, as a function pointer to one of its builds.
+type FastRows = unsafe fn(&Params, Rows<'_>, i64);
+
+/// A build of [`fast_rows`] with the target features `$feat` (a function with target features
+/// is `unsafe` to call through [`FastRows`]: the CPU must have them).
+macro_rules! fast_rows_build {
+    ($(#[$doc:meta])* $name:ident, $($feat:literal)?) => {
+        $(#[$doc])*
+        $(#[cfg(target_arch = "x86_64")] #[target_feature(enable = $feat)])?
+        fn $name(p: &Params, rows: Rows<'_>, max_steps: i64) {
+            fast_rows(p, rows, max_steps)
+        }
+    };
 }
 
-/// [`fast_rows`] compiled for AVX-512 (a whole [`LANES`]-wide group per instruction).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[allow(clippy::too_many_arguments)]
-fn fast_rows_avx512(
-    p: &Params,
-    st: &mut [f64],
-    act: &[i64],
-    sk: &[bool],
-    ob: &mut [f32],
-    rw: &mut [f64],
-    te: &mut [bool],
-    tr: &mut [bool],
-    sp: &mut [i64],
-    max_steps: i64,
-) {
-    fast_rows(p, st, act, sk, ob, rw, te, tr, sp, max_steps)
-}
+fast_rows_build!(
+    /// [`fast_rows`] for the target's baseline (SSE2 on x86-64: 2 lanes per instruction).
+    fast_rows_baseline,
+);
+fast_rows_build!(
+    /// [`fast_rows`] compiled for AVX2 (4 lanes per instruction).
+    fast_rows_avx2, "avx2"
+);
+fast_rows_build!(
+    /// [`fast_rows`] compiled for AVX-512 (8 lanes per instruction).
+    fast_rows_avx512, "avx512f,avx512dq,avx512vl"
+);
 
 /// The widest instruction set the fast path may use (`simd=` of [`AcrobotDynamics`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -569,71 +572,65 @@ impl AcrobotDynamics {
             )));
         }
         py.detach(|| {
-            let rows = |st: &mut [f64],
-                        act: &[i64],
-                        sk: &[bool],
-                        ob: &mut [f32],
-                        rw: &mut [f64],
-                        te: &mut [bool],
-                        tr: &mut [bool],
-                        sp: &mut [i64]| {
-                for i in 0..act.len() {
-                    if sk[i] {
+            let exact = |r: Rows<'_>| {
+                for i in 0..r.act.len() {
+                    if r.sk[i] {
                         continue;
                     }
-                    let s = [st[4 * i], st[4 * i + 1], st[4 * i + 2], st[4 * i + 3]];
+                    let s = [
+                        r.st[4 * i],
+                        r.st[4 * i + 1],
+                        r.st[4 * i + 2],
+                        r.st[4 * i + 3],
+                    ];
                     // `act` was checked to lie in 0..3 above.
-                    let ns = step(&p, s, p.torques[act[i] as usize]);
-                    st[4 * i..4 * i + 4].copy_from_slice(&ns);
+                    let ns = step(&p, s, p.torques[r.act[i] as usize]);
+                    r.st[4 * i..4 * i + 4].copy_from_slice(&ns);
                     let (o, t) = observe(ns);
-                    ob[6 * i..6 * i + 6].copy_from_slice(&o);
-                    rw[i] = if t { 0.0 } else { -1.0 };
-                    te[i] = t;
-                    sp[i] += 1;
-                    tr[i] = sp[i] >= max_steps;
+                    r.ob[6 * i..6 * i + 6].copy_from_slice(&o);
+                    r.rw[i] = if t { 0.0 } else { -1.0 };
+                    r.te[i] = t;
+                    r.sp[i] += 1;
+                    r.tr[i] = r.sp[i] >= max_steps;
                 }
             };
             let fast = self.fast;
+            let mut build: FastRows = fast_rows_baseline;
             #[cfg(target_arch = "x86_64")]
-            let avx2 = self.simd != Simd::Baseline && std::is_x86_feature_detected!("avx2");
+            if self.simd != Simd::Baseline && std::is_x86_feature_detected!("avx2") {
+                build = fast_rows_avx2;
+            }
             #[cfg(target_arch = "x86_64")]
-            let avx512 = self.simd == Simd::Best
+            if self.simd == Simd::Best
                 && std::is_x86_feature_detected!("avx512f")
                 && std::is_x86_feature_detected!("avx512dq")
-                && std::is_x86_feature_detected!("avx512vl");
-            let run = |st: &mut [f64],
-                       act: &[i64],
-                       sk: &[bool],
-                       ob: &mut [f32],
-                       rw: &mut [f64],
-                       te: &mut [bool],
-                       tr: &mut [bool],
-                       sp: &mut [i64]| {
+                && std::is_x86_feature_detected!("avx512vl")
+            {
+                build = fast_rows_avx512;
+            }
+            let run = |rows: Rows<'_>| {
                 if !fast {
-                    return rows(st, act, sk, ob, rw, te, tr, sp);
+                    return exact(rows);
                 }
-                #[cfg(target_arch = "x86_64")]
-                if avx512 {
-                    // SAFETY: the CPU was just found to have the features `fast_rows_avx512` needs.
-                    #[allow(unsafe_code)]
-                    unsafe {
-                        fast_rows_avx512(&p, st, act, sk, ob, rw, te, tr, sp, max_steps)
-                    };
-                    return;
-                }
-                #[cfg(target_arch = "x86_64")]
-                if avx2 {
-                    // SAFETY: `fast_rows_avx2` only needs AVX2, which the CPU was just found to have.
-                    #[allow(unsafe_code)]
-                    unsafe {
-                        fast_rows_avx2(&p, st, act, sk, ob, rw, te, tr, sp, max_steps)
-                    };
-                    return;
-                }
-                fast_rows(&p, st, act, sk, ob, rw, te, tr, sp, max_steps)
+                // SAFETY: `build` is the baseline build, or one whose target features the CPU
+                // was just found to have.
+                #[allow(unsafe_code)]
+                unsafe {
+                    build(&p, rows, max_steps)
+                };
+            };
+            let rows = |(st, act, sk, ob, rw, te, tr, sp)| Rows {
+                st,
+                act,
+                sk,
+                ob,
+                rw,
+                te,
+                tr,
+                sp,
             };
             if n < 2 * ROWS {
-                run(st, act, sk, ob, rw, te, tr, sp);
+                run(rows((st, act, sk, ob, rw, te, tr, sp)));
             } else {
                 (
                     st.par_chunks_mut(4 * ROWS),
@@ -646,9 +643,7 @@ impl AcrobotDynamics {
                     sp.par_chunks_mut(ROWS),
                 )
                     .into_par_iter()
-                    .for_each(|(st, act, sk, ob, rw, te, tr, sp)| {
-                        run(st, act, sk, ob, rw, te, tr, sp)
-                    });
+                    .for_each(|c| run(rows(c)));
             }
         });
         Ok(())

@@ -206,6 +206,19 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> CliResult<()> {
     f.commit()
 }
 
+/// A time series (`elbow simulate`'s CSV, `elbow.simulate`'s arrays) is refused beyond
+/// this size (GB, as CSV) unless the user allows more.
+pub const DEFAULT_MAX_OUTPUT_GB: f64 = 4.0;
+/// Bytes per time-series CSV row, at most (14 shortest-round-trip numbers and commas).
+pub const MAX_ROW_BYTES: f64 = 14.0 * 25.0;
+
+/// A run's time-series rows at most (the first sample, every `record_every`-th, the last)
+/// and their size as CSV (GB, at [`MAX_ROW_BYTES`] a row): `(rows, gb)`.
+pub fn timeseries_size(config: &elbow::sim::SimConfig) -> (u64, f64) {
+    let rows = (config.steps() / config.record_every.max(1) as u64).saturating_add(2);
+    (rows, rows as f64 * MAX_ROW_BYTES / 1e9)
+}
+
 /// A lock on an output: `.NAME.lock` beside a file, or `.elbow.lock` in a folder. Held until
 /// dropped; a second holder is refused at once.
 pub struct Lock {

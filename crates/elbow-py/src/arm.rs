@@ -152,12 +152,12 @@ impl PyArm {
             .map_err(value_error)
     }
 
-    /// Read an arm file (TOML). Raises ValueError (with `PATH:LINE:COL`) or OSError.
+    /// Read an arm file (TOML) as `elbow --arm FILE` reads it (at most 8 MiB). Raises
+    /// ValueError with the command's message: `PATH:LINE:COL: ...` for a bad file, `cannot
+    /// read PATH: ...` for one that is missing, unreadable, a folder or too large.
     #[staticmethod]
     fn from_file(path: std::path::PathBuf) -> PyResult<PyArm> {
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("cannot read {}: {e}", path.display()))
-        })?;
+        let text = crate::simulation::read_text(&path)?;
         parse_arm(&path.display().to_string(), &text)
             .map(|inner| PyArm { inner })
             .map_err(value_error)

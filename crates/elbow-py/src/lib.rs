@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 pub mod acrobot;
 pub mod arm;
 pub mod armenv;
+pub mod output;
 pub mod render;
 pub mod simulation;
 pub mod sweep;
@@ -36,5 +37,6 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     render::register(m)?;
     simulation::register(m)?;
     sweep::register(m)?;
+    output::register(m)?;
     Ok(())
 }

@@ -8,13 +8,16 @@
 
 use crate::value_error;
 use elbow::control::Controller;
-use elbow::sim::{RunOptions, Sample, SimSetup, Simulation};
+use elbow::sim::{Discard, RunOptions, Sample, SimSetup, Simulation};
 use elbow::{Arm, Error, State, Vec2};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
 
 use crate::arm::PyArm;
 
@@ -51,6 +54,12 @@ fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     )))
 }
 
+/// A whole text file read as the CLI reads its inputs ([`elbow_cli::files::read_text`]: at
+/// most 8 MiB, a directory or an endless device refused), or ValueError with its message.
+pub(crate) fn read_text(path: &Path) -> PyResult<String> {
+    elbow_cli::files::read_text(path).map_err(value_error)
+}
+
 /// A scenario from a path, TOML text or a dict, parsed as the CLI parses it.
 fn scenario_of(
     scenario: &Bound<'_, PyAny>,
@@ -64,22 +73,61 @@ fn scenario_of(
             pyo3::exceptions::PyTypeError::new_err("scenario must be a path, TOML text or a dict")
         })?;
         let as_text = s.to_string_lossy().into_owned();
-        let is_file = !as_text.contains('\n') && !as_text.contains('=') && s.is_file();
-        if is_file {
-            let text = std::fs::read_to_string(&s).map_err(|e| {
-                pyo3::exceptions::PyOSError::new_err(format!("cannot read {}: {e}", s.display()))
-            })?;
+        // One line naming something that exists (a file, but also a folder or a device,
+        // which the reader refuses with its reason) is a path; else TOML text if it looks
+        // like it.
+        let is_path = !as_text.contains('\n') && std::fs::metadata(&s).is_ok();
+        if is_path {
+            let text = read_text(&s)?;
             let base = s.parent().map_or(PathBuf::from("."), Path::to_path_buf);
             (s.display().to_string(), text, base)
         } else if as_text.contains('=') || as_text.contains('[') {
             ("<string>".to_string(), as_text, PathBuf::from("."))
         } else {
-            return Err(value_error(format!(
-                "scenario {as_text}: no such file (give a path, TOML text or a dict)"
-            )));
+            // Not TOML, so a path that is not there: the command's message.
+            return Err(read_text(&s)
+                .err()
+                .unwrap_or_else(|| value_error(format!("cannot read {as_text}: no such file"))));
         }
     };
     elbow_cli::scenario::parse(&name, &text, &base, arm.map(|a| &a.inner)).map_err(value_error)
+}
+
+/// Run `work` on its own thread with the GIL released while this thread looks for Python
+/// signals every 20 ms. When a signal handler raises (Ctrl-C: KeyboardInterrupt), `stop` is
+/// set, so a run that watches it ends at its next step, and the exception comes back beside
+/// the work's result, to be raised once that result is in hand. (Python runs signal handlers
+/// only on the main thread: elsewhere nothing is ever caught, and the work just runs.)
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    stop: &AtomicBool,
+    work: impl FnOnce() -> T + Send,
+) -> (T, Option<PyErr>) {
+    py.detach(|| {
+        std::thread::scope(|scope| {
+            let (done, finished) = mpsc::channel::<()>();
+            let worker = scope.spawn(move || {
+                let r = work();
+                let _ = done.send(());
+                r
+            });
+            let mut raised = None;
+            while let Err(mpsc::RecvTimeoutError::Timeout) =
+                finished.recv_timeout(Duration::from_millis(20))
+            {
+                if raised.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        stop.store(true, Ordering::Relaxed);
+                        raised = Some(e);
+                    }
+                }
+            }
+            match worker.join() {
+                Ok(r) => (r, raised),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        })
+    })
 }
 
 /// The run's samples as a `(14, rows)` array, one contiguous row per CSV column.
@@ -130,17 +178,25 @@ fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'
 }
 
 /// Run a scenario to its end: `(columns (14, rows) float64, column names, summary dict,
-/// status, outcome message, sweep cells)`. `elbow.simulate` wraps this in a
+/// status, outcome message, sweep cells, exception)`. `elbow.simulate` wraps this in a
 /// `SimulationResult`. The start is checked as `elbow simulate` checks it (torques and
 /// energy finite at `t = 0`); the sweep cells are the run's `elbow sweep` row after the index
 /// and the values ([`elbow_cli::sweep::run_cells`]).
+///
+/// `keep = False` keeps no samples (an empty `(14, 0)` block; the summary and cells are
+/// whole): a sweep point's memory then stays flat in its length, as in `elbow sweep`. With
+/// `keep`, a run whose time series would be larger than `elbow simulate` writes without
+/// `--max-output-gb` is refused before it starts. The exception is the one a signal handler
+/// raised during the run (Ctrl-C: KeyboardInterrupt; the run then ended `interrupted`), for
+/// the caller to raise with the partial result, or None.
 #[pyfunction]
-#[pyo3(signature = (scenario, arm=None))]
+#[pyo3(signature = (scenario, arm=None, keep=true))]
 #[allow(clippy::type_complexity)]
 fn _simulate<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
     arm: Option<PyRef<'py, PyArm>>,
+    keep: bool,
 ) -> PyResult<(
     Bound<'py, PyArray2<f64>>,
     Vec<&'static str>,
@@ -148,14 +204,36 @@ fn _simulate<'py>(
     &'static str,
     String,
     Vec<String>,
+    Option<Py<PyAny>>,
 )> {
     let mut sc = scenario_of(scenario, arm.as_deref())?;
-    let res = py.detach(|| {
+    let (rows, gb) = elbow_cli::output::timeseries_size(&sc.config);
+    let limit = elbow_cli::output::DEFAULT_MAX_OUTPUT_GB;
+    if keep && gb > limit {
+        return Err(value_error(format!(
+            "{}: the time series would hold {rows} rows (up to {gb:.1} GB as CSV, more than {limit} GB); \
+             keep fewer rows with a larger record_every ([output] record_every = N), or shorten the duration",
+            sc.name
+        )));
+    }
+    let stop = AtomicBool::new(false);
+    let (res, raised) = interruptible(py, &stop, || {
         // Timed as `elbow sweep` times a point: from building the simulator to the end.
         let t0 = std::time::Instant::now();
         let mut sim = elbow_cli::sweep::start(&mut sc)?;
-        let mut samples: Vec<Sample> = Vec::new();
-        let run = sim.run(&mut samples, RunOptions::default());
+        let options = RunOptions {
+            progress: None,
+            stop: Some(&stop),
+        };
+        let (samples, run) = if keep {
+            let mut samples: Vec<Sample> = Vec::new();
+            // The rows are known (at most): no doubling of a large buffer.
+            samples.reserve_exact(usize::try_from(rows).unwrap_or(0));
+            let run = sim.run(&mut samples, options);
+            (samples, run)
+        } else {
+            (Vec::new(), sim.run(&mut Discard, options))
+        };
         Ok::<_, String>((samples, run, t0.elapsed().as_secs_f64()))
     });
     let (samples, run, secs) = res.map_err(value_error)?;
@@ -167,6 +245,7 @@ fn _simulate<'py>(
         run.outcome.status(),
         run.outcome.to_string(),
         cells,
+        raised.map(|e| e.into_value(py).into_any()),
     ))
 }
 
@@ -249,9 +328,25 @@ impl PySimulation {
         status(self.sim.step())
     }
 
-    /// Advance to time `t` (s), or until the run ends.
-    fn run_until(&mut self, t: f64) -> Option<&'static str> {
-        status(self.sim.run_until(t))
+    /// Advance to time `t` (s), or until the run ends. A signal handler that raises (Ctrl-C:
+    /// KeyboardInterrupt) stops it within a few thousand steps and its exception is raised;
+    /// the simulation stays where it got to (`time`), ready to go on. Other Python threads
+    /// get the GIL every few thousand steps.
+    fn run_until(&mut self, py: Python<'_>, t: f64) -> PyResult<Option<&'static str>> {
+        // `Simulation::run_until`, in slices of steps with a look for signals between them.
+        let slack = 1e-6 * self.sim.config().dt;
+        let mut n: u32 = 0;
+        while self.sim.outcome().is_none() && self.sim.time() < t - slack {
+            self.sim.step();
+            n = n.wrapping_add(1);
+            if n.is_multiple_of(4096) {
+                // Let other Python threads run (a GIL held for a long span would stall
+                // them), then run the signal handlers.
+                py.detach(|| ());
+                py.check_signals()?;
+            }
+        }
+        Ok(status(self.sim.outcome()))
     }
 
     /// Simulated time (s).

@@ -9,7 +9,7 @@
 use crate::arm::PyArm;
 use crate::value_error;
 use elbow_cli::sweep::{Plan, SWEEP_COLUMNS};
-use pyo3::exceptions::{PyIndexError, PyOSError, PyTypeError};
+use pyo3::exceptions::{PyIndexError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use std::path::PathBuf;
@@ -26,10 +26,15 @@ pub struct PySweepPlan {
 }
 
 impl PySweepPlan {
-    /// `index` as a point number, or IndexError.
-    fn index(&self, index: i64) -> PyResult<u64> {
+    /// `index` (any integer: an `int`, a NumPy integer) as a point number; IndexError past
+    /// the last point (however large), TypeError for a non-integer.
+    fn index(&self, index: &Bound<'_, PyAny>) -> PyResult<u64> {
         let n = self.plan.total();
-        match u64::try_from(index) {
+        let index = index
+            .py()
+            .import("operator")?
+            .call_method1("index", (index,))?;
+        match index.extract::<u64>() {
             Ok(i) if i < n => Ok(i),
             _ if n == 0 => Err(PyIndexError::new_err(format!(
                 "point {index}: the sweep has no points"
@@ -42,16 +47,45 @@ impl PySweepPlan {
     }
 }
 
+/// Whether `cell` is what `elbow sweep` writes in column `column` (of [`SWEEP_COLUMNS`]): a
+/// status word, a reason quoted on one line (or nothing), else a number or nothing. No such
+/// cell holds a comma or a line break, so the row stays one row of the right width.
+fn check_cell(column: &str, cell: &str) -> Result<(), String> {
+    let ok = match column {
+        "status" => ["completed", "diverged", "controller_failed", "invalid"].contains(&cell),
+        "reason" => {
+            cell.is_empty()
+                || (cell.len() >= 2
+                    && cell.starts_with('"')
+                    && cell.ends_with('"')
+                    && !cell.contains(['\n', '\r'])
+                    && !cell[1..cell.len() - 1].replace("\"\"", "").contains('"'))
+        }
+        _ => cell.is_empty() || cell.parse::<f64>().is_ok(),
+    };
+    if ok {
+        return Ok(());
+    }
+    let want = match column {
+        "status" => "completed, diverged, controller_failed or invalid (an interrupted run has no row: run it again)",
+        "reason" => "empty or a quoted one-line text",
+        _ => "a number or empty",
+    };
+    Err(format!(
+        "sweep_cells: {column} = {cell:?} is not what a run gives ({want})"
+    ))
+}
+
 #[pymethods]
 impl PySweepPlan {
     /// Read a sweep spec file (TOML); its `scenario = "..."` is relative to the spec's folder.
     /// `arm` replaces the scenario's arm (as `elbow sweep --arm`). Raises ValueError with the
-    /// command's message (`PATH:LINE:COL: ...`) for a bad spec, OSError for an unreadable file.
+    /// command's message: `PATH:LINE:COL: ...` for a bad spec, `cannot read PATH: ...` for a
+    /// file that is missing, unreadable, a folder or larger than 8 MiB (the command's limit).
     #[staticmethod]
     #[pyo3(signature = (path, arm=None))]
     fn from_file(path: PathBuf, arm: Option<PyRef<'_, PyArm>>) -> PyResult<PySweepPlan> {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| PyOSError::new_err(format!("cannot read {}: {e}", path.display())))?;
+        let text = crate::simulation::read_text(&path)?;
         let base = path.parent().unwrap_or(std::path::Path::new(""));
         Plan::from_text(
             &path.display().to_string(),
@@ -113,13 +147,13 @@ impl PySweepPlan {
     /// Point `index`'s scenario as self-contained TOML text (its values set, the arm written
     /// inline, no path in it), for `elbow.simulate`. Raises ValueError with the row's reason
     /// for a point whose scenario does not build, IndexError past the last point.
-    fn point(&self, index: i64) -> PyResult<String> {
+    fn point(&self, index: &Bound<'_, PyAny>) -> PyResult<String> {
         let i = self.index(index)?;
         self.plan.point_text(i).map_err(value_error)
     }
 
     /// Point `index`'s values as the CSV writes them, one per key.
-    fn value_cells(&self, index: i64) -> PyResult<Vec<String>> {
+    fn value_cells(&self, index: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
         Ok(self.plan.value_cells(self.index(index)?))
     }
 
@@ -128,8 +162,10 @@ impl PySweepPlan {
     /// `outcome` is what running the point gave: the `SimulationResult` of
     /// `elbow.simulate(plan.point(index))`, its `sweep_cells`, or the exception that
     /// `plan.point(index)` or `elbow.simulate` raised (the row then says `invalid` and why,
-    /// in the command's words). An exception for a point that can run raises ValueError.
-    fn row(&self, index: i64, outcome: &Bound<'_, PyAny>) -> PyResult<String> {
+    /// in the command's words). An exception for a point that can run raises ValueError, and
+    /// so do cells that are not what a run gives (a status, a quoted one-line reason, finite
+    /// numbers), e.g. an interrupted run's.
+    fn row(&self, index: &Bound<'_, PyAny>, outcome: &Bound<'_, PyAny>) -> PyResult<String> {
         let i = self.index(index)?;
         if outcome.is_instance_of::<pyo3::exceptions::PyBaseException>() {
             return match self.plan.invalid_reason(i) {
@@ -165,6 +201,9 @@ impl PySweepPlan {
                 SWEEP_COLUMNS.len(),
                 SWEEP_COLUMNS.join(", ")
             )));
+        }
+        for (column, cell) in SWEEP_COLUMNS.iter().zip(&cells) {
+            check_cell(column, cell).map_err(value_error)?;
         }
         Ok(self.plan.row(i, &cells))
     }

@@ -245,7 +245,7 @@ def test_the_plan_api(specs):
     with pytest.raises(ValueError, match=r"grid\.toml:2:1"):
         elbow.SweepPlan.from_toml("scenario = 'spring.toml'\nbogus = 1\n", base_dir=specs,
                                   name=str(specs / "grid.toml"))
-    with pytest.raises(OSError):
+    with pytest.raises(ValueError, match="cannot read .*missing.toml: No such file"):
         elbow.SweepPlan.from_file(specs / "missing.toml")
 
 

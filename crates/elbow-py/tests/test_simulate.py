@@ -45,7 +45,7 @@ def test_simulate_errors_are_the_clis(cli_path, tmp_path):
     with pytest.raises(ValueError) as e:
         elbow.simulate(p)
     assert "elbow: " + str(e.value) == r.stderr.strip().splitlines()[-1]
-    with pytest.raises(ValueError, match="no such file"):
+    with pytest.raises(ValueError, match="cannot read missing.toml: No such file"):
         elbow.simulate("missing.toml")
     with pytest.raises(TypeError):
         elbow.simulate(3.5)

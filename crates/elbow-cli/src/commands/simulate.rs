@@ -165,11 +165,6 @@ impl Recorder for Tee<'_> {
     }
 }
 
-/// The CSV is refused beyond this size (GB) unless `--max-output-gb` says otherwise.
-const DEFAULT_MAX_OUTPUT_GB: f64 = 4.0;
-/// Bytes per CSV row, at most (14 shortest-round-trip numbers and commas).
-const MAX_ROW_BYTES: f64 = 14.0 * 25.0;
-
 pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let (label, text, base) = match &a.scenario {
         None => (
@@ -187,9 +182,11 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     if let Some(n) = a.record_every {
         sc.config.record_every = n;
     }
-    let rows = (sc.config.steps() / sc.config.record_every as u64).saturating_add(2);
-    let gb = rows as f64 * MAX_ROW_BYTES / 1e9;
-    let limit = a.max_output_gb.unwrap_or(DEFAULT_MAX_OUTPUT_GB);
+    // The CSV is refused beyond this size unless `--max-output-gb` says otherwise.
+    let (rows, gb) = crate::output::timeseries_size(&sc.config);
+    let limit = a
+        .max_output_gb
+        .unwrap_or(crate::output::DEFAULT_MAX_OUTPUT_GB);
     if gb > limit {
         return Err(CliError::input(format!(
             "{label}: the CSV would hold {rows} rows (up to {gb:.1} GB, more than {limit} GB); \

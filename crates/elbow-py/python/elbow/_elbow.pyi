@@ -178,8 +178,22 @@ def render_arms(
 ) -> NDArray[np.uint8]: ...
 
 def _simulate(
-    scenario: str | dict, arm: Arm | None = None
-) -> tuple[F64, list[str], dict, str, str, list[str]]: ...
+    scenario: str | dict, arm: Arm | None = None, keep: bool = True
+) -> tuple[F64, list[str], dict, str, str, list[str], BaseException | None]: ...
+
+class OutputFile:
+    """An output file claimed (checked, locked) and written as ``elbow sweep --out`` writes:
+    temporary + rename for a regular file, through a symlink, in place for a device/FIFO."""
+
+    def __init__(self, path: str | PathLike) -> None: ...
+    def write(self, text: str) -> None:
+        """Write the whole file (OSError with the command's message)."""
+    def close(self) -> None:
+        """Release the lock."""
+    @property
+    def path(self) -> str: ...
+    def __enter__(self) -> OutputFile: ...
+    def __exit__(self, *exc: object) -> None: ...
 
 class Simulation:
     """A scenario being stepped; ``controller`` is an optional ``tau = f(t, q, qd)``."""
@@ -188,7 +202,7 @@ class Simulation:
     def step(self) -> str | None:
         """One dt; None while running, else the outcome's status."""
     def run_until(self, t: float) -> str | None:
-        """Advance to time t (s)."""
+        """Advance to time t (s); Ctrl-C raises KeyboardInterrupt, the run left where it got to."""
     @property
     def time(self) -> float:
         """Simulated time (s)."""

@@ -44,16 +44,40 @@ class SimulationResult:
         raise AttributeError(name)
 
 
-def simulate(scenario: str | os.PathLike | dict, arm: Arm | None = None) -> SimulationResult:
-    """Run a scenario (a path to a scenario file, its TOML text, or a dict of the same
-    keys) as ``elbow simulate`` does, with the GIL released; ``arm`` overrides the
-    scenario's arm. Raises ValueError (with ``NAME:LINE:COL``) for a bad scenario, and for a
-    start whose torques or energy are not finite (as ``elbow simulate`` refuses it)."""
-    data, names, summary, status, outcome, cells = _simulate(
-        os.fspath(scenario) if isinstance(scenario, os.PathLike) else scenario, arm
-    )
+def _result(data, names, summary, status, outcome, cells) -> SimulationResult:
     return SimulationResult(
         columns={n: data[i] for i, n in enumerate(names)},
         summary=summary, status=status, outcome=outcome, data=data,
         sweep_cells=tuple(cells),
     )
+
+
+def simulate(scenario: str | os.PathLike | dict, arm: Arm | None = None) -> SimulationResult:
+    """Run a scenario (a path to a scenario file, its TOML text, or a dict of the same
+    keys) as ``elbow simulate`` does, with the GIL released; ``arm`` overrides the
+    scenario's arm.
+
+    Raises ValueError (with ``NAME:LINE:COL``) for a bad scenario, for a start whose torques
+    or energy are not finite (as ``elbow simulate`` refuses it), for a file the command would
+    not read (missing, a folder, larger than 8 MiB: ``cannot read PATH: ...``), and for a run
+    whose time series would be larger than ``elbow simulate`` writes (4 GB as CSV: raise
+    ``record_every`` or shorten ``duration``).
+
+    Ctrl-C (SIGINT) stops the run within a fraction of a second: the KeyboardInterrupt (or
+    whatever the signal handler raised) is raised with the partial run attached as its
+    ``.result`` attribute, a ``SimulationResult`` with status ``"interrupted"`` that holds
+    every row recorded up to the stop::
+
+        try:
+            r = elbow.simulate("long.toml")
+        except KeyboardInterrupt as e:
+            r = e.result   # r.status == "interrupted"
+    """
+    *out, raised = _simulate(
+        os.fspath(scenario) if isinstance(scenario, os.PathLike) else scenario, arm
+    )
+    result = _result(*out)
+    if raised is not None:
+        raised.result = result
+        raise raised
+    return result

@@ -191,7 +191,7 @@ class OutputFile:
     def close(self) -> None:
         """Release the lock."""
     @property
-    def path(self) -> str: ...
+    def path(self) -> PathLike[str]: ...
     def __enter__(self) -> OutputFile: ...
     def __exit__(self, *exc: object) -> None: ...
 
@@ -226,7 +226,8 @@ class SweepPlan:
     @staticmethod
     def from_file(path: str | PathLike[str], arm: Arm | None = None) -> SweepPlan:
         """Read a spec file; its ``scenario`` is relative to the spec's folder. ValueError
-        (``PATH:LINE:COL: ...``) for a bad spec, OSError for an unreadable file."""
+        (``PATH:LINE:COL: ...``) for a bad spec, ``cannot read PATH: ...`` for a file that is
+        missing, a folder or larger than 8 MiB (the command's reader)."""
     @staticmethod
     def from_toml(
         text: str,

@@ -765,7 +765,12 @@ impl<'a> Simulation<'a> {
             &mut self.summary,
         );
         if let Some(qr) = ctl.joint_reference(arm, t) {
-            let ev = sub(x.q, qr);
+            let mut ev = sub(x.q, qr);
+            // A regulator about an equilibrium (the LQR) wraps its angle errors: a turn away
+            // is on target, so its tracking error is measured the same way.
+            if s.balance.is_some() {
+                ev = [crate::lqr::wrap(ev[0]), crate::lqr::wrap(ev[1])];
+            }
             let e = norm(ev);
             s.max_joint_error = Some(s.max_joint_error.map_or(e, |m| m.max(e)));
             s.final_joint_error = Some(e);

@@ -22,7 +22,8 @@
 //! For the pendubot (`a = 1`, `p = 2`) the same law pumps energy through the shoulder while
 //! it holds link 1 near upright.
 //!
-//! As in Drake, the switch is by the cost-to-go: `δxᵀ S δx < threshold` picks the LQR. Unlike
+//! As in Drake, the switch is by the cost-to-go: `δxᵀ S δx < threshold` picks the LQR (for a
+//! discrete-time LQR, `h δxᵀ S_d δx` with its period `h`: [`SwingUp::in_basin`]). Unlike
 //! Drake it is decided once per control update (each step, or each control period), not at
 //! every integrator stage: a law that switches inside a step chatters on the switching surface
 //! (an adaptive integrator then stalls, a fixed one loses its order). Before the first update
@@ -189,10 +190,13 @@ impl SwingUp {
     pub fn switched_at(&self) -> Option<f64> {
         self.switched_at
     }
-    /// Whether `x` is inside the LQR's basin: `δxᵀ S δx < threshold`.
+    /// Whether `x` is inside the LQR's basin: `δxᵀ S δx < threshold`, the cost-to-go of the
+    /// continuous-time design. For a discrete-time design sampled every `h` seconds the cost
+    /// is `h δxᵀ S_d δx`: `S_d` sums `δxᵀ Q δx` once per period where `S` integrates it over
+    /// time, so `h S_d ≈ S` and one threshold means the same basin at any control rate.
     #[inline]
     pub fn in_basin(&self, x: &State) -> bool {
-        self.lqr.cost(x) < self.gains.threshold
+        self.lqr.cost(x) * self.lqr.dt.unwrap_or(1.0) < self.gains.threshold
     }
     /// Whether the LQR acts at `x`: as decided at the last update, or by [`SwingUp::in_basin`]
     /// before the first.

@@ -356,3 +356,73 @@ fn balance_times_match_the_recorded_states() {
     let r = simulate(setup, &mut elbow::sim::Discard, RunOptions::default()).unwrap();
     assert_eq!(r.summary.balance, None);
 }
+
+/// A swing-up whose LQR is the discrete-time design of its control period hands over where
+/// the continuous one does: the discrete cost-to-go is scaled by the period (`h S_d ≈ S`), so
+/// one threshold means one basin. At 1 kHz the hand-over is within a few periods of the
+/// continuous design's, and both balance. (Unscaled, the discrete `S_d ≈ S / h` made the basin
+/// a thousand times smaller and the arm never balanced.)
+#[test]
+fn a_sampled_swing_up_hands_over_where_the_continuous_one_does() {
+    let arm = Arm::spong_acrobot()
+        .with_actuated([false, true])
+        .unwrap()
+        .with_torque_limits(Some([20.0, 20.0]))
+        .unwrap()
+        .with_friction([0.1, 0.1])
+        .unwrap();
+    let x0 = State::new([-UPRIGHT[0] + 0.1, -0.1], [0.0, 0.02]);
+    let mut results = Vec::new();
+    for h in [None, Some(1e-3), Some(5e-3)] {
+        let d = design(&arm, UPRIGHT, &Weights::default(), h).unwrap();
+        let mut c = SwingUp::new(&arm, d, SwingUpGains::for_arm(&arm)).unwrap();
+        let config = SimConfig {
+            duration: 15.0,
+            control_period: h,
+            ..SimConfig::default()
+        };
+        let setup = SimSetup {
+            arm: arm.clone(),
+            config,
+            controller: Box::new(&mut c),
+            environments: Vec::new(),
+            initial: x0,
+        };
+        let r = simulate(setup, &mut elbow::sim::Discard, RunOptions::default()).unwrap();
+        let held = r.summary.balance.unwrap().held_from;
+        results.push((h, c.switched_at(), held));
+        assert!(
+            held.is_some(),
+            "{h:?}: never balanced ({:?})",
+            c.switched_at()
+        );
+    }
+    let t_cont = results[0].1.unwrap();
+    let t_1khz = results[1].1.unwrap();
+    assert!((t_1khz - t_cont).abs() < 0.05, "{results:?}");
+}
+
+/// The LQR's tracking error is measured with wrapped angles, as the law and the balance
+/// times are: an arm balanced a turn away from its equilibrium has zero error, not 2π.
+#[test]
+fn an_lqr_a_turn_away_has_no_tracking_error() {
+    let arm = Arm::spong_acrobot();
+    let d = design(&arm, UPRIGHT, &Weights::default(), None).unwrap();
+    let tau = std::f64::consts::TAU;
+    for turns in [0.0, 1.0, -2.0] {
+        let setup = SimSetup {
+            arm: arm.clone(),
+            config: SimConfig {
+                duration: 1.0,
+                ..SimConfig::default()
+            },
+            controller: Box::new(Lqr::new(d)),
+            environments: Vec::new(),
+            initial: State::new([UPRIGHT[0] + turns * tau, -turns * tau], [0.0, 0.0]),
+        };
+        let r = simulate(setup, &mut elbow::sim::Discard, RunOptions::default()).unwrap();
+        let e = r.summary.max_joint_error.unwrap();
+        assert!(e < 1e-9, "{turns} turns: max joint error {e}");
+        assert_eq!(r.summary.balance.unwrap().held_from, Some(0.0));
+    }
+}

@@ -307,3 +307,44 @@ fn resume_runs_again_the_rows_that_are_not_whole() {
     );
     assert_eq!(strip(&resumed), strip(&whole));
 }
+
+/// A point whose values are invalid gets an `invalid` row whichever point it is, the first
+/// included (a random sweep must not fail or run depending on where its seed puts point 0);
+/// a key that applies to no point (misspelt) still refuses the whole spec before it runs.
+#[test]
+fn an_invalid_first_point_is_a_row_and_a_wrong_key_refuses_the_spec() {
+    let dir = fresh_dir("sweep-invalid-first");
+    std::fs::write(
+        dir.join("spring.toml"),
+        "duration = 0.01\ndt = 0.01\n[initial]\nq = [0.3, 1.2]\n[controller]\nkind = \"stiffness\"\nstiffness = 100.0\ndamping = 5.0\nx0 = [1.0, 1.0]\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("spec.toml"),
+        "scenario = \"spring.toml\"\n[[vary]]\nkey = \"controller.stiffness\"\nvalues = [-5.0, 50.0, -1.0, 80.0]\n",
+    )
+    .unwrap();
+    let r = elbow_in(&dir, &["sweep", "spec.toml", "--out", "o.csv", "--quiet"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = std::fs::read_to_string(dir.join("o.csv")).unwrap();
+    let status: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap())
+        .collect();
+    assert_eq!(
+        status,
+        ["invalid", "completed", "invalid", "completed"],
+        "{csv}"
+    );
+    std::fs::write(
+        dir.join("typo.toml"),
+        "scenario = \"spring.toml\"\n[[vary]]\nkey = \"controller.stifness\"\nvalues = [50.0, 80.0]\n",
+    )
+    .unwrap();
+    let r = elbow_in(&dir, &["sweep", "typo.toml", "--out", "t.csv", "--quiet"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("stifness"), "{err}");
+    assert!(!dir.join("t.csv").exists());
+}

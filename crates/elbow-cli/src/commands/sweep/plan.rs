@@ -372,9 +372,18 @@ impl Plan {
             varies_arm,
             arm_override,
         };
+        // Every key must apply: a spec whose points all fail to build (a misspelt key, a key
+        // of another controller) is refused before anything runs. One point whose *values*
+        // are invalid is not the spec's fault: it gets an `invalid` row, so the check passes
+        // as soon as one of the first points builds (a random sweep must not run or fail
+        // depending on where its seed puts point 0).
         if total > 0 {
-            plan.build(0)
-                .map_err(|e| CliError::input(format!("{}: {}", plan.name, e.message)))?;
+            let first = plan.build(0);
+            if let Err(e) = first {
+                if !(1..total.min(64)).any(|i| plan.build(i).is_ok()) {
+                    return Err(CliError::input(format!("{}: {}", plan.name, e.message)));
+                }
+            }
         }
         Ok(plan)
     }

@@ -234,7 +234,7 @@ fn check_flags(cli: &Cli) -> error::CliResult<()> {
         }
         Command::Sweep(_) => ("sweep", false, false, true, true),
         Command::Info => ("info", true, false, true, true),
-        Command::Lqr(_) => ("lqr", true, false, true, true),
+        Command::Lqr(_) => ("lqr", true, true, true, true),
         Command::Lab(_) => ("lab", false, false, false, true),
         Command::Draw(commands::draw::What::Strobe { .. }) => {
             ("draw strobe", false, false, true, true)

@@ -390,3 +390,39 @@ fn swing_up_pictures_show_the_upright_target() {
     let phase = std::fs::read_to_string(out.join("plots/phase.svg")).unwrap();
     assert!(!phase.contains("wrapped") && phase.contains("start 1"));
 }
+
+/// `--at` is read in the user's units and convention (`--deg`, `--absolute`, both), the
+/// equilibrium is printed back in them, and `K`, `S` stay those of the relative state in
+/// radians.
+#[test]
+fn lqr_reads_the_equilibrium_in_the_users_units_and_convention() {
+    let base = json(&["lqr", "--arm", "spong", "--json"]);
+    for (args, eq) in [
+        (vec!["--at", "90,0", "--deg"], [90.0, 0.0]),
+        (
+            vec![
+                "--at",
+                "1.5707963267948966,1.5707963267948966",
+                "--absolute",
+            ],
+            [std::f64::consts::FRAC_PI_2; 2],
+        ),
+        (vec!["--at", "90,90", "--deg", "--absolute"], [90.0, 90.0]),
+    ] {
+        let mut a = vec!["lqr", "--arm", "spong", "--json"];
+        a.extend(args.iter().copied());
+        let v = json(&a);
+        let e: Vec<f64> = v["equilibrium"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(
+            (e[0] - eq[0]).abs() < 1e-9 && (e[1] - eq[1]).abs() < 1e-9,
+            "{args:?}: {v}"
+        );
+        assert_eq!(v["K"], base["K"], "{args:?}");
+        assert_eq!(v["S"], base["S"], "{args:?}");
+    }
+}

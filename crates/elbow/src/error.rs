@@ -149,10 +149,18 @@ impl fmt::Display for Error {
             } => {
                 let (re, im) = (num(mode[0]), num(mode[1]));
                 let rule = if *discrete { "|z| >= 1" } else { "Re >= 0" };
+                // Sampling can hide a mode the continuous system reaches (a period that is a
+                // multiple of its oscillation, or so short that the ZOH input map rounds away).
+                let advice = if *discrete {
+                    "at this control period: try another period, or the continuous design (no dt); \
+                     if that fails too, actuate another joint or add gravity"
+                } else {
+                    "actuate another joint or add gravity"
+                };
                 write!(
                     f,
                     "the linearisation cannot be stabilised: the mode {re} + {im}i ({rule}) is not reachable by the motors \
-                     (controllable subspace of dimension {controllable_rank} of 4); actuate another joint or add gravity"
+                     (controllable subspace of dimension {controllable_rank} of 4) {advice}"
                 )
             }
             Error::Riccati {
@@ -160,10 +168,21 @@ impl fmt::Display for Error {
                 reason,
                 iterations,
                 residual,
-            } => write!(
-                f,
-                "{equation}-time Riccati equation: {reason} (after {iterations} iterations, relative residual {residual:e})"
-            ),
+            } => {
+                write!(
+                    f,
+                    "{equation}-time Riccati equation: {reason} (after {iterations} iterations, relative residual {residual:e})"
+                )?;
+                if *equation == "discrete" {
+                    // Very short periods make A_d ≈ I and the discrete equation ill-conditioned;
+                    // very long ones lose the motion between samples.
+                    write!(
+                        f,
+                        "; try a control period between about 1 ms and a tenth of the arm's swing, or the continuous design (no dt)"
+                    )?;
+                }
+                Ok(())
+            }
         }
     }
 }

@@ -255,16 +255,22 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
     let mut tau_eq = g;
     for i in 0..2 {
         if !act[i] {
-            if g[i].abs() > 1e-9 * scale {
+            // 1e-6 of the gravity scale: a pose typed to 7 or 8 digits on the curve counts (the
+            // LQR then holds it with a residual torque of that size left to the feedback).
+            if g[i].abs() > 1e-6 * scale {
                 return Err(Error::InvalidSetting {
-                    name: "equilibrium",
+                    name: if i == 0 {
+                        "passive shoulder's gravity torque at the requested pose (N m)"
+                    } else {
+                        "passive elbow's gravity torque at the requested pose (N m)"
+                    },
                     value: g[i],
                     rule: if i == 0 {
-                        "is not an equilibrium of this arm: the passive shoulder would need this gravity torque (N m); \
+                        "is not zero, so the pose is not an equilibrium of this arm; \
                          an acrobot rests where its centre of mass is straight above or below the shoulder, \
                          G1 cos q1 + G2 cos(q1 + q2) = 0, e.g. upright"
                     } else {
-                        "is not an equilibrium of this arm: the passive elbow would need this gravity torque (N m); \
+                        "is not zero, so the pose is not an equilibrium of this arm; \
                          a pendubot rests where link 2 is vertical, cos(q1 + q2) = 0, e.g. upright"
                     },
                 });
@@ -303,7 +309,11 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
             (ric, ac)
         }
     };
-    let mut eig = eigenvalues4(&closed);
+    let mut eig = if dt.is_some() {
+        discrete_eigenvalues(&closed).0
+    } else {
+        eigenvalues4(&closed)
+    };
     eig.sort_by(|x, y| x[0].total_cmp(&y[0]).then(x[1].total_cmp(&y[1])));
     Ok(LqrDesign {
         equilibrium: at,
@@ -586,9 +596,10 @@ pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
         ));
     };
     let ac = sub(a, &mul(b, &k));
-    if let Some(l) = eigenvalues4(&ac)
-        .into_iter()
-        .find(|l| !(l[0].hypot(l[1]) < 1.0))
+    let (zs, stable) = discrete_eigenvalues(&ac);
+    if let Some(l) = (!stable)
+        .then(|| zs.into_iter().find(|l| !(l[0].hypot(l[1]) < 1.0)))
+        .map(|l| l.unwrap_or(zs[0]))
     {
         return Err(riccati_error(
             "discrete",
@@ -1038,6 +1049,19 @@ fn symmetric_eigen(a: &Mat4) -> ([f64; 4], Mat4) {
 /// Eigenvalues of a real 4×4 matrix, `[re, im]` each.
 pub fn eigenvalues4(a: &Mat4) -> [Complex; 4] {
     eigenvalues(a, 4)
+}
+
+/// Eigenvalues `z` of a discrete-time closed loop `Ad − Bd K`, computed as `1 + eig(Ad − Bd K − I)`
+/// and returned with whether every one is inside the unit circle. At short periods `Ad ≈ I`
+/// and the `z` crowd at 1 (`z ≈ 1 + h λ`): the shifted matrix keeps their small distances to 1
+/// to full relative precision, and `|z|² < 1` is tested as `2 Re w + |w|² < 0` on `w = z − 1`,
+/// where forming `|z|` first would round those distances away.
+fn discrete_eigenvalues(ac: &Mat4) -> ([Complex; 4], bool) {
+    let w = eigenvalues4(&sub(ac, &eye()));
+    let stable = w
+        .iter()
+        .all(|l| 2.0 * l[0] + l[0] * l[0] + l[1] * l[1] < 0.0);
+    (w.map(|l| [1.0 + l[0], l[1]]), stable)
 }
 
 /// Eigenvalues of the top-left `n×n` block (`n ≤ 4`): balanced, then the characteristic

@@ -341,7 +341,7 @@ fn bad_settings_are_errors() {
         matches!(
             e,
             Error::InvalidSetting {
-                name: "equilibrium",
+                name: "passive shoulder's gravity torque at the requested pose (N m)",
                 ..
             }
         ),
@@ -502,9 +502,12 @@ fn odd_settings_are_answers_or_errors_never_panics() {
                     d.riccati.residual <= elbow::lqr::RESIDUAL_TOLERANCE,
                     "{name} {w:?} {at:?} {dt:?}"
                 );
+                // Discrete: inside the unit circle up to the rounding of z = 1 + w (the
+                // design tests 2 Re w + |w|² < 0 on the shifted eigenvalues w, which keep the
+                // distance to 1 that |z| itself rounds away at short periods).
                 let stable = d.closed_loop_eigenvalues.iter().all(|l| match dt {
                     None => l[0] < 0.0,
-                    Some(_) => l[0].hypot(l[1]) < 1.0,
+                    Some(_) => l[0].hypot(l[1]) < 1.0 + 4.0 * f64::EPSILON,
                 });
                 assert!(
                     stable,
@@ -579,5 +582,30 @@ fn underactuated_equilibria_are_curves_and_the_lqr_balances_on_them() {
             e.contains("not an equilibrium") && e.contains(want),
             "{name}: {e}"
         );
+    }
+}
+
+/// Short control periods: the discrete design exists and tends to the continuous one
+/// (`K_d → K` as `h → 0`). Its closed-loop eigenvalues crowd at `z ≈ 1 + h λ`; the stability
+/// test works on `z − 1`, where testing `|z| < 1` had rounded the margin away and refused
+/// periods like 4e-5 s and 1e-5 s at random.
+#[test]
+fn short_periods_give_the_continuous_gain_in_the_limit() {
+    let arm = Arm::spong_acrobot()
+        .with_actuated([false, true])
+        .unwrap()
+        .with_friction([0.1, 0.1])
+        .unwrap();
+    let w = Weights::default();
+    let kc = *design(&arm, UPRIGHT, &w, None).unwrap().k();
+    let norm = |k: &[[f64; 4]; 2]| k.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+    for h in [4e-5, 3e-5, 1.5e-5, 1e-5, 7e-6, 3e-6, 1e-6] {
+        let d = design(&arm, UPRIGHT, &w, Some(h)).unwrap_or_else(|e| panic!("{h}: {e}"));
+        let kd = d.k();
+        let diff: [[f64; 4]; 2] =
+            std::array::from_fn(|i| std::array::from_fn(|j| kd[i][j] - kc[i][j]));
+        let rel = norm(&diff) / norm(&kc);
+        assert!(rel < 1e-3, "{h}: |K_d − K| / |K| = {rel}");
+        assert!(d.closed_loop_eigenvalues.iter().all(|z| z[0] < 1.0), "{h}");
     }
 }

@@ -327,6 +327,51 @@ async fn arm_sets_the_arm_and_reports_bad_files_with_place() {
     assert_eq!(v2(&v["workspace"]), [1.0, 2.0]);
 }
 
+/// During a live run every command with an id is answered exactly once; stream frames carry
+/// no id (they used to repeat each reply with its id).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn live_replies_come_once() {
+    let s = Server::start(&[]);
+    let mut c = s.client().await;
+    let v = c
+        .ask(
+            json!({"cmd":"run","scenario":hold_scenario([0.3, 1.0], 600.0)}),
+            1,
+        )
+        .await;
+    assert_eq!(v["sim"], "running");
+    for (id, cmd) in [
+        (2, json!({"cmd":"pause"})),
+        (3, json!({"cmd":"step"})),
+        (4, json!({"cmd":"resume"})),
+        (5, json!({"cmd":"push","force":[1.0, 0.0]})),
+        (6, json!({"cmd":"speed","factor":2.0})),
+        (7, json!({"cmd":"release"})),
+    ] {
+        let mut cmd = cmd;
+        cmd["id"] = json!(id);
+        c.send(cmd).await;
+        // Read for 0.3 s: the id shows up once.
+        let mut seen = 0;
+        let start = Instant::now();
+        while let Some(left) = Duration::from_millis(300).checked_sub(start.elapsed()) {
+            // (Paused, nothing streams: stop waiting at the deadline.)
+            let Ok(m) = tokio::time::timeout(left, c.recv()).await else {
+                break;
+            };
+            if m["id"] == json!(id) {
+                seen += 1;
+            } else {
+                assert!(
+                    m.get("id").is_none() || m["id"].as_i64().unwrap() < id,
+                    "{m}"
+                );
+            }
+        }
+        assert_eq!(seen, 1, "reply {id} seen {seen} times");
+    }
+}
+
 /// An acrobot: `state` says which joints have a motor, a static pose reports no torque at
 /// the passive shoulder, and a live swing-up (from the shipped scenario, its arm inline)
 /// never drives the shoulder.

@@ -153,10 +153,14 @@ impl Runner {
     }
 
     /// A reply with the command's id, through the bounded channel (dropped if it is full:
-    /// the client is not reading, and the stream frame carries the same state).
+    /// the client is not reading, and the stream frame carries the same state), and the same
+    /// state as the newest stream frame, without the id (stream frames carry none, so a
+    /// client sees each reply once).
     fn reply(&self, id: Option<Value>) {
+        let with_id = id.is_some();
         let (json, q) = self.message(id);
         let _ = self.replies.try_send(json.clone());
+        let json = if with_id { self.message(None).0 } else { json };
         self.frames.send_replace(Some(Frame {
             json: json.into(),
             q,

@@ -220,7 +220,18 @@ impl Lock {
             .truncate(false)
             .write(true)
             .open(lock_path)
-            .map_err(|e| io_error(lock_path, &e))?;
+            .map_err(|e| match lock_path.parent() {
+                // Name what the user gave, not the lock beside it: the usual cause is a
+                // folder that does not exist.
+                Some(dir) if e.kind() == io::ErrorKind::NotFound && !dir.as_os_str().is_empty() => {
+                    CliError::io(format!(
+                        "cannot write {}: the folder {} does not exist; create it or choose another path",
+                        what.display(),
+                        dir.display()
+                    ))
+                }
+                _ => io_error(lock_path, &e),
+            })?;
         match file.try_lock() {
             Ok(()) => Ok(Lock { _file: file }),
             Err(fs::TryLockError::WouldBlock) => Err(CliError::io(format!(

@@ -211,6 +211,18 @@ fn a_directory_where_a_file_is_expected_is_an_error() {
     assert!(err.contains("file") && err.contains("folder"), "{err}");
     assert_eq!(std::fs::read_to_string(dir.join("f")).unwrap(), "mine");
     assert!(dir.join("d.svg").is_dir() && dir.join("d.csv").is_dir());
+    // A file in a folder that does not exist: the message names the file and the folder,
+    // not the lock file beside it.
+    for args in [
+        vec!["draw", "pose", "0.3", "0.4", "--out", "missing/p.svg"],
+        vec!["sweep", "spec.toml", "--out", "missing/s.csv"],
+    ] {
+        let err = fails(&dir, &args, 1);
+        assert!(
+            err.contains("missing/") && err.contains("does not exist") && !err.contains(".lock"),
+            "{args:?}: {err}"
+        );
+    }
 }
 
 #[test]

@@ -207,7 +207,8 @@ impl Arm {
             return Err(Error::InvalidParameter {
                 field: "actuated".into(),
                 value: 0.0,
-                rule: "at least one joint must be actuated; for a free arm use no controller (kind = \"none\")",
+                rule: "(the number of joints with a motor) at least one joint needs a motor; for an arm left to swing freely keep \
+                       actuated = [true, true] and use no controller (kind = \"none\")",
             });
         }
         self.actuated = actuated;

@@ -149,7 +149,8 @@ impl SwingUp {
                 return Err(Error::InvalidSetting {
                     name: "actuated",
                     value: arm.actuated_count() as f64,
-                    rule: "the swing-up is for an arm with one passive joint (actuated = [false, true] or [true, false])",
+                    rule: "(the number of joints with a motor) the swing-up is for an arm with one passive joint \
+                           (actuated = [false, true] or [true, false]); a fully actuated arm balances with kind = \"lqr\"",
                 })
             }
         };

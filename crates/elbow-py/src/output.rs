@@ -11,7 +11,7 @@ use elbow_cli::error::{CliError, EXIT_INPUT};
 use elbow_cli::output::{write_file, Lock};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The command's error as Python's: bad input a ValueError, the rest (I/O) an OSError.
 fn py_error(e: CliError) -> PyErr {
@@ -36,20 +36,7 @@ pub struct PyOutputFile {
 impl PyOutputFile {
     #[new]
     fn new(path: PathBuf) -> PyResult<PyOutputFile> {
-        // A new file needs its folder (a dangling symlink is checked where it points).
-        if std::fs::symlink_metadata(&path).is_err() {
-            let dir = path
-                .parent()
-                .filter(|d| !d.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            if !dir.is_dir() {
-                return Err(PyOSError::new_err(format!(
-                    "cannot write {}: the folder {} does not exist",
-                    path.display(),
-                    dir.display()
-                )));
-            }
-        }
+        // The command's check and lock: a folder is refused, a new file needs its folder.
         let lock = Lock::for_file(&path).map_err(py_error)?;
         Ok(PyOutputFile { path, lock })
     }

@@ -74,6 +74,11 @@ fn acrobot() -> Arm {
         .unwrap()
 }
 
+/// Drake's acrobot: [`acrobot`] with its 0.1 N·m·s/rad joint damping.
+fn drake_acrobot() -> Arm {
+    acrobot().with_friction([0.1, 0.1]).unwrap()
+}
+
 /// The controller has no hidden copy of the state: `torque` is the LQR's inside the basin and
 /// the swing-up law outside it.
 #[test]
@@ -263,13 +268,7 @@ fn swing_up_reaches_and_holds_upright_from_a_grid() {
 #[test]
 fn balance_times_match_the_recorded_states() {
     use elbow::sim::Balance;
-    let acro = Arm::spong_acrobot()
-        .with_actuated([false, true])
-        .unwrap()
-        .with_torque_limits(Some([20.0, 20.0]))
-        .unwrap()
-        .with_friction([0.1, 0.1])
-        .unwrap();
+    let acro = drake_acrobot();
     let full = Arm::spong_acrobot()
         .with_torque_limits(Some([2.0, 2.0]))
         .unwrap();
@@ -364,13 +363,7 @@ fn balance_times_match_the_recorded_states() {
 /// a thousand times smaller and the arm never balanced.)
 #[test]
 fn a_sampled_swing_up_hands_over_where_the_continuous_one_does() {
-    let arm = Arm::spong_acrobot()
-        .with_actuated([false, true])
-        .unwrap()
-        .with_torque_limits(Some([20.0, 20.0]))
-        .unwrap()
-        .with_friction([0.1, 0.1])
-        .unwrap();
+    let arm = drake_acrobot();
     let x0 = State::new([-UPRIGHT[0] + 0.1, -0.1], [0.0, 0.02]);
     let mut results = Vec::new();
     for h in [None, Some(1e-3), Some(5e-3)] {

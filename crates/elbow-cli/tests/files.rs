@@ -508,3 +508,25 @@ fn two_sweeps_or_shards_into_one_file_the_second_is_refused() {
     assert!(csv_problems(&text).is_empty(), "{:?}", csv_problems(&text));
     assert!(temporaries(&dir).is_empty());
 }
+
+/// `draw strobe` holds its output file from before the run: a second one into the same file
+/// is refused at once (both used to run, and the last to finish won), and the first, stopped,
+/// still writes its figure of what it computed.
+#[test]
+fn two_strobes_into_one_file_the_second_is_refused() {
+    let dir = fresh_dir("concurrent-strobes");
+    std::fs::write(dir.join("long.toml"), passive("100000.0")).unwrap();
+    let first = spawn(&dir, &["draw", "strobe", "long.toml", "--out", "same.png"]);
+    let t0 = Instant::now();
+    while !dir.join(".same.png.lock").exists() {
+        assert!(t0.elapsed() < Duration::from_secs(60), "the first never took its lock");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let err = fails(&dir, &["draw", "strobe", "long.toml", "--out", "same.png"], 1);
+    assert!(err.contains("in use by another elbow run"), "{err}");
+    let err = fails(&dir, &["draw", "pose", "0.3", "0.4", "--out", "same.png"], 1);
+    assert!(err.contains("in use by another elbow run"), "{err}");
+    stop(first);
+    assert!(dir.join("same.png").is_file());
+    assert!(temporaries(&dir).is_empty());
+}

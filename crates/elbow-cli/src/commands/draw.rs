@@ -106,6 +106,12 @@ fn format_of(p: &Path) -> CliResult<Format> {
 
 fn write(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> CliResult<()> {
     let _lock = crate::output::Lock::for_file(out)?;
+    write_held(ctx, out, bytes, extra)
+}
+
+/// [`write`] for a caller that already holds `out`'s lock (taken before a long computation,
+/// so that a second run into the same file is refused at once, not overwritten at the end).
+fn write_held(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> CliResult<()> {
     crate::output::write_file(out, bytes)?;
     if ctx.json {
         let mut v = json!({ "out": out.display().to_string() });
@@ -224,6 +230,9 @@ fn strobe(ctx: &Context, scenario: &Path, out: &Path) -> CliResult<()> {
     use crate::error::{EXIT_DIVERGED, EXIT_INPUT, EXIT_INTERRUPTED};
     use elbow::sim::{Outcome, RunOptions, Simulation};
     let fmt = format_of(out)?;
+    // Held from before the run to the write: a second `draw strobe` into the same file is
+    // refused at once instead of both running and the last one winning.
+    let _lock = crate::output::Lock::for_file(out)?;
     let label = scenario.display().to_string();
     let text = crate::files::read_text(scenario)?;
     let base = scenario.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -252,7 +261,7 @@ fn strobe(ctx: &Context, scenario: &Path, out: &Path) -> CliResult<()> {
     )
     .map_err(draw_err)?;
     let times = elbow_draw::strobe::pose_times(&samples);
-    write(
+    write_held(
         ctx,
         out,
         &bytes,

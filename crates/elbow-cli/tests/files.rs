@@ -519,12 +519,23 @@ fn two_strobes_into_one_file_the_second_is_refused() {
     let first = spawn(&dir, &["draw", "strobe", "long.toml", "--out", "same.png"]);
     let t0 = Instant::now();
     while !dir.join(".same.png.lock").exists() {
-        assert!(t0.elapsed() < Duration::from_secs(60), "the first never took its lock");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the first never took its lock"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
-    let err = fails(&dir, &["draw", "strobe", "long.toml", "--out", "same.png"], 1);
+    let err = fails(
+        &dir,
+        &["draw", "strobe", "long.toml", "--out", "same.png"],
+        1,
+    );
     assert!(err.contains("in use by another elbow run"), "{err}");
-    let err = fails(&dir, &["draw", "pose", "0.3", "0.4", "--out", "same.png"], 1);
+    let err = fails(
+        &dir,
+        &["draw", "pose", "0.3", "0.4", "--out", "same.png"],
+        1,
+    );
     assert!(err.contains("in use by another elbow run"), "{err}");
     stop(first);
     assert!(dir.join("same.png").is_file());

@@ -248,13 +248,7 @@ impl StateMsg {
             qd: x.qd,
             elbow: pose.elbow,
             tip: pose.tip,
-            tau: {
-                let act = arm.actuated();
-                [
-                    if act[0] { tau[0] } else { 0.0 },
-                    if act[1] { tau[1] } else { 0.0 },
-                ]
-            },
+            tau: arm.without_passive(tau),
             actuated: arm.actuated(),
             energy: EnergyMsg {
                 kinetic: e.kinetic,

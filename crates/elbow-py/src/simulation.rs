@@ -8,7 +8,7 @@
 
 use crate::value_error;
 use elbow::control::Controller;
-use elbow::sim::{Discard, RunOptions, Sample, SimSetup, Simulation};
+use elbow::sim::{Discard, RunOptions, Sample, Simulation};
 use elbow::{Arm, Error, State, Vec2};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -303,22 +303,10 @@ impl PySimulation {
         controller: Option<Py<PyAny>>,
         arm: Option<PyRef<'_, PyArm>>,
     ) -> PyResult<PySimulation> {
-        let sc = scenario_of(scenario, arm.as_deref())?;
-        let ctl: Box<dyn Controller + Send> = match controller {
-            Some(f) => Box::new(PyController { f }),
-            None => sc.controller,
-        };
-        let setup = SimSetup {
-            arm: sc.arm,
-            config: sc.config,
-            controller: ctl,
-            environments: sc
-                .wall
-                .into_iter()
-                .map(|w| Box::new(w) as Box<dyn elbow::Environment>)
-                .collect(),
-            initial: sc.initial,
-        };
+        let mut setup = scenario_of(scenario, arm.as_deref())?.into_setup();
+        if let Some(f) = controller {
+            setup.controller = Box::new(PyController { f });
+        }
         let sim = Simulation::new(setup).map_err(value_error)?;
         Ok(PySimulation { sim })
     }

@@ -331,15 +331,22 @@ impl Arm {
         (self.link1.length - self.link2.length).abs()
     }
 
+    /// `τ` with a passive joint's entry set to 0 (N·m): what the joints without a motor get,
+    /// whatever is asked of them. [`Arm::saturate`] does this, then applies the limits.
+    #[inline]
+    pub fn without_passive(&self, tau: Vec2) -> Vec2 {
+        [
+            if self.actuated[0] { tau[0] } else { 0.0 },
+            if self.actuated[1] { tau[1] } else { 0.0 },
+        ]
+    }
+
     /// The torque the motors can deliver: `τ_i ← 0` at a passive joint, then
     /// `τ_i ← clamp(τ_i, −limit_i, limit_i)` where there are limits. The simulator applies it
     /// to every controller torque.
     #[inline]
     pub fn saturate(&self, tau: Vec2) -> Vec2 {
-        let tau = [
-            if self.actuated[0] { tau[0] } else { 0.0 },
-            if self.actuated[1] { tau[1] } else { 0.0 },
-        ];
+        let tau = self.without_passive(tau);
         match self.torque_limit {
             None => tau,
             Some(l) => [tau[0].clamp(-l[0], l[0]), tau[1].clamp(-l[1], l[1])],

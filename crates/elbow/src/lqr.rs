@@ -62,6 +62,9 @@ pub struct Riccati {
     pub residual: f64,
     /// Iterations taken (sign function or doubling, plus Newton refinement).
     pub iterations: usize,
+    /// Eigenvalues of the closed loop `A − B K` (continuous, all `Re λ < 0`) or `Ad − Bd K`
+    /// (discrete, all `|z| < 1`), as the solver checked them.
+    pub closed_loop_eigenvalues: [Complex; 4],
 }
 
 /// LQR weights: `Q = diag(q)` on `(q1, q2, q̇1, q̇2)` (units 1/rad², 1/(rad/s)²), `R = diag(r)`
@@ -296,24 +299,14 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
     for i in 0..4 {
         q[i][i] = weights.q[i];
     }
-    let (riccati, closed) = match dt {
-        None => {
-            let ric = care(&a, &b, &q, &r)?;
-            let ac = sub(&a, &mul(&b, &ric.k));
-            (ric, ac)
-        }
+    let riccati = match dt {
+        None => care(&a, &b, &q, &r)?,
         Some(dt) => {
             let (ad, bd) = discretize_zoh(&a, &b, dt)?;
-            let ric = dare(&ad, &bd, &q, &r)?;
-            let ac = sub(&ad, &mul(&bd, &ric.k));
-            (ric, ac)
+            dare(&ad, &bd, &q, &r)?
         }
     };
-    let mut eig = if dt.is_some() {
-        discrete_eigenvalues(&closed).0
-    } else {
-        eigenvalues4(&closed)
-    };
+    let mut eig = riccati.closed_loop_eigenvalues;
     eig.sort_by(|x, y| x[0].total_cmp(&y[0]).then(x[1].total_cmp(&y[1])));
     Ok(LqrDesign {
         equilibrium: at,
@@ -436,8 +429,8 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
         ));
     }
     let k = mul(&mul(&rinv, &transpose(b)), &s);
-    let ac = sub(a, &mul(b, &k));
-    if let Some(l) = eigenvalues4(&ac).into_iter().find(|l| !(l[0] < 0.0)) {
+    let eig = eigenvalues4(&sub(a, &mul(b, &k)));
+    if let Some(l) = eig.iter().find(|l| !(l[0] < 0.0)) {
         return Err(riccati_error(
             "continuous",
             &format!(
@@ -453,6 +446,7 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
         k,
         residual: res,
         iterations,
+        closed_loop_eigenvalues: eig,
     })
 }
 
@@ -595,12 +589,13 @@ pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
             res,
         ));
     };
-    let ac = sub(a, &mul(b, &k));
-    let (zs, stable) = discrete_eigenvalues(&ac);
-    if let Some(l) = (!stable)
-        .then(|| zs.into_iter().find(|l| !(l[0].hypot(l[1]) < 1.0)))
-        .map(|l| l.unwrap_or(zs[0]))
-    {
+    let (zs, stable) = discrete_eigenvalues(&sub(a, &mul(b, &k)));
+    if !stable {
+        // The one furthest out (its |z| may round to 1 even when it is outside).
+        let l = zs
+            .iter()
+            .max_by(|x, y| x[0].hypot(x[1]).total_cmp(&y[0].hypot(y[1])))
+            .unwrap_or(&zs[0]);
         return Err(riccati_error(
             "discrete",
             &format!(
@@ -616,6 +611,7 @@ pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
         k,
         residual: res,
         iterations,
+        closed_loop_eigenvalues: zs,
     })
 }
 

@@ -61,17 +61,7 @@ impl Parsers for CliParsers {
         let override_arm = (!has_arm).then_some(session_arm);
         let sc = scenario::parse("scenario", text, Path::new(NO_FOLDER), override_arm)
             .map_err(|e| e.to_string())?;
-        Ok(SimSetup {
-            arm: sc.arm,
-            config: sc.config,
-            controller: sc.controller,
-            environments: sc
-                .wall
-                .into_iter()
-                .map(|w| Box::new(w) as Box<dyn elbow::Environment>)
-                .collect(),
-            initial: sc.initial,
-        })
+        Ok(sc.into_setup())
     }
 }
 

@@ -61,6 +61,22 @@ impl Scenario {
             initial: self.initial,
         }
     }
+
+    /// The simulator's set-up, owning this scenario's controller (for a simulation that
+    /// outlives the scenario: the lab's run thread, a Python `Simulation`).
+    pub fn into_setup(self) -> SimSetup<'static> {
+        SimSetup {
+            arm: self.arm,
+            config: self.config,
+            controller: self.controller,
+            environments: self
+                .wall
+                .into_iter()
+                .map(|w| Box::new(w) as Box<dyn elbow::Environment>)
+                .collect(),
+            initial: self.initial,
+        }
+    }
 }
 
 /// Refuse a start the simulator accepts but that is already non-finite: torques or

@@ -33,6 +33,7 @@ pub mod integrate;
 pub mod kinematics;
 pub mod linalg;
 pub mod lqr;
+pub mod realaigym;
 pub mod sim;
 pub mod statespace;
 pub mod statics;

@@ -104,6 +104,10 @@ enum Command {
         after_help = "Examples:\n  elbow lqr --arm spong --json\n  elbow lqr --arm spong --q 10 10 1 1 --r 1 --dt 0.01\n  elbow lqr --at 1.2,0.3 --json"
     )]
     Lqr(commands::lqr::Args),
+    /// Optimise a trajectory (iLQR / box-DDP) for a problem file; writes trajectory.csv and plan.json.
+    Plan(commands::plan::Args),
+    /// The RealAIGym leaderboard score of a run (sim_swingup.csv, gzipped or not).
+    Score(commands::score::Args),
     /// Time the hot operations on this machine (ns per call).
     #[command(after_help = "Examples:\n  elbow bench\n  elbow bench --json --rounds 5")]
     Bench(commands::bench::Args),
@@ -229,6 +233,8 @@ fn check_flags(cli: &Cli) -> error::CliResult<()> {
         // (command, --deg means something, --absolute, --json, --arm)
         Command::Export(_) => ("export", false, false, true, true),
         Command::Bench(_) => ("bench", false, false, true, true),
+        Command::Score(_) => ("score", false, false, true, false),
+        Command::Plan(_) => ("plan", false, false, true, true),
         Command::Sweep(a) if a.spec.as_os_str() == "merge" => {
             ("sweep merge", false, false, true, false)
         }
@@ -270,6 +276,8 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Info => commands::info::run(&ctx),
         Command::Lqr(a) => commands::lqr::run(&ctx, &a),
         Command::Bench(a) => commands::bench::run(&ctx, &a),
+        Command::Score(a) => commands::score::run(&ctx, &a),
+        Command::Plan(a) => commands::plan::run(&ctx, &a),
         Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
         Command::Lab(a) => commands::lab::run(&ctx, &a),

@@ -10,6 +10,8 @@ pub mod info;
 pub mod jacobian;
 pub mod lab;
 pub mod lqr;
+pub mod plan;
+pub mod score;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;

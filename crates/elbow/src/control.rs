@@ -14,6 +14,7 @@
 //! | [`CartesianImpedance`] | closed loop `Λ_d Ë + D Ė + K (E − E0) = −F` |
 //! | [`ForceControl`] | `τ = Jᵀ (F_d + k_i ∫(F_d − F) dt − D Ė) + τ_g(q)` |
 
+pub mod mpc;
 pub mod tvlqr;
 
 use crate::arm::Arm;

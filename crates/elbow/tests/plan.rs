@@ -24,7 +24,12 @@ fn cost() -> CostWeights {
 fn swing_up(robot: &str, dt: f64, knots: usize) -> (Problem, elbow::plan::Solution) {
     let arm = dfki::dfki_arm(robot);
     let problem = Problem::new(arm, Integrator::Rk4, dt, knots, DOWN, UP, cost()).unwrap();
-    let plan = solve(&problem, None, &Options::default()).unwrap();
+    // The acrobot's swing-up creeps: its cost keeps falling for some 400 iterations.
+    let options = Options {
+        max_iterations: 2000,
+        ..Options::default()
+    };
+    let plan = solve(&problem, None, &options).unwrap();
     (problem, plan)
 }
 

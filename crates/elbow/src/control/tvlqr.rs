@@ -5,7 +5,8 @@
 //!   S_N = Q_f
 //!   K_k = (R + B_kᵀ S_{k+1} B_k)⁻¹ B_kᵀ S_{k+1} A_k
 //!   S_k = Q + A_kᵀ S_{k+1} (A_k − B_k K_k)
-//! law:  τ = τ_k − K_k (x − x_k)   for t in [t_k, t_{k+1})   (angle errors wrapped)
+//! law:  τ = τ_k − K_k (x − x_r(t))   for t in [t_k, t_{k+1})   (angle errors wrapped)
+//!       x_r(t) = x_k + (t − t_k)/dt (x_{k+1} − x_k)
 //!       τ = the hand-over LQR's law after t_N
 //! ```
 //! A passive joint's column of `B_k` is zeroed, so its row of `K_k` is exactly zero (the
@@ -183,7 +184,14 @@ pub(crate) fn follow(xk: &State, uk: Vec2, kk: &Mat2x4, x: &State) -> Vec2 {
 impl Controller for Tvlqr {
     fn torque(&self, _: &Arm, t: f64, x: &State, _: Vec2) -> Result<Vec2> {
         match (self.knot(t), &self.handover) {
-            (Some(k), _) => Ok(follow(&self.states[k], self.torques[k], &self.gains[k], x)),
+            (Some(k), _) => {
+                // Between knots the reference state is interpolated linearly (exact at the
+                // knots, where a controller running at the plan's own rate samples it).
+                let s = (t / self.dt - k as f64).clamp(0.0, 1.0);
+                let (a, b) = (self.states[k].to_array(), self.states[k + 1].to_array());
+                let xr = State::from_array(std::array::from_fn(|i| a[i] + s * (b[i] - a[i])));
+                Ok(follow(&xr, self.torques[k], &self.gains[k], x))
+            }
             (None, Some(lqr)) => Ok(lqr.torque(x)),
             (None, None) => {
                 let n = self.torques.len();

@@ -92,11 +92,9 @@ fn writes_a_plan_that_replays() {
         );
     }
     let last = &rows[100];
-    assert!(
-        (last[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-2,
-        "final q1 {}",
-        last[1]
-    );
+    // Upright, perhaps after a turn the other way (the goal's angles are wrapped).
+    let wrapped = elbow::lqr::wrap(last[1] - std::f64::consts::FRAC_PI_2);
+    assert!(wrapped.abs() < 1e-2, "final q1 {}", last[1]);
     // A warm start from the plan itself converges at once.
     let warm = common::elbow_in(
         &dir,
@@ -127,8 +125,9 @@ fn writes_a_plan_that_replays() {
 fn impossible_problems_exit_3_with_a_reason() {
     let dir = temp_dir("bad");
     // Limits far too weak to lift the arm.
-    let weak = PROBLEM.replace("arm = \"default\"", "[arm]\ntorque_limit = [0.5, 0.5]\n[arm.link1]\nmass = 1.0\nlength = 1.0\n[arm.link2]\nmass = 1.0\nlength = 1.0");
-    let weak = format!("[solver]\nmax_iterations = 50\n{weak}");
+    let weak = PROBLEM.replace("arm = \"default\"", "")
+        + "[arm]\ntorque_limit = [0.5, 0.5]\n[arm.link1]\nmass = 1.0\nlength = 1.0\n\
+           [arm.link2]\nmass = 1.0\nlength = 1.0\n[solver]\nmax_iterations = 50\n";
     std::fs::write(dir.join("weak.toml"), weak).unwrap();
     let out = common::elbow_in(&dir, &["plan", "weak.toml", "--out", "weak", "--json"]);
     assert_eq!(

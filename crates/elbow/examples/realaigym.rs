@@ -4,12 +4,12 @@
 //! then an LQR at the top.
 //!
 //! ```text
-//! cargo run --release -p elbow --example realaigym -- acrobot  [T_PLAN R V [TAU_MAX...]]
-//! cargo run --release -p elbow --example realaigym -- pendubot [T_PLAN R V [TAU_MAX...]]
+//! cargo run --release -p elbow --example realaigym -- acrobot  R T:TAU_MAX:V[:W]...
+//! cargo run --release -p elbow --example realaigym -- pendubot R T:TAU_MAX:V[:W]...
 //! ```
-//! `T_PLAN` the plan's horizon (s), `R` the running torque weight, `V` the running rate
-//! weight, `TAU_MAX...` the plan's own torque limits (N·m, ≤ 6), tightened in turn with each
-//! solve warm-started from the last. Prints the score and criteria of each.
+//! `R` the running torque weight; each stage `T:TAU_MAX:V[:W]` a plan's horizon (s), its own
+//! torque limit (N·m, ≤ 6), running rate weight and running angle weight (default 0), solved warm-started from the previous
+//! stage's torques (stretched to the new horizon). Prints the score and criteria of each.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
@@ -133,41 +133,49 @@ fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> Score
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let robot = args.first().map(String::as_str).unwrap_or("acrobot");
-    let num = |i: usize, d: f64| args.get(i).map(|s| s.parse::<f64>().unwrap()).unwrap_or(d);
-    let (horizon, r, v) = (num(1, 2.0), num(2, 0.1), num(3, 0.0));
-    // The plan's own torque limits, tightened one after the other, each solve warm-started
-    // from the last (continuation).
-    let limits: Vec<f64> = if args.len() > 4 {
-        args[4..].iter().map(|s| s.parse().unwrap()).collect()
-    } else {
-        vec![6.0]
-    };
+    let r: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(0.1);
+    // Stages `T:TAU_MAX:V[:W]` (W the running angle weight, default 0), each solve warm-started from the last (its torques stretched to
+    // the new horizon): continuation in the horizon, the plan's limit and the rate weight.
+    let stages: Vec<[f64; 4]> = args
+        .get(2..)
+        .unwrap_or(&[])
+        .iter()
+        .map(|s| {
+            let v: Vec<f64> = s.split(':').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2], v.get(3).copied().unwrap_or(0.0)]
+        })
+        .collect();
     let arm = dfki_arm(robot);
     let up = State::new([FRAC_PI_2, 0.0], [0.0, 0.0]);
     let start = State::new([-FRAC_PI_2, 0.0], [0.0, 0.0]);
-    let cost = CostWeights {
-        state: [0.0, 0.0, v, v],
-        torque: [r, r],
-        terminal: [1e4, 1e4, 1e3, 1e3],
-    };
-    let knots = (horizon / DT).round() as usize;
     let mut init: Option<Vec<[f64; 2]>> = None;
-    for tau_max in limits {
+    for [horizon, tau_max, v, w] in stages {
+        let cost = CostWeights {
+            state: [w, w, v, v],
+            torque: [r, r],
+            terminal: [1e4, 1e4, 1e3, 1e3],
+        };
+        let knots = (horizon / DT).round() as usize;
         let plan_arm = arm
             .clone()
             .with_torque_limits(Some([tau_max, tau_max]))
             .unwrap();
         let problem = Problem::new(plan_arm, Integrator::Rk4, DT, knots, start, up, cost).unwrap();
+        let stretched = init.as_ref().map(|u| {
+            (0..knots)
+                .map(|k| u[(k * u.len() / knots).min(u.len() - 1)])
+                .collect::<Vec<_>>()
+        });
         let t0 = std::time::Instant::now();
         let options = Options {
             max_iterations: 500,
             ..Options::default()
         };
-        let plan = solve(&problem, init.as_deref(), &options).unwrap();
+        let plan = solve(&problem, stretched.as_deref(), &options).unwrap();
         let solve_s = t0.elapsed().as_secs_f64();
         let s = evaluate(robot, &arm, &problem, &plan);
         println!(
-            "{robot} T={horizon} r={r} v={v} tau_max={tau_max}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
+            "{robot} r={r} T={horizon} tau_max={tau_max} v={v} w={w}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
             if plan.converged() { "converged" } else { "NOT converged" },
             plan.iterations, solve_s, plan.cost, plan.final_error
         );

@@ -28,6 +28,9 @@
 //! [`crate::dynamics::mass_matrix`] (constant rotor terms leave `∂M/∂q` unchanged). A Coulomb
 //! term `c·atan(k q̇)` adds `c k / (1 + (k q̇)²)` to the former and nothing else.
 
+// Index loops mirror the matrix formulas they compute.
+#![allow(clippy::needless_range_loop)]
+
 use crate::arm::Arm;
 use crate::dynamics::{forward_dynamics_unchecked, mass_matrix};
 use crate::error::{Error, Result};

@@ -54,8 +54,8 @@ fn dfki_arms_step_the_published_runs() {
             };
             let next = rk4(&mut accel, 0.0, &to_elbow(rows.x[k]), 0.002);
             let got = state_from_elbow(next.to_array());
-            for i in 0..4 {
-                worst = worst.max((got[i] - rows.x[k + 1][i]).abs());
+            for (g, want) in got.iter().zip(rows.x[k + 1]) {
+                worst = worst.max((g - want).abs());
             }
         }
         assert!(

@@ -36,9 +36,9 @@ fn simulate(
                 ctl.update(arm, t, &x, [0.0; 2], dt * every as f64).unwrap();
             }
             let asked = ctl.torque(arm, t, &x, [0.0; 2]).unwrap();
-            for i in 0..2 {
-                if !arm.actuated()[i] {
-                    passive_torque = passive_torque.max(asked[i].abs());
+            for (a, act) in asked.iter().zip(arm.actuated()) {
+                if !act {
+                    passive_torque = passive_torque.max(a.abs());
                 }
             }
             tau = arm.saturate(asked);

@@ -13,6 +13,9 @@
 //! simulator gives it no torque anyway). Without `Q_f` the hand-over LQR's cost-to-go `S` is
 //! the final weight, so that the finite-horizon gains join the LQR's smoothly.
 
+// Index loops mirror the matrix formulas they compute.
+#![allow(clippy::needless_range_loop)]
+
 use crate::arm::Arm;
 use crate::control::Controller;
 use crate::derivatives::step;

@@ -17,6 +17,9 @@
 //! stops. The derivatives of `Φ` are exact ([`crate::derivatives::step`]). A passive joint
 //! has the bounds `[0, 0]`: its torque is exactly 0 in every rollout.
 
+// Index loops mirror the matrix formulas they compute.
+#![allow(clippy::needless_range_loop)]
+
 use super::boxqp;
 use super::problem::Problem;
 use crate::derivatives::step;
@@ -236,7 +239,7 @@ impl Solver {
         Solution {
             states: self.xs.clone(),
             torques: self.us.clone(),
-            gains: self.gain.iter().map(|k| neg2x4(k)).collect(),
+            gains: self.gain.iter().map(neg2x4).collect(),
             cost,
             iterations,
             stop,

@@ -22,8 +22,10 @@
 
 use super::boxqp;
 use super::problem::Problem;
+use crate::arm::Arm;
 use crate::derivatives::step;
 use crate::error::Result;
+use crate::integrate::Integrator;
 use crate::linalg::{Mat2, Vec2};
 use crate::lqr::{Mat2x4, Mat4, Mat4x2};
 use crate::statespace::State;
@@ -186,12 +188,17 @@ impl Solver {
         }
         let mut mu = options.initial_regularisation;
         let mut iterations = 0;
+        // Whether fx, fu belong to the current trajectory (a rejected step keeps them).
+        let mut linearised = false;
         let stop = loop {
             if iterations >= options.max_iterations {
                 break Stop::MaxIterations;
             }
             iterations += 1;
-            self.linearise(problem)?;
+            if !linearised {
+                self.linearise(problem)?;
+                linearised = true;
+            }
             let Some(expected) = self.backward_until_definite(problem, &mut mu, options) else {
                 break Stop::Stalled;
             };
@@ -200,6 +207,7 @@ impl Solver {
                     let drop = cost - new_cost;
                     std::mem::swap(&mut self.xs, &mut self.xs_new);
                     std::mem::swap(&mut self.us, &mut self.us_new);
+                    linearised = false;
                     cost = new_cost;
                     mu = (mu * 0.1).max(options.initial_regularisation);
                     if drop <= options.tolerance * cost.max(f64::MIN_POSITIVE) {
@@ -219,7 +227,9 @@ impl Solver {
             }
         };
         // The gains must belong to the returned trajectory: one more backward pass about it.
-        self.linearise(problem)?;
+        if !linearised {
+            self.linearise(problem)?;
+        }
         let mut mu_final = options.initial_regularisation;
         let _ = self.backward_until_definite(problem, &mut mu_final, options);
         Ok(self.report(problem, cost, iterations, stop))
@@ -254,7 +264,7 @@ impl Solver {
         let mut cost = 0.0;
         for k in 0..problem.knots() {
             cost += problem.running_cost(&self.xs[k], self.us[k]);
-            self.xs[k + 1] = step(arm, integ, &self.xs[k], self.us[k], dt)?.0;
+            self.xs[k + 1] = advance(arm, integ, &self.xs[k], self.us[k], dt)?;
         }
         Ok(cost + problem.final_cost(&self.xs[problem.knots()]))
     }
@@ -382,7 +392,7 @@ impl Solver {
                 let u = problem.clamp(u);
                 self.us_new[k] = u;
                 new_cost += problem.running_cost(&self.xs_new[k], u);
-                self.xs_new[k + 1] = step(arm, integ, &self.xs_new[k], u, dt)?.0;
+                self.xs_new[k + 1] = advance(arm, integ, &self.xs_new[k], u, dt)?;
             }
             new_cost += problem.final_cost(&self.xs_new[n]);
             let expected = -(alpha * dv.0 + alpha * alpha * dv.1);
@@ -395,6 +405,14 @@ impl Solver {
         }
         Ok(None)
     }
+}
+
+/// One step of the dynamics under a held torque, value only (the rollouts need no
+/// derivatives): the integrator's own step, which [`step`] matches bit for bit.
+#[inline]
+fn advance(arm: &Arm, integ: Integrator, x: &State, u: Vec2, dt: f64) -> Result<State> {
+    let mut hint = dt;
+    integ.advance(arm, |_, _| Ok(u), 0.0, x, dt, &mut hint)
 }
 
 /// `K = −Q_uu,ff⁻¹ Q_ux,f` on the free torques (rows of clamped torques zero), in the

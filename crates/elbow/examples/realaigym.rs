@@ -4,11 +4,12 @@
 //! then an LQR at the top.
 //!
 //! ```text
-//! cargo run --release -p elbow --example realaigym -- acrobot  R T:TAU_MAX:V[:W]...
-//! cargo run --release -p elbow --example realaigym -- pendubot R T:TAU_MAX:V[:W]...
+//! cargo run --release -p elbow --example realaigym -- acrobot  R T:TAU_MAX:V[:W[:R]]...
+//! cargo run --release -p elbow --example realaigym -- pendubot R T:TAU_MAX:V[:W[:R]]...
 //! ```
 //! `R` the running torque weight; each stage `T:TAU_MAX:V[:W]` a plan's horizon (s), its own
-//! torque limit (N·m, ≤ 6), running rate weight and running angle weight (default 0), solved warm-started from the previous
+//! torque limit (N·m, ≤ 6), running rate weight, running angle weight (default 0) and optionally its own torque
+//! weight, solved warm-started from the previous
 //! stage's torques (stretched to the new horizon). Prints the score and criteria of each.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
@@ -134,22 +135,23 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let robot = args.first().map(String::as_str).unwrap_or("acrobot");
     let r: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(0.1);
-    // Stages `T:TAU_MAX:V[:W]` (W the running angle weight, default 0), each solve warm-started from the last (its torques stretched to
+    // Stages `T:TAU_MAX:V[:W[:R]]` (W the running angle weight, default 0; R overrides the
+    // torque weight), each solve warm-started from the last (its torques stretched to
     // the new horizon): continuation in the horizon, the plan's limit and the rate weight.
-    let stages: Vec<[f64; 4]> = args
+    let stages: Vec<[f64; 5]> = args
         .get(2..)
         .unwrap_or(&[])
         .iter()
         .map(|s| {
             let v: Vec<f64> = s.split(':').map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2], v.get(3).copied().unwrap_or(0.0)]
+            [v[0], v[1], v[2], v.get(3).copied().unwrap_or(0.0), v.get(4).copied().unwrap_or(r)]
         })
         .collect();
     let arm = dfki_arm(robot);
     let up = State::new([FRAC_PI_2, 0.0], [0.0, 0.0]);
     let start = State::new([-FRAC_PI_2, 0.0], [0.0, 0.0]);
     let mut init: Option<Vec<[f64; 2]>> = None;
-    for [horizon, tau_max, v, w] in stages {
+    for [horizon, tau_max, v, w, r] in stages {
         let cost = CostWeights {
             state: [w, w, v, v],
             torque: [r, r],

@@ -10,7 +10,7 @@
 //! `R` the running torque weight; each stage `T:TAU_MAX:V[:W]` a plan's horizon (s), its own
 //! torque limit (N·m, ≤ 6), running rate weight, running angle weight (default 0) and optionally its own torque
 //! weight, solved warm-started from the previous
-//! stage's torques (stretched to the new horizon). Prints the score and criteria of each.
+//! stage's torques (cut, or padded with the last one, to the new horizon). Prints the score and criteria of each.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
@@ -136,15 +136,21 @@ fn main() {
     let robot = args.first().map(String::as_str).unwrap_or("acrobot");
     let r: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(0.1);
     // Stages `T:TAU_MAX:V[:W[:R]]` (W the running angle weight, default 0; R overrides the
-    // torque weight), each solve warm-started from the last (its torques stretched to
-    // the new horizon): continuation in the horizon, the plan's limit and the rate weight.
+    // torque weight), each solve warm-started from the last (its torques cut, or
+    // padded with the last one, to the new horizon): continuation in the horizon, the plan's limit and the rate weight.
     let stages: Vec<[f64; 5]> = args
         .get(2..)
         .unwrap_or(&[])
         .iter()
         .map(|s| {
             let v: Vec<f64> = s.split(':').map(|x| x.parse().unwrap()).collect();
-            [v[0], v[1], v[2], v.get(3).copied().unwrap_or(0.0), v.get(4).copied().unwrap_or(r)]
+            [
+                v[0],
+                v[1],
+                v[2],
+                v.get(3).copied().unwrap_or(0.0),
+                v.get(4).copied().unwrap_or(r),
+            ]
         })
         .collect();
     let arm = dfki_arm(robot);
@@ -163,11 +169,8 @@ fn main() {
             .with_torque_limits(Some([tau_max, tau_max]))
             .unwrap();
         let problem = Problem::new(plan_arm, Integrator::Rk4, DT, knots, start, up, cost).unwrap();
-        let stretched = init.as_ref().map(|u| {
-            (0..knots)
-                .map(|k| u[(k * u.len() / knots).min(u.len() - 1)])
-                .collect::<Vec<_>>()
-        });
+        // A longer horizon holds the previous plan's last torque (the solver pads it).
+        let stretched = init.as_ref().map(|u| u[..u.len().min(knots)].to_vec());
         let t0 = std::time::Instant::now();
         let options = Options {
             max_iterations: 500,

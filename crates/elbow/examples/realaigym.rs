@@ -7,10 +7,17 @@
 //! cargo run --release -p elbow --example realaigym -- acrobot  R T:TAU_MAX:V[:W[:R]]...
 //! cargo run --release -p elbow --example realaigym -- pendubot R T:TAU_MAX:V[:W[:R]]...
 //! ```
-//! `R` the running torque weight; each stage `T:TAU_MAX:V[:W]` a plan's horizon (s), its own
-//! torque limit (N·m, ≤ 6), running rate weight, running angle weight (default 0) and optionally its own torque
-//! weight, solved warm-started from the previous
-//! stage's torques (cut, or padded with the last one, to the new horizon). Prints the score and criteria of each.
+//! `R` the running torque weight; each stage `T:TAU_MAX:V[:W[:R]]` a plan's horizon (s),
+//! its own torque limit (N·m, ≤ 6), running rate weight, running angle weight (default 0)
+//! and optionally its own torque weight, solved warm-started from the previous stage's
+//! torques (cut, or padded with the last one, to the new horizon). Prints the score and
+//! criteria of each. The best found so far:
+//!
+//! ```text
+//! acrobot 1 2:6:0.01                                        # 0.8961
+//! pendubot 0.1 1.6:6:0.01:1 1.6:4:0.01:1 1.6:3.7:0.01:1 1.6:3.6:0.01:1 \
+//!     1.6:3.5:0.01:1 1.6:3.5:0.01:0.5:0.3 1.7:3.5:0.01:0.5:0.3  # 0.8989
+//! ```
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};

@@ -397,7 +397,9 @@ impl Solver {
             new_cost += problem.final_cost(&self.xs_new[n]);
             let expected = -(alpha * dv.0 + alpha * alpha * dv.1);
             let actual = cost - new_cost;
-            if new_cost.is_finite() && actual > 0.0 && (expected <= 0.0 || actual >= 0.1 * expected)
+            if new_cost.is_finite()
+                && actual > 0.0
+                && (expected <= 0.0 || actual >= 0.1 * expected)
             {
                 return Ok(Some(new_cost));
             }

@@ -126,6 +126,30 @@ pub fn frame_labels(
     let mut lay = Layout::new(w, h);
     let v = View::fit(w, h, arm.reach() * 1.1, 12.0);
     draw_stage(c, &mut lay, &v, arm, wall);
+    draw_references(c, &mut lay, &v, samples, extras);
+    let s = sample_at(samples, t);
+    draw_trail(c, &v, samples, t, &s);
+    draw_arm(c, &v, arm, s.state.q, 255);
+    avoid_arm(&mut lay, &v, arm, s.state.q);
+    let f = s.contact_force;
+    let mag = f[0].hypot(f[1]);
+    if mag > 1e-9 && fmax > 0.0 {
+        draw_wall_push(c, &mut lay, &v, arm, &s, mag / fmax);
+    }
+    frame_readouts(&mut lay, s.t, speed, mag, w, h);
+    scale_bar(c, &mut lay, &v, [12.0, h - 10.0], arm.reach());
+    lay.finish(c)
+}
+
+/// From `extras`: the desired tip path (dashed, at most about 600 points) and the set point
+/// `x0` (a cross).
+fn draw_references(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    v: &View,
+    samples: &[Sample],
+    extras: &RunExtras,
+) {
     if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
         let step = (r.len() / 600).max(1);
         let pts: Vec<[f64; 2]> = r.iter().step_by(step).map(|p| v.px(*p)).collect();
@@ -139,7 +163,11 @@ pub fn frame_labels(
         lay.avoid_disc(p, 7.0);
         lay.label(p, "x0", theme::TICK, theme::MUTED, 4.0);
     }
-    let s = sample_at(samples, t);
+}
+
+/// The tip's trail over the second before `t` (at most about 200 recorded points), ending
+/// at the interpolated sample `s`.
+fn draw_trail(c: &mut dyn Canvas, v: &View, samples: &[Sample], t: f64, s: &Sample) {
     let end = samples.partition_point(|x| x.t <= t);
     let start = samples[..end].partition_point(|x| x.t < t - 1.0);
     let mut trail: Vec<[f64; 2]> = samples[start..end]
@@ -149,25 +177,36 @@ pub fn frame_labels(
         .collect();
     trail.push(v.px(s.tip));
     c.polyline(&trail, Stroke::solid(theme::PALETTE[4], 2.0));
-    draw_arm(c, &v, arm, s.state.q, 255);
-    avoid_arm(&mut lay, &v, arm, s.state.q);
+}
+
+/// The wall's push on the tip, `−F`, drawn from the tip; `relative` is `|F| / fmax` (the
+/// arrow stops growing at 1.5).
+fn draw_wall_push(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    v: &View,
+    arm: &Arm,
+    s: &Sample,
+    relative: f64,
+) {
     let f = s.contact_force;
     let mag = f[0].hypot(f[1]);
-    if mag > 1e-9 && fmax > 0.0 {
-        // The wall's push on the tip, −F, drawn from the tip.
-        let l = 0.35 * arm.reach() * (mag / fmax).min(1.5);
-        let p = s.tip;
-        let (a, b) = (
-            v.px(p),
-            v.px([p[0] - l * f[0] / mag, p[1] - l * f[1] / mag]),
-        );
-        c.arrow(a, b, Stroke::solid(theme::FORCE, 3.0), 12.0);
-        lay.avoid_arrow(a, b, 3.0, 12.0);
-        lay.label(b, "wall on tip", theme::TICK, theme::FORCE, 4.0);
-    }
+    let l = 0.35 * arm.reach() * relative.min(1.5);
+    let p = s.tip;
+    let (a, b) = (
+        v.px(p),
+        v.px([p[0] - l * f[0] / mag, p[1] - l * f[1] / mag]),
+    );
+    c.arrow(a, b, Stroke::solid(theme::FORCE, 3.0), 12.0);
+    lay.avoid_arrow(a, b, 3.0, 12.0);
+    lay.label(b, "wall on tip", theme::TICK, theme::FORCE, 4.0);
+}
+
+/// The time, the speed when it is not 1, and in contact the force's magnitude `mag` (N).
+fn frame_readouts(lay: &mut Layout, t: f64, speed: f64, mag: f64, w: f64, h: f64) {
     lay.fixed(
         [10.0, 22.0],
-        &format!("t = {:.2} s", s.t),
+        &format!("t = {:.2} s", t),
         theme::LABEL,
         theme::INK,
         Anchor::Start,
@@ -191,8 +230,6 @@ pub fn frame_labels(
             Rect::new(4.0, 4.0, w - 4.0, 0.25 * h),
         );
     }
-    scale_bar(c, &mut lay, &v, [12.0, h - 10.0], arm.reach());
-    lay.finish(c)
 }
 
 /// The force drawn at full arrow length: the 95th percentile of the non-zero contact forces,

@@ -135,9 +135,42 @@ pub fn workspace_labels(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) -> Vec<P
         origin: [v.origin[0], v.origin[1] + 50.0],
         ..v
     };
+    manipulability_rings(c, &mut lay, arm, &v);
+    draw_base(c, &v);
+    if let Some(q) = q {
+        draw_arm(c, &v, arm, q, 255);
+    }
+    let [l1, l2] = arm.lengths();
+    lay.fixed(
+        [12.0, 26.0],
+        "Workspace and manipulability w = l1 l2 |sin q2|",
+        theme::TITLE,
+        theme::INK,
+        Anchor::Start,
+    );
+    lay.fixed(
+        [12.0, 46.0],
+        &format!(
+            "reach {:.3} m outside, {:.3} m inside; w max = {:.3} m² on r = √(l1² + l2²)",
+            reach,
+            arm.inner_reach(),
+            l1 * l2
+        ),
+        theme::TICK,
+        theme::MUTED,
+        Anchor::Start,
+    );
+    manipulability_bar(c, &mut lay, w, h);
+    scale_bar(c, &mut lay, &v, [14.0, h - 14.0], reach);
+    lay.finish(c)
+}
+
+/// The annulus as 120 rings coloured by `w / w_max` at their radius (`w` depends only on
+/// the distance from the base), outlined at the inner and outer reach.
+fn manipulability_rings(c: &mut dyn Canvas, lay: &mut Layout, arm: &Arm, v: &View) {
     let [l1, l2] = arm.lengths();
     let wmax = l1 * l2;
-    let (inner, outer) = (arm.inner_reach(), reach);
+    let (inner, outer) = (arm.inner_reach(), arm.reach());
     let rings = 120;
     let dr = (outer - inner) / rings as f64;
     for i in 0..rings {
@@ -169,28 +202,10 @@ pub fn workspace_labels(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) -> Vec<P
             Some(Stroke::solid(theme::INK, 1.0)),
         );
     }
-    draw_base(c, &v);
-    if let Some(q) = q {
-        draw_arm(c, &v, arm, q, 255);
-    }
-    lay.fixed(
-        [12.0, 26.0],
-        "Workspace and manipulability w = l1 l2 |sin q2|",
-        theme::TITLE,
-        theme::INK,
-        Anchor::Start,
-    );
-    lay.fixed(
-        [12.0, 46.0],
-        &format!(
-            "reach {:.3} m outside, {:.3} m inside; w max = {:.3} m² on r = √(l1² + l2²)",
-            outer, inner, wmax
-        ),
-        theme::TICK,
-        theme::MUTED,
-        Anchor::Start,
-    );
-    // Colour bar.
+}
+
+/// The colour bar of `w / w_max` at the right edge, from 0 (bottom) to 1.
+fn manipulability_bar(c: &mut dyn Canvas, lay: &mut Layout, w: f64, h: f64) {
     let (bx, by, bh) = (w - 60.0, 90.0, h - 170.0);
     let steps = 50;
     for i in 0..steps {
@@ -206,29 +221,13 @@ pub fn workspace_labels(c: &mut dyn Canvas, arm: &Arm, q: Option<Vec2>) -> Vec<P
     }
     c.rect(bx, by, 18.0, bh, None, Some(Stroke::solid(theme::INK, 1.0)));
     lay.avoid_box(Rect::new(bx, by, bx + 18.0, by + bh));
-    lay.fixed(
-        [bx + 9.0, by - 8.0],
-        "w/w max",
-        theme::TICK,
-        theme::INK,
-        Anchor::Middle,
-    );
-    lay.fixed(
-        [bx + 24.0, by + 10.0],
-        "1",
-        theme::TICK,
-        theme::INK,
-        Anchor::Start,
-    );
-    lay.fixed(
-        [bx + 24.0, by + bh],
-        "0",
-        theme::TICK,
-        theme::INK,
-        Anchor::Start,
-    );
-    scale_bar(c, &mut lay, &v, [14.0, h - 14.0], reach);
-    lay.finish(c)
+    for (at, text, anchor) in [
+        ([bx + 9.0, by - 8.0], "w/w max", Anchor::Middle),
+        ([bx + 24.0, by + 10.0], "1", Anchor::Start),
+        ([bx + 24.0, by + bh], "0", Anchor::Start),
+    ] {
+        lay.fixed(at, text, theme::TICK, theme::INK, anchor);
+    }
 }
 
 /// A "nice" length (1, 2 or 5 × 10^k m) near a third of `reach`.
@@ -338,63 +337,11 @@ pub fn pose_labels(
         origin: [v.origin[0], v.origin[1] + 40.0],
         ..v
     };
-    c.circle(
-        v.px([0.0, 0.0]),
-        arm.reach() * v.scale,
-        None,
-        Some(Stroke::dashed(theme::GRID, 1.0)),
-    );
-    let ax = Stroke::solid(theme::MUTED, 1.0);
-    let (xa, xb) = (v.px([0.0, 0.0]), v.px([arm.reach() * 0.5, 0.0]));
-    c.arrow(xa, xb, ax, 8.0);
-    lay.avoid_arrow(xa, xb, 1.0, 8.0);
-    lay.label(xb, "x", theme::TICK, theme::MUTED, 3.0);
-    draw_base(c, &v);
-    avoid_base(&mut lay, &v);
-    let pose = forward_kinematics(arm, q);
-    // Angle arcs: q1 from +x at the base, q2 from link 1's direction at the elbow.
-    arc_labelled(
-        c,
-        &mut lay,
-        &v,
-        [0.0, 0.0],
-        0.0,
-        q[0],
-        0.25 * arm.link1().length,
-        "q1",
-    );
-    let e = pose.elbow;
-    // q2 from link 1's direction, or (absolute) from +x.
-    let from = if style.absolute { 0.0 } else { q[0] };
-    let ext = [
-        e[0] + 0.3 * arm.link2().length * from.cos(),
-        e[1] + 0.3 * arm.link2().length * from.sin(),
-    ];
-    c.line(v.px(e), v.px(ext), Stroke::dashed(theme::MUTED, 1.0));
-    lay.avoid_segment(v.px(e), v.px(ext), 1.0);
-    let to = if style.absolute {
-        // The absolute angle of link 2, wrapped to (−π, π]: the shorter way round from +x.
-        let (a, tau) = (q[0] + q[1], 2.0 * std::f64::consts::PI);
-        a - tau * (a / tau).round()
-    } else {
-        q[0] + q[1]
-    };
-    arc_labelled(
-        c,
-        &mut lay,
-        &v,
-        e,
-        from,
-        to,
-        0.22 * arm.link2().length,
-        if style.absolute {
-            "q2 (absolute)"
-        } else {
-            "q2"
-        },
-    );
+    pose_frame(c, &mut lay, &v, arm);
+    pose_angles(c, &mut lay, &v, arm, q, style);
     draw_arm(c, &v, arm, q, 255);
     avoid_arm(&mut lay, &v, arm, q);
+    let pose = forward_kinematics(arm, q);
     lay.fixed([12.0, 26.0], title, theme::TITLE, theme::INK, Anchor::Start);
     lay.fixed(
         [12.0, 46.0],
@@ -409,6 +356,66 @@ pub fn pose_labels(
         Anchor::Start,
     );
     lay.finish(c)
+}
+
+/// Behind the arm: the reach circle (dashed), the +x axis and the base.
+fn pose_frame(c: &mut dyn Canvas, lay: &mut Layout, v: &View, arm: &Arm) {
+    c.circle(
+        v.px([0.0, 0.0]),
+        arm.reach() * v.scale,
+        None,
+        Some(Stroke::dashed(theme::GRID, 1.0)),
+    );
+    let ax = Stroke::solid(theme::MUTED, 1.0);
+    let (xa, xb) = (v.px([0.0, 0.0]), v.px([arm.reach() * 0.5, 0.0]));
+    c.arrow(xa, xb, ax, 8.0);
+    lay.avoid_arrow(xa, xb, 1.0, 8.0);
+    lay.label(xb, "x", theme::TICK, theme::MUTED, 3.0);
+    draw_base(c, v);
+    avoid_base(lay, v);
+}
+
+/// The angle arcs: q1 from +x at the base; q2 at the elbow from link 1's direction (dashed
+/// on), or in absolute style from +x, wrapped to (−π, π].
+fn pose_angles(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    v: &View,
+    arm: &Arm,
+    q: Vec2,
+    style: AngleStyle,
+) {
+    arc_labelled(
+        c,
+        lay,
+        v,
+        [0.0, 0.0],
+        0.0,
+        q[0],
+        0.25 * arm.link1().length,
+        "q1",
+    );
+    let e = forward_kinematics(arm, q).elbow;
+    let from = if style.absolute { 0.0 } else { q[0] };
+    let ext = [
+        e[0] + 0.3 * arm.link2().length * from.cos(),
+        e[1] + 0.3 * arm.link2().length * from.sin(),
+    ];
+    c.line(v.px(e), v.px(ext), Stroke::dashed(theme::MUTED, 1.0));
+    lay.avoid_segment(v.px(e), v.px(ext), 1.0);
+    let to = if style.absolute {
+        // The absolute angle of link 2, wrapped to (−π, π]: the shorter way round from +x.
+        let (a, tau) = (q[0] + q[1], 2.0 * std::f64::consts::PI);
+        a - tau * (a / tau).round()
+    } else {
+        q[0] + q[1]
+    };
+    let name = if style.absolute {
+        "q2 (absolute)"
+    } else {
+        "q2"
+    };
+    arc_labelled(c, lay, v, e, from, to, 0.22 * arm.link2().length, name);
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -536,12 +543,35 @@ pub fn ik_labels(
 /// and the interior angle `π − |q2|` at the elbow, each arc labelled with its value (rad).
 pub fn draw_ik_triangle(c: &mut dyn Canvas, arm: &Arm, target: Vec2, q: Vec2) {
     let (w, h) = c.size();
-    let [l1, l2] = arm.lengths();
     let pose = forward_kinematics(arm, q);
     let (o, e) = ([0.0, 0.0], pose.elbow);
-    // Zoom on the triangle: its bounding box, centred, with room for the labels.
-    let xs = [o[0], e[0], target[0]];
-    let ys = [o[1], e[1], target[1]];
+    let v = triangle_view(w, h, [o, e, target]);
+    let r = target[0].hypot(target[1]);
+    // The +x reference direction, short of the γ label.
+    let ax = Stroke::solid(theme::MUTED, 1.0);
+    c.arrow(v.px(o), v.px([0.4 * r, 0.0]), ax, 8.0);
+    draw_base(c, &v);
+    draw_arm(c, &v, arm, q, 255);
+    c.line(v.px(o), v.px(target), Stroke::dashed(theme::INK, 1.5));
+    triangle_angles(c, &v, arm, [o, e, target], q);
+    triangle_names(c, &v, arm, [o, e, target]);
+    c.text(
+        [12.0, 26.0],
+        &format!(
+            "IK triangle to ({:.3}, {:.3}) m: q1 = β − γ = {:.3}, q2 = {:.3}",
+            target[0], target[1], q[0], q[1]
+        ),
+        theme::TITLE,
+        theme::INK,
+        Anchor::Start,
+    );
+}
+
+/// A view zoomed on the triangle `corners`: its bounding box, centred, with room for the
+/// labels.
+fn triangle_view(w: f64, h: f64, corners: [Vec2; 3]) -> View {
+    let xs = corners.map(|p| p[0]);
+    let ys = corners.map(|p| p[1]);
     let (x0, x1) = (
         xs.iter().copied().fold(f64::MAX, f64::min),
         xs.iter().copied().fold(f64::MIN, f64::max),
@@ -553,26 +583,25 @@ pub fn draw_ik_triangle(c: &mut dyn Canvas, arm: &Arm, target: Vec2, q: Vec2) {
     let extent = (x1 - x0).max(y1 - y0).max(1e-9);
     let scale = (w.min(h) - 200.0).max(10.0) / extent;
     let centre = [0.5 * (x0 + x1), 0.5 * (y0 + y1)];
-    let v = View {
+    View {
         scale,
         origin: [
             w / 2.0 - scale * centre[0],
             h / 2.0 + 20.0 + scale * centre[1],
         ],
-    };
+    }
+}
+
+/// The arcs of `β` and `γ` at the base and of the interior angle `π − |q2|` at the elbow.
+fn triangle_angles(c: &mut dyn Canvas, v: &View, arm: &Arm, [o, e, target]: [Vec2; 3], q: Vec2) {
+    let [l1, l2] = arm.lengths();
     let r = target[0].hypot(target[1]);
-    // The +x reference direction, short of the γ label.
-    let ax = Stroke::solid(theme::MUTED, 1.0);
-    c.arrow(v.px(o), v.px([0.4 * r, 0.0]), ax, 8.0);
-    draw_base(c, &v);
-    draw_arm(c, &v, arm, q, 255);
-    c.line(v.px(o), v.px(target), Stroke::dashed(theme::INK, 1.5));
     let beta = target[1].atan2(target[0]);
     let gamma = (l2 * q[1].sin()).atan2(l1 + l2 * q[1].cos());
-    arc(c, &v, o, 0.0, beta, 0.25 * r, &format!("β = {beta:.3}"));
+    arc(c, v, o, 0.0, beta, 0.25 * r, &format!("β = {beta:.3}"));
     arc(
         c,
-        &v,
+        v,
         o,
         beta - gamma,
         beta,
@@ -592,14 +621,20 @@ pub fn draw_ik_triangle(c: &mut dyn Canvas, arm: &Arm, target: Vec2, q: Vec2) {
     let interior = std::f64::consts::PI - q[1].abs();
     arc(
         c,
-        &v,
+        v,
         e,
         back,
         back + d,
         0.18 * l2.min(l1),
         &format!("π − |q2| = {interior:.3}"),
     );
-    // Side labels just outside the triangle, away from its centroid.
+}
+
+/// The sides' lengths just outside the triangle (away from its centroid) and the corners'
+/// names O, O1, E.
+fn triangle_names(c: &mut dyn Canvas, v: &View, arm: &Arm, [o, e, target]: [Vec2; 3]) {
+    let [l1, l2] = arm.lengths();
+    let r = target[0].hypot(target[1]);
     let g = [
         (o[0] + e[0] + target[0]) / 3.0,
         (o[1] + e[1] + target[1]) / 3.0,
@@ -628,14 +663,4 @@ pub fn draw_ik_triangle(c: &mut dyn Canvas, arm: &Arm, target: Vec2, q: Vec2) {
             Anchor::Middle,
         );
     }
-    c.text(
-        [12.0, 26.0],
-        &format!(
-            "IK triangle to ({:.3}, {:.3}) m: q1 = β − γ = {:.3}, q2 = {:.3}",
-            target[0], target[1], q[0], q[1]
-        ),
-        theme::TITLE,
-        theme::INK,
-        Anchor::Start,
-    );
 }

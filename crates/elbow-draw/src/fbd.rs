@@ -159,6 +159,64 @@ const ARROW_MAX: f64 = 120.0;
 /// Shortest force arrow (px), for a force near zero.
 const ARROW_MIN: f64 = 24.0;
 
+/// One free-body panel's geometry: where the link is drawn (its scale and centre) and where
+/// labels may go.
+struct Panel {
+    /// Left edge (px) and width (px) of the panel.
+    x0: f64,
+    w: f64,
+    /// Pixels per metre, the link's midpoint (m) and its height on the canvas (px).
+    scale: f64,
+    mid: Vec2,
+    cy: f64,
+    /// Top of the value list (px).
+    list_top: f64,
+    /// Labels stay in this box, between the header and the value list.
+    region: Rect,
+    /// The largest force on either link (N): it gets the longest arrow.
+    fmax: f64,
+}
+
+impl Panel {
+    /// The panel at `x0` of width `w` and height `h` for `body`: the value list sits at the
+    /// bottom; the link and its arrows fill the rest, with room for the longest arrow on
+    /// every side.
+    fn new(body: &LinkBody, x0: f64, w: f64, h: f64, fmax: f64) -> Panel {
+        let lines = (body.forces.len() + body.torques.len()) as f64;
+        let list_top = h - 10.0 - LIST_LINE * lines;
+        let (top, bottom) = (76.0, list_top - 8.0);
+        let room = ARROW_MAX + 10.0;
+        let (a, b) = (body.ends[0], body.ends[1]);
+        let (dx, dy) = ((b[0] - a[0]).abs().max(1e-9), (b[1] - a[1]).abs().max(1e-9));
+        let half_w = (0.5 * w - 10.0 - room).max(20.0);
+        let half_h = (0.5 * (bottom - top) - room).max(20.0);
+        Panel {
+            x0,
+            w,
+            scale: (half_w / (0.5 * dx)).min(half_h / (0.5 * dy)),
+            mid: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])],
+            cy: 0.5 * (top + bottom),
+            list_top,
+            region: Rect::new(x0 + 4.0, 70.0, x0 + w - 4.0, list_top - 2.0),
+            fmax,
+        }
+    }
+
+    /// A point of the link (m) on the canvas (px).
+    fn px(&self, p: Vec2) -> [f64; 2] {
+        [
+            self.x0 + self.w / 2.0 + self.scale * (p[0] - self.mid[0]),
+            self.cy - self.scale * (p[1] - self.mid[1]),
+        ]
+    }
+
+    /// An arrow's length (px) for force `f`: from [`ARROW_MIN`] at zero to [`ARROW_MAX`] at
+    /// `fmax`.
+    fn arrow_len(&self, f: Vec2) -> f64 {
+        ARROW_MIN + (ARROW_MAX - ARROW_MIN) * (f[0].hypot(f[1]) / self.fmax.max(1e-300)).min(1.0)
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn draw_body(
     c: &mut dyn Canvas,
@@ -170,122 +228,128 @@ fn draw_body(
     fmax: f64,
     color: crate::canvas::Color,
 ) {
-    // The value list sits at the bottom of the panel; the link and its arrows fill the rest,
-    // with room for the longest arrow on every side.
-    let lines = (body.forces.len() + body.torques.len()) as f64;
-    let list_top = h - 10.0 - LIST_LINE * lines;
-    let (top, bottom) = (76.0, list_top - 8.0);
-    let room = ARROW_MAX + 10.0;
+    let panel = Panel::new(body, x0, w, h, fmax);
+    draw_link(c, lay, body, &panel, color);
+    let mut label_y = panel.list_top + 12.0;
+    for f in &body.forces {
+        draw_force(c, lay, f, &panel, label_y);
+        label_y += LIST_LINE;
+    }
+    for t in &body.torques {
+        draw_torque(c, lay, t, &panel, label_y);
+        label_y += LIST_LINE;
+    }
+}
+
+/// The panel's header, the link as a thick bar and its two joints.
+fn draw_link(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    body: &LinkBody,
+    panel: &Panel,
+    color: crate::canvas::Color,
+) {
     let (a, b) = (body.ends[0], body.ends[1]);
-    let (dx, dy) = ((b[0] - a[0]).abs().max(1e-9), (b[1] - a[1]).abs().max(1e-9));
-    let half_w = (0.5 * w - 10.0 - room).max(20.0);
-    let half_h = (0.5 * (bottom - top) - room).max(20.0);
-    let scale = (half_w / (0.5 * dx)).min(half_h / (0.5 * dy));
-    let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
-    let cy = 0.5 * (top + bottom);
-    // Labels stay in this panel, between its header and its value list.
-    let region = Rect::new(x0 + 4.0, 70.0, x0 + w - 4.0, list_top - 2.0);
-    let px = |p: Vec2| {
-        [
-            x0 + w / 2.0 + scale * (p[0] - mid[0]),
-            cy - scale * (p[1] - mid[1]),
-        ]
-    };
     lay.fixed(
-        [x0 + 16.0, 64.0],
+        [panel.x0 + 16.0, 64.0],
         &format!("Free body: {}", body.name),
         theme::LABEL,
         theme::INK,
         Anchor::Start,
     );
-    c.line(px(a), px(b), Stroke::solid(color, 10.0));
-    lay.avoid_segment(px(a), px(b), 10.0);
+    c.line(panel.px(a), panel.px(b), Stroke::solid(color, 10.0));
+    lay.avoid_segment(panel.px(a), panel.px(b), 10.0);
     for p in [a, b] {
         c.circle(
-            px(p),
+            panel.px(p),
             6.0,
             Some(theme::BACKGROUND),
             Some(Stroke::solid(theme::INK, 2.0)),
         );
-        lay.avoid_disc(px(p), 7.0);
+        lay.avoid_disc(panel.px(p), 7.0);
     }
-    let arrow_len = |f: Vec2| {
-        ARROW_MIN + (ARROW_MAX - ARROW_MIN) * (f[0].hypot(f[1]) / fmax.max(1e-300)).min(1.0)
+}
+
+/// One force: its arrow (none for a force near zero) with name and magnitude beyond the
+/// head, and its line `NAME = (fx, fy) N` in the value list at `label_y`.
+fn draw_force(c: &mut dyn Canvas, lay: &mut Layout, f: &AppliedForce, panel: &Panel, label_y: f64) {
+    let mag = f.force[0].hypot(f.force[1]);
+    let col = match f.kind {
+        ForceKind::Weight => theme::WEIGHT,
+        ForceKind::Reaction => theme::INK,
+        ForceKind::Contact => theme::FORCE,
     };
-    let mut label_y = list_top + 12.0;
-    for f in &body.forces {
-        let mag = f.force[0].hypot(f.force[1]);
-        let col = match f.kind {
-            ForceKind::Weight => theme::WEIGHT,
-            ForceKind::Reaction => theme::INK,
-            ForceKind::Contact => theme::FORCE,
-        };
-        let p = px(f.at);
-        if mag > 1e-12 {
-            let l = arrow_len(f.force);
-            let d = [f.force[0] / mag, -f.force[1] / mag];
-            let tip = [p[0] + l * d[0], p[1] + l * d[1]];
-            c.arrow(p, tip, Stroke::solid(col, 2.5), 12.0);
-            lay.avoid_arrow(p, tip, 2.5, 12.0);
-            // Name and magnitude beyond the arrowhead, wherever there is room.
-            let short = format!("{} {:.1} N", f.name.split(' ').next().unwrap_or(""), mag);
-            lay.label_in(tip, &short, theme::TICK, col, 4.0, region);
-        }
-        lay.fixed(
-            [x0 + 16.0, label_y],
-            &format!(
-                "{} = ({}, {}) N",
-                f.name,
-                fixed(f.force[0], 3),
-                fixed(f.force[1], 3)
-            ),
-            theme::TICK,
-            col,
-            Anchor::Start,
-        );
-        label_y += LIST_LINE;
+    let p = panel.px(f.at);
+    if mag > 1e-12 {
+        let l = panel.arrow_len(f.force);
+        let d = [f.force[0] / mag, -f.force[1] / mag];
+        let tip = [p[0] + l * d[0], p[1] + l * d[1]];
+        c.arrow(p, tip, Stroke::solid(col, 2.5), 12.0);
+        lay.avoid_arrow(p, tip, 2.5, 12.0);
+        // Name and magnitude beyond the arrowhead, wherever there is room.
+        let short = format!("{} {:.1} N", f.name.split(' ').next().unwrap_or(""), mag);
+        lay.label_in(tip, &short, theme::TICK, col, 4.0, panel.region);
     }
-    for t in &body.torques {
-        let p = px(t.at);
-        let r = 24.0;
-        let n = 28;
-        // A 270° arc; counter-clockwise on paper for positive (CCW) torques.
-        let sgn = if t.torque >= 0.0 { 1.0 } else { -1.0 };
-        let pts: Vec<[f64; 2]> = (0..=n)
-            .map(|i| {
-                let a = -0.75 * std::f64::consts::PI
-                    + sgn * 1.5 * std::f64::consts::PI * i as f64 / n as f64;
-                [p[0] + r * a.cos(), p[1] - r * a.sin()]
-            })
-            .collect();
-        c.polyline(&pts, Stroke::solid(theme::TORQUE, 2.5));
-        lay.avoid_polyline(&pts, 2.5);
-        if let [.., before, last] = pts.as_slice() {
-            let ext = [
-                last[0] + 3.0 * (last[0] - before[0]),
-                last[1] + 3.0 * (last[1] - before[1]),
-            ];
-            c.arrow(*before, ext, Stroke::solid(theme::TORQUE, 2.5), 10.0);
-            lay.avoid_arrow(*before, ext, 2.5, 10.0);
-        }
-        lay.label_in(
-            [p[0] - 0.7 * r, p[1] - 0.7 * r],
-            &format!("{} {:.2} N·m", t.name, t.torque.abs()),
-            theme::TICK,
-            theme::TORQUE,
-            6.0,
-            region,
-        );
-        let dir = if t.torque >= 0.0 { "CCW" } else { "CW" };
-        lay.fixed(
-            [x0 + 16.0, label_y],
-            &format!("{} = {} N·m ({dir})", t.name, fixed(t.torque, 3)),
-            theme::TICK,
-            theme::TORQUE,
-            Anchor::Start,
-        );
-        label_y += LIST_LINE;
+    lay.fixed(
+        [panel.x0 + 16.0, label_y],
+        &format!(
+            "{} = ({}, {}) N",
+            f.name,
+            fixed(f.force[0], 3),
+            fixed(f.force[1], 3)
+        ),
+        theme::TICK,
+        col,
+        Anchor::Start,
+    );
+}
+
+/// One torque: a 270° arc with an arrowhead (counter-clockwise on paper for a positive,
+/// CCW, torque), labelled, and its line in the value list at `label_y`.
+fn draw_torque(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    t: &AppliedTorque,
+    panel: &Panel,
+    label_y: f64,
+) {
+    let p = panel.px(t.at);
+    let r = 24.0;
+    let n = 28;
+    let sgn = if t.torque >= 0.0 { 1.0 } else { -1.0 };
+    let pts: Vec<[f64; 2]> = (0..=n)
+        .map(|i| {
+            let a = -0.75 * std::f64::consts::PI
+                + sgn * 1.5 * std::f64::consts::PI * i as f64 / n as f64;
+            [p[0] + r * a.cos(), p[1] - r * a.sin()]
+        })
+        .collect();
+    c.polyline(&pts, Stroke::solid(theme::TORQUE, 2.5));
+    lay.avoid_polyline(&pts, 2.5);
+    if let [.., before, last] = pts.as_slice() {
+        let ext = [
+            last[0] + 3.0 * (last[0] - before[0]),
+            last[1] + 3.0 * (last[1] - before[1]),
+        ];
+        c.arrow(*before, ext, Stroke::solid(theme::TORQUE, 2.5), 10.0);
+        lay.avoid_arrow(*before, ext, 2.5, 10.0);
     }
+    lay.label_in(
+        [p[0] - 0.7 * r, p[1] - 0.7 * r],
+        &format!("{} {:.2} N·m", t.name, t.torque.abs()),
+        theme::TICK,
+        theme::TORQUE,
+        6.0,
+        panel.region,
+    );
+    let dir = if t.torque >= 0.0 { "CCW" } else { "CW" };
+    lay.fixed(
+        [panel.x0 + 16.0, label_y],
+        &format!("{} = {} N·m ({dir})", t.name, fixed(t.torque, 3)),
+        theme::TICK,
+        theme::TORQUE,
+        Anchor::Start,
+    );
 }
 
 /// Both free-body diagrams side by side, with the values in the labels.

@@ -349,40 +349,12 @@ pub fn run_figures_with(
     command: Option<[f64; 2]>,
     extras: &RunExtras,
 ) -> Vec<(&'static str, Chart)> {
+    let [angles, velocities, torques] = joint_charts(samples);
     let mut v = vec![
-        (
-            "joint_angles",
-            time_chart(
-                "Joint angles",
-                "angle (rad)",
-                vec![
-                    series("q1", 0, samples, |s| s.state.q[0]),
-                    series("q2 (relative)", 1, samples, |s| s.state.q[1]),
-                ],
-            ),
-        ),
-        (
-            "joint_velocities",
-            time_chart(
-                "Joint velocities",
-                "rate (rad/s)",
-                vec![
-                    series("q̇1", 0, samples, |s| s.state.qd[0]),
-                    series("q̇2", 1, samples, |s| s.state.qd[1]),
-                ],
-            ),
-        ),
-        (
-            "joint_torques",
-            time_chart(
-                "Joint torques (after saturation)",
-                "torque (N·m)",
-                vec![
-                    series("τ1", 0, samples, |s| s.tau[0]),
-                    series("τ2", 1, samples, |s| s.tau[1]),
-                ],
-            ),
-        ),
+        ("joint_angles", angles),
+        ("joint_velocities", velocities),
+        ("joint_torques", torques),
+        ("tip_path", tip_path_chart(arm, samples, wall, extras)),
         (
             "energy",
             energy_chart_towards(arm, samples, extras.work, extras.equilibrium),
@@ -390,6 +362,51 @@ pub fn run_figures_with(
         ("phase", phase_chart_about(samples, extras.equilibrium)),
         ("joint_power", power_chart(samples)),
     ];
+    if let Some(r) = extras.reference_q.filter(|r| r.len() == samples.len()) {
+        v.push(("tracking_error", tracking_error_chart(samples, r)));
+    }
+    if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
+        v.push(("tip_error", tip_error_chart(samples, r)));
+    }
+    if wall.is_some() {
+        v.push(("contact_force", contact_force_chart(samples, command)));
+    }
+    v
+}
+
+/// Joint angles (rad), velocities (rad/s) and torques after saturation (N·m) against time.
+fn joint_charts(samples: &[Sample]) -> [Chart; 3] {
+    [
+        time_chart(
+            "Joint angles",
+            "angle (rad)",
+            vec![
+                series("q1", 0, samples, |s| s.state.q[0]),
+                series("q2 (relative)", 1, samples, |s| s.state.q[1]),
+            ],
+        ),
+        time_chart(
+            "Joint velocities",
+            "rate (rad/s)",
+            vec![
+                series("q̇1", 0, samples, |s| s.state.qd[0]),
+                series("q̇2", 1, samples, |s| s.state.qd[1]),
+            ],
+        ),
+        time_chart(
+            "Joint torques (after saturation)",
+            "torque (N·m)",
+            vec![
+                series("τ1", 0, samples, |s| s.tau[0]),
+                series("τ2", 1, samples, |s| s.tau[1]),
+            ],
+        ),
+    ]
+}
+
+/// The tip's path (m) in the reachable annulus, with the base, the desired path dashed, `x0`,
+/// the start and end marked, and the wall.
+fn tip_path_chart(arm: &Arm, samples: &[Sample], wall: Option<&Wall>, extras: &RunExtras) -> Chart {
     let mut path = Chart {
         title: "Tip path".into(),
         x_label: "x (m)".into(),
@@ -431,20 +448,28 @@ pub fn run_figures_with(
             },
         );
     }
+    path.overlays
+        .extend(tip_path_markers(samples, wall, extras));
+    path
+}
+
+/// The tip path's marks in drawing order: `x0`, start, end, the wall's line.
+fn tip_path_markers(samples: &[Sample], wall: Option<&Wall>, extras: &RunExtras) -> Vec<Overlay> {
+    let mut marks = Vec::new();
     if let Some(x0) = extras.x0 {
-        path.overlays.push(Overlay::Marker {
+        marks.push(Overlay::Marker {
             at: x0,
             label: "x0".into(),
             color: PALETTE[3],
         });
     }
     if let (Some(first), Some(last)) = (samples.first(), samples.last()) {
-        path.overlays.push(Overlay::Marker {
+        marks.push(Overlay::Marker {
             at: first.tip,
             label: "start".into(),
             color: PALETTE[2],
         });
-        path.overlays.push(Overlay::Marker {
+        marks.push(Overlay::Marker {
             at: last.tip,
             label: "end".into(),
             color: PALETTE[1],
@@ -452,67 +477,63 @@ pub fn run_figures_with(
     }
     if let Some(w) = wall {
         let n = w.normal();
-        path.overlays.push(Overlay::Line {
+        marks.push(Overlay::Line {
             point: w.point(),
             dir: [-n[1], n[0]],
             label: "wall".into(),
         });
     }
-    v.insert(3, ("tip_path", path));
-    if let Some(r) = extras.reference_q.filter(|r| r.len() == samples.len()) {
-        let e = |j: usize| -> Vec<f64> {
-            samples
-                .iter()
-                .zip(r)
-                .map(|(s, d)| d[j] - s.state.q[j])
-                .collect()
-        };
-        v.push((
-            "tracking_error",
-            time_chart(
-                "Tracking error q_d − q",
-                "error (rad)",
-                vec![
-                    from_values("q1 error", 0, samples, &e(0)),
-                    from_values("q2 error", 1, samples, &e(1)),
-                ],
-            ),
-        ));
-    }
-    if let Some(r) = extras.reference_tip.filter(|r| r.len() == samples.len()) {
-        let e: Vec<f64> = samples
+    marks
+}
+
+/// The joint tracking error `q_d − q` (rad) against time, `reference` one `q_d` per sample.
+fn tracking_error_chart(samples: &[Sample], reference: &[Vec2]) -> Chart {
+    let e = |j: usize| -> Vec<f64> {
+        samples
             .iter()
-            .zip(r)
-            .map(|(s, d)| (d[0] - s.tip[0]).hypot(d[1] - s.tip[1]))
-            .collect();
-        v.push((
-            "tip_error",
-            time_chart(
-                "Tip tracking error |x_d − x|",
-                "error (m)",
-                vec![from_values("|x_d − x|", 0, samples, &e)],
-            ),
-        ));
-    }
-    if wall.is_some() {
-        let mut s = vec![
-            series("fx", 0, samples, |s| s.contact_force[0]),
-            series("fy", 1, samples, |s| s.contact_force[1]),
-        ];
-        if let (Some(fd), Some(a), Some(b)) = (command, samples.first(), samples.last()) {
-            for (i, name) in [(0, "fx command"), (1, "fy command")] {
-                s.push(Series {
-                    name: name.into(),
-                    points: vec![[a.t, fd[i]], [b.t, fd[i]]],
-                    color: PALETTE[i],
-                    dashed: true,
-                });
-            }
+            .zip(reference)
+            .map(|(s, d)| d[j] - s.state.q[j])
+            .collect()
+    };
+    time_chart(
+        "Tracking error q_d − q",
+        "error (rad)",
+        vec![
+            from_values("q1 error", 0, samples, &e(0)),
+            from_values("q2 error", 1, samples, &e(1)),
+        ],
+    )
+}
+
+/// The tip tracking error `|x_d − x|` (m) against time, `reference` one `x_d` per sample.
+fn tip_error_chart(samples: &[Sample], reference: &[Vec2]) -> Chart {
+    let e: Vec<f64> = samples
+        .iter()
+        .zip(reference)
+        .map(|(s, d)| (d[0] - s.tip[0]).hypot(d[1] - s.tip[1]))
+        .collect();
+    time_chart(
+        "Tip tracking error |x_d − x|",
+        "error (m)",
+        vec![from_values("|x_d − x|", 0, samples, &e)],
+    )
+}
+
+/// The force the tip exerts on the wall (N) against time, with the commanded force dashed.
+fn contact_force_chart(samples: &[Sample], command: Option<[f64; 2]>) -> Chart {
+    let mut s = vec![
+        series("fx", 0, samples, |s| s.contact_force[0]),
+        series("fy", 1, samples, |s| s.contact_force[1]),
+    ];
+    if let (Some(fd), Some(a), Some(b)) = (command, samples.first(), samples.last()) {
+        for (i, name) in [(0, "fx command"), (1, "fy command")] {
+            s.push(Series {
+                name: name.into(),
+                points: vec![[a.t, fd[i]], [b.t, fd[i]]],
+                color: PALETTE[i],
+                dashed: true,
+            });
         }
-        v.push((
-            "contact_force",
-            time_chart("Contact force (tip on wall)", "force (N)", s),
-        ));
     }
-    v
+    time_chart("Contact force (tip on wall)", "force (N)", s)
 }

@@ -291,89 +291,141 @@ impl Layout {
     }
 }
 
-/// The box for `p` and how many obstacles it touches.
+/// The box for `p` and how many obstacles it touches: the nearest box free of labels on
+/// rings around the anchor, else anywhere in the region, else clamped into the image.
 fn place(p: &Pending, obstacles: &[Obstacle], labels: &[Placed], image: Rect) -> (Rect, usize) {
-    let w = text_width(&p.text, p.size);
-    let (top, bottom) = (0.95 * p.size, 0.27 * p.size);
-    let h = top + bottom;
-    let region = Rect::new(
-        p.region.x0.max(image.x0),
-        p.region.y0.max(image.y0),
-        p.region.x1.min(image.x1),
-        p.region.y1.min(image.y1),
-    );
-    let at = |cx: f64, cy: f64| Rect::new(cx - w / 2.0, cy - h / 2.0, cx + w / 2.0, cy + h / 2.0);
-    let free_of_labels =
-        |r: &Rect| r.within(&region) && labels.iter().all(|l| !l.rect.inflate(PAD).intersects(r));
-    let hits = |r: &Rect| {
-        let g = r.inflate(PAD);
-        obstacles.iter().filter(|o| o.hits(&g)).count()
-    };
-    let mut best: Option<(f64, Rect, usize)> = None;
-    let consider = |r: Rect, dist: f64, best: &mut Option<(f64, Rect, usize)>| {
-        if !free_of_labels(&r) {
-            return;
-        }
-        let n = hits(&r);
-        let cost = 1e4 * n as f64 + dist;
-        if best.as_ref().is_none_or(|b| cost < b.0) {
-            *best = Some((cost, r, n));
-        }
-    };
-    // Rings around the anchor; directions start to the upper right and go round.
-    for (ring, extra) in [0.0, 6.0, 14.0, 26.0, 42.0, 64.0, 92.0].iter().enumerate() {
-        let r = p.gap + extra;
-        for k in 0..16 {
-            let th = std::f64::consts::PI * (0.25 - k as f64 / 8.0);
-            // On the square of "radius" 1 (infinity norm): the box's nearest edge or corner
-            // is `r` from the anchor in that direction.
-            let u = [th.cos(), -th.sin()];
-            let m = u[0].abs().max(u[1].abs());
-            let v = [u[0] / m, u[1] / m];
-            let cx = p.anchor[0] + v[0] * (r + 0.5 * w);
-            let cy = p.anchor[1] + v[1] * (r + 0.5 * h);
-            // A slight preference for the first directions keeps the look regular.
-            consider(at(cx, cy), r + 0.3 * k as f64, &mut best);
-        }
-        if matches!(best, Some((_, _, 0))) && ring >= 1 {
-            break;
-        }
-    }
-    if let Some((_, r, 0)) = best {
+    let mut search = Search::new(p, obstacles, labels, image);
+    search.rings();
+    if let Some((_, r, 0)) = search.best {
         return (r, 0);
     }
-    // Scan the region for the free spot nearest the anchor.
-    let step = 4.0;
-    let (nx, ny) = (
-        ((region.width() - w) / step).floor().max(0.0) as usize,
-        ((region.height() - h) / step).floor().max(0.0) as usize,
-    );
-    for i in 0..=nx {
-        for j in 0..=ny {
-            let x0 = region.x0 + i as f64 * step;
-            let y0 = region.y0 + j as f64 * step;
-            let r = Rect::new(x0, y0, x0 + w, y0 + h);
-            let n = r.nearest(p.anchor);
-            let d = (n[0] - p.anchor[0]).hypot(n[1] - p.anchor[1]);
-            consider(r, d, &mut best);
-        }
-    }
-    if let Some((_, r, n)) = best {
+    search.scan();
+    if let Some((_, r, n)) = search.best {
         return (r, n);
     }
-    // Nowhere free of other labels (a region smaller than the text, or full): clamp into
-    // the image so that at least the edge is respected.
-    let cx = p.anchor[0].clamp(
-        image.x0 + w / 2.0,
-        (image.x1 - w / 2.0).max(image.x0 + w / 2.0),
-    );
-    let cy = (p.anchor[1] - p.gap - h / 2.0).clamp(
-        image.y0 + h / 2.0,
-        (image.y1 - h / 2.0).max(image.y0 + h / 2.0),
-    );
-    let r = at(cx, cy);
-    let n = hits(&r);
-    (r, n)
+    search.clamped(image)
+}
+
+/// One label's search: its box size, the region it may use, and the best box so far with
+/// its cost (`1e4` per obstacle touched plus the distance from the anchor, px).
+struct Search<'a> {
+    p: &'a Pending,
+    obstacles: &'a [Obstacle],
+    labels: &'a [Placed],
+    region: Rect,
+    w: f64,
+    h: f64,
+    best: Option<(f64, Rect, usize)>,
+}
+
+impl<'a> Search<'a> {
+    fn new(p: &'a Pending, obstacles: &'a [Obstacle], labels: &'a [Placed], image: Rect) -> Self {
+        let (top, bottom) = (0.95 * p.size, 0.27 * p.size);
+        Search {
+            p,
+            obstacles,
+            labels,
+            region: Rect::new(
+                p.region.x0.max(image.x0),
+                p.region.y0.max(image.y0),
+                p.region.x1.min(image.x1),
+                p.region.y1.min(image.y1),
+            ),
+            w: text_width(&p.text, p.size),
+            h: top + bottom,
+            best: None,
+        }
+    }
+
+    /// The label's box centred on `(cx, cy)`.
+    fn at(&self, cx: f64, cy: f64) -> Rect {
+        let (w, h) = (self.w, self.h);
+        Rect::new(cx - w / 2.0, cy - h / 2.0, cx + w / 2.0, cy + h / 2.0)
+    }
+
+    /// How many obstacles `r` (padded) touches.
+    fn hits(&self, r: &Rect) -> usize {
+        let g = r.inflate(PAD);
+        self.obstacles.iter().filter(|o| o.hits(&g)).count()
+    }
+
+    /// Keep `r` if it is inside the region, clear of other labels and cheaper than the best.
+    fn consider(&mut self, r: Rect, dist: f64) {
+        let free_of_labels = r.within(&self.region)
+            && self
+                .labels
+                .iter()
+                .all(|l| !l.rect.inflate(PAD).intersects(&r));
+        if !free_of_labels {
+            return;
+        }
+        let n = self.hits(&r);
+        let cost = 1e4 * n as f64 + dist;
+        if self.best.as_ref().is_none_or(|b| cost < b.0) {
+            self.best = Some((cost, r, n));
+        }
+    }
+
+    /// Rings around the anchor; directions start to the upper right and go round. Stops
+    /// after the second ring once a box touches nothing.
+    fn rings(&mut self) {
+        let (anchor, gap, w, h) = (self.p.anchor, self.p.gap, self.w, self.h);
+        for (ring, extra) in [0.0, 6.0, 14.0, 26.0, 42.0, 64.0, 92.0].iter().enumerate() {
+            let r = gap + extra;
+            for k in 0..16 {
+                let th = std::f64::consts::PI * (0.25 - k as f64 / 8.0);
+                // On the square of "radius" 1 (infinity norm): the box's nearest edge or
+                // corner is `r` from the anchor in that direction.
+                let u = [th.cos(), -th.sin()];
+                let m = u[0].abs().max(u[1].abs());
+                let v = [u[0] / m, u[1] / m];
+                let cx = anchor[0] + v[0] * (r + 0.5 * w);
+                let cy = anchor[1] + v[1] * (r + 0.5 * h);
+                // A slight preference for the first directions keeps the look regular.
+                self.consider(self.at(cx, cy), r + 0.3 * k as f64);
+            }
+            if matches!(self.best, Some((_, _, 0))) && ring >= 1 {
+                break;
+            }
+        }
+    }
+
+    /// Scan the region on a 4 px grid for the free spot nearest the anchor.
+    fn scan(&mut self) {
+        let (region, anchor, w, h) = (self.region, self.p.anchor, self.w, self.h);
+        let step = 4.0;
+        let (nx, ny) = (
+            ((region.width() - w) / step).floor().max(0.0) as usize,
+            ((region.height() - h) / step).floor().max(0.0) as usize,
+        );
+        for i in 0..=nx {
+            for j in 0..=ny {
+                let x0 = region.x0 + i as f64 * step;
+                let y0 = region.y0 + j as f64 * step;
+                let r = Rect::new(x0, y0, x0 + w, y0 + h);
+                let n = r.nearest(anchor);
+                let d = (n[0] - anchor[0]).hypot(n[1] - anchor[1]);
+                self.consider(r, d);
+            }
+        }
+    }
+
+    /// Nowhere free of other labels (a region smaller than the text, or full): clamp into
+    /// the image so that at least the edge is respected.
+    fn clamped(&self, image: Rect) -> (Rect, usize) {
+        let (p, w, h) = (self.p, self.w, self.h);
+        let cx = p.anchor[0].clamp(
+            image.x0 + w / 2.0,
+            (image.x1 - w / 2.0).max(image.x0 + w / 2.0),
+        );
+        let cy = (p.anchor[1] - p.gap - h / 2.0).clamp(
+            image.y0 + h / 2.0,
+            (image.y1 - h / 2.0).max(image.y0 + h / 2.0),
+        );
+        let r = self.at(cx, cy);
+        let n = self.hits(&r);
+        (r, n)
+    }
 }
 
 #[cfg(test)]

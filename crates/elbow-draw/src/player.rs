@@ -48,14 +48,34 @@ pub fn html_with(
     title: &str,
     options: &RunExtras,
 ) -> String {
-    let step = samples.len().div_ceil(MAX_FRAMES).max(1);
-    let mut idx: Vec<usize> = (0..samples.len()).step_by(step).collect();
-    if idx.last() != Some(&(samples.len() - 1)) {
-        idx.push(samples.len() - 1);
-    }
-    let pick =
-        |f: &dyn Fn(&Sample) -> f64| idx.iter().map(|&i| f(&samples[i])).collect::<Vec<f64>>();
+    let idx = frame_indices(samples.len());
     let mut data = String::from("{");
+    push_setup(&mut data, arm, wall);
+    push_samples(&mut data, samples, &idx);
+    push_energy(&mut data, arm, samples, &idx, options);
+    push_references(&mut data, samples, &idx, options);
+    data.pop();
+    data.push('}');
+    TEMPLATE
+        .replace(
+            "__TITLE__",
+            &title.replace('&', "&amp;").replace('<', "&lt;"),
+        )
+        .replace("__DATA__", &data)
+}
+
+/// The samples shown: evenly spaced, at most about [`MAX_FRAMES`], always the last.
+fn frame_indices(n: usize) -> Vec<usize> {
+    let step = n.div_ceil(MAX_FRAMES).max(1);
+    let mut idx: Vec<usize> = (0..n).step_by(step).collect();
+    if idx.last() != Some(&(n - 1)) {
+        idx.push(n - 1);
+    }
+    idx
+}
+
+/// The arm's lengths (m), which joints are driven, and the wall (or `null`).
+fn push_setup(data: &mut String, arm: &Arm, wall: Option<&Wall>) {
     let [l1, l2] = arm.lengths();
     let _ = write!(data, "\"l1\":{l1},\"l2\":{l2},");
     let [a1, a2] = arm.actuated();
@@ -71,6 +91,13 @@ pub fn html_with(
         }
         None => data.push_str("\"wall\":null,"),
     }
+}
+
+/// Time (s), joint angles (rad), rates (rad/s), torques (N·m) and contact force (N) at the
+/// shown samples.
+fn push_samples(data: &mut String, samples: &[Sample], idx: &[usize]) {
+    let pick =
+        |f: &dyn Fn(&Sample) -> f64| idx.iter().map(|&i| f(&samples[i])).collect::<Vec<f64>>();
     for (name, f) in [
         ("t", &(|s: &Sample| s.t) as &dyn Fn(&Sample) -> f64),
         ("q1", &|s: &Sample| s.state.q[0]),
@@ -82,9 +109,18 @@ pub fn html_with(
         ("fx", &|s: &Sample| s.contact_force[0]),
         ("fy", &|s: &Sample| s.contact_force[1]),
     ] {
-        push(&mut data, name, pick(f).into_iter());
+        push(data, name, pick(f).into_iter());
     }
-    // The energy account, with each work term only when it is not zero.
+}
+
+/// The energy account (J), with each work term only when it is not zero.
+fn push_energy(
+    data: &mut String,
+    arm: &Arm,
+    samples: &[Sample],
+    idx: &[usize],
+    options: &RunExtras,
+) {
     let acc = energy_account_with(arm, samples, options.work);
     let _ = write!(
         data,
@@ -99,36 +135,33 @@ pub fn html_with(
         ("bal", &acc.balance),
     ] {
         if name == "dE" || v.iter().any(|x| *x != 0.0) {
-            push(&mut data, name, idx.iter().map(|&i| v[i]));
+            push(data, name, idx.iter().map(|&i| v[i]));
         }
     }
+}
+
+/// From `options`: the joint tracking error `q_d − q` (rad), the desired tip path (m) and
+/// the set point `x0` (m).
+fn push_references(data: &mut String, samples: &[Sample], idx: &[usize], options: &RunExtras) {
     if let Some(r) = options.reference_q.filter(|r| r.len() == samples.len()) {
         push(
-            &mut data,
+            data,
             "e1",
             idx.iter().map(|&i| r[i][0] - samples[i].state.q[0]),
         );
         push(
-            &mut data,
+            data,
             "e2",
             idx.iter().map(|&i| r[i][1] - samples[i].state.q[1]),
         );
     }
     if let Some(r) = options.reference_tip.filter(|r| r.len() == samples.len()) {
-        push(&mut data, "rx", idx.iter().map(|&i| r[i][0]));
-        push(&mut data, "ry", idx.iter().map(|&i| r[i][1]));
+        push(data, "rx", idx.iter().map(|&i| r[i][0]));
+        push(data, "ry", idx.iter().map(|&i| r[i][1]));
     }
     if let Some(x) = options.x0 {
         let _ = write!(data, "\"x0\":[{},{}],", x[0], x[1]);
     }
-    data.pop();
-    data.push('}');
-    TEMPLATE
-        .replace(
-            "__TITLE__",
-            &title.replace('&', "&amp;").replace('<', "&lt;"),
-        )
-        .replace("__DATA__", &data)
 }
 
 const TEMPLATE: &str = r##"<!doctype html>

@@ -359,50 +359,79 @@ fn tick_texts(ts: &[f64], step: f64) -> (f64, Vec<String>) {
 ///
 /// The left margin grows with the widest y tick label, so that no label is cut off; the
 /// legend sits beside the title when there is room and on its own row under it otherwise.
+/// Drawn back to front: titles, grid and ticks, frame, overlays, series, markers, legend.
 pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
     let (w, h) = c.size();
     let mut lay = Layout::new(w, h);
-    let named: Vec<&Series> = chart.series.iter().filter(|s| !s.name.is_empty()).collect();
     let sc = chart_scale(chart, w, h);
-    let (left, top, pw, ph, bx, by) = (sc.left, sc.top, sc.width, sc.height, sc.x, sc.y);
-    let (y_exp, legend_row) = (sc.y_exp, sc.legend_row);
-    let y_unit = 10f64.powi(y_exp);
-    let scaled = |ts: &[f64]| ts.iter().map(|v| v / y_unit).collect::<Vec<f64>>();
-    let y_label = if y_exp == 0 {
+    chart_titles(&mut lay, chart, &sc, h);
+    x_ticks(c, &mut lay, chart, &sc, w, h);
+    y_ticks(c, &mut lay, &sc);
+    c.rect(
+        sc.left,
+        sc.top,
+        sc.width,
+        sc.height,
+        None,
+        Some(Stroke::solid(theme::INK, 1.0)),
+    );
+    let label_region =
+        Rect::new(sc.left, sc.top, sc.left + sc.width, sc.top + sc.height).inflate(-2.0);
+    for o in &chart.overlays {
+        overlay(c, &mut lay, o, &sc, label_region);
+    }
+    for s in &chart.series {
+        series(c, &mut lay, s, &sc);
+    }
+    markers(c, &mut lay, chart, &sc, label_region);
+    legend(c, &mut lay, chart, &sc);
+    lay.finish(c)
+}
+
+/// The title, the y axis's label (with the power of ten factored out of its ticks) and the
+/// x axis's label.
+fn chart_titles(lay: &mut Layout, chart: &Chart, sc: &PlotScale, h: f64) {
+    let y_label = if sc.y_exp == 0 {
         chart.y_label.clone()
     } else {
-        format!("{}, tick values × 10{}", chart.y_label, superscript(y_exp))
+        format!(
+            "{}, tick values × 10{}",
+            chart.y_label,
+            superscript(sc.y_exp)
+        )
     };
-    let to_px = |p: [f64; 2]| sc.px(p);
-    let plot_area = Rect::new(left, top, left + pw, top + ph);
     lay.fixed(
-        [left, 30.0],
+        [sc.left, 30.0],
         &chart.title,
         theme::TITLE,
         theme::INK,
         Anchor::Start,
     );
     lay.fixed(
-        [left, top - 7.0],
+        [sc.left, sc.top - 7.0],
         &y_label,
         theme::LABEL,
         theme::MUTED,
         Anchor::Start,
     );
     lay.fixed(
-        [left + pw, h - 12.0],
+        [sc.left + sc.width, h - 12.0],
         &chart.x_label,
         theme::LABEL,
         theme::MUTED,
         Anchor::End,
     );
-    let (xt, xs) = nice_ticks(bx[0], bx[1], 8);
-    let (yt, ys) = nice_ticks(by[0], by[1], 6);
+}
+
+/// Vertical grid lines and the x tick labels: every one if they fit side by side, else
+/// every second (third, ...), none over the x axis's label or off the canvas.
+fn x_ticks(c: &mut dyn Canvas, lay: &mut Layout, chart: &Chart, sc: &PlotScale, w: f64, h: f64) {
+    let (left, top, pw, ph) = (sc.left, sc.top, sc.width, sc.height);
+    let (xt, xs) = nice_ticks(sc.x[0], sc.x[1], 8);
     let grid = Stroke::solid(theme::GRID, 1.0);
-    // x tick labels: every one if they fit side by side, else every second (third, ...).
     let (xw, xl) = tick_texts(&xt, xs);
     let gap_px = if xt.len() > 1 {
-        (to_px([xt[1], 0.0])[0] - to_px([xt[0], 0.0])[0]).abs()
+        (sc.px([xt[1], 0.0])[0] - sc.px([xt[0], 0.0])[0]).abs()
     } else {
         f64::INFINITY
     };
@@ -414,7 +443,7 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
         Anchor::End,
     );
     for (k, x) in xt.iter().enumerate() {
-        let p = to_px([*x, by[0]]);
+        let p = sc.px([*x, sc.y[0]]);
         c.line([p[0], top], [p[0], top + ph], grid);
         let at = [p[0], top + ph + 18.0];
         let b = text_box(at, &xl[k], theme::TICK, Anchor::Middle);
@@ -422,9 +451,19 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
             lay.fixed(at, &xl[k], theme::TICK, theme::INK, Anchor::Middle);
         }
     }
-    let (_, yl) = tick_texts(&scaled(&yt), ys / y_unit);
+}
+
+/// Horizontal grid lines and the y tick labels (in units of `10^y_exp`), those that fit
+/// beside the plot area.
+fn y_ticks(c: &mut dyn Canvas, lay: &mut Layout, sc: &PlotScale) {
+    let (left, top, pw, ph) = (sc.left, sc.top, sc.width, sc.height);
+    let (yt, ys) = nice_ticks(sc.y[0], sc.y[1], 6);
+    let grid = Stroke::solid(theme::GRID, 1.0);
+    let y_unit = 10f64.powi(sc.y_exp);
+    let scaled: Vec<f64> = yt.iter().map(|v| v / y_unit).collect();
+    let (_, yl) = tick_texts(&scaled, ys / y_unit);
     for (k, y) in yt.iter().enumerate() {
-        let p = to_px([bx[0], *y]);
+        let p = sc.px([sc.x[0], *y]);
         c.line([left, p[1]], [left + pw, p[1]], grid);
         let at = [left - 8.0, p[1] + 4.0];
         let b = text_box(at, &yl[k], theme::TICK, Anchor::End);
@@ -432,89 +471,119 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
             lay.fixed(at, &yl[k], theme::TICK, theme::INK, Anchor::End);
         }
     }
-    c.rect(
-        left,
-        top,
-        pw,
-        ph,
-        None,
-        Some(Stroke::solid(theme::INK, 1.0)),
-    );
-    let label_region = plot_area.inflate(-2.0);
-    for o in &chart.overlays {
-        match o {
-            Overlay::Line { point, dir, label } => {
-                if let Some((a, b)) = clip(*point, *dir, bx, by) {
-                    let (pa, pb) = (to_px(a), to_px(b));
-                    c.line(pa, pb, Stroke::solid(theme::WALL, 3.0));
-                    lay.avoid_segment(pa, pb, 3.0);
-                    let upper = if pa[1] < pb[1] { pa } else { pb };
-                    lay.label_in(upper, label, theme::TICK, theme::WALL, 6.0, label_region);
-                }
+}
+
+/// One overlay behind the series (markers are drawn after them, by [`markers`]).
+fn overlay(c: &mut dyn Canvas, lay: &mut Layout, o: &Overlay, sc: &PlotScale, label_region: Rect) {
+    let (bx, by) = (sc.x, sc.y);
+    match o {
+        Overlay::Line { point, dir, label } => {
+            if let Some((a, b)) = clip(*point, *dir, bx, by) {
+                let (pa, pb) = (sc.px(a), sc.px(b));
+                c.line(pa, pb, Stroke::solid(theme::WALL, 3.0));
+                lay.avoid_segment(pa, pb, 3.0);
+                let upper = if pa[1] < pb[1] { pa } else { pb };
+                lay.label_in(upper, label, theme::TICK, theme::WALL, 6.0, label_region);
             }
-            Overlay::Circle {
-                center,
-                radius,
-                label,
-            } => {
-                let cpx = to_px(*center);
-                let r = radius / (bx[1] - bx[0]) * pw;
-                if r > 0.5 {
-                    c.circle(cpx, r, None, Some(Stroke::dashed(theme::MUTED, 1.0)));
-                    let n = 96;
-                    let pts: Vec<[f64; 2]> = (0..=n)
-                        .map(|i| {
-                            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
-                            [cpx[0] + r * a.cos(), cpx[1] - r * a.sin()]
-                        })
-                        .collect();
-                    lay.avoid_polyline(&pts, 1.0);
-                    let a = 0.3 * std::f64::consts::PI;
-                    let at = [cpx[0] + r * a.cos(), cpx[1] - r * a.sin()];
-                    lay.label_in(at, label, theme::TICK, theme::MUTED, 4.0, label_region);
-                }
-            }
-            Overlay::Base { at } => {
-                let p = to_px(*at);
-                c.polygon(
-                    &[[p[0] - 9.0, p[1] + 14.0], [p[0] + 9.0, p[1] + 14.0], p],
-                    Some(Color::rgb(200, 200, 200)),
-                    Some(Stroke::solid(theme::INK, 1.2)),
-                );
-                c.line(
-                    [p[0] - 13.0, p[1] + 14.0],
-                    [p[0] + 13.0, p[1] + 14.0],
-                    Stroke::solid(theme::INK, 1.5),
-                );
-                c.circle(p, 3.0, Some(theme::INK), None);
-                lay.avoid_box(Rect::new(p[0] - 13.0, p[1] - 3.0, p[0] + 13.0, p[1] + 15.0));
-                lay.label_in(p, "base", theme::TICK, theme::INK, 6.0, label_region);
-            }
-            Overlay::HLine { y, label, color } => {
-                let (a, b) = (to_px([bx[0], *y]), to_px([bx[1], *y]));
-                c.line(a, b, Stroke::dashed(*color, 1.5));
-                lay.avoid_segment(a, b, 1.5);
-                let at = [left + 0.8 * pw, a[1]];
-                lay.label_in(at, label, theme::TICK, *color, 4.0, label_region);
-            }
-            Overlay::Marker { .. } => {}
         }
+        Overlay::Circle {
+            center,
+            radius,
+            label,
+        } => {
+            let cpx = sc.px(*center);
+            let r = radius / (bx[1] - bx[0]) * sc.width;
+            if r > 0.5 {
+                circle_overlay(c, lay, cpx, r, label, label_region);
+            }
+        }
+        Overlay::Base { at } => base_overlay(c, lay, sc.px(*at), label_region),
+        Overlay::HLine { y, label, color } => {
+            let (a, b) = (sc.px([bx[0], *y]), sc.px([bx[1], *y]));
+            c.line(a, b, Stroke::dashed(*color, 1.5));
+            lay.avoid_segment(a, b, 1.5);
+            let at = [sc.left + 0.8 * sc.width, a[1]];
+            lay.label_in(at, label, theme::TICK, *color, 4.0, label_region);
+        }
+        Overlay::Marker { .. } => {}
     }
-    for s in &chart.series {
-        let pts: Vec<[f64; 2]> = decimate(&s.points, 2000).into_iter().map(to_px).collect();
-        let st = Stroke {
-            color: s.color,
-            width: theme::LINE,
-            dashed: s.dashed,
-        };
-        c.polyline(&pts, st);
-        // Labels keep off the curves (a coarser copy is plenty for that).
-        let coarse: Vec<[f64; 2]> = decimate(&s.points, 400).into_iter().map(to_px).collect();
-        lay.avoid_polyline(&coarse, theme::LINE);
+}
+
+/// A dashed circle of radius `r` (px) about `cpx`, labelled at 54° on its rim.
+fn circle_overlay(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    cpx: [f64; 2],
+    r: f64,
+    label: &str,
+    label_region: Rect,
+) {
+    c.circle(cpx, r, None, Some(Stroke::dashed(theme::MUTED, 1.0)));
+    let n = 96;
+    let pts: Vec<[f64; 2]> = (0..=n)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            [cpx[0] + r * a.cos(), cpx[1] - r * a.sin()]
+        })
+        .collect();
+    lay.avoid_polyline(&pts, 1.0);
+    let a = 0.3 * std::f64::consts::PI;
+    let at = [cpx[0] + r * a.cos(), cpx[1] - r * a.sin()];
+    lay.label_in(at, label, theme::TICK, theme::MUTED, 4.0, label_region);
+}
+
+/// The arm's base at `p` (px): a grounded triangle, labelled "base".
+fn base_overlay(c: &mut dyn Canvas, lay: &mut Layout, p: [f64; 2], label_region: Rect) {
+    c.polygon(
+        &[[p[0] - 9.0, p[1] + 14.0], [p[0] + 9.0, p[1] + 14.0], p],
+        Some(Color::rgb(200, 200, 200)),
+        Some(Stroke::solid(theme::INK, 1.2)),
+    );
+    c.line(
+        [p[0] - 13.0, p[1] + 14.0],
+        [p[0] + 13.0, p[1] + 14.0],
+        Stroke::solid(theme::INK, 1.5),
+    );
+    c.circle(p, 3.0, Some(theme::INK), None);
+    lay.avoid_box(Rect::new(p[0] - 13.0, p[1] - 3.0, p[0] + 13.0, p[1] + 15.0));
+    lay.label_in(p, "base", theme::TICK, theme::INK, 6.0, label_region);
+}
+
+/// One series as a polyline (at most 2000 points); labels keep off it (a coarser copy is
+/// plenty for that).
+fn series(c: &mut dyn Canvas, lay: &mut Layout, s: &Series, sc: &PlotScale) {
+    let pts: Vec<[f64; 2]> = decimate(&s.points, 2000)
+        .into_iter()
+        .map(|p| sc.px(p))
+        .collect();
+    c.polyline(&pts, series_stroke(s));
+    let coarse: Vec<[f64; 2]> = decimate(&s.points, 400)
+        .into_iter()
+        .map(|p| sc.px(p))
+        .collect();
+    lay.avoid_polyline(&coarse, theme::LINE);
+}
+
+fn series_stroke(s: &Series) -> Stroke {
+    Stroke {
+        color: s.color,
+        width: theme::LINE,
+        dashed: s.dashed,
     }
+}
+
+/// The markers over the series: every disc first, then their labels (so no label is
+/// placed before all the discs it must avoid are known).
+fn markers(
+    c: &mut dyn Canvas,
+    lay: &mut Layout,
+    chart: &Chart,
+    sc: &PlotScale,
+    label_region: Rect,
+) {
     for o in &chart.overlays {
         if let Overlay::Marker { at, color, .. } = o {
-            let p = to_px(*at);
+            let p = sc.px(*at);
             c.circle(
                 p,
                 5.0,
@@ -526,23 +595,24 @@ pub fn chart_labels(c: &mut dyn Canvas, chart: &Chart) -> Vec<Placed> {
     }
     for o in &chart.overlays {
         if let Overlay::Marker { at, label, color } = o {
-            lay.label_in(to_px(*at), label, theme::TICK, *color, 5.0, label_region);
+            lay.label_in(sc.px(*at), label, theme::TICK, *color, 5.0, label_region);
         }
     }
-    // Legend: one row, right-aligned, beside the title or under it, so it never hides data.
-    let row = legend_row.unwrap_or(34.0);
-    let mut x = left + pw;
-    for s in named.iter().rev() {
+}
+
+/// Legend: one row, right-aligned, beside the title or under it, so it never hides data.
+fn legend(c: &mut dyn Canvas, lay: &mut Layout, chart: &Chart, sc: &PlotScale) {
+    let row = sc.legend_row.unwrap_or(34.0);
+    let mut x = sc.left + sc.width;
+    for s in chart.series.iter().rev().filter(|s| !s.name.is_empty()) {
         let tw = text_width(&s.name, theme::TICK);
         x -= tw;
         lay.fixed([x, row], &s.name, theme::TICK, theme::INK, Anchor::Start);
-        let st = Stroke {
-            color: s.color,
-            width: theme::LINE,
-            dashed: s.dashed,
-        };
-        c.line([x - 26.0, row - 4.0], [x - 6.0, row - 4.0], st);
+        c.line(
+            [x - 26.0, row - 4.0],
+            [x - 6.0, row - 4.0],
+            series_stroke(s),
+        );
         x -= 40.0;
     }
-    lay.finish(c)
 }

@@ -55,84 +55,71 @@ fn distinct(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
+/// The heat map's layout: the distinct varied values, the metric's range and the plot area.
+struct HeatGrid {
+    /// Distinct first and second varied values, ascending.
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    /// The metric's smallest value and its span (1 when all are equal).
+    lo: f64,
+    span: f64,
+    /// Plot area (px), with room for the axis labels and the colour bar.
+    left: f64,
+    top: f64,
+    right: f64,
+    bottom: f64,
+    /// One cell's width and height (px).
+    cw: f64,
+    ch: f64,
+}
+
+impl HeatGrid {
+    fn new(points: &[SweepPoint], w: f64, h: f64) -> HeatGrid {
+        let xs = distinct(points.iter().map(|p| p.x).collect());
+        let ys = distinct(points.iter().filter_map(|p| p.y).collect());
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.value), b.max(p.value))
+            });
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        let (left, top, right, bottom) = (90.0, 50.0, w - 130.0, h - 70.0);
+        let (nx, ny) = (xs.len().max(1) as f64, ys.len().max(1) as f64);
+        let (cw, ch) = ((right - left) / nx, (bottom - top) / ny);
+        HeatGrid {
+            xs,
+            ys,
+            lo,
+            span,
+            left,
+            top,
+            right,
+            bottom,
+            cw,
+            ch,
+        }
+    }
+}
+
 fn heat_map(c: &mut dyn Canvas, keys: &[String], metric: &str, points: &[SweepPoint]) {
     let (w, h) = c.size();
     c.rect(0.0, 0.0, w, h, Some(theme::BACKGROUND), None);
-    let xs = distinct(points.iter().map(|p| p.x).collect());
-    let ys = distinct(points.iter().filter_map(|p| p.y).collect());
-    let (lo, hi) = points
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.value), b.max(p.value))
-        });
-    let span = if hi > lo { hi - lo } else { 1.0 };
-    // Plot area, with room for the axis labels and the colour bar.
-    let (left, top, right, bottom) = (90.0, 50.0, w - 130.0, h - 70.0);
-    let (nx, ny) = (xs.len().max(1) as f64, ys.len().max(1) as f64);
-    let (cw, ch) = ((right - left) / nx, (bottom - top) / ny);
+    let g = HeatGrid::new(points, w, h);
     // Random points do not make a grid: then coloured dots at their values.
-    let scatter = xs.len() * ys.len() > 2 * points.len();
-    let (x0, x1) = (xs[0], xs[xs.len() - 1]);
-    let (y0, y1) = (ys[0], ys[ys.len() - 1]);
-    let sx = |x: f64| left + 10.0 + (x - x0) / (x1 - x0).max(1e-300) * (right - left - 20.0);
-    let sy = |y: f64| bottom - 10.0 - (y - y0) / (y1 - y0).max(1e-300) * (bottom - top - 20.0);
-    for p in points.iter().filter(|_| scatter) {
-        let color = colormap((p.value - lo) / span);
-        let y = p.y.unwrap_or(y0);
-        c.circle([sx(p.x), sy(y)], 5.0, Some(color), None);
-    }
-    for p in points.iter().filter(|_| !scatter) {
-        let (Some(i), Some(j)) = (
-            xs.iter().position(|x| *x == p.x),
-            p.y.and_then(|y| ys.iter().position(|v| *v == y)),
-        ) else {
-            continue;
-        };
-        let color = colormap((p.value - lo) / span);
-        // Row 0 at the bottom.
-        let y0 = bottom - (j as f64 + 1.0) * ch;
-        c.rect(left + i as f64 * cw, y0, cw, ch, Some(color), None);
+    if g.xs.len() * g.ys.len() > 2 * points.len() {
+        heat_dots(c, &g, points);
+    } else {
+        heat_cells(c, &g, points);
     }
     c.rect(
-        left,
-        top,
-        right - left,
-        bottom - top,
+        g.left,
+        g.top,
+        g.right - g.left,
+        g.bottom - g.top,
         None,
         Some(Stroke::solid(theme::INK, 1.0)),
     );
-    let size = 13.0;
-    let label = short;
-    // Tick labels: at most about 8 per axis.
-    let every = |n: usize| n.div_ceil(8).max(1);
-    for (i, x) in xs.iter().enumerate().step_by(every(xs.len())) {
-        let px = left + (i as f64 + 0.5) * cw;
-        c.text(
-            [px, bottom + 18.0],
-            &label(*x),
-            size,
-            theme::INK,
-            Anchor::Middle,
-        );
-    }
-    for (j, y) in ys.iter().enumerate().step_by(every(ys.len())) {
-        let py = bottom - (j as f64 + 0.5) * ch + 4.0;
-        c.text([left - 8.0, py], &label(*y), size, theme::INK, Anchor::End);
-    }
-    c.text(
-        [(left + right) / 2.0, bottom + 44.0],
-        &keys[0],
-        14.0,
-        theme::INK,
-        Anchor::Middle,
-    );
-    c.text(
-        [left, top - 10.0],
-        &keys[1],
-        14.0,
-        theme::INK,
-        Anchor::Start,
-    );
+    heat_axes(c, &g, keys);
     c.text(
         [w / 2.0, 24.0],
         &format!("{metric} across the sweep"),
@@ -140,8 +127,82 @@ fn heat_map(c: &mut dyn Canvas, keys: &[String], metric: &str, points: &[SweepPo
         theme::INK,
         Anchor::Middle,
     );
-    // The colour bar with its scale.
-    let (bx, bw) = (right + 30.0, 18.0);
+    colour_bar(c, &g);
+}
+
+/// Random points: a dot in the metric's colour at each point's values.
+fn heat_dots(c: &mut dyn Canvas, g: &HeatGrid, points: &[SweepPoint]) {
+    let (x0, x1) = (g.xs[0], g.xs[g.xs.len() - 1]);
+    let (y0, y1) = (g.ys[0], g.ys[g.ys.len() - 1]);
+    let sx = |x: f64| g.left + 10.0 + (x - x0) / (x1 - x0).max(1e-300) * (g.right - g.left - 20.0);
+    let sy =
+        |y: f64| g.bottom - 10.0 - (y - y0) / (y1 - y0).max(1e-300) * (g.bottom - g.top - 20.0);
+    for p in points {
+        let color = colormap((p.value - g.lo) / g.span);
+        let y = p.y.unwrap_or(y0);
+        c.circle([sx(p.x), sy(y)], 5.0, Some(color), None);
+    }
+}
+
+/// A grid: one cell per point in the metric's colour, row 0 at the bottom.
+fn heat_cells(c: &mut dyn Canvas, g: &HeatGrid, points: &[SweepPoint]) {
+    for p in points {
+        let (Some(i), Some(j)) = (
+            g.xs.iter().position(|x| *x == p.x),
+            p.y.and_then(|y| g.ys.iter().position(|v| *v == y)),
+        ) else {
+            continue;
+        };
+        let color = colormap((p.value - g.lo) / g.span);
+        let y0 = g.bottom - (j as f64 + 1.0) * g.ch;
+        c.rect(g.left + i as f64 * g.cw, y0, g.cw, g.ch, Some(color), None);
+    }
+}
+
+/// Tick labels (at most about 8 per axis) and the two keys' names.
+fn heat_axes(c: &mut dyn Canvas, g: &HeatGrid, keys: &[String]) {
+    let size = 13.0;
+    let every = |n: usize| n.div_ceil(8).max(1);
+    for (i, x) in g.xs.iter().enumerate().step_by(every(g.xs.len())) {
+        let px = g.left + (i as f64 + 0.5) * g.cw;
+        c.text(
+            [px, g.bottom + 18.0],
+            &short(*x),
+            size,
+            theme::INK,
+            Anchor::Middle,
+        );
+    }
+    for (j, y) in g.ys.iter().enumerate().step_by(every(g.ys.len())) {
+        let py = g.bottom - (j as f64 + 0.5) * g.ch + 4.0;
+        c.text(
+            [g.left - 8.0, py],
+            &short(*y),
+            size,
+            theme::INK,
+            Anchor::End,
+        );
+    }
+    c.text(
+        [(g.left + g.right) / 2.0, g.bottom + 44.0],
+        &keys[0],
+        14.0,
+        theme::INK,
+        Anchor::Middle,
+    );
+    c.text(
+        [g.left, g.top - 10.0],
+        &keys[1],
+        14.0,
+        theme::INK,
+        Anchor::Start,
+    );
+}
+
+/// The colour bar right of the plot, with the metric's scale.
+fn colour_bar(c: &mut dyn Canvas, g: &HeatGrid) {
+    let (lo, span, top, bottom) = (g.lo, g.span, g.top, g.bottom);
+    let (bx, bw) = (g.right + 30.0, 18.0);
     let steps = 64;
     let bh = (bottom - top) / steps as f64;
     for k in 0..steps {

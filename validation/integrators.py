@@ -111,7 +111,15 @@ def energy_run(method, q0, dt, duration, f=None):
         if k > n - window:
             last = [min(last[0], de), max(last[1], de)]
             total += de
-    return dict(energy0=e0, first_10s=first, last_10s=last, mean_last_10s=total / window)
+    # After ~1e5 steps of a chaotic double pendulum the digits of the last window depend on
+    # the last ulp of every step (libm, operation order): only its trend is a claim. Both
+    # tests are printed for both methods, so the document can contrast them.
+    return {
+        "energy0": e0,
+        "first_10s": first,
+        "last_10s_within_0.3J": max(abs(last[0]), abs(last[1])) < 0.3,
+        "last_10s_below_-5J": last[1] < -5.0,
+    }
 
 
 def main(argv=None):

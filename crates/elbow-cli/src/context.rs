@@ -87,10 +87,10 @@ impl Context {
 #[derive(clap::Args)]
 pub struct Joints {
     /// Joint 1 angle from +x.
-    #[arg(value_parser = finite, allow_hyphen_values = true)]
+    #[arg(value_parser = angle, allow_hyphen_values = true)]
     pub q1: f64,
     /// Joint 2 angle (relative to link 1; absolute with --absolute).
-    #[arg(value_parser = finite, allow_hyphen_values = true)]
+    #[arg(value_parser = angle, allow_hyphen_values = true)]
     pub q2: f64,
 }
 
@@ -112,6 +112,30 @@ pub fn finite(s: &str) -> Result<f64, String> {
     } else {
         Err(format!("'{s}' is not finite; give a finite number"))
     }
+}
+
+/// Largest typed angle magnitude accepted (rad, or degrees with `--deg`).
+///
+/// Why a bound: next to `x` the f64 values are `ulp(x) = 2^(e-52)` apart, so an angle of
+/// `1e17` carries no information about its position on the circle (ulp = 16 rad), and
+/// `q1 + q2` at `q1 = 1e17` drops `q2 = 3` altogether: `fk 1e17 3` answered as if `q2 = 0`.
+/// At `1e6` the spacing is `1.2e-10`, far below anything a pose command prints.
+pub const MAX_ANGLE: f64 = 1e6;
+
+/// A finite joint angle that still carries its precision: `|v| <=` [`MAX_ANGLE`].
+pub fn angle(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v.abs() > MAX_ANGLE {
+        // ulp(v): the gap to the next f64 away from zero.
+        let gap = f64::from_bits(v.abs().to_bits() + 1) - v.abs();
+        return Err(format!(
+            "angle '{s}' carries no precision (floating-point numbers there are {} apart); \
+             wrap it into (-pi, pi] (at most {} in magnitude)",
+            num(gap),
+            num(MAX_ANGLE)
+        ));
+    }
+    Ok(v)
 }
 
 /// Round-trip safe text for a number: shortest digits, like JSON; an exponent for very

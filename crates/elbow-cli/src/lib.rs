@@ -132,7 +132,15 @@ pub fn main() -> ExitCode {
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 print!("{e}");
-                return ExitCode::SUCCESS;
+                // Help into a full disk or a closed file is a failed write, not a success.
+                return match out::failure() {
+                    None | Some((true, _)) => ExitCode::SUCCESS,
+                    Some((false, kind)) => {
+                        let e = io::Error::from(kind);
+                        say(&format!("elbow: cannot write to standard output: {e}"));
+                        ExitCode::from(error::EXIT_IO)
+                    }
+                };
             }
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
                 // clap prints the whole help here; a failure is one line: name the commands.

@@ -237,6 +237,11 @@ fn a_full_standard_output_is_one_line_and_exit_1() {
         &["info"][..],
         &["fk", "0.3", "0.4", "--json"],
         &["export", "urdf"],
+        // Help and version are output too: into a full disk they fail like any other.
+        &["--help"],
+        &["--version"],
+        &["draw", "fbd", "--help"],
+        &["sweep", "--help"],
     ] {
         let out = bin()
             .args(args)

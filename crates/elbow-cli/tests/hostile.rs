@@ -762,8 +762,8 @@ fn a_two_vector_with_three_numbers_is_an_error() {
 fn results_that_overflow_are_errors_naming_the_input() {
     let dir = fresh_dir("named-overflow");
     for (args, named) in [
-        (&["fk", "1e308", "1e308"][..], "fk 1e308"),
-        (&["fk", "1e308", "1e308", "--json"], "fk 1e308"),
+        (&["fk", "1e308", "1e308"][..], "'1e308'"),
+        (&["fk", "1e308", "1e308", "--json"], "'1e308'"),
         (
             &["dynamics", "0.3", "0.4", "1e200", "1", "--json"],
             "dynamics 0.3 0.4 1e200",
@@ -785,21 +785,80 @@ fn results_that_overflow_are_errors_naming_the_input() {
             err.contains(named) || err.contains(&shown[..shown.len().min(20)]),
             "{args:?}: names the input: {err}"
         );
-        assert!(err.contains("overflow"), "{err}");
+        // An angle too large to carry a position on the circle is refused as typed (issue
+        // 18, item 10); a rate or torque that overflows the result is refused after.
+        assert!(
+            err.contains("overflow") || err.contains("carries no precision"),
+            "{err}"
+        );
     }
-    // Finite poses whose angle arcs cannot be drawn.
+    // Poses whose angles carry no precision (nor drawable arcs) are refused by name.
     for args in [
         &["draw", "pose", "0.3", "1e308", "--out", "p.svg"][..],
         &["draw", "fbd", "1e308", "0.3", "--out", "p.svg"],
     ] {
         let err = input_error(&dir, args);
-        assert!(err.contains("1e308") && err.contains("too large"), "{err}");
+        assert!(
+            err.contains("1e308") && err.contains("carries no precision"),
+            "{err}"
+        );
     }
     assert!(!dir.join("p.svg").exists());
-    // Large but harmless inputs still work.
-    let out = elbow_in(&dir, &["jacobian", "1e300", "1", "--json"]);
+    // Large but harmless inputs still work: rates, and angles up to 1e6.
+    let out = elbow_in(&dir, &["jacobian", "1e6", "1", "--json"]);
     assert!(out.status.success());
     assert!(output_problems(&out, false).is_empty());
+    let out = elbow_in(&dir, &["dynamics", "0.3", "0.4", "1e100", "1", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Issue 18, item 10: `fk 1e17 3` answered as if q2 were 0 (q1 + q2 rounds to q1), and
+/// `jacobian 1e300 1e20 --json` said det 0, manipulability 0.645 and singular false at
+/// once. Angles whose f64 spacing exceeds a position on the circle are refused as typed,
+/// for every command that takes a pose, in radians and in degrees.
+#[test]
+fn angles_that_carry_no_precision_are_refused() {
+    let dir = fresh_dir("angle-precision");
+    for args in [
+        &["fk", "1e17", "3"][..],
+        &["fk", "0.3", "-1e17", "--json"],
+        &["jacobian", "1e300", "1e20", "--json"],
+        &["statics", "2e6", "0.5", "--force", "1", "0"],
+        &["dynamics", "0.3", "1e9", "0", "0"],
+        &["fk", "1e7", "0", "--deg"],
+        &["draw", "workspace", "--pose", "1e10", "0", "--out", "w.svg"],
+    ] {
+        let err = input_error(&dir, args);
+        assert!(err.contains("carries no precision"), "{args:?}: {err}");
+        assert!(
+            err.contains("wrap it into"),
+            "{args:?} says what to do: {err}"
+        );
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    }
+    assert!(!dir.join("w.svg").exists());
+    // At the bound, and in degrees at the bound, the pose is computed and agrees with the
+    // wrapped angle to the precision the bound keeps (spacing 1.2e-10 at 1e6).
+    let tip = |args: &[&str]| -> [f64; 2] {
+        let out = elbow_in(&dir, args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        [v["tip"][0].as_f64().unwrap(), v["tip"][1].as_f64().unwrap()]
+    };
+    let big = tip(&["fk", "1000000", "3", "--json"]);
+    let wrapped = 1e6 % (2.0 * std::f64::consts::PI);
+    let small = tip(&["fk", &wrapped.to_string(), "3", "--json"]);
+    for k in 0..2 {
+        assert!((big[k] - small[k]).abs() < 1e-8, "{big:?} vs {small:?}");
+    }
 }
 
 #[test]

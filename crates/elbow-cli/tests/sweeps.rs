@@ -87,6 +87,7 @@ fn slurm_array_variables_pick_the_shard() {
             "SLURM_ARRAY_TASK_MIN",
             "SLURM_ARRAY_TASK_MAX",
             "SLURM_ARRAY_TASK_COUNT",
+            "SLURM_ARRAY_TASK_STEP",
         ] {
             c.env_remove(k);
         }
@@ -135,6 +136,53 @@ fn slurm_array_variables_pick_the_shard() {
     let r = run(&[("SLURM_ARRAY_TASK_ID", "-1")], "c.csv");
     assert_eq!(r.status.code(), Some(2));
     assert!(!dir.join("c.csv").exists());
+    // `--array=1-7:2`: tasks 1, 3, 5, 7 (Slurm sets MIN=1, MAX=7, STEP=2, COUNT=4) are the
+    // shards 1/4 ..= 4/4, and together they run every point exactly once. With or without
+    // COUNT (older Slurm sets only MIN/MAX/STEP).
+    for with_count in [true, false] {
+        let mut all = Vec::new();
+        for id in ["1", "3", "5", "7"] {
+            let out = format!("step-{id}-{with_count}.csv");
+            let mut vars = vec![
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "7"),
+                ("SLURM_ARRAY_TASK_STEP", "2"),
+            ];
+            if with_count {
+                vars.push(("SLURM_ARRAY_TASK_COUNT", "4"));
+            }
+            let r = run(&vars, &out);
+            assert!(
+                r.status.success(),
+                "task {id}: {}",
+                String::from_utf8_lossy(&r.stderr)
+            );
+            all.extend(indices(&out));
+        }
+        all.sort_unstable();
+        assert_eq!(
+            all,
+            (0..10).collect::<Vec<u64>>(),
+            "count given: {with_count}"
+        );
+    }
+    assert_eq!(indices("step-3-true.csv"), [1, 5, 9], "task 3 is shard 2/4");
+    // An id off the step, and a zero step, are refused.
+    for (id, step) in [("4", "2"), ("1", "0")] {
+        let r = run(
+            &[
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "7"),
+                ("SLURM_ARRAY_TASK_STEP", step),
+            ],
+            "d.csv",
+        );
+        assert_eq!(r.status.code(), Some(2), "id {id} step {step}");
+        assert!(String::from_utf8_lossy(&r.stderr).contains("SLURM_ARRAY_TASK_"));
+        assert!(!dir.join("d.csv").exists());
+    }
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `elbow draw fbd|pose|workspace|ik|ik-triangle|strobe`: figures of a pose (and the strobe
 //! figure of a scenario's run), as SVG or PNG by the `--out` extension.
 
-use crate::context::{finite, finite_result, typed, Context, Joints};
+use crate::context::{angle, finite, finite_result, typed, Context, Joints};
 use crate::error::{CliError, CliResult};
 use elbow_draw::{arm_view, fbd, render, Format};
 use serde_json::json;
@@ -11,6 +11,9 @@ use std::path::{Path, PathBuf};
 pub enum What {
     /// Free-body diagrams of both links in a static pose with a tip force.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow draw fbd 0.3 0.5 --force 20 0 --out fbd.svg\n  elbow draw fbd 30 60 --deg --force 0 -10 --out fbd.png\n  elbow draw fbd 0.3 0.5 --force 20 0 --json"
+    )]
     Fbd {
         #[command(flatten)]
         q: Joints,
@@ -23,6 +26,9 @@ pub enum What {
     },
     /// The arm in one pose, with its joint angles marked.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow draw pose 0.3 0.5 --out pose.svg\n  elbow draw pose 30 -45 --deg --title \"Elbow up\" --out pose.png"
+    )]
     Pose {
         #[command(flatten)]
         q: Joints,
@@ -35,9 +41,12 @@ pub enum What {
     },
     /// The reachable annulus with a manipulability heat map.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow draw workspace --out workspace.svg\n  elbow draw workspace --pose 0.3 0.5 --arm spong --out workspace.png"
+    )]
     Workspace {
         /// Draw the arm in this pose on the map (rad, or degrees with --deg).
-        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = finite)]
+        #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], value_parser = angle)]
         pose: Option<Vec<f64>>,
         /// Output file, .svg or .png.
         #[arg(long, default_value = "workspace.svg")]
@@ -45,6 +54,9 @@ pub enum What {
     },
     /// Both elbow branches reaching a target.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow draw ik 1.2 0.5 --out ik.svg\n  elbow draw ik 0.8 -0.3 --arm spong --out ik.png --json"
+    )]
     Ik {
         /// Target x (m).
         #[arg(value_parser = finite, allow_hyphen_values = true)]
@@ -59,6 +71,9 @@ pub enum What {
     /// The IK triangle base-elbow-tip of one branch, with beta, gamma and the elbow's interior
     /// angle pi - |q2|.
     #[command(allow_negative_numbers = true)]
+    #[command(
+        after_help = "Examples:\n  elbow draw ik-triangle 1.2 0.5 --out ik-triangle.svg\n  elbow draw ik-triangle 1.2 0.5 --branch up --out up.png"
+    )]
     IkTriangle {
         /// Target x (m).
         #[arg(value_parser = finite, allow_hyphen_values = true)]

@@ -100,7 +100,9 @@ pub fn parse_shard(s: &str) -> CliResult<(u64, u64)> {
 }
 
 /// The shard a Slurm job array assigns: task `SLURM_ARRAY_TASK_ID` of the tasks
-/// `SLURM_ARRAY_TASK_MIN ..= SLURM_ARRAY_TASK_MAX` (or `SLURM_ARRAY_TASK_COUNT` of them).
+/// `MIN, MIN + STEP, ..., MAX` (`SLURM_ARRAY_TASK_MIN`, `_STEP`, default 1, `_MAX`), or
+/// `SLURM_ARRAY_TASK_COUNT` of them: shard `k = (ID − MIN) / STEP` of `N = COUNT`
+/// (or `(MAX − MIN) / STEP + 1`). `--array=1-7:2` runs tasks 1, 3, 5, 7 as shards 1/4 to 4/4.
 pub fn slurm_shard() -> CliResult<Option<(u64, u64)>> {
     let var = |name: &str| -> CliResult<Option<u64>> {
         match std::env::var(name) {
@@ -116,19 +118,30 @@ pub fn slurm_shard() -> CliResult<Option<(u64, u64)>> {
         return Ok(None);
     };
     let min = var("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+    let step = match var("SLURM_ARRAY_TASK_STEP")? {
+        None => 1,
+        Some(0) => {
+            return Err(CliError::input(
+                "SLURM_ARRAY_TASK_STEP=0 is not a step; unset it or give --shard K/N",
+            ))
+        }
+        Some(s) => s,
+    };
     let count = match (var("SLURM_ARRAY_TASK_COUNT")?, var("SLURM_ARRAY_TASK_MAX")?) {
         (Some(c), _) => c,
-        (None, Some(max)) if max >= min => max - min + 1,
+        (None, Some(max)) if max >= min => (max - min) / step + 1,
         _ => {
             return Err(CliError::input(
                 "SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is; give --shard K/N",
             ))
         }
     };
-    match id.checked_sub(min) {
-        Some(k) if k < count => Ok(Some((k, count))),
+    let offset = id.checked_sub(min);
+    match offset {
+        Some(d) if d % step == 0 && d / step < count => Ok(Some((d / step, count))),
         _ => Err(CliError::input(format!(
-            "SLURM_ARRAY_TASK_ID={id} is outside the array's {count} tasks from {min}; give --shard K/N"
+            "SLURM_ARRAY_TASK_ID={id} is not one of the array's {count} tasks from {min} in steps of {step} \
+             (an array given as a list, e.g. --array=1,4,9, has no such rule); give --shard K/N"
         ))),
     }
 }

@@ -10,7 +10,7 @@
 //! generalised force is *not* the shoulder motor torque.
 
 use crate::linalg::Vec2;
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 /// Relative → absolute angles (rad): `θ = [q1, q1 + q2]`. Also maps velocities and accelerations.
 #[inline]
@@ -46,6 +46,14 @@ pub fn wrap_angle(a: f64) -> f64 {
     } else {
         r
     }
+}
+
+/// An angle wrapped into `[−π, π]` (rad): `a − 2π round(a / 2π)` (a rounding, not a division
+/// remainder: this runs in every controller call). Unlike [`wrap_angle`] an odd multiple of
+/// `π` may land on either end; the regulators and the task metrics use this one.
+#[inline]
+pub fn wrap(a: f64) -> f64 {
+    a - TAU * (a * (1.0 / TAU)).round()
 }
 
 /// Degrees → radians.

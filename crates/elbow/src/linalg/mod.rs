@@ -2,6 +2,18 @@
 //!
 //! A 2-link arm needs nothing bigger, and closed forms on these beat any general
 //! linear-algebra crate: every operation here is a handful of multiply-adds.
+//!
+//! The Riccati solvers ([`crate::lqr`]) need a little more, kept in submodules on stack
+//! arrays: `dense` (products, Gauss–Jordan solves, norms, the matrix exponential), `eigen`
+//! (symmetric Jacobi, eigenvalues of a real 4×4 matrix) and `complex` (the arithmetic of
+//! their roots).
+
+pub(crate) mod complex;
+pub(crate) mod dense;
+pub(crate) mod eigen;
+
+pub use complex::Complex;
+pub use eigen::eigenvalues4;
 
 /// A 2-vector: joint values `[q1, q2]` or Cartesian values `[x, y]`.
 pub type Vec2 = [f64; 2];

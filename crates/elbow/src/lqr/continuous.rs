@@ -1,0 +1,167 @@
+//! The continuous-time algebraic Riccati equation (CARE): the sign function of the
+//! Hamiltonian, then Newton–Kleinman refinement (see the [module](super) for the equations).
+
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
+use super::checks::{check_inputs, check_stabilizable};
+use super::{refine, riccati_error, Mat4, Mat4x2, Riccati, MAX_ITERATIONS, RESIDUAL_TOLERANCE};
+use crate::error::Result;
+use crate::linalg::dense::{
+    add, frobenius, inverse, mul, solve, sub, symmetrize, transpose, unvec,
+};
+use crate::linalg::eigenvalues4;
+
+/// Solve the CARE `Aᵀ S + S A − S B R⁻¹ Bᵀ S + Q = 0` for its stabilising solution, and
+/// `K = R⁻¹ Bᵀ S`. `Q` symmetric positive semi-definite, `R` symmetric positive definite.
+///
+/// Method: sign function of the Hamiltonian with determinant scaling (converged to a relative
+/// step below 1e-12), then Newton–Kleinman steps while the residual falls.
+///
+/// Errors: [`Error::InvalidSetting`] for a non-finite input, an `R` that is not positive
+/// definite or a `Q` that is not symmetric; [`Error::Unstabilizable`] with the mode no input
+/// reaches; [`Error::Riccati`] when an iteration does not converge within
+/// [`MAX_ITERATIONS`] or the relative residual exceeds [`RESIDUAL_TOLERANCE`], or when the
+/// closed loop `A − B K` is not stable.
+pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati> {
+    let rinv = check_inputs(a, b, q, r)?;
+    check_stabilizable(a, b, false)?;
+    let g = mul(&mul(b, &rinv), &transpose(b));
+    // Hamiltonian H = [[A, −G], [−Q, −Aᵀ]].
+    let mut z = [[0.0; 8]; 8];
+    for i in 0..4 {
+        for j in 0..4 {
+            z[i][j] = a[i][j];
+            z[i][j + 4] = -g[i][j];
+            z[i + 4][j] = -q[i][j];
+            z[i + 4][j + 4] = -a[j][i];
+        }
+    }
+    let mut iterations = 0;
+    let mut converged = false;
+    let mut last_step = f64::INFINITY;
+    while iterations < MAX_ITERATIONS {
+        iterations += 1;
+        let Some((zi, det)) = inverse(&z) else {
+            return Err(riccati_error(
+                "continuous",
+                "the Hamiltonian has eigenvalues on the imaginary axis (singular in the sign iteration); \
+                 give positive state weights",
+                iterations,
+                f64::NAN,
+            ));
+        };
+        // Determinant scaling c = |det Z|^(1/8) makes the iteration converge in a few steps.
+        let c = det.abs().powf(1.0 / 8.0);
+        let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
+        let mut step = 0.0;
+        let mut size = 0.0;
+        for i in 0..8 {
+            for j in 0..8 {
+                let new = 0.5 * (z[i][j] / c + c * zi[i][j]);
+                step += (new - z[i][j]).abs();
+                size += new.abs();
+                z[i][j] = new;
+            }
+        }
+        // Quadratic convergence ends at round-off: stop there, or when the steps stop
+        // shrinking once they are already small.
+        if step <= 1e-12 * size || (step <= 1e-8 * size && step >= last_step) {
+            converged = true;
+            break;
+        }
+        last_step = step;
+    }
+    if !converged {
+        return Err(riccati_error(
+            "continuous",
+            "the sign iteration did not converge",
+            iterations,
+            f64::NAN,
+        ));
+    }
+    // The stable invariant subspace [I; S] satisfies (W + I)[I; S] = 0:
+    // [W12; W22 + I] S = −[W11 + I; W21], solved in the least-squares sense.
+    let mut lhs = [[0.0; 4]; 8];
+    let mut rhs = [[0.0; 4]; 8];
+    for i in 0..4 {
+        for j in 0..4 {
+            let id = if i == j { 1.0 } else { 0.0 };
+            lhs[i][j] = z[i][j + 4];
+            lhs[i + 4][j] = z[i + 4][j + 4] + id;
+            rhs[i][j] = -(z[i][j] + id);
+            rhs[i + 4][j] = -z[i + 4][j];
+        }
+    }
+    let lt = transpose(&lhs);
+    let Some(s0) = solve(&mul(&lt, &lhs), &mul(&lt, &rhs)) else {
+        return Err(riccati_error(
+            "continuous",
+            "the stable invariant subspace has no graph form [I; S]",
+            iterations,
+            f64::NAN,
+        ));
+    };
+    // Newton–Kleinman: (A − G S)ᵀ S' + S' (A − G S) = −(Q + S G S).
+    let (s, res) = refine(
+        symmetrize(&s0),
+        &mut iterations,
+        |s| care_residual(a, &g, q, s),
+        |s| lyapunov(&sub(a, &mul(&g, s)), &add(q, &mul(&mul(s, &g), s))),
+    );
+    if !(res <= RESIDUAL_TOLERANCE) {
+        return Err(riccati_error(
+            "continuous",
+            "the solution fails the residual check",
+            iterations,
+            res,
+        ));
+    }
+    let k = mul(&mul(&rinv, &transpose(b)), &s);
+    let eig = eigenvalues4(&sub(a, &mul(b, &k)));
+    if let Some(l) = eig.iter().find(|l| !(l[0] < 0.0)) {
+        return Err(riccati_error(
+            "continuous",
+            &format!(
+                "the closed loop A - B K is not stable (eigenvalue {} + {}i)",
+                l[0], l[1]
+            ),
+            iterations,
+            res,
+        ));
+    }
+    Ok(Riccati {
+        s,
+        k,
+        residual: res,
+        iterations,
+        closed_loop_eigenvalues: eig,
+    })
+}
+
+/// Relative residual of the CARE: `‖Aᵀ S + S A − S G S + Q‖_F` over the sum of the terms' norms.
+pub fn care_residual(a: &Mat4, g: &Mat4, q: &Mat4, s: &Mat4) -> f64 {
+    let ats = mul(&transpose(a), s);
+    let sa = mul(s, a);
+    let sgs = mul(&mul(s, g), s);
+    let res = add(&sub(&add(&ats, &sa), &sgs), q);
+    let scale = frobenius(&ats) + frobenius(&sa) + frobenius(&sgs) + frobenius(q);
+    frobenius(&res) / scale.max(f64::MIN_POSITIVE)
+}
+
+/// Solve the Lyapunov equation `Acᵀ X + X Ac = −W` (16 unknowns, Gaussian elimination).
+pub(super) fn lyapunov(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
+    let mut l = [[0.0; 16]; 16];
+    let mut rhs = [[0.0; 1]; 16];
+    for i in 0..4 {
+        for j in 0..4 {
+            let row = 4 * i + j;
+            for k in 0..4 {
+                // (Acᵀ X)_ij = Σ_k Ac_ki X_kj;  (X Ac)_ij = Σ_k X_ik Ac_kj.
+                l[row][4 * k + j] += ac[k][i];
+                l[row][4 * i + k] += ac[k][j];
+            }
+            rhs[row][0] = -w[i][j];
+        }
+    }
+    unvec(&solve(&l, &rhs)?)
+}

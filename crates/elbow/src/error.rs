@@ -114,16 +114,7 @@ impl fmt::Display for Error {
                 distance,
                 inner,
                 outer,
-            } => {
-                let (x, y, r) = (num(target[0]), num(target[1]), num(*distance));
-                if distance > outer {
-                    let (by, reach) = (num(distance - outer), num(*outer));
-                    write!(f, "target ({x}, {y}) is out of reach: {r} m from the base, {by} m beyond the reach {reach} m")
-                } else {
-                    let (by, inner) = (num(inner - distance), num(*inner));
-                    write!(f, "target ({x}, {y}) is out of reach: {r} m from the base, {by} m inside the inner radius {inner} m")
-                }
-            }
+            } => write_unreachable(f, *target, *distance, *inner, *outer),
             Error::TargetAtBase => write!(
                 f,
                 "target is at the base and l1 = l2: every q1 with q2 = pi reaches it; give a configuration to stay near"
@@ -146,45 +137,80 @@ impl fmt::Display for Error {
                 mode,
                 controllable_rank,
                 discrete,
-            } => {
-                let (re, im) = (num(mode[0]), num(mode[1]));
-                let rule = if *discrete { "|z| >= 1" } else { "Re >= 0" };
-                // Sampling can hide a mode the continuous system reaches (a period that is a
-                // multiple of its oscillation, or so short that the ZOH input map rounds away).
-                let advice = if *discrete {
-                    "at this control period: try another period, or the continuous design (no dt); \
-                     if that fails too, actuate another joint or add gravity"
-                } else {
-                    "actuate another joint or add gravity"
-                };
-                write!(
-                    f,
-                    "the linearisation cannot be stabilised: the mode {re} + {im}i ({rule}) is not reachable by the motors \
-                     (controllable subspace of dimension {controllable_rank} of 4) {advice}"
-                )
-            }
+            } => write_unstabilizable(f, *mode, *controllable_rank, *discrete),
             Error::Riccati {
                 equation,
                 reason,
                 iterations,
                 residual,
-            } => {
-                write!(
-                    f,
-                    "{equation}-time Riccati equation: {reason} (after {iterations} iterations, relative residual {residual:e})"
-                )?;
-                if *equation == "discrete" {
-                    // Very short periods make A_d ≈ I and the discrete equation ill-conditioned;
-                    // very long ones lose the motion between samples.
-                    write!(
-                        f,
-                        "; try a control period between about 1 ms and a tenth of the arm's swing, or the continuous design (no dt)"
-                    )?;
-                }
-                Ok(())
-            }
+            } => write_riccati(f, equation, reason, *iterations, *residual),
         }
     }
+}
+
+/// [`Error::Unreachable`]'s message: how far beyond the reach, or inside the inner radius.
+fn write_unreachable(
+    f: &mut fmt::Formatter<'_>,
+    target: Vec2,
+    distance: f64,
+    inner: f64,
+    outer: f64,
+) -> fmt::Result {
+    let (x, y, r) = (num(target[0]), num(target[1]), num(distance));
+    if distance > outer {
+        let (by, reach) = (num(distance - outer), num(outer));
+        write!(f, "target ({x}, {y}) is out of reach: {r} m from the base, {by} m beyond the reach {reach} m")
+    } else {
+        let (by, inner) = (num(inner - distance), num(inner));
+        write!(f, "target ({x}, {y}) is out of reach: {r} m from the base, {by} m inside the inner radius {inner} m")
+    }
+}
+
+/// [`Error::Unstabilizable`]'s message: the mode, the rank, and what to change.
+fn write_unstabilizable(
+    f: &mut fmt::Formatter<'_>,
+    mode: [f64; 2],
+    controllable_rank: usize,
+    discrete: bool,
+) -> fmt::Result {
+    let (re, im) = (num(mode[0]), num(mode[1]));
+    let rule = if discrete { "|z| >= 1" } else { "Re >= 0" };
+    // Sampling can hide a mode the continuous system reaches (a period that is a
+    // multiple of its oscillation, or so short that the ZOH input map rounds away).
+    let advice = if discrete {
+        "at this control period: try another period, or the continuous design (no dt); \
+         if that fails too, actuate another joint or add gravity"
+    } else {
+        "actuate another joint or add gravity"
+    };
+    write!(
+        f,
+        "the linearisation cannot be stabilised: the mode {re} + {im}i ({rule}) is not reachable by the motors \
+         (controllable subspace of dimension {controllable_rank} of 4) {advice}"
+    )
+}
+
+/// [`Error::Riccati`]'s message, with advice on the control period for the discrete equation.
+fn write_riccati(
+    f: &mut fmt::Formatter<'_>,
+    equation: &str,
+    reason: &str,
+    iterations: usize,
+    residual: f64,
+) -> fmt::Result {
+    write!(
+        f,
+        "{equation}-time Riccati equation: {reason} (after {iterations} iterations, relative residual {residual:e})"
+    )?;
+    if equation == "discrete" {
+        // Very short periods make A_d ≈ I and the discrete equation ill-conditioned;
+        // very long ones lose the motion between samples.
+        write!(
+            f,
+            "; try a control period between about 1 ms and a tenth of the arm's swing, or the continuous design (no dt)"
+        )?;
+    }
+    Ok(())
 }
 
 impl std::error::Error for Error {}

@@ -478,29 +478,8 @@ fn dopri45<const N: usize, F: FnMut(f64, &[f64; N]) -> Result<[f64; N]>>(
         }
         let last = h >= t_end - t;
         let h_step = if last { t_end - t } else { h };
-        let mut ys = y;
-        for s in 1..7 {
-            ys = y;
-            for (j, kj) in k.iter().enumerate().take(s) {
-                let a = A[s][j];
-                if a != 0.0 {
-                    for i in 0..N {
-                        ys[i] += h_step * a * kj[i];
-                    }
-                }
-            }
-            k[s] = f(t + C[s] * h_step, &ys)?;
-        }
-        // Stage 7 was evaluated at the fifth-order solution `ys` (first same as last).
-        // The error is controlled on the arm's state (the first four components) only.
-        let mut err = 0.0;
-        for i in 0..4 {
-            let e: f64 = k.iter().zip(E).map(|(kj, ej)| ej * kj[i]).sum();
-            let sc = tol.atol + tol.rtol * y[i].abs().max(ys[i].abs());
-            let r = h_step * e / sc;
-            err += r * r;
-        }
-        let err = (err / 4.0).sqrt();
+        let ys = dopri_stages(f, t, &y, h_step, &mut k)?;
+        let err = dopri_error(&k, &y, &ys, h_step, tol);
         if err.is_finite() && err <= 1.0 {
             let t_next = if last { t_end } else { t + h_step };
             if t_next == t {
@@ -540,4 +519,52 @@ fn dopri45<const N: usize, F: FnMut(f64, &[f64; N]) -> Result<[f64; N]>>(
     }
     *hint = h;
     Ok(y)
+}
+
+/// Stages 2 to 7 of one Dormand–Prince step of length `h` from `(t, y)`, `k[0] = f(t, y)`
+/// given: fills `k[1..7]` and returns the fifth-order solution (at which stage 7 is
+/// evaluated: first same as last).
+#[inline]
+fn dopri_stages<const N: usize, F: FnMut(f64, &[f64; N]) -> Result<[f64; N]>>(
+    f: &mut F,
+    t: f64,
+    y: &[f64; N],
+    h: f64,
+    k: &mut [[f64; N]; 7],
+) -> Result<[f64; N]> {
+    let mut ys = *y;
+    for s in 1..7 {
+        ys = *y;
+        for (j, kj) in k.iter().enumerate().take(s) {
+            let a = A[s][j];
+            if a != 0.0 {
+                for i in 0..N {
+                    ys[i] += h * a * kj[i];
+                }
+            }
+        }
+        k[s] = f(t + C[s] * h, &ys)?;
+    }
+    Ok(ys)
+}
+
+/// The embedded error estimate of a step of length `h` from `y` to `ys`, in units of the
+/// tolerance: `√(Σ_i (h Σ_j E_j k_j,i / sc_i)² / 4)` with `sc_i = atol + rtol max(|y_i|, |ys_i|)`.
+/// The error is controlled on the arm's state (the first four components) only.
+#[inline]
+fn dopri_error<const N: usize>(
+    k: &[[f64; N]; 7],
+    y: &[f64; N],
+    ys: &[f64; N],
+    h: f64,
+    tol: Tolerances,
+) -> f64 {
+    let mut err = 0.0;
+    for i in 0..4 {
+        let e: f64 = k.iter().zip(E).map(|(kj, ej)| ej * kj[i]).sum();
+        let sc = tol.atol + tol.rtol * y[i].abs().max(ys[i].abs());
+        let r = h * e / sc;
+        err += r * r;
+    }
+    (err / 4.0).sqrt()
 }

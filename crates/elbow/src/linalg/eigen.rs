@@ -69,6 +69,21 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
     if n == 0 {
         return out;
     }
+    let Some((m, sigma)) = scaled_balanced(a, n) else {
+        return out;
+    };
+    let c = characteristic_polynomial(&m, n);
+    let z = aberth_roots(&c, n);
+    for (o, zi) in out.iter_mut().zip(z.iter()).take(n) {
+        *o = polish_root(&c, n, *zi, sigma);
+    }
+    pair_conjugates(&mut out, n);
+    out
+}
+
+/// The top-left `n×n` block over its largest entry `σ`, balanced, and `σ` (the eigenvalues
+/// of `A` are `σ` times those of the result); `None` for a zero block.
+fn scaled_balanced(a: &Mat4, n: usize) -> Option<(Mat4, f64)> {
     // Balance the scale: eigenvalues of A/σ, times σ.
     let mut sigma = 0.0f64;
     for row in a.iter().take(n) {
@@ -77,7 +92,7 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
         }
     }
     if sigma == 0.0 {
-        return out;
+        return None;
     }
     let mut m = [[0.0; 4]; 4];
     for i in 0..n {
@@ -86,31 +101,43 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
         }
     }
     balance(&mut m, n);
-    // Faddeev–LeVerrier: p(λ) = λⁿ + c[n−1] λⁿ⁻¹ + … + c[0].
+    Some((m, sigma))
+}
+
+/// Faddeev–LeVerrier: the coefficients of `p(λ) = det(λ I − M) = λⁿ + c[n−1] λⁿ⁻¹ + … + c[0]`
+/// (`c[n] = 1`).
+fn characteristic_polynomial(m: &Mat4, n: usize) -> [f64; 5] {
     let mut c = [0.0; 5];
     c[n] = 1.0;
     let mut mk = [[0.0; 4]; 4];
     for k in 1..=n {
         // M_k = A M_{k−1} + c_{n−k+1} I; c_{n−k} = −tr(A M_k) / k.
-        let mut next = mul(&m, &mk);
+        let mut next = mul(m, &mk);
         for (i, row) in next.iter_mut().enumerate().take(n) {
             row[i] += c[n - k + 1];
         }
         mk = next;
-        let am = mul(&m, &mk);
+        let am = mul(m, &mk);
         let tr: f64 = (0..n).map(|i| am[i][i]).sum();
         c[n - k] = -tr / k as f64;
     }
-    let eval = |z: Complex| -> (Complex, Complex) {
-        // Horner for p and p'.
-        let mut p = [1.0, 0.0];
-        let mut dp = [0.0, 0.0];
-        for k in (0..n).rev() {
-            dp = cadd(cmul(dp, z), p);
-            p = cadd(cmul(p, z), [c[k], 0.0]);
-        }
-        (p, dp)
-    };
+    c
+}
+
+/// `p(z)` and `p'(z)` of the monic polynomial of degree `n` with coefficients `c`, by Horner.
+fn horner(c: &[f64; 5], n: usize, z: Complex) -> (Complex, Complex) {
+    let mut p = [1.0, 0.0];
+    let mut dp = [0.0, 0.0];
+    for k in (0..n).rev() {
+        dp = cadd(cmul(dp, z), p);
+        p = cadd(cmul(p, z), [c[k], 0.0]);
+    }
+    (p, dp)
+}
+
+/// The `n` roots of `p` by the Aberth–Ehrlich iteration, from points on a circle of radius
+/// 1.3, until no root moves by more than 1e-15 (at most [`MAX_SWEEPS`] sweeps).
+fn aberth_roots(c: &[f64; 5], n: usize) -> [Complex; 4] {
     let mut z = [[0.0; 2]; 4];
     for (k, zk) in z.iter_mut().enumerate().take(n) {
         let angle = 2.0 * PI * k as f64 / n as f64 + 0.4;
@@ -119,7 +146,7 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
     for _ in 0..MAX_SWEEPS {
         let mut moved = 0.0f64;
         for i in 0..n {
-            let (p, dp) = eval(z[i]);
+            let (p, dp) = horner(c, n, z[i]);
             if p == [0.0, 0.0] {
                 continue;
             }
@@ -141,22 +168,29 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
             break;
         }
     }
-    for (o, zi) in out.iter_mut().zip(z.iter()).take(n) {
-        let mut zi = *zi;
-        for _ in 0..3 {
-            let (p, dp) = eval(zi);
-            let w = cdiv(p, dp);
-            if w[0].is_finite() && w[1].is_finite() {
-                zi = csub(zi, w);
-            }
+    z
+}
+
+/// Three Newton steps on the root `z` of `p`, a round-off imaginary part dropped, scaled back
+/// by `σ`.
+fn polish_root(c: &[f64; 5], n: usize, z: Complex, sigma: f64) -> Complex {
+    let mut zi = z;
+    for _ in 0..3 {
+        let (p, dp) = horner(c, n, zi);
+        let w = cdiv(p, dp);
+        if w[0].is_finite() && w[1].is_finite() {
+            zi = csub(zi, w);
         }
-        // A real eigenvalue of a real matrix: drop the round-off imaginary part.
-        if zi[1].abs() <= 1e-10 * zi[0].abs().max(1e-3) {
-            zi[1] = 0.0;
-        }
-        *o = [zi[0] * sigma, zi[1] * sigma];
     }
-    // A real matrix has conjugate pairs: make each pair exact (the mean of the two found).
+    // A real eigenvalue of a real matrix: drop the round-off imaginary part.
+    if zi[1].abs() <= 1e-10 * zi[0].abs().max(1e-3) {
+        zi[1] = 0.0;
+    }
+    [zi[0] * sigma, zi[1] * sigma]
+}
+
+/// A real matrix has conjugate pairs: make each pair exact (the mean of the two found).
+fn pair_conjugates(out: &mut [Complex; 4], n: usize) {
     for i in 0..n {
         if out[i][1] <= 0.0 {
             continue;
@@ -173,7 +207,6 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
             out[j] = [re, -im];
         }
     }
-    out
 }
 
 /// Parlett–Reinsch balancing of the top-left `n×n` block: a diagonal similarity by powers of

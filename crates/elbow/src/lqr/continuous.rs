@@ -26,81 +26,9 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
     let rinv = check_inputs(a, b, q, r)?;
     check_stabilizable(a, b, false)?;
     let g = mul(&mul(b, &rinv), &transpose(b));
-    // Hamiltonian H = [[A, −G], [−Q, −Aᵀ]].
-    let mut z = [[0.0; 8]; 8];
-    for i in 0..4 {
-        for j in 0..4 {
-            z[i][j] = a[i][j];
-            z[i][j + 4] = -g[i][j];
-            z[i + 4][j] = -q[i][j];
-            z[i + 4][j + 4] = -a[j][i];
-        }
-    }
-    let mut iterations = 0;
-    let mut converged = false;
-    let mut last_step = f64::INFINITY;
-    while iterations < MAX_ITERATIONS {
-        iterations += 1;
-        let Some((zi, det)) = inverse(&z) else {
-            return Err(riccati_error(
-                "continuous",
-                "the Hamiltonian has eigenvalues on the imaginary axis (singular in the sign iteration); \
-                 give positive state weights",
-                iterations,
-                f64::NAN,
-            ));
-        };
-        // Determinant scaling c = |det Z|^(1/8) makes the iteration converge in a few steps.
-        let c = det.abs().powf(1.0 / 8.0);
-        let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
-        let mut step = 0.0;
-        let mut size = 0.0;
-        for i in 0..8 {
-            for j in 0..8 {
-                let new = 0.5 * (z[i][j] / c + c * zi[i][j]);
-                step += (new - z[i][j]).abs();
-                size += new.abs();
-                z[i][j] = new;
-            }
-        }
-        // Quadratic convergence ends at round-off: stop there, or when the steps stop
-        // shrinking once they are already small.
-        if step <= 1e-12 * size || (step <= 1e-8 * size && step >= last_step) {
-            converged = true;
-            break;
-        }
-        last_step = step;
-    }
-    if !converged {
-        return Err(riccati_error(
-            "continuous",
-            "the sign iteration did not converge",
-            iterations,
-            f64::NAN,
-        ));
-    }
-    // The stable invariant subspace [I; S] satisfies (W + I)[I; S] = 0:
-    // [W12; W22 + I] S = −[W11 + I; W21], solved in the least-squares sense.
-    let mut lhs = [[0.0; 4]; 8];
-    let mut rhs = [[0.0; 4]; 8];
-    for i in 0..4 {
-        for j in 0..4 {
-            let id = if i == j { 1.0 } else { 0.0 };
-            lhs[i][j] = z[i][j + 4];
-            lhs[i + 4][j] = z[i + 4][j + 4] + id;
-            rhs[i][j] = -(z[i][j] + id);
-            rhs[i + 4][j] = -z[i + 4][j];
-        }
-    }
-    let lt = transpose(&lhs);
-    let Some(s0) = solve(&mul(&lt, &lhs), &mul(&lt, &rhs)) else {
-        return Err(riccati_error(
-            "continuous",
-            "the stable invariant subspace has no graph form [I; S]",
-            iterations,
-            f64::NAN,
-        ));
-    };
+    let mut z = hamiltonian(a, &g, q);
+    let mut iterations = sign_iteration(&mut z)?;
+    let s0 = stable_subspace(&z, iterations)?;
     // Newton–Kleinman: (A − G S)ᵀ S' + S' (A − G S) = −(Q + S G S).
     let (s, res) = refine(
         symmetrize(&s0),
@@ -138,6 +66,91 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
     })
 }
 
+/// The Hamiltonian `H = [[A, −G], [−Q, −Aᵀ]]` (8×8), `G = B R⁻¹ Bᵀ`.
+fn hamiltonian(a: &Mat4, g: &Mat4, q: &Mat4) -> [[f64; 8]; 8] {
+    let mut z = [[0.0; 8]; 8];
+    for i in 0..4 {
+        for j in 0..4 {
+            z[i][j] = a[i][j];
+            z[i][j + 4] = -g[i][j];
+            z[i + 4][j] = -q[i][j];
+            z[i + 4][j + 4] = -a[j][i];
+        }
+    }
+    z
+}
+
+/// Newton's iteration for the matrix sign function, `Z ← (Z / c + c Z⁻¹) / 2` with the
+/// determinant scaling `c = |det Z|^(1/8)`, in place, from `Z = H` to `sign H`; the iterations
+/// it took.
+fn sign_iteration(z: &mut [[f64; 8]; 8]) -> Result<usize> {
+    let mut iterations = 0;
+    let mut last_step = f64::INFINITY;
+    while iterations < MAX_ITERATIONS {
+        iterations += 1;
+        let Some((zi, det)) = inverse(z) else {
+            return Err(riccati_error(
+                "continuous",
+                "the Hamiltonian has eigenvalues on the imaginary axis (singular in the sign iteration); \
+                 give positive state weights",
+                iterations,
+                f64::NAN,
+            ));
+        };
+        // Determinant scaling c = |det Z|^(1/8) makes the iteration converge in a few steps.
+        let c = det.abs().powf(1.0 / 8.0);
+        let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
+        let mut step = 0.0;
+        let mut size = 0.0;
+        for i in 0..8 {
+            for j in 0..8 {
+                let new = 0.5 * (z[i][j] / c + c * zi[i][j]);
+                step += (new - z[i][j]).abs();
+                size += new.abs();
+                z[i][j] = new;
+            }
+        }
+        // Quadratic convergence ends at round-off: stop there, or when the steps stop
+        // shrinking once they are already small.
+        if step <= 1e-12 * size || (step <= 1e-8 * size && step >= last_step) {
+            return Ok(iterations);
+        }
+        last_step = step;
+    }
+    Err(riccati_error(
+        "continuous",
+        "the sign iteration did not converge",
+        iterations,
+        f64::NAN,
+    ))
+}
+
+/// The first estimate of `S` from `W = sign H`: the stable invariant subspace `[I; S]`
+/// satisfies `(W + I)[I; S] = 0`, i.e. `[W12; W22 + I] S = −[W11 + I; W21]`, solved in the
+/// least-squares sense.
+fn stable_subspace(z: &[[f64; 8]; 8], iterations: usize) -> Result<Mat4> {
+    let mut lhs = [[0.0; 4]; 8];
+    let mut rhs = [[0.0; 4]; 8];
+    for i in 0..4 {
+        for j in 0..4 {
+            let id = if i == j { 1.0 } else { 0.0 };
+            lhs[i][j] = z[i][j + 4];
+            lhs[i + 4][j] = z[i + 4][j + 4] + id;
+            rhs[i][j] = -(z[i][j] + id);
+            rhs[i + 4][j] = -z[i + 4][j];
+        }
+    }
+    let lt = transpose(&lhs);
+    solve(&mul(&lt, &lhs), &mul(&lt, &rhs)).ok_or_else(|| {
+        riccati_error(
+            "continuous",
+            "the stable invariant subspace has no graph form [I; S]",
+            iterations,
+            f64::NAN,
+        )
+    })
+}
+
 /// Relative residual of the CARE: `‖Aᵀ S + S A − S G S + Q‖_F` over the sum of the terms' norms.
 pub fn care_residual(a: &Mat4, g: &Mat4, q: &Mat4, s: &Mat4) -> f64 {
     let ats = mul(&transpose(a), s);
@@ -149,7 +162,7 @@ pub fn care_residual(a: &Mat4, g: &Mat4, q: &Mat4, s: &Mat4) -> f64 {
 }
 
 /// Solve the Lyapunov equation `Acᵀ X + X Ac = −W` (16 unknowns, Gaussian elimination).
-pub(super) fn lyapunov(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
+fn lyapunov(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
     let mut l = [[0.0; 16]; 16];
     let mut rhs = [[0.0; 1]; 16];
     for i in 0..4 {

@@ -25,49 +25,7 @@ use crate::linalg::eigenvalues4;
 pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati> {
     let rinv = check_inputs(a, b, q, r)?;
     check_stabilizable(a, b, true)?;
-    let mut ak = *a;
-    let mut gk = mul(&mul(b, &rinv), &transpose(b));
-    let mut hk = *q;
-    let mut iterations = 0;
-    let mut converged = false;
-    let mut last_step = f64::INFINITY;
-    while iterations < MAX_ITERATIONS {
-        iterations += 1;
-        let w = add(&eye(), &mul(&gk, &hk));
-        let Some((wi, _)) = inverse(&w) else {
-            return Err(riccati_error(
-                "discrete",
-                "I + G H became singular in the doubling iteration",
-                iterations,
-                f64::NAN,
-            ));
-        };
-        let awi = mul(&ak, &wi);
-        let a1 = mul(&awi, &ak);
-        let g1 = add(&gk, &mul(&mul(&awi, &gk), &transpose(&ak)));
-        let h1 = add(&hk, &mul(&mul(&mul(&transpose(&ak), &hk), &wi), &ak));
-        let step = frobenius(&sub(&h1, &hk));
-        let size = frobenius(&h1);
-        ak = a1;
-        gk = symmetrize(&g1);
-        hk = symmetrize(&h1);
-        if !size.is_finite() {
-            break;
-        }
-        if step <= 1e-13 * size || (step <= 1e-8 * size && step >= last_step) {
-            converged = true;
-            break;
-        }
-        last_step = step;
-    }
-    if !converged {
-        return Err(riccati_error(
-            "discrete",
-            "the doubling iteration did not converge",
-            iterations,
-            f64::NAN,
-        ));
-    }
+    let (hk, mut iterations) = doubling(a, &mul(&mul(b, &rinv), &transpose(b)), q)?;
     // Hewer: K from S, then S' = Acᵀ S' Ac + Q + Kᵀ R K.
     let (s, res) = refine(
         hk,
@@ -95,7 +53,64 @@ pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
             res,
         ));
     };
-    let (zs, stable) = discrete_eigenvalues(&sub(a, &mul(b, &k)));
+    let zs = stable_closed_loop(&sub(a, &mul(b, &k)), iterations, res)?;
+    Ok(Riccati {
+        s,
+        k,
+        residual: res,
+        iterations,
+        closed_loop_eigenvalues: zs,
+    })
+}
+
+/// The structure-preserving doubling iteration from `A_0 = A`, `G_0 = G = B R⁻¹ Bᵀ`,
+/// `H_0 = Q`: its limit `H → S` and the iterations it took.
+fn doubling(a: &Mat4, g: &Mat4, q: &Mat4) -> Result<(Mat4, usize)> {
+    let mut ak = *a;
+    let mut gk = *g;
+    let mut hk = *q;
+    let mut iterations = 0;
+    let mut last_step = f64::INFINITY;
+    while iterations < MAX_ITERATIONS {
+        iterations += 1;
+        let w = add(&eye(), &mul(&gk, &hk));
+        let Some((wi, _)) = inverse(&w) else {
+            return Err(riccati_error(
+                "discrete",
+                "I + G H became singular in the doubling iteration",
+                iterations,
+                f64::NAN,
+            ));
+        };
+        let awi = mul(&ak, &wi);
+        let a1 = mul(&awi, &ak);
+        let g1 = add(&gk, &mul(&mul(&awi, &gk), &transpose(&ak)));
+        let h1 = add(&hk, &mul(&mul(&mul(&transpose(&ak), &hk), &wi), &ak));
+        let step = frobenius(&sub(&h1, &hk));
+        let size = frobenius(&h1);
+        ak = a1;
+        gk = symmetrize(&g1);
+        hk = symmetrize(&h1);
+        if !size.is_finite() {
+            break;
+        }
+        if step <= 1e-13 * size || (step <= 1e-8 * size && step >= last_step) {
+            return Ok((hk, iterations));
+        }
+        last_step = step;
+    }
+    Err(riccati_error(
+        "discrete",
+        "the doubling iteration did not converge",
+        iterations,
+        f64::NAN,
+    ))
+}
+
+/// The eigenvalues of the closed loop `Ad − Bd K`, or the error naming the one furthest out
+/// when any has `|z| ≥ 1`.
+fn stable_closed_loop(ac: &Mat4, iterations: usize, res: f64) -> Result<[Complex; 4]> {
+    let (zs, stable) = discrete_eigenvalues(ac);
     if !stable {
         // The one furthest out (its |z| may round to 1 even when it is outside).
         let l = zs
@@ -112,17 +127,11 @@ pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
             res,
         ));
     }
-    Ok(Riccati {
-        s,
-        k,
-        residual: res,
-        iterations,
-        closed_loop_eigenvalues: zs,
-    })
+    Ok(zs)
 }
 
 /// `K = (R + Bᵀ S B)⁻¹ Bᵀ S A`.
-pub(super) fn dare_gain(a: &Mat4, b: &Mat4x2, r: &[[f64; 2]; 2], s: &Mat4) -> Option<Mat2x4> {
+fn dare_gain(a: &Mat4, b: &Mat4x2, r: &[[f64; 2]; 2], s: &Mat4) -> Option<Mat2x4> {
     let bts = mul(&transpose(b), s);
     let m = add(r, &mul(&bts, b));
     solve(&m, &mul(&bts, a))
@@ -142,7 +151,7 @@ pub fn dare_residual(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2], s: &Mat4
 }
 
 /// Solve the Stein equation `X − Acᵀ X Ac = W`.
-pub(super) fn stein(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
+fn stein(ac: &Mat4, w: &Mat4) -> Option<Mat4> {
     let mut l = [[0.0; 16]; 16];
     let mut rhs = [[0.0; 1]; 16];
     for i in 0..4 {
@@ -200,7 +209,7 @@ pub fn discretize_zoh(a: &Mat4, b: &Mat4x2, dt: f64) -> Result<(Mat4, Mat4x2)> {
 /// and the `z` crowd at 1 (`z ≈ 1 + h λ`): the shifted matrix keeps their small distances to 1
 /// to full relative precision, and `|z|² < 1` is tested as `2 Re w + |w|² < 0` on `w = z − 1`,
 /// where forming `|z|` first would round those distances away.
-pub(super) fn discrete_eigenvalues(ac: &Mat4) -> ([Complex; 4], bool) {
+fn discrete_eigenvalues(ac: &Mat4) -> ([Complex; 4], bool) {
     let w = eigenvalues4(&sub(ac, &eye()));
     let stable = w
         .iter()

@@ -22,7 +22,9 @@
 //! `(A, B)` is checked for stabilisability (a Kalman decomposition): a mode with `Re λ ≥ 0`
 //! (or `|z| ≥ 1`) that no input reaches is [`Error::Unstabilizable`] with that mode.
 //!
-//! Everything is on fixed-size stack arrays (4×4, 6×6, 8×8, 16×16); nothing allocates.
+//! Everything is on fixed-size stack arrays (4×4, 6×6, 8×8, 16×16); nothing allocates. The
+//! CARE is in `continuous`, the DARE and the zero-order hold in `discrete`, the checks before
+//! either in `checks`; the matrix and eigenvalue code they share is in [`crate::linalg`].
 
 // Index loops mirror the matrix formulas they compute; negated comparisons (`!(x < y)`) are
 // deliberate, so that a NaN counts as a failure.
@@ -31,8 +33,9 @@
 use crate::arm::Arm;
 use crate::dynamics::gravity;
 use crate::error::{Error, Result};
+use crate::linalg::dense::{frobenius, sub, symmetrize};
 use crate::linalg::Vec2;
-use crate::statespace::{linearize, State};
+use crate::statespace::{linearize, Linearization, State};
 
 mod checks;
 mod continuous;
@@ -40,7 +43,6 @@ mod discrete;
 
 /// The angle wrap of the regulators' errors, `[−π, π]` (it lives in [`crate::angles`]).
 pub use crate::angles::wrap;
-use crate::linalg::dense::{frobenius, sub, symmetrize};
 pub use crate::linalg::{eigenvalues4, Complex};
 pub use continuous::{care, care_residual};
 pub use discrete::{dare, dare_residual, discretize_zoh};
@@ -225,6 +227,34 @@ pub const UPRIGHT: Vec2 = [std::f64::consts::FRAC_PI_2, 0.0];
 pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result<LqrDesign> {
     crate::error::check_finite("equilibrium", at)?;
     let act = arm.actuated();
+    check_design_settings(weights, act, dt)?;
+    let tau_eq = holding_torque(arm, at, act)?;
+    let lin = linearize(arm, &State::new(at, [0.0, 0.0]), tau_eq)?;
+    let (a, b, q, r) = weighted_problem(&lin, weights, act);
+    let riccati = match dt {
+        None => care(&a, &b, &q, &r)?,
+        Some(dt) => {
+            let (ad, bd) = discretize_zoh(&a, &b, dt)?;
+            dare(&ad, &bd, &q, &r)?
+        }
+    };
+    let mut eig = riccati.closed_loop_eigenvalues;
+    eig.sort_by(|x, y| x[0].total_cmp(&y[0]).then(x[1].total_cmp(&y[1])));
+    Ok(LqrDesign {
+        equilibrium: at,
+        tau_eq,
+        actuated: act,
+        a,
+        b,
+        riccati,
+        dt,
+        closed_loop_eigenvalues: eig,
+    })
+}
+
+/// [`design`]'s checks of the weights (`q ≥ 0`, `r > 0` at an actuated joint, all finite) and
+/// of the control period (`dt > 0`, finite).
+fn check_design_settings(weights: &Weights, act: [bool; 2], dt: Option<f64>) -> Result<()> {
     for (i, q) in weights.q.iter().enumerate() {
         if !(q.is_finite() && *q >= 0.0) {
             return Err(Error::InvalidSetting {
@@ -253,7 +283,12 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
             });
         }
     }
-    // The torque that holds the pose; a passive joint must need none.
+    Ok(())
+}
+
+/// The torque that holds the pose `at`, `τ_eq = g(at)` (N·m), zero at a passive joint, which
+/// must need none (else the pose is no equilibrium of the arm).
+fn holding_torque(arm: &Arm, at: Vec2, act: [bool; 2]) -> Result<Vec2> {
     let g = gravity(arm, at);
     let scale = arm.k.g1.abs() + arm.k.g2.abs();
     let mut tau_eq = g;
@@ -282,7 +317,16 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
             tau_eq[i] = 0.0;
         }
     }
-    let lin = linearize(arm, &State::new(at, [0.0, 0.0]), tau_eq)?;
+    Ok(tau_eq)
+}
+
+/// The problem the Riccati solver is given: `A`, `B` with a passive joint's column zeroed,
+/// `Q = diag(q)` and `R = diag(r)` (a passive joint's weight 1).
+fn weighted_problem(
+    lin: &Linearization,
+    weights: &Weights,
+    act: [bool; 2],
+) -> (Mat4, Mat4x2, Mat4, [[f64; 2]; 2]) {
     let a = lin.a;
     let mut b = lin.b;
     let mut r = [[0.0; 2]; 2];
@@ -300,25 +344,7 @@ pub fn design(arm: &Arm, at: Vec2, weights: &Weights, dt: Option<f64>) -> Result
     for i in 0..4 {
         q[i][i] = weights.q[i];
     }
-    let riccati = match dt {
-        None => care(&a, &b, &q, &r)?,
-        Some(dt) => {
-            let (ad, bd) = discretize_zoh(&a, &b, dt)?;
-            dare(&ad, &bd, &q, &r)?
-        }
-    };
-    let mut eig = riccati.closed_loop_eigenvalues;
-    eig.sort_by(|x, y| x[0].total_cmp(&y[0]).then(x[1].total_cmp(&y[1])));
-    Ok(LqrDesign {
-        equilibrium: at,
-        tau_eq,
-        actuated: act,
-        a,
-        b,
-        riccati,
-        dt,
-        closed_loop_eigenvalues: eig,
-    })
+    (a, b, q, r)
 }
 
 /// Newton steps `S ← step(S)` (symmetrised) while the residual falls, until the relative

@@ -17,9 +17,9 @@ use crate::linalg::eigenvalues4;
 /// Method: sign function of the Hamiltonian with determinant scaling (converged to a relative
 /// step below 1e-12), then Newton–Kleinman steps while the residual falls.
 ///
-/// Errors: [`Error::InvalidSetting`] for a non-finite input, an `R` that is not positive
-/// definite or a `Q` that is not symmetric; [`Error::Unstabilizable`] with the mode no input
-/// reaches; [`Error::Riccati`] when an iteration does not converge within
+/// Errors: [`Error::InvalidSetting`](crate::Error::InvalidSetting) for a non-finite input, an `R` that is not positive
+/// definite or a `Q` that is not symmetric; [`Error::Unstabilizable`](crate::Error::Unstabilizable) with the mode no input
+/// reaches; [`Error::Riccati`](crate::Error::Riccati) when an iteration does not converge within
 /// [`MAX_ITERATIONS`] or the relative residual exceeds [`RESIDUAL_TOLERANCE`], or when the
 /// closed loop `A − B K` is not stable.
 pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati> {

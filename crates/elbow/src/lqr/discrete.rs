@@ -21,7 +21,7 @@ use crate::linalg::eigenvalues4;
 /// `G ← G + A (I + G H)⁻¹ G Aᵀ`, `H ← H + Aᵀ H (I + G H)⁻¹ A`, `H → S`), converged to a
 /// relative step below 1e-13, then Hewer's Newton steps while the residual falls.
 ///
-/// Errors: as [`care`], with `|z| ≥ 1` in place of `Re λ ≥ 0`.
+/// Errors: as [`care`](super::care), with `|z| ≥ 1` in place of `Re λ ≥ 0`.
 pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati> {
     let rinv = check_inputs(a, b, q, r)?;
     check_stabilizable(a, b, true)?;

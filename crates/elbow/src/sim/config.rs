@@ -106,12 +106,12 @@ pub struct SimSetup<'a> {
     pub initial: State,
 }
 
-/// Optional parts of a [`Simulation::run`].
+/// Optional parts of a [`Simulation::run`](super::Simulation::run).
 #[derive(Default)]
 pub struct RunOptions<'a> {
     /// Called with the fraction done (0 to 1) about a hundred times (finite runs only).
     pub progress: Option<&'a mut dyn FnMut(f64)>,
     /// When set (by a signal handler, another thread), the run stops before its next step
-    /// with [`Outcome::Interrupted`].
+    /// with [`Outcome::Interrupted`](super::Outcome::Interrupted).
     pub stop: Option<&'a AtomicBool>,
 }

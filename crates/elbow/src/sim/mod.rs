@@ -5,7 +5,7 @@
 //! τ_applied = sat(τ_controller) + Jᵀ (F_push − Σ F_contact)
 //! M q̈ + C q̇ + g + B q̇ = τ_applied
 //! ```
-//! `F_contact` is the force the tip exerts on each obstacle ([`Environment`]), `F_push` an
+//! `F_contact` is the force the tip exerts on each obstacle ([`Environment`](crate::Environment)), `F_push` an
 //! external force on the tip ([`Simulation::apply_tip_force`]).
 //!
 //! With no control period the controller is part of the ODE: it is evaluated at every
@@ -15,10 +15,10 @@
 //!
 //! **Energy account.** Every step also integrates the work of the motors, of the external
 //! forces on the tip and of friction, with the step's own quadrature
-//! ([`Integrator::advance_accounted`]); each [`Sample`] carries the sums so far, so
+//! ([`Integrator::advance_accounted`](crate::Integrator::advance_accounted)); each [`Sample`] carries the sums so far, so
 //! `E(t) − E(0) − W(t)` measures the integrator's error alone, whatever the controller does.
 //!
-//! **Contact events.** An obstacle with a [`Environment::gap`] switches its force on and off
+//! **Contact events.** An obstacle with a [`Environment::gap`](crate::Environment::gap) switches its force on and off
 //! at located instants: a step in which the tip crosses the surface is split where it does,
 //! and the force law changes mode there, so the jump of a damped contact is not smeared over
 //! a step (which costs RK4 at 1 ms about 4e-5 of the energy in the wall-push scenario).

@@ -15,7 +15,7 @@ pub enum Divergence {
         /// The non-finite rates (rad/s).
         qd: Vec2,
     },
-    /// A joint rate exceeded [`SimConfig::max_rate`].
+    /// A joint rate exceeded [`SimConfig::max_rate`](super::SimConfig::max_rate).
     RateLimit {
         /// The largest `|q̇_i|` reached (rad/s).
         rate: f64,
@@ -66,7 +66,7 @@ pub enum Outcome {
         /// The controller's error.
         error: Error,
     },
-    /// Stopped from outside ([`RunOptions::stop`] or [`Simulation::interrupt`]) at `time` (s).
+    /// Stopped from outside ([`RunOptions::stop`](super::RunOptions::stop) or [`Simulation::interrupt`](super::Simulation::interrupt)) at `time` (s).
     Interrupted {
         /// Simulated time reached (s).
         time: f64,
@@ -106,7 +106,7 @@ impl fmt::Display for Outcome {
 pub struct RunSummary {
     /// Steps taken.
     pub steps: u64,
-    /// Samples handed to the recorder by [`Simulation::run`].
+    /// Samples handed to the recorder by [`Simulation::run`](super::Simulation::run).
     pub rows: u64,
     /// The state at `t = 0`.
     pub initial: Sample,
@@ -127,7 +127,7 @@ pub struct RunSummary {
     /// The tip error's statistics (m), if the controller has a tip reference.
     pub tip_error: Option<ErrorStats>,
     /// When the arm reached and held the controller's equilibrium, for regulators that have
-    /// one ([`Controller::equilibrium`]: the LQR, the swing-up).
+    /// one ([`Controller::equilibrium`](crate::Controller::equilibrium): the LQR, the swing-up).
     pub balance: Option<Balance>,
 }
 

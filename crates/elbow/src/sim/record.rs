@@ -81,7 +81,7 @@ impl Recorder for Vec<Sample> {
     }
 }
 
-/// A recorder that keeps nothing (when only the [`RunSummary`] is wanted).
+/// A recorder that keeps nothing (when only the [`RunSummary`](super::RunSummary) is wanted).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Discard;
 

@@ -7,7 +7,7 @@
 //!
 //! # Contents
 //! - [`Arm`], [`Link`]: parameters and presets.
-//! - [`angles`]: relative ↔ absolute conventions.
+//! - [`angles`]: relative ↔ absolute conventions, angle wrapping.
 //! - [`kinematics`]: forward, differential and inverse kinematics.
 //! - [`statics`]: `τ = Jᵀ F` and back.
 //! - [`dynamics`]: `M`, `C`, `g`, forward/inverse dynamics, energy, `Λ`.

@@ -374,6 +374,7 @@ fn refine(
     (s, res)
 }
 
+/// An [`Error::Riccati`] for `equation` (`"continuous"` or `"discrete"`).
 fn riccati_error(equation: &'static str, reason: &str, iterations: usize, residual: f64) -> Error {
     Error::Riccati {
         equation,

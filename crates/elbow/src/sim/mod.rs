@@ -30,7 +30,7 @@
 //! outcome, with everything computed up to the end.
 //!
 //! # Layout, by stage
-//! - [`config`](SimConfig): what a run is asked to do ([`SimConfig`], [`SimSetup`],
+//! - `config`: what a run is asked to do ([`SimConfig`], [`SimSetup`],
 //!   [`RunOptions`]) and the checks made before the first step.
 //! - `simulation`: the stepping [`Simulation`] and [`simulate`].
 //! - `events`: the contact forces on the tip and the location of contact events within a step.

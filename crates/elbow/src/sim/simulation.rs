@@ -300,15 +300,7 @@ impl<'a> Simulation<'a> {
         let k = self.steps + 1;
         let t_next = self.time_of(k);
         let h = t_next - self.t;
-        let result = if self.environments.is_empty() {
-            let mut hint = self.hint;
-            let r = self.trial(self.t, &self.x, h, &[], &mut hint);
-            self.hint = hint;
-            r
-        } else {
-            self.integrate_to(t_next)
-        };
-        let (x_new, work) = match result {
+        let (x_new, work) = match self.integrate_step(t_next) {
             Ok(r) => r,
             Err(Error::StepSizeUnderflow { time, step }) => {
                 return self.end(Outcome::Diverged {
@@ -345,16 +337,7 @@ impl<'a> Simulation<'a> {
             &self.x,
         );
         self.summary.peak_contact_force = self.summary.peak_contact_force.max(norm(f));
-        // Controller bookkeeping and, with a zero-order hold, a new torque when due.
-        let updated = match (self.config.control_period, self.next_control) {
-            (None, _) => self.control(f, h),
-            (Some(tc), Some(due)) if self.t >= due - 1e-9 * self.config.dt => {
-                self.next_control = Some(due + tc);
-                self.control(f, tc)
-            }
-            _ => Ok(()),
-        };
-        if let Err(error) = updated {
+        if let Err(error) = self.control_when_due(f, h) {
             return self.end(Outcome::ControllerFailed {
                 time: self.t,
                 error,
@@ -371,6 +354,33 @@ impl<'a> Simulation<'a> {
             });
         } else if k == self.total_steps {
             self.end(Outcome::Completed);
+        }
+    }
+
+    /// Integrate from the present state to `t_next`: one trial step without obstacles, else
+    /// split at the located contact events.
+    fn integrate_step(&mut self, t_next: f64) -> Result<(State, Work)> {
+        let h = t_next - self.t;
+        if self.environments.is_empty() {
+            let mut hint = self.hint;
+            let r = self.trial(self.t, &self.x, h, &[], &mut hint);
+            self.hint = hint;
+            r
+        } else {
+            self.integrate_to(t_next)
+        }
+    }
+
+    /// Controller bookkeeping after a step of length `h` with contact force `f`: every step
+    /// for continuous control; with a zero-order hold, a new torque when one is due.
+    fn control_when_due(&mut self, f: Vec2, h: f64) -> Result<()> {
+        match (self.config.control_period, self.next_control) {
+            (None, _) => self.control(f, h),
+            (Some(tc), Some(due)) if self.t >= due - 1e-9 * self.config.dt => {
+                self.next_control = Some(due + tc);
+                self.control(f, tc)
+            }
+            _ => Ok(()),
         }
     }
 

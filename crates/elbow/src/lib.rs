@@ -20,11 +20,14 @@
 //! - [`trajectory`]: joint polynomials, Cartesian lines and circles.
 //! - [`sim`]: the stepping [`Simulation`], [`simulate`], outcomes, recorders, the energy account.
 //! - [`batch`]: forward dynamics and RK4 over many states at once (struct of arrays).
+//! - [`compat`]: other libraries' versions to the last bit (Gymnasium's Acrobot-v1).
+//! - [`simd`]: the one runtime test of the CPU's vector instructions.
 //! - [`trig`]: the branch-free `sin_cos` the hot paths use.
 
 pub mod angles;
 mod arm;
 pub mod batch;
+pub mod compat;
 pub mod control;
 pub mod dynamics;
 pub mod environment;
@@ -34,6 +37,7 @@ pub mod kinematics;
 pub mod linalg;
 pub mod lqr;
 pub mod sim;
+pub mod simd;
 pub mod statespace;
 pub mod statics;
 pub mod trajectory;

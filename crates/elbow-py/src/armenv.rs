@@ -1,16 +1,18 @@
 //! One control step of many arms at once, for the `Reach` and `WallPush` environments.
 //!
 //! Each env `i` holds a state `(q1, q2, q̇1, q̇2)` (rad, rad/s) and gets joint torques `τ_i`
-//! (N·m, clamped to the arm's limits) held over the step. With a wall, the joints also feel
-//! the wall's push on the tip, `Jᵀ N` with `N = −F` and `F` the force the tip exerts on the
-//! wall ([`elbow::Wall::contact_force`]). The step is the library's
-//! [`elbow::Integrator::advance`]; the loop runs with the GIL released, in parallel for
-//! large batches.
+//! (N·m, clamped to the arm's limits) held over the step. Without a wall the step is the
+//! library's [`elbow::Integrator::advance`]. With a wall it is one step of the library's
+//! [`Simulation`] with that wall as its [`elbow::Environment`]: the same penalty contact
+//! and the same located touch-down and lift-off events as `elbow simulate`, so a WallPush
+//! trajectory is the command's (tested in `tests/test_envs.py`). The loop runs with the GIL
+//! released, in parallel for large batches.
 
 use crate::arm::PyArm;
 use crate::value_error;
-use elbow::kinematics::{jacobian, tip_position, tip_velocity};
-use elbow::{Integrator, State, Wall};
+use elbow::kinematics::tip_position;
+use elbow::sim::{Divergence, Outcome};
+use elbow::{Arm, Controller, Integrator, SimConfig, SimSetup, Simulation, State, Vec2, Wall};
 use numpy::{PyReadonlyArray2, PyReadwriteArray2};
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -35,6 +37,66 @@ fn integrator_of(name: &str) -> PyResult<Integrator> {
     })
 }
 
+/// The env's action as a controller: joint torques (N·m) held over the step (the
+/// simulator saturates them to the arm's limits).
+struct Held(Vec2);
+
+impl Controller for Held {
+    fn torque(&self, _: &Arm, _: f64, _: &State, _: Vec2) -> elbow::Result<Vec2> {
+        Ok(self.0)
+    }
+}
+
+/// One env's step under torque `tau` (N·m): the new state, the tip position (m) and the
+/// force the tip exerts on the wall (N) there.
+type Stepped = elbow::Result<(State, Vec2, Vec2)>;
+
+/// One step without obstacles: [`Integrator::advance`] under the saturated torques.
+fn free_step(arm: &Arm, integ: Integrator, dt: f64, x: State, tau: Vec2) -> Stepped {
+    let motor = arm.saturate(tau);
+    let mut hint = dt;
+    let nx = integ.advance(arm, |_, _| Ok(motor), 0.0, &x, dt, &mut hint)?;
+    Ok((nx, tip_position(arm, nx.q), [0.0, 0.0]))
+}
+
+/// One step against `wall`: a [`Simulation`] of one step of `dt` from `x`, as `elbow
+/// simulate` takes each of its steps (the contact mode follows from the gap at `x`, as it
+/// does at the end of every step of a run). A state that is not finite (a diverged env about
+/// to be reset) passes through; one that becomes so is returned as it came out.
+fn wall_step(arm: &Arm, config: SimConfig, wall: Wall, x: State, tau: Vec2) -> Stepped {
+    if !x.is_finite() {
+        return Ok((x, tip_position(arm, x.q), [f64::NAN; 2]));
+    }
+    let mut sim = Simulation::new(SimSetup {
+        arm: arm.clone(),
+        config,
+        controller: Box::new(Held(tau)),
+        environments: vec![Box::new(wall)],
+        initial: x,
+    })?;
+    match sim.step() {
+        Some(Outcome::Diverged {
+            time,
+            cause: Divergence::StepSizeCollapse { step },
+        }) => Err(elbow::Error::StepSizeUnderflow {
+            time: *time,
+            step: *step,
+        }),
+        Some(Outcome::Diverged {
+            cause: Divergence::NonFinite { q, qd },
+            ..
+        }) => {
+            let nx = State::new(*q, *qd);
+            Ok((nx, tip_position(arm, nx.q), [f64::NAN; 2]))
+        }
+        Some(Outcome::ControllerFailed { error, .. }) => Err(error.clone()),
+        _ => {
+            let s = sim.sample();
+            Ok((s.state, s.tip, s.contact_force))
+        }
+    }
+}
+
 /// Advance every env's `state` (N×4) by `dt` (s) under torques `tau` (N×2, N·m), in place;
 /// write the tip position (m) and the force the tip exerts on the wall (N, zero without a
 /// wall) at the new state into `tip` and `force` (N×2 each). Raises ValueError for a bad
@@ -56,6 +118,16 @@ fn arm_env_step(
     let arm = arm.inner.clone();
     let integ = integrator_of(integrator)?;
     let wall = wall.map(wall_of).transpose()?;
+    let config = SimConfig {
+        integrator: integ,
+        dt,
+        duration: dt,
+        control_period: None,
+        // Only a state that stops being finite ends an env's episode.
+        max_rate: f64::INFINITY,
+        record_every: 1,
+    };
+    config.validate().map_err(value_error)?;
     let bad = || value_error("arm_env_step: arrays must be C-contiguous, N×4 and N×2");
     let st = state.as_slice_mut().map_err(|_| bad())?;
     let n = st.len() / 4;
@@ -74,37 +146,21 @@ fn arm_env_step(
             value: [c[0], c[1]],
         }));
     }
+    let one = |x: State, t: Vec2| match wall {
+        None => free_step(&arm, integ, dt, x, t),
+        Some(w) => wall_step(&arm, config, w, x, t),
+    };
+    let rows = |st: &mut [f64], ta: &[f64], tp: &mut [f64], fo: &mut [f64]| {
+        for i in 0..ta.len() / 2 {
+            let x = State::new([st[4 * i], st[4 * i + 1]], [st[4 * i + 2], st[4 * i + 3]]);
+            let (nx, p, f) = one(x, [ta[2 * i], ta[2 * i + 1]])?;
+            st[4 * i..4 * i + 4].copy_from_slice(&nx.to_array());
+            tp[2 * i..2 * i + 2].copy_from_slice(&p);
+            fo[2 * i..2 * i + 2].copy_from_slice(&f);
+        }
+        Ok::<(), elbow::Error>(())
+    };
     let res = py.detach(|| {
-        let rows = |st: &mut [f64], ta: &[f64], tp: &mut [f64], fo: &mut [f64]| {
-            for i in 0..ta.len() / 2 {
-                let x = State::new([st[4 * i], st[4 * i + 1]], [st[4 * i + 2], st[4 * i + 3]]);
-                let motor = arm.saturate([ta[2 * i], ta[2 * i + 1]]);
-                let torque = |_t: f64, s: &State| -> elbow::Result<[f64; 2]> {
-                    Ok(match &wall {
-                        None => motor,
-                        Some(w) => {
-                            let f = w.contact_force(
-                                tip_position(&arm, s.q),
-                                tip_velocity(&arm, s.q, s.qd),
-                            );
-                            let jt = jacobian(&arm, s.q).tr_mul_vec([-f[0], -f[1]]);
-                            [motor[0] + jt[0], motor[1] + jt[1]]
-                        }
-                    })
-                };
-                let mut hint = dt;
-                let nx = integ.advance(&arm, torque, 0.0, &x, dt, &mut hint)?;
-                st[4 * i..4 * i + 4].copy_from_slice(&nx.to_array());
-                let p = tip_position(&arm, nx.q);
-                let f = match &wall {
-                    None => [0.0, 0.0],
-                    Some(w) => w.contact_force(p, tip_velocity(&arm, nx.q, nx.qd)),
-                };
-                tp[2 * i..2 * i + 2].copy_from_slice(&p);
-                fo[2 * i..2 * i + 2].copy_from_slice(&f);
-            }
-            Ok::<(), elbow::Error>(())
-        };
         if n < 2 * ROWS {
             rows(st, ta, tp, fo)
         } else {

@@ -63,6 +63,56 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The shared settings of a call, checked (ValueError with the rule broken).
+    fn new(
+        lengths: [f64; 2],
+        actuated: [bool; 2],
+        (w, h): (u32, u32),
+        radius: f64,
+        wall: Option<([f64; 2], [f64; 2])>,
+        wall_half_length: f64,
+        goal_y: Option<f64>,
+    ) -> PyResult<Scene> {
+        if !(1..=MAX_SIDE).contains(&w) || !(1..=MAX_SIDE).contains(&h) {
+            return Err(value_error(format!(
+                "render size must be 1..={MAX_SIDE} px on each side, got {w}×{h}"
+            )));
+        }
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(value_error(format!(
+                "render radius must be finite and > 0 (m), got {radius}"
+            )));
+        }
+        let rod = |l: f64| Link::uniform_rod(1.0, l);
+        let arm = Arm::new(rod(lengths[0]), rod(lengths[1]), 9.81)
+            .and_then(|a| a.with_actuated(actuated))
+            .map_err(value_error)?;
+        let wall = match wall {
+            None => None,
+            Some((p, n)) => {
+                if !(wall_half_length.is_finite() && wall_half_length > 0.0) {
+                    return Err(value_error(format!(
+                        "wall_half_length must be finite and > 0 (m), got {wall_half_length}"
+                    )));
+                }
+                let wl = Wall::new(p, n, 1.0, 0.0, 0.0).map_err(value_error)?;
+                Some((wl, wall_half_length))
+            }
+        };
+        if goal_y.is_some_and(|y| !y.is_finite()) {
+            return Err(value_error("goal_y must be finite (m)"));
+        }
+        Ok(Scene {
+            arm,
+            view: View::fit(w as f64, h as f64, radius, 0.0),
+            wall,
+            goal_y,
+            radius,
+        })
+    }
+}
+
 /// Draw `N` poses of a two-link arm: an `(N, H, W, 3)` uint8 RGB array.
 ///
 /// `lengths` `(l1, l2)` (m) and `actuated` `(joint 1, joint 2)` describe the arm; `q` is
@@ -88,35 +138,15 @@ fn render_arms<'py>(
     goal_y: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray4<u8>>> {
     let (w, h) = size;
-    if !(1..=MAX_SIDE).contains(&w) || !(1..=MAX_SIDE).contains(&h) {
-        return Err(value_error(format!(
-            "render size must be 1..={MAX_SIDE} px on each side, got {w}×{h}"
-        )));
-    }
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(value_error(format!(
-            "render radius must be finite and > 0 (m), got {radius}"
-        )));
-    }
-    let rod = |l: f64| Link::uniform_rod(1.0, l);
-    let arm = Arm::new(rod(lengths[0]), rod(lengths[1]), 9.81)
-        .and_then(|a| a.with_actuated(actuated))
-        .map_err(value_error)?;
-    let wall = match wall {
-        None => None,
-        Some((p, n)) => {
-            if !(wall_half_length.is_finite() && wall_half_length > 0.0) {
-                return Err(value_error(format!(
-                    "wall_half_length must be finite and > 0 (m), got {wall_half_length}"
-                )));
-            }
-            let wl = Wall::new(p, n, 1.0, 0.0, 0.0).map_err(value_error)?;
-            Some((wl, wall_half_length))
-        }
-    };
-    if goal_y.is_some_and(|y| !y.is_finite()) {
-        return Err(value_error("goal_y must be finite (m)"));
-    }
+    let scene = Scene::new(
+        lengths,
+        actuated,
+        size,
+        radius,
+        wall,
+        wall_half_length,
+        goal_y,
+    )?;
     let q = q.as_array();
     let n = q.nrows();
     if q.ncols() != 2 {
@@ -138,13 +168,6 @@ fn render_arms<'py>(
             }
             Some(t.rows().into_iter().map(|r| [r[0], r[1]]).collect())
         }
-    };
-    let scene = Scene {
-        arm,
-        view: View::fit(w as f64, h as f64, radius, 0.0),
-        wall,
-        goal_y,
-        radius,
     };
     let frame_len = (w as usize) * (h as usize) * 3;
     let mut buf = vec![0u8; n * frame_len];

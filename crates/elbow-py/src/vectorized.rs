@@ -399,6 +399,74 @@ struct FdScratch {
     a2: Vec<f64>,
 }
 
+impl FdScratch {
+    fn new() -> FdScratch {
+        FdScratch {
+            x: Batch::zeros(0),
+            t1: Vec::new(),
+            t2: Vec::new(),
+            a1: Vec::new(),
+            a2: Vec::new(),
+        }
+    }
+
+    /// Forward dynamics of rows `start..start + buf.len() / 2` of `p` (inputs q, qd, tau)
+    /// into `buf` (`q̈1, q̈2` per row), through the batch code; the first bad row's index
+    /// and error otherwise.
+    fn forward_dynamics(
+        &mut self,
+        arm: &elbow::Arm,
+        p: &Prepared<'_>,
+        start: usize,
+        buf: &mut [f64],
+    ) -> Option<(usize, Error)> {
+        let s = self;
+        let m = buf.len() / 2;
+        for v in [
+            &mut s.x.q1,
+            &mut s.x.q2,
+            &mut s.x.qd1,
+            &mut s.x.qd2,
+            &mut s.t1,
+            &mut s.t2,
+            &mut s.a1,
+            &mut s.a2,
+        ] {
+            v.resize(m, 0.0);
+        }
+        let (q, qd, tau) = (&p.data[0], &p.data[1], &p.data[2]);
+        let mut finite = true;
+        for j in 0..m {
+            let i = 2 * (start + j);
+            let v = [q[i], q[i + 1], qd[i], qd[i + 1], tau[i], tau[i + 1]];
+            finite &= v.iter().fold(true, |ok, x| ok & x.is_finite());
+            s.x.q1[j] = v[0];
+            s.x.q2[j] = v[1];
+            s.x.qd1[j] = v[2];
+            s.x.qd2[j] = v[3];
+            s.t1[j] = v[4];
+            s.t2[j] = v[5];
+        }
+        if !finite {
+            for j in 0..m {
+                if let Err(e) = p.row(start + j) {
+                    return Some((start + j, e));
+                }
+            }
+        }
+        if let Err(e) =
+            elbow::batch::forward_dynamics(arm, &s.x, &s.t1, &s.t2, &mut s.a1, &mut s.a2)
+        {
+            return Some((start, e));
+        }
+        for j in 0..m {
+            buf[2 * j] = s.a1[j];
+            buf[2 * j + 1] = s.a2[j];
+        }
+        None
+    }
+}
+
 /// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − b ⊙ q̇)` (rad/s²), shape `(..., 2)`, from joint
 /// angles `q` (rad), rates `qd` (rad/s) and joint torques `tau` (N·m), through the batch (SIMD)
 /// code. Torque limits are not applied (saturate first if wanted).
@@ -415,67 +483,17 @@ fn forward_dynamics<'py>(
     let n = p.n;
     let res = py.detach(|| {
         let mut out = vec![0.0; 2 * n];
-        let chunk = |s: &mut FdScratch, start: usize, buf: &mut [f64]| -> Option<(usize, Error)> {
-            let m = buf.len() / 2;
-            for v in [
-                &mut s.x.q1,
-                &mut s.x.q2,
-                &mut s.x.qd1,
-                &mut s.x.qd2,
-                &mut s.t1,
-                &mut s.t2,
-                &mut s.a1,
-                &mut s.a2,
-            ] {
-                v.resize(m, 0.0);
-            }
-            let (q, qd, tau) = (&p.data[0], &p.data[1], &p.data[2]);
-            let mut finite = true;
-            for j in 0..m {
-                let i = 2 * (start + j);
-                let v = [q[i], q[i + 1], qd[i], qd[i + 1], tau[i], tau[i + 1]];
-                finite &= v.iter().fold(true, |ok, x| ok & x.is_finite());
-                s.x.q1[j] = v[0];
-                s.x.q2[j] = v[1];
-                s.x.qd1[j] = v[2];
-                s.x.qd2[j] = v[3];
-                s.t1[j] = v[4];
-                s.t2[j] = v[5];
-            }
-            if !finite {
-                for j in 0..m {
-                    if let Err(e) = p.row(start + j) {
-                        return Some((start + j, e));
-                    }
-                }
-            }
-            if let Err(e) =
-                elbow::batch::forward_dynamics(arm, &s.x, &s.t1, &s.t2, &mut s.a1, &mut s.a2)
-            {
-                return Some((start, e));
-            }
-            for j in 0..m {
-                buf[2 * j] = s.a1[j];
-                buf[2 * j + 1] = s.a2[j];
-            }
-            None
-        };
-        let scratch = || FdScratch {
-            x: Batch::zeros(0),
-            t1: Vec::new(),
-            t2: Vec::new(),
-            a1: Vec::new(),
-            a2: Vec::new(),
-        };
         let err = if n < PARALLEL_MIN {
-            let mut s = scratch();
+            let mut s = FdScratch::new();
             out.chunks_mut(2 * FD_CHUNK)
                 .enumerate()
-                .find_map(|(c, buf)| chunk(&mut s, c * FD_CHUNK, buf))
+                .find_map(|(c, buf)| s.forward_dynamics(arm, &p, c * FD_CHUNK, buf))
         } else {
             out.par_chunks_mut(2 * FD_CHUNK)
                 .enumerate()
-                .map_init(scratch, |s, (c, buf)| chunk(s, c * FD_CHUNK, buf))
+                .map_init(FdScratch::new, |s, (c, buf)| {
+                    s.forward_dynamics(arm, &p, c * FD_CHUNK, buf)
+                })
                 .flatten()
                 .min_by_key(|(i, _)| *i)
         };

@@ -154,7 +154,10 @@ pub fn forward_dynamics_with(
     #[cfg(target_arch = "x86_64")]
     if use_avx2(simd) {
         // SAFETY: `fd_loop_avx2` only needs AVX2, which the CPU was just found to have.
-        #[allow(unsafe_code, reason = "calls a #[target_feature] build after detection")]
+        #[allow(
+            unsafe_code,
+            reason = "calls a #[target_feature] build after detection"
+        )]
         unsafe {
             fd_loop_avx2(arm, x, tau1, tau2, qdd1, qdd2)
         };
@@ -231,7 +234,10 @@ pub fn step_rk4_with(
             #[cfg(target_arch = "x86_64")]
             if use_avx2(simd) {
                 // SAFETY: `rk4_chunk_avx2` only needs AVX2, which the CPU was just found to have.
-                #[allow(unsafe_code, reason = "calls a #[target_feature] build after detection")]
+                #[allow(
+                    unsafe_code,
+                    reason = "calls a #[target_feature] build after detection"
+                )]
                 unsafe {
                     rk4_chunk_avx2(arm, q1, q2, w1, w2, t1, t2, dt)
                 };
@@ -519,11 +525,17 @@ pub(crate) fn acrobot_v1_rows(a: &Acrobot, rows: Rows<'_>, max_steps: i64, simd:
     match Level::detect(simd) {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `acrobot_rows_avx512` needs AVX-512 F/DQ/VL, which `Level::detect` found.
-        #[allow(unsafe_code, reason = "calls a #[target_feature] build after detection")]
+        #[allow(
+            unsafe_code,
+            reason = "calls a #[target_feature] build after detection"
+        )]
         Level::Avx512 => unsafe { acrobot_rows_avx512(a, rows, max_steps) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `acrobot_rows_avx2` needs AVX2, which `Level::detect` found.
-        #[allow(unsafe_code, reason = "calls a #[target_feature] build after detection")]
+        #[allow(
+            unsafe_code,
+            reason = "calls a #[target_feature] build after detection"
+        )]
         Level::Avx2 => unsafe { acrobot_rows_avx2(a, rows, max_steps) },
         _ => acrobot_rows(a, rows, max_steps),
     }

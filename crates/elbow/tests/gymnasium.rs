@@ -3,7 +3,9 @@
 //! to 1e-12), and the vectorised fast path against the exact one.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use elbow::compat::gymnasium::{bound, observe, python_square, wrap, Acrobot, Arithmetic, Params, Rows};
+use elbow::compat::gymnasium::{
+    bound, observe, python_square, wrap, Acrobot, Arithmetic, Params, Rows,
+};
 use elbow::simd::Simd;
 use elbow::{dynamics, Arm};
 use std::f64::consts::PI;
@@ -76,9 +78,17 @@ fn steps_equal_gymnasium_bit_for_bit() {
         let mut s = run.reset;
         for (k, (action, want, term, ob)) in run.steps.iter().enumerate() {
             s = acrobot.step(s, acrobot.torque(*action).unwrap());
-            assert_eq!(bits(s), bits(*want), "step {k}: {s:?} vs Gymnasium {want:?}");
+            assert_eq!(
+                bits(s),
+                bits(*want),
+                "step {k}: {s:?} vs Gymnasium {want:?}"
+            );
             let (o, t) = observe(s);
-            assert_eq!(o.map(f32::to_bits), ob.map(f32::to_bits), "observation at step {k}");
+            assert_eq!(
+                o.map(f32::to_bits),
+                ob.map(f32::to_bits),
+                "observation at step {k}"
+            );
             assert_eq!(t, *term, "terminated at step {k}");
         }
     }
@@ -93,7 +103,13 @@ fn exact_rows_equal_gymnasium_bit_for_bit() {
     // Env j starts at step 10 j of the trace.
     let n = 5;
     let mut state: Vec<f64> = (0..n)
-        .flat_map(|j| if j == 0 { run.reset } else { run.steps[10 * j - 1].1 })
+        .flat_map(|j| {
+            if j == 0 {
+                run.reset
+            } else {
+                run.steps[10 * j - 1].1
+            }
+        })
         .collect();
     let (mut obs, mut reward) = (vec![0.0f32; 6 * n], vec![0.0; n]);
     let (mut te, mut tr, mut steps) = (vec![false; n], vec![false; n], vec![0i64; n]);
@@ -112,7 +128,10 @@ fn exact_rows_equal_gymnasium_bit_for_bit() {
         acrobot.step_rows(rows, 60, Arithmetic::Exact).unwrap();
         for j in 0..n {
             let (_, want, term, ob) = run.steps[10 * j + k];
-            assert_eq!(bits::<4>(state[4 * j..4 * j + 4].try_into().unwrap()), bits(want));
+            assert_eq!(
+                bits::<4>(state[4 * j..4 * j + 4].try_into().unwrap()),
+                bits(want)
+            );
             assert_eq!(&obs[6 * j..6 * j + 6], &ob);
             assert_eq!((te[j], reward[j]), (term, if term { 0.0 } else { -1.0 }));
             assert_eq!((steps[j], tr[j]), (k as i64 + 1, k + 1 >= 60));
@@ -141,13 +160,17 @@ fn derivatives_equal_the_library_dynamics() {
         let s = [PI * r(), PI * r(), 4.0 * PI * r(), 9.0 * PI * r()];
         let tau = r();
         let d = acrobot.derivatives(s, tau);
-        let qdd = dynamics::forward_dynamics(&arm, [s[0] - PI / 2.0, s[1]], [s[2], s[3]], [0.0, tau])
-            .unwrap();
+        let qdd =
+            dynamics::forward_dynamics(&arm, [s[0] - PI / 2.0, s[1]], [s[2], s[3]], [0.0, tau])
+                .unwrap();
         assert_eq!((d[0], d[1]), (s[2], s[3]));
         for (got, want) in [(d[2], qdd[0]), (d[3], qdd[1])] {
             // Rates up to 9π make terms of ~800 that cancel: relative to the largest term.
             let scale = 1.0 + want.abs() + s[2] * s[2] + s[3] * s[3];
-            assert!((got - want).abs() <= 1e-12 * scale, "{s:?}: {got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-12 * scale,
+                "{s:?}: {got} vs {want}"
+            );
         }
     }
 }
@@ -158,7 +181,11 @@ fn derivatives_equal_the_library_dynamics() {
 #[test]
 fn fast_rows_agree_with_exact_steps() {
     for book in [true, false] {
-        let acrobot = Acrobot::new(Params { book, ..Params::default() }).unwrap();
+        let acrobot = Acrobot::new(Params {
+            book,
+            ..Params::default()
+        })
+        .unwrap();
         for simd in [Simd::Best, Simd::Avx2, Simd::Portable] {
             fast_case(&acrobot, simd);
         }
@@ -202,8 +229,15 @@ fn fast_case(acrobot: &Acrobot, simd: Simd) {
         for k in 0..4 {
             let d = (got[k] - want[k]).abs();
             // A wrapped angle may land on the other end of [−π, π].
-            let d = if k < 2 { d.min((d - 2.0 * PI).abs()) } else { d };
-            assert!(d <= 1e-12 * (1.0 + want[k].abs()), "{simd:?} row {i}: {got:?} vs {want:?}");
+            let d = if k < 2 {
+                d.min((d - 2.0 * PI).abs())
+            } else {
+                d
+            };
+            assert!(
+                d <= 1e-12 * (1.0 + want[k].abs()),
+                "{simd:?} row {i}: {got:?} vs {want:?}"
+            );
         }
         assert!((steps[i], tr[i]) == (1, true));
     }
@@ -249,7 +283,11 @@ fn rows_are_checked_before_any_step() {
     };
     acrobot.step_rows(rows, 10, Arithmetic::Exact).unwrap();
     assert_eq!(steps, vec![1, 0]);
-    assert!(Acrobot::new(Params { dt: 0.0, ..Params::default() }).is_err());
+    assert!(Acrobot::new(Params {
+        dt: 0.0,
+        ..Params::default()
+    })
+    .is_err());
 }
 
 /// Gymnasium's helpers on values whose answers follow from their definitions.
@@ -257,7 +295,10 @@ fn rows_are_checked_before_any_step() {
 fn wrap_bound_and_square_follow_python() {
     assert_eq!(wrap(3.5, -PI, PI), 3.5 - 2.0 * PI);
     assert_eq!(wrap(-7.0, -PI, PI), -7.0 + 2.0 * PI);
-    assert_eq!(wrap(-7.0 - 4.0 * PI, -PI, PI), -7.0 - 4.0 * PI + 2.0 * PI + 2.0 * PI + 2.0 * PI);
+    assert_eq!(
+        wrap(-7.0 - 4.0 * PI, -PI, PI),
+        -7.0 - 4.0 * PI + 2.0 * PI + 2.0 * PI + 2.0 * PI
+    );
     assert_eq!(wrap(PI, -PI, PI), PI);
     assert!(wrap(f64::NAN, -PI, PI).is_nan());
     assert_eq!(bound(20.0, -4.0 * PI, 4.0 * PI), 4.0 * PI);
@@ -265,6 +306,9 @@ fn wrap_bound_and_square_follow_python() {
     let mut r = lcg(3);
     for _ in 0..10_000 {
         let x = 100.0 * r();
-        assert_eq!(python_square(x).to_bits(), x.powf(std::hint::black_box(2.0)).to_bits());
+        assert_eq!(
+            python_square(x).to_bits(),
+            x.powf(std::hint::black_box(2.0)).to_bits()
+        );
     }
 }

@@ -391,7 +391,13 @@ impl Rows<'_> {
 
     /// Write row `i`'s outcome: new state `ns`, observation and termination `(ob, term)`.
     #[inline(always)]
-    pub(crate) fn finish(&mut self, i: usize, ns: [f64; 4], (ob, term): ([f32; 6], bool), max: i64) {
+    pub(crate) fn finish(
+        &mut self,
+        i: usize,
+        ns: [f64; 4],
+        (ob, term): ([f32; 6], bool),
+        max: i64,
+    ) {
         self.state[4 * i..4 * i + 4].copy_from_slice(&ns);
         self.obs[6 * i..6 * i + 6].copy_from_slice(&ob);
         self.reward[i] = if term { 0.0 } else { -1.0 };

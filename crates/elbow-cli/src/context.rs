@@ -4,6 +4,7 @@ use crate::error::CliResult;
 use crate::files::resolve_arm;
 use elbow::angles::{rad_to_deg, to_absolute, to_relative};
 use elbow::{Arm, Vec2};
+pub use elbow_scenario::text::{no_negative_zero, num, sig};
 
 #[derive(clap::Args)]
 pub struct GlobalArgs {
@@ -114,58 +115,8 @@ pub fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Round-trip safe text for a number: shortest digits, like JSON; an exponent for very
-/// large or small magnitudes (`1e308`, not 309 digits).
-pub fn num(v: f64) -> String {
-    let debug = format!("{v:?}");
-    let s = if debug.contains('e') {
-        debug
-    } else {
-        format!("{v}")
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
-}
-
 pub fn pair(v: Vec2) -> String {
     format!("({}, {})", sig(v[0]), sig(v[1]))
-}
-
-/// A number for people: 6 significant digits, no trailing zeros, no `-0`
-/// (`72.0783`, not `72.07826307453591`); JSON keeps full precision.
-pub fn sig(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let e = v.abs().log10().floor() as i32;
-    let s = if (-5..6).contains(&e) {
-        let decimals = (5 - e).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        let s = format!("{v:.5e}");
-        match s.split_once('e') {
-            Some((m, x)) if m.contains('.') => {
-                format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            _ => s,
-        }
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
 }
 
 /// The rows of a 2×2 matrix for people, columns aligned: `[a  b]` / `[c  d]`.
@@ -174,20 +125,6 @@ pub fn matrix_rows(m: [[f64; 2]; 2]) -> [String; 2] {
     let w0 = cells[0][0].len().max(cells[1][0].len());
     let w1 = cells[0][1].len().max(cells[1][1].len());
     cells.map(|r| format!("[{:>w0$}  {:>w1$}]", r[0], r[1]))
-}
-
-/// Replace every `-0.0` in a JSON value by `0.0` (people read "-0" as a sign error).
-pub fn no_negative_zero(v: &mut serde_json::Value) {
-    match v {
-        serde_json::Value::Number(n)
-            if n.as_f64() == Some(0.0) && n.to_string().starts_with('-') =>
-        {
-            *v = serde_json::json!(0.0);
-        }
-        serde_json::Value::Array(a) => a.iter_mut().for_each(no_negative_zero),
-        serde_json::Value::Object(o) => o.values_mut().for_each(no_negative_zero),
-        _ => {}
-    }
 }
 
 /// Refuse a result that overflowed: finite inputs can give a non-finite result

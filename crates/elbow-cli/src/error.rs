@@ -1,6 +1,7 @@
-//! The CLI's error: a one-line message and the exit status it maps to.
+//! The CLI's error is the shared one ([`elbow_scenario::Error`]: a one-line message and an
+//! [`ErrorKind`]); this is the one place a kind becomes an exit status.
 
-use std::fmt;
+pub use elbow_scenario::error::{Error as CliError, ErrorKind, Result as CliResult};
 
 /// Exit status for bad input: arguments, files, unreachable targets, singular poses.
 pub const EXIT_INPUT: u8 = 2;
@@ -11,54 +12,12 @@ pub const EXIT_DIVERGED: u8 = 3;
 /// Exit status for a run stopped by SIGINT or SIGTERM (what was computed is kept).
 pub const EXIT_INTERRUPTED: u8 = 130;
 
-/// What went wrong, in one line that says what to change, and the exit status.
-#[derive(Debug)]
-pub struct CliError {
-    /// The line to print (empty: print nothing).
-    pub message: String,
-    /// The exit status.
-    pub code: u8,
-}
-
-impl CliError {
-    /// A bad-input error (exit 2).
-    pub fn input(message: impl Into<String>) -> CliError {
-        CliError {
-            message: message.into(),
-            code: EXIT_INPUT,
-        }
-    }
-    /// A file could not be read or written (exit 1).
-    pub fn io(message: impl Into<String>) -> CliError {
-        CliError {
-            message: message.into(),
-            code: EXIT_IO,
-        }
+/// The exit status of an error of `kind`.
+pub fn exit_code(kind: ErrorKind) -> u8 {
+    match kind {
+        ErrorKind::Input => EXIT_INPUT,
+        ErrorKind::Io => EXIT_IO,
+        ErrorKind::Diverged => EXIT_DIVERGED,
+        ErrorKind::Interrupted => EXIT_INTERRUPTED,
     }
 }
-
-impl fmt::Display for CliError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // Keep it to one line whatever the source said.
-        let one_line: String = self
-            .message
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join("; ");
-        f.write_str(&one_line)
-    }
-}
-
-impl From<elbow::Error> for CliError {
-    fn from(e: elbow::Error) -> Self {
-        CliError {
-            message: e.to_string(),
-            code: EXIT_INPUT,
-        }
-    }
-}
-
-/// `Result` with the CLI's error.
-pub type CliResult<T> = Result<T, CliError>;

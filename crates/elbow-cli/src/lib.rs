@@ -1,9 +1,9 @@
 //! `elbow`: the command-line face of the `elbow` library.
 //!
 //! Parse, run, report: every error becomes a one-line message on stderr and an exit status
-//! in [`main`], and nowhere else. The binary is `src/main.rs`, one call into this library;
-//! the library target lets other front ends (the Python package, the lab server, the
-//! hostile-input tests) read arm and scenario files exactly as the command line does.
+//! in [`main`], and nowhere else. The binary is `src/main.rs`, one call into this library.
+//! The file formats, the run report and the output writer are the shared crate's
+//! (`elbow_scenario`), which the other front ends (Python, the lab) use directly.
 
 // Every `println!`/`print!` of the crate goes through `out`, which never panics on a closed
 // or full standard output (the std macros do).
@@ -21,11 +21,7 @@ pub mod error;
 mod export;
 pub mod files;
 pub mod out;
-pub mod output;
-mod report;
-pub mod scenario;
 mod signals;
-pub mod sweep;
 
 use clap::{CommandFactory, Parser, Subcommand};
 use context::Context;
@@ -118,6 +114,7 @@ enum Command {
     )]
     Simulate(commands::simulate::Args),
     /// Serve the interactive teaching lab in the browser (until Ctrl-C).
+    #[cfg(feature = "lab")]
     #[command(
         after_help = "Examples:\n  elbow lab\n  elbow lab --port 0 --no-open --arm spong\n  elbow lab scenarios/spring-undamped.toml"
     )]
@@ -187,7 +184,7 @@ pub fn main() -> ExitCode {
     // A closed pipe ends quietly; a full or broken standard output is an I/O error.
     if let Some((closed_pipe, kind)) = out::failure() {
         if closed_pipe {
-            return ExitCode::from(result.err().map_or(0, |e| e.code));
+            return ExitCode::from(result.err().map_or(0, |e| error::exit_code(e.kind)));
         }
         let e = io::Error::from(kind);
         say(&format!("elbow: cannot write to standard output: {e}"));
@@ -199,7 +196,7 @@ pub fn main() -> ExitCode {
             if !e.message.is_empty() {
                 say(&format!("elbow: {e}"));
             }
-            ExitCode::from(e.code)
+            ExitCode::from(error::exit_code(e.kind))
         }
     }
 }
@@ -235,6 +232,7 @@ fn check_flags(cli: &Cli) -> error::CliResult<()> {
         Command::Sweep(_) => ("sweep", false, false, true, true),
         Command::Info => ("info", true, false, true, true),
         Command::Lqr(_) => ("lqr", true, true, true, true),
+        #[cfg(feature = "lab")]
         Command::Lab(_) => ("lab", false, false, false, true),
         Command::Draw(commands::draw::What::Strobe { .. }) => {
             ("draw strobe", false, false, true, true)
@@ -272,6 +270,7 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Bench(a) => commands::bench::run(&ctx, &a),
         Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
+        #[cfg(feature = "lab")]
         Command::Lab(a) => commands::lab::run(&ctx, &a),
     }
 }

@@ -5,7 +5,7 @@
 //! or writes, and an output folder either untouched or holding exactly one run's files.
 //!
 //! `ELBOW_HOSTILE_LONG=1` adds a run over a million inputs through the library's parsers
-//! in-process (`elbow_cli::files::parse_arm`, `elbow_cli::scenario::parse`).
+//! in-process (`elbow_scenario::parse_arm`, `elbow_scenario::scenario::parse`).
 #![allow(clippy::unwrap_used, clippy::panic, clippy::expect_used)]
 
 mod common;
@@ -672,16 +672,20 @@ fn a_million_mangled_inputs_in_process() {
                     };
                     let r = std::panic::catch_unwind(|| {
                         if kind == "arm" {
-                            return elbow_cli::files::parse_arm("a.toml", &text).err();
+                            return elbow_scenario::parse_arm("a.toml", &text).err();
                         }
-                        let mut sc = match elbow_cli::scenario::parse("s.toml", &text, root, None) {
+                        let mut sc = match elbow_scenario::scenario::parse(
+                            "s.toml",
+                            &text,
+                            &elbow_scenario::Inputs::files(root),
+                        ) {
                             Ok(sc) => sc,
                             Err(e) => return Some(e),
                         };
                         // A scenario that parses starts (or is refused) and takes a few steps
                         // with every recorded number finite.
                         if let Ok(mut sim) = elbow::sim::Simulation::new(sc.setup()) {
-                            if elbow_cli::scenario::check_start(&sim).is_ok() {
+                            if elbow_scenario::scenario::check_start(&sim).is_ok() {
                                 for _ in 0..3 {
                                     let row = sim.sample().to_row();
                                     assert!(

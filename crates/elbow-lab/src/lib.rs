@@ -3,8 +3,9 @@
 //!
 //! - [`serve`] runs the server on a bound listener until a shutdown signal.
 //! - [`protocol`]: the JSON messages (the contract; README, "elbow lab").
-//! - [`Parsers`]: how arm and scenario TOML become library objects. The CLI supplies its own
-//!   file parsers, so the lab reads exactly what `elbow simulate` reads.
+//! - [`inputs`]: how arm and scenario TOML become library objects: the shared crate's
+//!   readers (`elbow_scenario`), so the lab reads exactly what `elbow simulate` reads, but
+//!   never a file.
 //!
 //! Only the embedded assets are served (there is no file system path to traverse); a
 //! WebSocket upgrade from a foreign `Origin` is refused when bound to loopback; messages and
@@ -12,6 +13,7 @@
 //! costs no memory.
 
 pub mod assets;
+pub mod inputs;
 pub mod live;
 pub mod protocol;
 pub mod session;
@@ -33,19 +35,8 @@ use tokio::sync::watch;
 
 pub use elbow::sim::SimSetup;
 
-/// Turns the TOML texts of the protocol into library objects.
-pub trait Parsers: Send + Sync + 'static {
-    /// An arm file's text → a validated arm; the error is one line (with line and column).
-    fn arm(&self, toml: &str) -> Result<Arm, String>;
-    /// A scenario file's text → everything a simulation needs. `session_arm` is the arm
-    /// the page has set, for a scenario that names none.
-    fn scenario(&self, toml: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String>;
-}
-
 /// What the server starts with.
 pub struct LabOptions {
-    /// Parsers for arm and scenario TOML.
-    pub parsers: Arc<dyn Parsers>,
     /// The arm every new session starts with.
     pub arm: Arm,
     /// A scenario file's text to offer the page at start (`elbow lab SCENARIO`).
@@ -297,7 +288,6 @@ async fn ws(
             let s = &guard.0;
             session::serve(
                 socket,
-                s.options.parsers.clone(),
                 s.options.arm.clone(),
                 s.shutdown.clone(),
             )

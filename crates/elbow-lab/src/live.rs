@@ -7,7 +7,6 @@
 //! through a small bounded channel.
 
 use crate::protocol::{error_json, SimStatus, StateMsg};
-use crate::Parsers;
 use elbow::sim::{Outcome, Simulation};
 use elbow::{Arm, Vec2};
 use serde_json::Value;
@@ -63,7 +62,6 @@ impl Live {
     /// Start a thread that parses `scenario` and runs it. `arm` is the session's arm,
     /// used when the scenario names none.
     pub fn start(
-        parsers: Arc<dyn Parsers>,
         scenario: String,
         arm: Arm,
         speed: f64,
@@ -75,7 +73,7 @@ impl Live {
         std::thread::Builder::new()
             .name("elbow-lab-sim".into())
             .spawn(move || {
-                let setup = match parsers.scenario(&scenario, &arm) {
+                let setup = match crate::inputs::scenario(&scenario, &arm) {
                     Ok(s) => s,
                     Err(e) => {
                         let _ = replies.try_send(error_json(id, e));

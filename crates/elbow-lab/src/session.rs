@@ -1,11 +1,10 @@
 //! One WebSocket connection's session: its arm, pose, speed and live simulation.
-//! Sessions share nothing but the read-only parsers.
+//! Sessions share nothing.
 
 use crate::live::{Frame, Live, SendError, SimCommand};
 use crate::protocol::{
     self, error_json, to_json, BranchChoice, Command, IkEntry, IkMsg, StateMsg, StaticsMsg,
 };
-use crate::Parsers;
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket};
 use elbow::kinematics::elbow_position;
 use elbow::statics::joint_torques;
@@ -51,7 +50,6 @@ impl Bucket {
 }
 
 struct Session {
-    parsers: Arc<dyn Parsers>,
     arm: Arm,
     q: Vec2,
     speed: f64,
@@ -66,12 +64,10 @@ struct Session {
 /// Serve one connection until it closes or the server stops.
 pub async fn serve(
     mut socket: WebSocket,
-    parsers: Arc<dyn Parsers>,
     arm: Arm,
     mut shutdown: watch::Receiver<bool>,
 ) {
     let mut s = Session {
-        parsers,
         arm,
         q: START_POSE,
         speed: 1.0,
@@ -211,7 +207,7 @@ impl Session {
 
     fn command(&mut self, c: Command, id: Option<Value>) -> Vec<String> {
         match c {
-            Command::Arm { toml } => match self.parsers.arm(&toml) {
+            Command::Arm { toml } => match crate::inputs::arm(&toml) {
                 Ok(arm) => {
                     self.stop();
                     self.arm = arm;
@@ -231,7 +227,6 @@ impl Session {
                 let (ftx, frx) = watch::channel(None);
                 let (rtx, rrx) = mpsc::channel(64);
                 match Live::start(
-                    self.parsers.clone(),
                     scenario,
                     self.arm.clone(),
                     self.speed,

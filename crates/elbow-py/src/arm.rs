@@ -1,6 +1,6 @@
 //! `elbow.Arm`: a validated arm, built from keyword arguments, an arm file (TOML), or a preset.
 //!
-//! Arm files are read by the CLI's own reader (`elbow_cli::files::parse_arm`: same keys,
+//! Arm files are read by the command's own reader (`elbow_scenario::parse_arm`: same keys,
 //! defaults, unknown keys rejected, errors as `NAME:LINE:COL: message`).
 
 use crate::value_error;
@@ -39,7 +39,7 @@ fn build(
 /// Parse an arm file's `text` with the CLI's own reader; `name` prefixes every message
 /// (`NAME:LINE:COL: message`).
 pub fn parse_arm(name: &str, text: &str) -> Result<Arm, String> {
-    elbow_cli::files::parse_arm(name, text).map_err(|e| e.to_string())
+    elbow_scenario::parse_arm(name, text).map_err(|e| e.to_string())
 }
 
 /// A float as TOML writes it and reads back bit for bit (`1.0`, `0.08333333333333333`, `inf`).

@@ -9,7 +9,8 @@
 //! (or `TypeError` for a wrong type) carrying the library's one-line message; loops over many
 //! states run with the GIL released, on several threads above a size threshold.
 
-use pyo3::exceptions::PyValueError;
+use elbow_scenario::ErrorKind;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 pub mod acrobot;
@@ -24,6 +25,19 @@ pub mod vectorized;
 /// A `ValueError` with the message `e` (the library's `Display`).
 pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
+}
+
+/// The shared crate's error as Python's, by its kind: bad input a `ValueError`, an I/O
+/// failure an `OSError`, a diverged run a `RuntimeError`, an interrupted one a
+/// `KeyboardInterrupt`.
+pub(crate) fn py_error(e: elbow_scenario::Error) -> PyErr {
+    let message = e.to_string();
+    match e.kind {
+        ErrorKind::Input => PyValueError::new_err(message),
+        ErrorKind::Io => PyOSError::new_err(message),
+        ErrorKind::Diverged => PyRuntimeError::new_err(message),
+        ErrorKind::Interrupted => PyKeyboardInterrupt::new_err(message),
+    }
 }
 
 /// The extension module.

@@ -1,5 +1,5 @@
 //! `elbow._elbow.OutputFile`: an output file written as the `elbow` command writes its own
-//! (`elbow_cli::output`), for Python front ends such as `examples/dask_sweep.py`.
+//! (`elbow_scenario::output`), for Python front ends such as `examples/dask_sweep.py`.
 //!
 //! A regular file (or a new path) is written to a temporary beside it and renamed over it
 //! when complete (mode 0666 less the umask, as the command's); a symlink is written through
@@ -7,20 +7,10 @@
 //! replaced; a folder is refused. While claimed, the file is locked (`.NAME.lock` beside it,
 //! the lock `elbow sweep --out` takes), so a second writer is refused at once.
 
-use elbow_cli::error::{CliError, EXIT_INPUT};
-use elbow_cli::output::{write_file, Lock};
-use pyo3::exceptions::{PyOSError, PyValueError};
+use crate::py_error;
+use elbow_scenario::output::{write_file, Lock};
 use pyo3::prelude::*;
 use std::path::PathBuf;
-
-/// The command's error as Python's: bad input a ValueError, the rest (I/O) an OSError.
-fn py_error(e: CliError) -> PyErr {
-    if e.code == EXIT_INPUT {
-        PyValueError::new_err(e.message)
-    } else {
-        PyOSError::new_err(e.message)
-    }
-}
 
 /// An output file claimed for writing: `OutputFile(path)` checks that `path` can be written
 /// (its folder exists, it is not a folder) and takes its lock, before any work is done;

@@ -1,15 +1,17 @@
 //! `elbow.simulate` and `elbow.Simulation`: scenario files run from Python.
 //!
-//! A scenario is read exactly as `elbow simulate` reads it (`elbow_cli::scenario::parse`:
+//! A scenario is read exactly as `elbow simulate` reads it (`elbow_scenario::scenario::parse`:
 //! same keys, defaults and `NAME:LINE:COL` errors), from a path, TOML text, or a dict (turned
 //! into TOML). `simulate` runs it to the end with the GIL released and returns the time series
 //! column by column (the CSV's columns, [`elbow::Sample::COLUMNS`]); `Simulation` steps it,
 //! optionally under a Python controller `tau = f(t, q, qd)`.
 
-use crate::value_error;
+use crate::{py_error, value_error};
 use elbow::control::Controller;
 use elbow::sim::{Discard, RunOptions, Sample, Simulation};
 use elbow::{Arm, Error, State, Vec2};
+use elbow_scenario::report::{Facts, RunReport, Units};
+use elbow_scenario::scenario::{self, Inputs, Scenario};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -54,17 +56,17 @@ fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     )))
 }
 
-/// A whole text file read as the CLI reads its inputs ([`elbow_cli::files::read_text`]: at
-/// most 8 MiB, a directory or an endless device refused), or ValueError with its message.
+/// A whole text file read as the CLI reads its inputs ([`elbow_scenario::source::read_text`]:
+/// at most 8 MiB, a directory or an endless device refused), or ValueError with its message.
 pub(crate) fn read_text(path: &Path) -> PyResult<String> {
-    elbow_cli::files::read_text(path).map_err(value_error)
+    elbow_scenario::source::read_text(path).map_err(py_error)
 }
 
 /// A scenario from a path, TOML text or a dict, parsed as the CLI parses it.
 fn scenario_of(
     scenario: &Bound<'_, PyAny>,
     arm: Option<&PyArm>,
-) -> PyResult<elbow_cli::scenario::Scenario> {
+) -> PyResult<Scenario> {
     let (name, text, base) = if let Ok(d) = scenario.cast::<PyDict>() {
         let text = toml::to_string(&to_toml(d.as_any())?).map_err(value_error)?;
         ("<dict>".to_string(), text, PathBuf::from("."))
@@ -90,7 +92,8 @@ fn scenario_of(
                 .unwrap_or_else(|| value_error(format!("cannot read {as_text}: no such file"))));
         }
     };
-    elbow_cli::scenario::parse(&name, &text, &base, arm.map(|a| &a.inner)).map_err(value_error)
+    let inputs = Inputs::files(&base).with_arm(arm.map(|a| &a.inner));
+    scenario::parse(&name, &text, &inputs).map_err(py_error)
 }
 
 /// Run `work` on its own thread with the GIL released while this thread looks for Python
@@ -150,10 +153,42 @@ fn sample_dict<'py>(py: Python<'py>, s: &Sample) -> PyResult<Bound<'py, PyDict>>
     Ok(d)
 }
 
-fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("steps", s.steps)?;
-    d.set_item("rows", s.rows)?;
+/// A JSON value as the Python object `json.loads` would give.
+fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+            (Some(u), _) => u.into_pyobject(py)?.into_any(),
+            (None, Some(i)) => i.into_pyobject(py)?.into_any(),
+            _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        Value::String(t) => PyString::new(py, t).into_any(),
+        Value::Array(a) => {
+            let items = a
+                .iter()
+                .map(|x| json_to_py(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// A run's summary: exactly `summary.json`'s keys and values (the one serialisation of
+/// [`RunReport`]: SI units, radians, relative `q2`), then the samples and errors this
+/// dict has always had (`initial` and `final` as dicts of the CSV's columns,
+/// `max_joint_error`, `final_joint_error`, `max_tip_error`, `final_tip_error`,
+/// `peak_contact_force`).
+fn summary_dict<'py>(py: Python<'py>, report: &RunReport, s: &elbow::RunSummary) -> PyResult<Bound<'py, PyDict>> {
+    let d = json_to_py(py, &report.to_json())?.cast_into::<PyDict>()?;
     d.set_item("initial", sample_dict(py, &s.initial)?)?;
     d.set_item("final", sample_dict(py, &s.last)?)?;
     d.set_item("max_joint_error", s.max_joint_error)?;
@@ -161,19 +196,6 @@ fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'
     d.set_item("max_tip_error", s.max_tip_error)?;
     d.set_item("final_tip_error", s.final_tip_error)?;
     d.set_item("peak_contact_force", s.peak_contact_force)?;
-    // For regulators about an equilibrium: when the arm reached it and from when it held it
-    // (`elbow::sim::Balance`: 0.01 rad, 0.1 rad/s), else None.
-    let balance = match &s.balance {
-        Some(b) => {
-            let bd = PyDict::new(py);
-            bd.set_item("target", b.target)?;
-            bd.set_item("reached_at", b.reached_at)?;
-            bd.set_item("held_from", b.held_from)?;
-            Some(bd)
-        }
-        None => None,
-    };
-    d.set_item("balance", balance)?;
     Ok(d)
 }
 
@@ -181,7 +203,7 @@ fn summary_dict<'py>(py: Python<'py>, s: &elbow::RunSummary) -> PyResult<Bound<'
 /// status, outcome message, sweep cells, exception)`. `elbow.simulate` wraps this in a
 /// `SimulationResult`. The start is checked as `elbow simulate` checks it (torques and
 /// energy finite at `t = 0`); the sweep cells are the run's `elbow sweep` row after the index
-/// and the values ([`elbow_cli::sweep::run_cells`]).
+/// and the values ([`elbow_scenario::sweep::run_cells`]).
 ///
 /// `keep = False` keeps no samples (an empty `(14, 0)` block; the summary and cells are
 /// whole): a sweep point's memory then stays flat in its length, as in `elbow sweep`. With
@@ -207,8 +229,8 @@ fn _simulate<'py>(
     Option<Py<PyAny>>,
 )> {
     let mut sc = scenario_of(scenario, arm.as_deref())?;
-    let (rows, gb) = elbow_cli::output::timeseries_size(&sc.config);
-    let limit = elbow_cli::output::DEFAULT_MAX_OUTPUT_GB;
+    let (rows, gb) = elbow_scenario::output::timeseries_size(&sc.config);
+    let limit = elbow_scenario::output::DEFAULT_MAX_OUTPUT_GB;
     if keep && gb > limit {
         return Err(value_error(format!(
             "{}: the time series would hold {rows} rows (up to {gb:.1} GB as CSV, more than {limit} GB); \
@@ -220,7 +242,7 @@ fn _simulate<'py>(
     let (res, raised) = interruptible(py, &stop, || {
         // Timed as `elbow sweep` times a point: from building the simulator to the end.
         let t0 = std::time::Instant::now();
-        let mut sim = elbow_cli::sweep::start(&mut sc)?;
+        let mut sim = elbow_scenario::sweep::start(&mut sc)?;
         let options = RunOptions {
             progress: None,
             stop: Some(&stop),
@@ -237,11 +259,12 @@ fn _simulate<'py>(
         Ok::<_, String>((samples, run, t0.elapsed().as_secs_f64()))
     });
     let (samples, run, secs) = res.map_err(value_error)?;
-    let cells = elbow_cli::sweep::run_cells(&sc, &run, secs);
+    let cells = elbow_scenario::sweep::run_cells(&sc, &run, secs);
+    let report = RunReport::new(&sc, &run, secs, Units::default());
     Ok((
         columns(py, &samples)?,
         Sample::COLUMNS.to_vec(),
-        summary_dict(py, &run.summary)?,
+        summary_dict(py, &report, &run.summary)?,
         run.outcome.status(),
         run.outcome.to_string(),
         cells,
@@ -288,6 +311,18 @@ impl Controller for PyController {
 #[pyclass(unsendable, module = "elbow", name = "Simulation")]
 pub struct PySimulation {
     sim: Simulation<'static>,
+    /// What the summary says about the scenario (the simulation holds the rest).
+    labels: Labels,
+}
+
+/// The scenario's name, its controller's label, its wall and force command: what a
+/// [`RunReport`] needs besides the simulation.
+struct Labels {
+    scenario: String,
+    /// The controller's kind, or `python` for a Python callable.
+    controller: String,
+    has_wall: bool,
+    force_command: Option<Vec2>,
 }
 
 fn status(o: Option<&elbow::sim::Outcome>) -> Option<&'static str> {
@@ -303,12 +338,22 @@ impl PySimulation {
         controller: Option<Py<PyAny>>,
         arm: Option<PyRef<'_, PyArm>>,
     ) -> PyResult<PySimulation> {
-        let mut setup = scenario_of(scenario, arm.as_deref())?.into_setup();
+        let sc = scenario_of(scenario, arm.as_deref())?;
+        let labels = Labels {
+            scenario: sc.name.clone(),
+            controller: match controller {
+                Some(_) => "python".to_string(),
+                None => sc.controller_kind.name().to_string(),
+            },
+            has_wall: sc.wall.is_some(),
+            force_command: sc.force_command,
+        };
+        let mut setup = sc.into_setup();
         if let Some(f) = controller {
             setup.controller = Box::new(PyController { f });
         }
         let sim = Simulation::new(setup).map_err(value_error)?;
-        Ok(PySimulation { sim })
+        Ok(PySimulation { sim, labels })
     }
 
     /// Advance one step `dt` (the last one shortened to land on the duration).
@@ -371,9 +416,23 @@ impl PySimulation {
         sample_dict(py, &self.sim.sample())
     }
 
-    /// The run's summary so far (a dict).
+    /// The run's summary so far: `summary.json`'s keys (with `status` `"running"` until
+    /// the run ends, and `run_time_s` 0: the steps are timed by their caller), then
+    /// `initial`, `final` and the error maxima (see `elbow.simulate`).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        summary_dict(py, &self.sim.summary())
+        let l = &self.labels;
+        let facts = Facts {
+            scenario: &l.scenario,
+            controller: &l.controller,
+            arm: self.sim.arm(),
+            config: self.sim.config(),
+            has_wall: l.has_wall,
+            force_command: l.force_command,
+            switched_at: self.sim.controller().switched_at(),
+        };
+        let s = self.sim.summary();
+        let report = RunReport::of(&facts, &s, self.sim.outcome(), 0.0, Units::default());
+        summary_dict(py, &report, &s)
     }
 
     /// How the run ended (the status word and the message), or None while it runs.

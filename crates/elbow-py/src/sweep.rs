@@ -1,14 +1,16 @@
 //! `elbow.SweepPlan`: the points of an `elbow sweep` spec, to run anywhere (Dask tasks, a
 //! process pool) with `elbow.simulate`, and the command's CSV rows from their results.
 //!
-//! Everything is the command's own code ([`elbow_cli::sweep`]): the same numbering of the
+//! Everything is the command's own code ([`elbow_scenario::sweep`]): the same numbering of the
 //! points, the same scenario per point, the same cells, so a table put together from these
 //! rows is `elbow sweep SPEC --out FILE.csv`'s, cell for cell (but `run_time_s`, the wall
 //! time of each run).
 
 use crate::arm::PyArm;
-use crate::value_error;
-use elbow_cli::sweep::{Plan, SWEEP_COLUMNS};
+use crate::{py_error, value_error};
+use elbow_scenario::sweep::{Plan, SWEEP_COLUMNS};
+use elbow_scenario::FileSystem;
+use std::sync::Arc;
 use pyo3::exceptions::{PyIndexError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
@@ -92,9 +94,10 @@ impl PySweepPlan {
             &text,
             base,
             arm.as_deref().map(|a| &a.inner),
+            Arc::new(FileSystem),
         )
         .map(|plan| PySweepPlan { plan })
-        .map_err(value_error)
+        .map_err(py_error)
     }
 
     /// A sweep spec from its TOML text; its `scenario = "..."` is relative to `base_dir`.
@@ -108,9 +111,15 @@ impl PySweepPlan {
         arm: Option<PyRef<'_, PyArm>>,
         name: &str,
     ) -> PyResult<PySweepPlan> {
-        Plan::from_text(name, text, &base_dir, arm.as_deref().map(|a| &a.inner))
+        Plan::from_text(
+            name,
+            text,
+            &base_dir,
+            arm.as_deref().map(|a| &a.inner),
+            Arc::new(FileSystem),
+        )
             .map(|plan| PySweepPlan { plan })
-            .map_err(value_error)
+            .map_err(py_error)
     }
 
     /// The number of points (all shards of the sweep).
@@ -149,7 +158,7 @@ impl PySweepPlan {
     /// for a point whose scenario does not build, IndexError past the last point.
     fn point(&self, index: &Bound<'_, PyAny>) -> PyResult<String> {
         let i = self.index(index)?;
-        self.plan.point_text(i).map_err(value_error)
+        self.plan.point_text(i).map_err(py_error)
     }
 
     /// Point `index`'s values as the CSV writes them, one per key.

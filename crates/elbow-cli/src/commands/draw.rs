@@ -105,14 +105,14 @@ fn format_of(p: &Path) -> CliResult<Format> {
 }
 
 fn write(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> CliResult<()> {
-    let _lock = crate::output::Lock::for_file(out)?;
+    let _lock = elbow_scenario::output::Lock::for_file(out)?;
     write_held(ctx, out, bytes, extra)
 }
 
 /// [`write`] for a caller that already holds `out`'s lock (taken before a long computation,
 /// so that a second run into the same file is refused at once, not overwritten at the end).
 fn write_held(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value) -> CliResult<()> {
-    crate::output::write_file(out, bytes)?;
+    elbow_scenario::output::write_file(out, bytes)?;
     if ctx.json {
         let mut v = json!({ "out": out.display().to_string() });
         if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
@@ -126,120 +126,160 @@ fn write_held(ctx: &Context, out: &Path, bytes: &[u8], extra: serde_json::Value)
 }
 
 pub fn run(ctx: &Context, what: &What) -> CliResult<()> {
-    let arm = &ctx.arm;
     // Labels in the units asked for.
     let style = elbow_draw::AngleStyle {
         degrees: ctx.deg,
         absolute: ctx.absolute,
     };
     match what {
-        What::Fbd { q, force, out } => {
-            let fmt = format_of(out)?;
-            let typed_q = typed(&q.get());
-            let q = ctx.q_in(q.get());
-            let f = [force[0], force[1]];
-            let p = elbow::forward_kinematics(arm, q);
-            let tau = elbow::statics::joint_torques(arm, q, f, true)?;
-            let what = format!("draw fbd {typed_q} --force {}", typed(force));
-            finite_result(&what, &[p.tip[0], p.tip[1], tau[0], tau[1]])?;
-            drawable(&what, q)?;
-            let bodies = fbd::free_bodies(arm, q, f)?;
-            let bytes = render(fmt, 1100, 640, &|c| {
-                fbd::fbd_labels(c, arm, q, f, &bodies, style);
-            })
-            .map_err(draw_err)?;
-            write(
-                ctx,
-                out,
-                &bytes,
-                json!({ "tau": tau, "q": ctx.q_out(q), "force": f, "tip": p.tip }),
-            )
-        }
-        What::Pose { q, title, out } => {
-            let fmt = format_of(out)?;
-            let typed_q = typed(&q.get());
-            let q = ctx.q_in(q.get());
-            let p = elbow::forward_kinematics(arm, q);
-            finite_result(
-                &format!("draw pose {typed_q}"),
-                &[p.elbow[0], p.elbow[1], p.tip[0], p.tip[1]],
-            )?;
-            drawable(&format!("draw pose {typed_q}"), q)?;
-            let bytes = render(fmt, 640, 640, &|c| {
-                arm_view::pose_labels(c, arm, q, title, style);
-            })
-            .map_err(draw_err)?;
-            write(
-                ctx,
-                out,
-                &bytes,
-                json!({ "q": ctx.q_out(q), "elbow": p.elbow, "tip": p.tip }),
-            )
-        }
-        What::Workspace { pose, out } => {
-            let fmt = format_of(out)?;
-            let q = pose.as_ref().map(|p| ctx.q_in([p[0], p[1]]));
-            let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q))
-                .map_err(draw_err)?;
-            let w = elbow::Workspace::of(arm);
-            write(
-                ctx,
-                out,
-                &bytes,
-                json!({ "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()} }),
-            )
-        }
-        What::IkTriangle { x, y, branch, out } => {
-            let fmt = format_of(out)?;
-            let b = match branch {
-                TriangleBranch::Up => elbow::ElbowBranch::Up,
-                TriangleBranch::Down => elbow::ElbowBranch::Down,
-            };
-            let q = elbow::ik(arm, [*x, *y], b)?;
-            let bytes = render(fmt, 640, 640, &|c| {
-                arm_view::draw_ik_triangle(c, arm, [*x, *y], q)
-            })
-            .map_err(draw_err)?;
-            write(ctx, out, &bytes, json!({ "q": ctx.q_out(q) }))
-        }
-        What::Ik { x, y, out } => {
-            let fmt = format_of(out)?;
-            let sols = elbow::ik_all(arm, [*x, *y])?;
-            let named: Vec<(String, [f64; 2])> = sols
-                .as_slice()
-                .iter()
-                .map(|s| (s.branch.name().to_string(), s.q))
-                .collect();
-            let bytes = render(fmt, 640, 640, &|c| {
-                arm_view::ik_labels(c, arm, [*x, *y], &named, style);
-            })
-            .map_err(draw_err)?;
-            let solutions: Vec<_> = named
-                .iter()
-                .map(|(b, q)| json!({"branch": b, "q": ctx.q_out(*q)}))
-                .collect();
-            write(ctx, out, &bytes, json!({ "solutions": solutions }))
-        }
+        What::Fbd { q, force, out } => draw_fbd(ctx, style, q, force, out),
+        What::Pose { q, title, out } => draw_pose(ctx, style, q, title, out),
+        What::Workspace { pose, out } => draw_workspace(ctx, pose.as_deref(), out),
+        What::IkTriangle { x, y, branch, out } => draw_ik_triangle(ctx, [*x, *y], *branch, out),
+        What::Ik { x, y, out } => draw_ik(ctx, style, [*x, *y], out),
         What::Strobe { scenario, out } => strobe(ctx, scenario, out),
     }
+}
+
+/// `draw fbd`: the free-body diagrams of both links at `q` under a tip force.
+fn draw_fbd(
+    ctx: &Context,
+    style: elbow_draw::AngleStyle,
+    q: &Joints,
+    force: &[f64],
+    out: &Path,
+) -> CliResult<()> {
+    let arm = &ctx.arm;
+
+    let fmt = format_of(out)?;
+    let typed_q = typed(&q.get());
+    let q = ctx.q_in(q.get());
+    let f = [force[0], force[1]];
+    let p = elbow::forward_kinematics(arm, q);
+    let tau = elbow::statics::joint_torques(arm, q, f, true)?;
+    let what = format!("draw fbd {typed_q} --force {}", typed(force));
+    finite_result(&what, &[p.tip[0], p.tip[1], tau[0], tau[1]])?;
+    drawable(&what, q)?;
+    let bodies = fbd::free_bodies(arm, q, f)?;
+    let bytes = render(fmt, 1100, 640, &|c| {
+        fbd::fbd_labels(c, arm, q, f, &bodies, style);
+    })
+    .map_err(draw_err)?;
+    write(
+        ctx,
+        out,
+        &bytes,
+        json!({ "tau": tau, "q": ctx.q_out(q), "force": f, "tip": p.tip }),
+    )
+}
+
+/// `draw pose`: the arm at `q`, with its angles.
+fn draw_pose(
+    ctx: &Context,
+    style: elbow_draw::AngleStyle,
+    q: &Joints,
+    title: &str,
+    out: &Path,
+) -> CliResult<()> {
+    let arm = &ctx.arm;
+
+    let fmt = format_of(out)?;
+    let typed_q = typed(&q.get());
+    let q = ctx.q_in(q.get());
+    let p = elbow::forward_kinematics(arm, q);
+    finite_result(
+        &format!("draw pose {typed_q}"),
+        &[p.elbow[0], p.elbow[1], p.tip[0], p.tip[1]],
+    )?;
+    drawable(&format!("draw pose {typed_q}"), q)?;
+    let bytes = render(fmt, 640, 640, &|c| {
+        arm_view::pose_labels(c, arm, q, title, style);
+    })
+    .map_err(draw_err)?;
+    write(
+        ctx,
+        out,
+        &bytes,
+        json!({ "q": ctx.q_out(q), "elbow": p.elbow, "tip": p.tip }),
+    )
+}
+
+/// `draw workspace`: the reachable annulus, optionally with a pose.
+fn draw_workspace(ctx: &Context, pose: Option<&[f64]>, out: &Path) -> CliResult<()> {
+    let arm = &ctx.arm;
+
+    let fmt = format_of(out)?;
+    let q = pose.map(|p| ctx.q_in([p[0], p[1]]));
+    let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q))
+        .map_err(draw_err)?;
+    let w = elbow::Workspace::of(arm);
+    write(
+        ctx,
+        out,
+        &bytes,
+        json!({ "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()} }),
+    )
+}
+
+/// `draw ik-triangle`: the law-of-cosines triangle of one IK branch.
+fn draw_ik_triangle(
+    ctx: &Context,
+    [x, y]: [f64; 2],
+    branch: TriangleBranch,
+    out: &Path,
+) -> CliResult<()> {
+    let arm = &ctx.arm;
+
+    let fmt = format_of(out)?;
+    let b = match branch {
+        TriangleBranch::Up => elbow::ElbowBranch::Up,
+        TriangleBranch::Down => elbow::ElbowBranch::Down,
+    };
+    let q = elbow::ik(arm, [x, y], b)?;
+    let bytes = render(fmt, 640, 640, &|c| {
+        arm_view::draw_ik_triangle(c, arm, [x, y], q)
+    })
+    .map_err(draw_err)?;
+    write(ctx, out, &bytes, json!({ "q": ctx.q_out(q) }))
+}
+
+/// `draw ik`: every IK solution for a tip target.
+fn draw_ik(
+    ctx: &Context,
+    style: elbow_draw::AngleStyle,
+    [x, y]: [f64; 2],
+    out: &Path,
+) -> CliResult<()> {
+    let arm = &ctx.arm;
+
+    let fmt = format_of(out)?;
+    let sols = elbow::ik_all(arm, [x, y])?;
+    let named: Vec<(String, [f64; 2])> = sols
+        .as_slice()
+        .iter()
+        .map(|s| (s.branch.name().to_string(), s.q))
+        .collect();
+    let bytes = render(fmt, 640, 640, &|c| {
+        arm_view::ik_labels(c, arm, [x, y], &named, style);
+    })
+    .map_err(draw_err)?;
+    let solutions: Vec<_> = named
+        .iter()
+        .map(|(b, q)| json!({"branch": b, "q": ctx.q_out(*q)}))
+        .collect();
+    write(ctx, out, &bytes, json!({ "solutions": solutions }))
 }
 
 /// `draw strobe`: run the scenario (writing nothing else), draw what it computed, and fail
 /// as `simulate` does when the run did not complete (the figure shows it up to then).
 fn strobe(ctx: &Context, scenario: &Path, out: &Path) -> CliResult<()> {
-    use crate::error::{EXIT_DIVERGED, EXIT_INPUT, EXIT_INTERRUPTED};
-    use elbow::sim::{Outcome, RunOptions, Simulation};
+    use elbow::sim::{RunOptions, Simulation};
     let fmt = format_of(out)?;
     // Held from before the run to the write: a second `draw strobe` into the same file is
     // refused at once instead of both running and the last one winning.
-    let _lock = crate::output::Lock::for_file(out)?;
-    let label = scenario.display().to_string();
-    let text = crate::files::read_text(scenario)?;
-    let base = scenario.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut sc = crate::scenario::parse(&label, &text, &base, ctx.arm_given.then_some(&ctx.arm))?;
-    let mut sim =
-        Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
-    crate::scenario::check_start(&sim).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    let _lock = elbow_scenario::output::Lock::for_file(out)?;
+    let (label, mut sc) = super::simulate::load(ctx, Some(scenario))?;
+    let mut sim = super::simulate::start(&label, &mut sc)?;
     let mut kept = super::simulate::Thinned::new();
     let run = sim.run(
         &mut kept,
@@ -267,19 +307,16 @@ fn strobe(ctx: &Context, scenario: &Path, out: &Path) -> CliResult<()> {
         &bytes,
         json!({ "scenario": sc.name, "poses": times.len(), "times": times }),
     )?;
-    let code = match &run.outcome {
-        Outcome::Completed => return Ok(()),
-        Outcome::Diverged { .. } => EXIT_DIVERGED,
-        Outcome::ControllerFailed { .. } => EXIT_INPUT,
-        Outcome::Interrupted { .. } => EXIT_INTERRUPTED,
+    let Some(kind) = elbow_scenario::report::outcome_kind(&run.outcome) else {
+        return Ok(());
     };
-    Err(CliError {
-        message: format!(
+    Err(CliError::new(
+        kind,
+        format!(
             "{label}: {}; the figure shows the run up to then",
-            crate::report::outcome_text(&run.outcome)
+            elbow_scenario::report::outcome_text(&run.outcome)
         ),
-        code,
-    })
+    ))
 }
 
 /// The angle arcs of a picture are sampled between `0`, `q1` and `q1 + q2`: angles so

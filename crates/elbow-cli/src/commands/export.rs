@@ -37,8 +37,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         })),
         None => print!("{text}"),
         Some(p) => {
-            let _lock = crate::output::Lock::for_file(p)?;
-            crate::output::write_file(p, text.as_bytes())?;
+            let _lock = elbow_scenario::output::Lock::for_file(p)?;
+            elbow_scenario::output::write_file(p, text.as_bytes())?;
             if ctx.json {
                 ctx.print_json(&serde_json::json!({
                     "format": format, "path": p.display().to_string(), "bytes": text.len(),

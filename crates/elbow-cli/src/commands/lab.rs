@@ -2,20 +2,18 @@
 //! interactive teaching page, served until Ctrl-C or SIGTERM.
 //!
 //! The first line on stdout is exactly `elbow lab: http://HOST:PORT/`. The page reads arm
-//! and scenario TOML through this crate's own parsers (`files::parse_arm`,
-//! `scenario::parse`), so it accepts what `elbow simulate` accepts.
+//! and scenario TOML through the shared crate's readers (`elbow_scenario`), as `elbow
+//! simulate` does (`elbow_lab::inputs`).
 
 use crate::context::Context;
 use crate::error::{CliError, CliResult};
-use crate::files::{parse_arm, read_text};
-use crate::scenario;
-use elbow::Arm;
-use elbow_lab::{LabOptions, Parsers, SimSetup};
+use elbow_lab::LabOptions;
+use elbow_scenario::scenario::{self, Inputs};
+use elbow_scenario::source::read_text;
 use std::io::Write;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::Arc;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -32,39 +30,6 @@ pub struct Args {
     pub scenario: Option<PathBuf>,
 }
 
-/// The CLI's arm and scenario parsers, for the lab's `arm` and `run` commands.
-struct CliParsers;
-
-/// A folder that cannot exist: the page's scenarios may name presets, not files.
-const NO_FOLDER: &str = "/nonexistent/elbow-lab";
-
-impl Parsers for CliParsers {
-    fn arm(&self, toml: &str) -> Result<Arm, String> {
-        parse_arm("arm", toml).map_err(|e| e.to_string())
-    }
-
-    fn scenario(&self, text: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String> {
-        // The lab reads no file on a page's behalf: `arm` must be a preset or a table.
-        let has_arm = match toml::from_str::<toml::Table>(text) {
-            Ok(t) => match t.get("arm") {
-                Some(toml::Value::String(s)) if Arm::preset_named(s).is_none() => {
-                    return Err(format!(
-                        "scenario: arm = \"{s}\": the lab takes a preset ({}) or an inline [arm] table, not a file",
-                        Arm::PRESET_NAMES.join(", ")
-                    ))
-                }
-                Some(_) => true,
-                None => false,
-            },
-            Err(_) => true, // the scenario parser reports the syntax error with its place
-        };
-        let override_arm = (!has_arm).then_some(session_arm);
-        let sc = scenario::parse("scenario", text, Path::new(NO_FOLDER), override_arm)
-            .map_err(|e| e.to_string())?;
-        Ok(sc.into_setup())
-    }
-}
-
 pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let scenario_text = match &a.scenario {
         None => None,
@@ -72,7 +37,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             let text = read_text(p)?;
             // Invalid input fails here, before anything listens.
             let base = p.parent().map(Path::to_path_buf).unwrap_or_default();
-            scenario::parse(&p.display().to_string(), &text, &base, None)?;
+            scenario::parse(&p.display().to_string(), &text, &Inputs::files(&base))?;
             Some(text)
         }
     };
@@ -95,7 +60,6 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         open_browser(&url);
     }
     let options = LabOptions {
-        parsers: Arc::new(CliParsers),
         arm: ctx.arm.clone(),
         scenario: scenario_text,
     };

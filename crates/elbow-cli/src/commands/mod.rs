@@ -8,6 +8,7 @@ pub mod fk;
 pub mod ik;
 pub mod info;
 pub mod jacobian;
+#[cfg(feature = "lab")]
 pub mod lab;
 pub mod lqr;
 pub mod simulate;

@@ -8,11 +8,11 @@
 //! by SIGINT/SIGTERM with 130, each keeping the rows computed up to then.
 
 use crate::context::Context;
-use crate::error::{CliError, CliResult, EXIT_DIVERGED, EXIT_INPUT, EXIT_INTERRUPTED};
-use crate::files::read_text;
-use crate::output::{OutFile, OutputDir};
-use crate::report::RunReport;
-use crate::scenario::{self, Scenario};
+use crate::error::{CliError, CliResult};
+use elbow_scenario::output::{OutFile, OutputDir};
+use elbow_scenario::report::RunReport;
+use elbow_scenario::scenario::{self, Inputs, Scenario};
+use elbow_scenario::source::read_text;
 use elbow::sim::{Outcome, Recorder, RunOptions, Sample, Simulation};
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
@@ -166,7 +166,24 @@ impl Recorder for Tee<'_> {
 }
 
 pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
-    let (label, text, base) = match &a.scenario {
+    let (label, mut sc) = load(ctx, a.scenario.as_deref())?;
+    limit_rows(&label, &mut sc, a)?;
+    let spring = sc.controller_kind.is_spring();
+    let stop = crate::signals::stop_flag();
+    let mut sim = start(&label, &mut sc)?;
+    // Only now, with everything valid, touch the file system.
+    let mut out = OutputDir::claim(&a.out)?;
+    let recorded = record(&mut sim, &mut out, spring, !a.quiet, stop)?;
+    drop(sim);
+    let (report, pictures) = write_outputs(ctx, a, &sc, &recorded, out)?;
+    print_report(ctx, a, &sc, &report, pictures);
+    outcome_result(&label, a, &recorded.run)
+}
+
+/// The scenario file `path` (absent: the built-in default) as read and built, with the
+/// command line's `--arm`, and its label for messages.
+pub(crate) fn load(ctx: &Context, path: Option<&Path>) -> CliResult<(String, Scenario)> {
+    let (label, text, base) = match path {
         None => (
             "built-in wall-push scenario".to_string(),
             DEFAULT_SCENARIO.to_string(),
@@ -178,33 +195,59 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             p.parent().map(Path::to_path_buf).unwrap_or_default(),
         ),
     };
-    let mut sc = scenario::parse(&label, &text, &base, ctx.arm_given.then_some(&ctx.arm))?;
+    let inputs = Inputs::files(&base).with_arm(ctx.arm_given.then_some(&ctx.arm));
+    let sc = scenario::parse(&label, &text, &inputs)?;
+    Ok((label, sc))
+}
+
+/// `--record-every`, and the CSV's size: refused beyond `--max-output-gb` (default 4 GB).
+fn limit_rows(label: &str, sc: &mut Scenario, a: &Args) -> CliResult<()> {
     if let Some(n) = a.record_every {
         sc.config.record_every = n;
     }
-    // The CSV is refused beyond this size unless `--max-output-gb` says otherwise.
-    let (rows, gb) = crate::output::timeseries_size(&sc.config);
+    let (rows, gb) = elbow_scenario::output::timeseries_size(&sc.config);
     let limit = a
         .max_output_gb
-        .unwrap_or(crate::output::DEFAULT_MAX_OUTPUT_GB);
+        .unwrap_or(elbow_scenario::output::DEFAULT_MAX_OUTPUT_GB);
     if gb > limit {
         return Err(CliError::input(format!(
             "{label}: the CSV would hold {rows} rows (up to {gb:.1} GB, more than {limit} GB); \
              write fewer rows with --record-every N, or allow it with --max-output-gb"
         )));
     }
-    // Settings the simulator rejects before the first step (a controller singular at t = 0,
-    // an initial rate above max_rate) are bad input, and nothing is written.
-    let stop = crate::signals::stop_flag();
-    let spring = matches!(sc.controller_kind.as_str(), "stiffness" | "impedance");
-    let mut sim =
-        Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
-    scenario::check_start(&sim).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    Ok(())
+}
 
-    // Only now, with everything valid, touch the file system.
-    let mut out = OutputDir::claim(&a.out)?;
+/// The simulator of `sc`. Settings the simulator rejects before the first step (a
+/// controller singular at t = 0, an initial rate above max_rate) and a start that is not
+/// finite are bad input, and nothing is written.
+pub(crate) fn start<'s>(label: &str, sc: &'s mut Scenario) -> CliResult<Simulation<'s>> {
+    let sim = Simulation::new(sc.setup()).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    scenario::check_start(&sim).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    Ok(sim)
+}
+
+/// A finished (or stopped) run: its outcome and summary, the samples kept for the
+/// pictures, the wall time it took (s).
+struct Recorded {
+    run: elbow::sim::Run,
+    /// `timeseries.csv` in the output folder.
+    csv_index: usize,
+    kept: Vec<Sample>,
+    run_time: f64,
+}
+
+/// Run the simulation, streaming `timeseries.csv` into `out` (with a progress bar on a
+/// terminal) and keeping a thinned copy for the pictures.
+fn record(
+    sim: &mut Simulation<'_>,
+    out: &mut OutputDir,
+    spring: bool,
+    progress_bar: bool,
+    stop: &'static std::sync::atomic::AtomicBool,
+) -> CliResult<Recorded> {
     let csv_index = out.create("timeseries.csv")?;
-    let show_progress = !a.quiet && std::io::stderr().is_terminal();
+    let show_progress = progress_bar && std::io::stderr().is_terminal();
     let mut progress = |f: f64| {
         if show_progress {
             let n = (f * 40.0) as usize;
@@ -227,14 +270,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         tip: first.reference_tip.is_some() && !spring,
     };
     let csv = out.file(csv_index);
-    csv.write(Sample::COLUMNS.join(",").as_bytes());
-    if refs.q {
-        csv.write(b",q1_ref,q2_ref");
-    }
-    if refs.tip {
-        csv.write(b",x_ref,y_ref");
-    }
-    csv.write(b"\n");
+    write_header(csv, refs);
     let mut tee = Tee {
         csv: CsvRecorder {
             out: csv,
@@ -250,7 +286,6 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             stop: Some(stop),
         },
     );
-    drop(sim);
     let kept = tee.thinned.into_samples();
     let run_time = started.elapsed().as_secs_f64();
     if show_progress {
@@ -258,71 +293,97 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     }
     let csv = out.file(csv_index);
     csv.flush();
-    if csv.failed() {
+    Ok(Recorded {
+        run,
+        csv_index,
+        kept,
+        run_time,
+    })
+}
+
+/// The CSV's first line: the fixed columns, then the reference columns it has.
+fn write_header(csv: &mut OutFile, refs: References) {
+    csv.write(Sample::COLUMNS.join(",").as_bytes());
+    if refs.q {
+        csv.write(b",q1_ref,q2_ref");
+    }
+    if refs.tip {
+        csv.write(b",x_ref,y_ref");
+    }
+    csv.write(b"\n");
+}
+
+/// The pictures and `summary.json`, then the folder's commit (every file appears at once).
+/// Returns the report and how many pictures were written.
+fn write_outputs(
+    ctx: &Context,
+    a: &Args,
+    sc: &Scenario,
+    r: &Recorded,
+    mut out: OutputDir,
+) -> CliResult<(RunReport, usize)> {
+    if out.file(r.csv_index).failed() {
         // Commit reports the first write error (and removes every temporary).
         out.commit()?;
         return Err(CliError::io("cannot write timeseries.csv"));
     }
     let mut pictures = 0;
     if !a.no_plots {
-        pictures = put_pictures(&sc, &kept, &mut out)?;
+        pictures = put_pictures(sc, &r.kept, &mut out)?;
     }
-    let units = crate::report::Units {
+    let units = elbow_scenario::report::Units {
         deg: ctx.deg,
         absolute: ctx.absolute,
     };
-    let mut report = RunReport::new(&sc, &run, run_time, units);
+    let mut report = RunReport::new(sc, &r.run, r.run_time, units);
     report.peak_memory_mb = peak_memory_mb();
-    let mut summary = serde_json::to_value(&report).unwrap_or_default();
-    crate::context::no_negative_zero(&mut summary);
-    let summary = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
-    out.put("summary.json", summary.as_bytes())?;
+    out.put("summary.json", report.summary_json().as_bytes())?;
     out.commit()?;
+    Ok((report, pictures))
+}
 
+/// The summary on standard output: the report as JSON (`--json`), or for people.
+fn print_report(ctx: &Context, a: &Args, sc: &Scenario, report: &RunReport, pictures: usize) {
     if ctx.json {
-        ctx.print_json(&serde_json::to_value(&report).unwrap_or_default());
-    } else {
-        println!("{}", report.human(sc.description.as_deref()));
+        ctx.print_json(&report.to_json());
+        return;
+    }
+    println!("{}", report.human(sc.description.as_deref()));
+    println!(
+        "  wrote {}/timeseries.csv and summary.json",
+        a.out.display()
+    );
+    if pictures > 0 {
         println!(
-            "  wrote {}/timeseries.csv and summary.json",
+            "  pictures: {pictures} files in {}/plots, animation.gif, player.html",
             a.out.display()
         );
-        if pictures > 0 {
-            println!(
-                "  pictures: {pictures} files in {}/plots, animation.gif, player.html",
-                a.out.display()
-            );
-        }
     }
+}
+
+/// A run that did not complete is an error (its kind gives the exit status); the rows
+/// computed up to then are kept.
+fn outcome_result(label: &str, a: &Args, run: &elbow::sim::Run) -> CliResult<()> {
+    let Some(kind) = elbow_scenario::report::outcome_kind(&run.outcome) else {
+        return Ok(());
+    };
     let kept_rows = format!(
         "kept {} rows in {} up to that point",
         run.summary.rows,
         a.out.join("timeseries.csv").display()
     );
-    match &run.outcome {
-        Outcome::Completed => Ok(()),
-        Outcome::Diverged { .. } => Err(CliError {
-            message: format!("{}; {kept_rows}", crate::report::outcome_text(&run.outcome)),
-            code: EXIT_DIVERGED,
-        }),
-        Outcome::ControllerFailed { .. } => Err(CliError {
-            message: format!(
-                "{label}: {}; {kept_rows}",
-                crate::report::outcome_text(&run.outcome)
-            ),
-            code: EXIT_INPUT,
-        }),
-        Outcome::Interrupted { .. } => Err(CliError {
-            message: format!("{}; {kept_rows}", crate::report::outcome_text(&run.outcome)),
-            code: EXIT_INTERRUPTED,
-        }),
-    }
+    let text = elbow_scenario::report::outcome_text(&run.outcome);
+    let message = match &run.outcome {
+        Outcome::ControllerFailed { .. } => format!("{label}: {text}; {kept_rows}"),
+        _ => format!("{text}; {kept_rows}"),
+    };
+    Err(CliError::new(kind, message))
 }
 
 /// Render the pictures into the output folder (visible at its commit). Returns how many.
 fn put_pictures(sc: &Scenario, samples: &[Sample], out: &mut OutputDir) -> CliResult<usize> {
     // The reference, the set point and the work terms, from the samples themselves.
-    let spring = matches!(sc.controller_kind.as_str(), "stiffness" | "impedance");
+    let spring = sc.controller_kind.is_spring();
     let series = |f: &dyn Fn(&Sample) -> Option<elbow::Vec2>| -> Option<Vec<elbow::Vec2>> {
         samples.iter().map(f).collect()
     };

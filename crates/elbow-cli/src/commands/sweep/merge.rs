@@ -1,7 +1,7 @@
 //! Stage 3 of a sweep: merging shard files.
 
 use crate::error::{CliError, CliResult};
-use crate::files::read_text;
+use elbow_scenario::source::read_text;
 use std::path::{Path, PathBuf};
 
 /// Combine shard outputs: same header, rows sorted by index, no duplicates.
@@ -11,6 +11,23 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
             "elbow sweep merge needs the shard files: elbow sweep merge a.csv b.csv --out all.csv",
         ));
     }
+    let (header, mut rows) = read_shards(files)?;
+    let gaps = check_rows(&mut rows, allow_gaps)?;
+    let mut text = header.unwrap_or_default();
+    text.push('\n');
+    for (_, r) in &rows {
+        text.push_str(r);
+        text.push('\n');
+    }
+    let _lock = elbow_scenario::output::Lock::for_file(out)?;
+    elbow_scenario::output::write_file(out, text.as_bytes())?;
+    print_merged(files, out, rows.len(), gaps, json);
+    Ok(())
+}
+
+/// The shard files' common header and all their rows, `(index, line)`, each row checked
+/// for its width and its index.
+fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<(u64, String)>)> {
     let mut header: Option<String> = None;
     let mut rows: Vec<(u64, String)> = Vec::new();
     for f in files {
@@ -61,6 +78,12 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
             rows.push((idx, line.to_string()));
         }
     }
+    Ok((header, rows))
+}
+
+/// Sort the rows by index; refuse a point given twice, no rows at all, and (unless
+/// allowed) gaps. Returns the number of gaps.
+fn check_rows(rows: &mut [(u64, String)], allow_gaps: bool) -> CliResult<usize> {
     rows.sort_by_key(|r| r.0);
     if let Some(w) = rows.windows(2).find(|w| w[0].0 == w[1].0) {
         return Err(CliError::input(format!(
@@ -84,19 +107,16 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
             "{gaps} gaps in the indices (the first missing point is {first}): a shard is missing or unfinished; add it, finish it with --resume, or accept gaps with --allow-gaps"
         )));
     }
-    let mut text = header.unwrap_or_default();
-    text.push('\n');
-    for (_, r) in &rows {
-        text.push_str(r);
-        text.push('\n');
-    }
-    let _lock = crate::output::Lock::for_file(out)?;
-    crate::output::write_file(out, text.as_bytes())?;
+    Ok(gaps)
+}
+
+/// The command's summary line (or JSON object).
+fn print_merged(files: &[PathBuf], out: &Path, rows: usize, gaps: usize, json: bool) {
     if json {
         println!(
             "{}",
             serde_json::json!({
-                "rows": rows.len(),
+                "rows": rows,
                 "files": files.len(),
                 "gaps": gaps,
                 "out": out.display().to_string(),
@@ -105,11 +125,10 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
     } else if gaps > 0 {
         println!(
             "merged {} rows into {} ({gaps} gaps in the indices: some shards are missing)",
-            rows.len(),
+            rows,
             out.display()
         );
     } else {
-        println!("merged {} rows into {}", rows.len(), out.display());
+        println!("merged {} rows into {}", rows, out.display());
     }
-    Ok(())
 }

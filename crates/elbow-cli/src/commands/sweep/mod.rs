@@ -2,7 +2,7 @@
 //! `elbow sweep merge FILES... --out FILE [--allow-gaps]`: many runs of one scenario with some
 //! of its values varied, in parallel, one summary row per run.
 //!
-//! The stages: [`plan`] reads the spec and numbers the points (nothing runs, nothing is
+//! The stages: the plan (`elbow_scenario::sweep::Plan`) reads the spec and numbers the points (nothing runs, nothing is
 //! allocated per point, before the point count and the CSV size are checked); [`run`] runs
 //! this shard's points on worker threads and streams their rows, in index order, through a
 //! bounded reorder buffer; [`merge`] puts shard files back together.
@@ -12,7 +12,6 @@
 //! the shard defaults to the array task (`SLURM_ARRAY_TASK_ID`, `_MIN`, `_COUNT`/`_MAX`).
 
 mod merge;
-pub(crate) mod plan;
 mod run;
 
 use crate::context::{at_least_one, positive, Context};
@@ -71,10 +70,10 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         )));
     }
     let shard = match &a.shard {
-        Some(s) => plan::parse_shard(s)?,
-        None => plan::slurm_shard()?.unwrap_or((0, 1)),
+        Some(s) => elbow_scenario::sweep::parse_shard(s)?,
+        None => elbow_scenario::sweep::slurm_shard()?.unwrap_or((0, 1)),
     };
-    let plan = plan::Plan::read(&a.spec, ctx.arm_given.then_some(&ctx.arm))?;
+    let plan = elbow_scenario::sweep::Plan::read(&a.spec, ctx.arm_given.then_some(&ctx.arm))?;
     run::run(
         &plan,
         &run::Settings {

@@ -7,10 +7,10 @@
 //! every finished row is kept (written, then the file committed), and the command exits
 //! with 130; `--resume` then runs only the missing points.
 
-use super::plan::{cell, Plan};
-use crate::error::{CliError, CliResult, EXIT_INTERRUPTED};
-use crate::output::{Lock, OutFile};
-use crate::report::SWEEP_COLUMNS;
+use elbow_scenario::sweep::{cell, Plan};
+use crate::error::{CliError, CliResult, ErrorKind};
+use elbow_scenario::output::{Lock, OutFile};
+use elbow_scenario::report::SWEEP_COLUMNS;
 use std::collections::BTreeMap;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -179,7 +179,67 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     let (k, n) = s.shard;
     // This shard's points: index = k + n·position.
     let count = plan.total.saturating_sub(k).div_ceil(n);
+    check_size(plan, s, count)?;
+    // One writer per output file.
+    let _lock = Lock::for_file(&s.out)?;
     let header = plan.header();
+    let carried = if s.resume {
+        earlier_rows(&s.out, &header, plan)?
+    } else {
+        Earlier::default()
+    };
+    let (out, outside) = open_output(s, &header, &carried, count)?;
+    let work = Work {
+        plan,
+        carried: &carried,
+        shard: s.shard,
+        count,
+        window: WINDOW * s.threads as u64,
+        show: !s.quiet && std::io::stderr().is_terminal(),
+        stop: crate::signals::stop_flag(),
+        writer: Mutex::new(Writer {
+            out,
+            pending: BTreeMap::new(),
+            next: 0,
+            written: 0,
+            failed: 0,
+        }),
+        room: Condvar::new(),
+        next_position: AtomicU64::new(0),
+        finished: AtomicU64::new(0),
+        reused: AtomicU64::new(0),
+    };
+    let started = std::time::Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..s.threads {
+            scope.spawn(|| work.worker());
+        }
+    });
+    if work.show {
+        let _ = writeln!(std::io::stderr());
+    }
+    let tally = work.finish()?;
+    let seconds = started.elapsed().as_secs_f64();
+    let picture = if tally.interrupted {
+        None
+    } else {
+        picture(plan, &s.out)?
+    };
+    print_tally(plan, s, &tally, outside, seconds, picture.as_deref());
+    if tally.interrupted {
+        return Err(CliError::new(
+            ErrorKind::Interrupted,
+            format!(
+                "interrupted; kept the finished rows in {}: run again with --resume to finish",
+                s.out.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuse a shard whose CSV would be larger than `--max-output-gb`, before anything runs.
+fn check_size(plan: &Plan, s: &Settings, count: u64) -> CliResult<()> {
     let row_bytes = 24.0 * (1 + plan.keys.len() + SWEEP_COLUMNS.len()) as f64 + 200.0;
     let gb = count as f64 * row_bytes / 1e9;
     if gb > s.max_output_gb {
@@ -188,22 +248,29 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
             plan.name, s.max_output_gb
         )));
     }
-    // One writer per output file.
-    let _lock = Lock::for_file(&s.out)?;
-    let carried = if s.resume {
-        earlier_rows(&s.out, &header, plan)?
-    } else {
-        Earlier::default()
-    };
+    Ok(())
+}
+
+/// Whether point `idx` is this shard's (`k + n·position`, `position < count`).
+fn in_shard((k, n): (u64, u64), count: u64, idx: u64) -> bool {
+    idx >= k && (idx - k).is_multiple_of(n) && (idx - k) / n < count
+}
+
+/// Start the output: the header, then the earlier rows of points outside this shard, which
+/// stay, first (this shard's rows are written in their place in the index order, as the
+/// workers reach them). Returns the file and how many rows it carried over.
+fn open_output(
+    s: &Settings,
+    header: &str,
+    carried: &Earlier,
+    count: u64,
+) -> CliResult<(OutFile, u64)> {
     let mut out = OutFile::create(&s.out)?;
     out.write(header.as_bytes());
     out.write(b"\n");
-    // Rows of points outside this shard stay, first; this shard's rows are written in
-    // their place in the index order, as the workers reach them.
-    let mine = |idx: u64| idx >= k && (idx - k).is_multiple_of(n) && (idx - k) / n < count;
     let mut outside = 0u64;
     for &(idx, _, _) in &carried.rows {
-        if !mine(idx) {
+        if !in_shard(s.shard, count, idx) {
             if let Some(r) = carried.get(idx) {
                 out.write(r.as_bytes());
                 out.write(b"\n");
@@ -211,129 +278,169 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
             }
         }
     }
-    let reused = AtomicU64::new(0);
-    let stop = crate::signals::stop_flag();
-    let writer = Mutex::new(Writer {
-        out,
-        pending: BTreeMap::new(),
-        next: 0,
-        written: 0,
-        failed: 0,
-    });
-    let room = Condvar::new();
-    let next_position = AtomicU64::new(0);
-    let finished = AtomicU64::new(0);
-    let show = !s.quiet && std::io::stderr().is_terminal();
-    let window = WINDOW * s.threads as u64;
-    let started = std::time::Instant::now();
-    std::thread::scope(|scope| {
-        for _ in 0..s.threads {
-            scope.spawn(|| loop {
-                if stop.load(Ordering::Relaxed) {
-                    break;
+    Ok((out, outside))
+}
+
+/// What the workers share: the plan, the rows carried over, the output behind its lock,
+/// and the counters.
+struct Work<'a> {
+    plan: &'a Plan,
+    carried: &'a Earlier,
+    shard: (u64, u64),
+    count: u64,
+    /// Points a worker may run ahead of the output, all threads together.
+    window: u64,
+    show: bool,
+    stop: &'static std::sync::atomic::AtomicBool,
+    writer: Mutex<Writer>,
+    room: Condvar,
+    next_position: AtomicU64,
+    finished: AtomicU64,
+    reused: AtomicU64,
+}
+
+/// How the shard went.
+struct Tally {
+    written: u64,
+    ran: u64,
+    failed: u64,
+    interrupted: bool,
+}
+
+impl Work<'_> {
+    /// One worker: take the next point, wait until it is within the window of the output,
+    /// run it (or reuse its earlier row), hand its row to the writer; until the points run
+    /// out, the output fails or a signal stops the sweep.
+    fn worker(&self) {
+        let (k, n) = self.shard;
+        while !self.stop.load(Ordering::Relaxed) {
+            let pos = self.next_position.fetch_add(1, Ordering::Relaxed);
+            if pos >= self.count {
+                break;
+            }
+            if !self.wait_for_room(pos) {
+                return;
+            }
+            let index = k + n * pos;
+            let row = match self.carried.get(index) {
+                Some(r) => {
+                    self.reused.fetch_add(1, Ordering::Relaxed);
+                    Some(format!("{r}\n"))
                 }
-                let pos = next_position.fetch_add(1, Ordering::Relaxed);
-                if pos >= count {
-                    break;
-                }
-                let index = k + n * pos;
-                // Stay within the window of the output.
-                {
-                    let Ok(mut w) = writer.lock() else { break };
-                    while pos >= w.next + window && !stop.load(Ordering::Relaxed) {
-                        w = match room.wait_timeout(w, Duration::from_millis(50)) {
-                            Ok((w, _)) => w,
-                            Err(_) => return,
-                        };
-                    }
-                }
-                let row = match carried.get(index) {
-                    Some(r) => {
-                        reused.fetch_add(1, Ordering::Relaxed);
-                        Some(format!("{r}\n"))
-                    }
-                    // One point's row: `index, values..., status, reason, metrics...`; the
-                    // same number of cells whatever happened (`None`: interrupted).
-                    None => plan.run_row(index, Some(stop)).map(|r| r + "\n"),
-                };
-                let Some(row) = row else { break };
-                let Ok(mut w) = writer.lock() else { break };
-                if row.split(',').nth(1 + plan.keys.len()) == Some("invalid") {
-                    w.failed += 1;
-                }
-                w.pending.insert(pos, row);
-                w.drain();
-                if w.out.failed() {
-                    stop.store(true, Ordering::Relaxed);
-                }
-                drop(w);
-                room.notify_all();
-                let f = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                if show && (f.is_multiple_of(64) || f == count) {
-                    let mut e = std::io::stderr().lock();
-                    let _ = write!(e, "\r{f}/{count} runs");
-                }
-            });
+                // One point's row: `index, values..., status, reason, metrics...`; the
+                // same number of cells whatever happened (`None`: interrupted).
+                None => self.plan.run_row(index, Some(self.stop)).map(|r| r + "\n"),
+            };
+            let Some(row) = row else { break };
+            if !self.hand_over(pos, row) {
+                break;
+            }
         }
-    });
-    if show {
-        let _ = writeln!(std::io::stderr());
     }
-    let mut w = writer
-        .into_inner()
-        .map_err(|_| CliError::io("a sweep worker failed; nothing was written"))?;
-    // Interrupted: keep every finished row, also those after a point still running.
-    let rest = std::mem::take(&mut w.pending);
-    for row in rest.into_values() {
-        w.out.write(row.as_bytes());
-        w.written += 1;
+
+    /// Wait until position `pos` is within the window of the output (`false`: the lock is
+    /// poisoned).
+    fn wait_for_room(&self, pos: u64) -> bool {
+        let Ok(mut w) = self.writer.lock() else {
+            return false;
+        };
+        while pos >= w.next + self.window && !self.stop.load(Ordering::Relaxed) {
+            w = match self.room.wait_timeout(w, Duration::from_millis(50)) {
+                Ok((w, _)) => w,
+                Err(_) => return false,
+            };
+        }
+        true
     }
-    let interrupted = w.next < count && stop.load(Ordering::Relaxed) && !w.out.failed();
-    let (written, failed) = (w.written, w.failed);
-    w.out.commit()?;
-    let ran = written.saturating_sub(reused.into_inner());
-    let seconds = started.elapsed().as_secs_f64();
-    let picture = if interrupted {
-        None
-    } else {
-        picture(plan, &s.out)?
-    };
+
+    /// Give the writer the row of position `pos`, and show the progress (`false`: the lock
+    /// is poisoned).
+    fn hand_over(&self, pos: u64, row: String) -> bool {
+        let Ok(mut w) = self.writer.lock() else {
+            return false;
+        };
+        if row.split(',').nth(1 + self.plan.keys.len()) == Some("invalid") {
+            w.failed += 1;
+        }
+        w.pending.insert(pos, row);
+        w.drain();
+        if w.out.failed() {
+            self.stop.store(true, Ordering::Relaxed);
+        }
+        drop(w);
+        self.room.notify_all();
+        let f = self.finished.fetch_add(1, Ordering::Relaxed) + 1;
+        if self.show && (f.is_multiple_of(64) || f == self.count) {
+            let mut e = std::io::stderr().lock();
+            let _ = write!(e, "\r{f}/{} runs", self.count);
+        }
+        true
+    }
+
+    /// Write what is left and commit the file. Interrupted: keep every finished row, also
+    /// those after a point still running.
+    fn finish(self) -> CliResult<Tally> {
+        let mut w = self
+            .writer
+            .into_inner()
+            .map_err(|_| CliError::io("a sweep worker failed; nothing was written"))?;
+        let rest = std::mem::take(&mut w.pending);
+        for row in rest.into_values() {
+            w.out.write(row.as_bytes());
+            w.written += 1;
+        }
+        let interrupted =
+            w.next < self.count && self.stop.load(Ordering::Relaxed) && !w.out.failed();
+        let (written, failed) = (w.written, w.failed);
+        w.out.commit()?;
+        Ok(Tally {
+            written,
+            ran: written.saturating_sub(self.reused.into_inner()),
+            failed,
+            interrupted,
+        })
+    }
+}
+
+/// The command's summary line (or JSON object).
+fn print_tally(
+    plan: &Plan,
+    s: &Settings,
+    t: &Tally,
+    outside: u64,
+    seconds: f64,
+    picture: Option<&Path>,
+) {
+    let (k, n) = s.shard;
+    let count = plan.total.saturating_sub(k).div_ceil(n);
     if s.json {
         let mut v = serde_json::json!({
-            "rows": written + outside,
-            "ran": ran,
-            "failed": failed,
+            "rows": t.written + outside,
+            "ran": t.ran,
+            "failed": t.failed,
             "points": plan.total,
             "shard": [k + 1, n],
             "out": s.out.display().to_string(),
-            "interrupted": interrupted,
+            "interrupted": t.interrupted,
             "run_time_s": seconds,
         });
-        if let (Some(p), Some(o)) = (&picture, v.as_object_mut()) {
+        if let (Some(p), Some(o)) = (picture, v.as_object_mut()) {
             o.insert("picture".into(), serde_json::json!(p.display().to_string()));
         }
         println!("{v}");
     } else {
         println!(
-            "{ran} runs ({failed} invalid) of {count} in shard {}/{n} of {} points in {seconds:.2} s -> {}",
+            "{} runs ({} invalid) of {count} in shard {}/{n} of {} points in {seconds:.2} s -> {}",
+            t.ran,
+            t.failed,
             k + 1,
             plan.total,
             s.out.display()
         );
-        if let Some(p) = &picture {
+        if let Some(p) = picture {
             println!("  picture: {}", p.display());
         }
     }
-    if interrupted {
-        return Err(CliError {
-            message: format!(
-                "interrupted; kept the finished rows in {}: run again with --resume to finish",
-                s.out.display()
-            ),
-            code: EXIT_INTERRUPTED,
-        });
-    }
-    Ok(())
 }
 
 /// The most rows drawn; a larger sweep gets no picture (its CSV is the result, and a
@@ -406,6 +513,6 @@ fn picture(plan: &Plan, out: &Path) -> CliResult<Option<PathBuf>> {
     })
     .map_err(|e| CliError::io(format!("cannot draw the sweep: {e}")))?;
     let path = out.with_extension("png");
-    crate::output::write_file(&path, &bytes)?;
+    elbow_scenario::output::write_file(&path, &bytes)?;
     Ok(Some(path))
 }

@@ -5,7 +5,7 @@
 use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
 use super::trajectory;
 use super::underactuated;
-use crate::error::{CliError, CliResult};
+use crate::error::{Error, Result};
 use elbow::control::{
     CartesianImpedance, CartesianStiffness, ComputedTorque, Controller, ForceControl,
     GravityCompensation, JointPd, Passive, Reference,
@@ -27,7 +27,7 @@ pub struct Built {
 }
 
 impl Built {
-    pub(super) fn of(c: impl Controller + Send + 'static) -> CliResult<Built> {
+    pub(super) fn of(c: impl Controller + Send + 'static) -> Result<Built> {
         Ok(Built {
             controller: Box::new(c),
             force_command: None,
@@ -37,70 +37,117 @@ impl Built {
     }
 }
 
-/// One controller kind.
+/// A controller kind a scenario can name (`kind = "..."`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// `none`: no torque.
+    None,
+    /// `gravity_compensation`: `tau = g(q)`.
+    GravityCompensation,
+    /// `pd`: joint PD about a target.
+    Pd,
+    /// `computed_torque`: inverse dynamics along a reference.
+    ComputedTorque,
+    /// `stiffness`: a virtual Cartesian spring (`tau = J^T (K (x0 - x) - D xd)`).
+    Stiffness,
+    /// `impedance`: a Cartesian impedance with a desired inertia.
+    Impedance,
+    /// `force`: a commanded contact force.
+    Force,
+    /// `lqr`: a linear-quadratic regulator about an equilibrium.
+    Lqr,
+    /// `swing_up`: energy pumping, then an LQR.
+    SwingUp,
+}
+
+impl ControllerKind {
+    /// The name a scenario file writes (`kind = "pd"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::None => "none",
+            ControllerKind::GravityCompensation => "gravity_compensation",
+            ControllerKind::Pd => "pd",
+            ControllerKind::ComputedTorque => "computed_torque",
+            ControllerKind::Stiffness => "stiffness",
+            ControllerKind::Impedance => "impedance",
+            ControllerKind::Force => "force",
+            ControllerKind::Lqr => "lqr",
+            ControllerKind::SwingUp => "swing_up",
+        }
+    }
+
+    /// Whether the controller is a virtual spring about a set point `x0` (`stiffness`,
+    /// `impedance`): its tip reference is that set point, not a path to track, so it is
+    /// drawn as a point and kept out of the CSV's reference columns.
+    pub fn is_spring(self) -> bool {
+        matches!(self, ControllerKind::Stiffness | ControllerKind::Impedance)
+    }
+}
+
+/// One controller kind: its keys and builder.
 pub struct Kind {
-    /// `kind = "..."` in the file.
-    pub name: &'static str,
+    /// Which kind (its name is what the file writes).
+    pub kind: ControllerKind,
     /// The keys it takes besides `kind`.
     pub keys: &'static [&'static str],
     /// Those of them it cannot do without.
     pub required: &'static [&'static str],
     /// Builds it from the keys given.
-    pub build: fn(&Params) -> CliResult<Built>,
+    pub build: fn(&Params) -> Result<Built>,
 }
 
 /// Every controller kind a scenario can name.
 pub const KINDS: &[Kind] = &[
     Kind {
-        name: "none",
+        kind: ControllerKind::None,
         keys: &[],
         required: &[],
         build: |_| Built::of(Passive),
     },
     Kind {
-        name: "gravity_compensation",
+        kind: ControllerKind::GravityCompensation,
         keys: &[],
         required: &[],
         build: |_| Built::of(GravityCompensation),
     },
     Kind {
-        name: "pd",
+        kind: ControllerKind::Pd,
         keys: &["kp", "kd", "target", "gravity_compensation"],
         required: &["kp", "kd", "target"],
         build: pd,
     },
     Kind {
-        name: "computed_torque",
+        kind: ControllerKind::ComputedTorque,
         keys: &["kp", "kd", "target", "trajectory"],
         required: &["kp", "kd"],
         build: computed_torque,
     },
     Kind {
-        name: "stiffness",
+        kind: ControllerKind::Stiffness,
         keys: &["stiffness", "damping", "x0", "gravity_compensation"],
         required: &["stiffness", "x0"],
         build: stiffness,
     },
     Kind {
-        name: "impedance",
+        kind: ControllerKind::Impedance,
         keys: &["stiffness", "damping", "inertia", "x0"],
         required: &["stiffness", "inertia", "x0"],
         build: impedance,
     },
     Kind {
-        name: "force",
+        kind: ControllerKind::Force,
         keys: &["force", "damping", "integral_gain", "gravity_compensation"],
         required: &["force"],
         build: force,
     },
     Kind {
-        name: "lqr",
+        kind: ControllerKind::Lqr,
         keys: underactuated::LQR_KEYS,
         required: &[],
         build: underactuated::lqr,
     },
     Kind {
-        name: "swing_up",
+        kind: ControllerKind::SwingUp,
         keys: underactuated::SWING_UP_KEYS,
         required: &[],
         build: underactuated::swing_up,
@@ -127,34 +174,34 @@ impl Params<'_> {
             .find(|(k, _)| k.get_ref() == key)
             .map(|(_, v)| v)
     }
-    fn missing(&self, what: &str) -> CliError {
+    fn missing(&self, what: &str) -> Error {
         self.loc.err(
             self.span.clone(),
             format!("controller kind = \"{}\" needs {what}", self.kind),
         )
     }
-    fn need(&self, key: &str) -> CliResult<&Spanned<toml::Value>> {
+    fn need(&self, key: &str) -> Result<&Spanned<toml::Value>> {
         self.get(key).ok_or_else(|| self.missing(key))
     }
     fn key(&self, key: &str) -> String {
         format!("controller.{key}")
     }
-    fn gain2(&self, key: &str) -> CliResult<Vec2> {
+    fn gain2(&self, key: &str) -> Result<Vec2> {
         self.loc.gain2(&self.key(key), self.need(key)?)
     }
-    fn matrix(&self, key: &str) -> CliResult<Option<Mat2>> {
+    fn matrix(&self, key: &str) -> Result<Option<Mat2>> {
         self.get(key)
             .map(|v| self.loc.gain_matrix(&self.key(key), v))
             .transpose()
     }
-    fn point(&self, key: &str) -> CliResult<Vec2> {
+    fn point(&self, key: &str) -> Result<Vec2> {
         self.loc.pair(&self.key(key), self.need(key)?)
     }
-    pub(super) fn angles(&self, key: &str) -> CliResult<Vec2> {
+    pub(super) fn angles(&self, key: &str) -> Result<Vec2> {
         let q = self.point(key)?;
         Ok([q[0] * self.loc.angle, q[1] * self.loc.angle])
     }
-    fn flag(&self, key: &str, default: bool) -> CliResult<bool> {
+    fn flag(&self, key: &str, default: bool) -> Result<bool> {
         self.get(key)
             .map_or(Ok(default), |v| self.loc.boolean(&self.key(key), v))
     }
@@ -172,7 +219,23 @@ pub fn build(
     trajectory: Option<&Spanned<TrajectorySpec>>,
     arm: &Arm,
     control_period: Option<f64>,
-) -> CliResult<(Built, String)> {
+) -> Result<(Built, ControllerKind)> {
+    let kind = kind_of(loc, table)?;
+    check_keys(loc, table, kind)?;
+    let params = Params {
+        loc,
+        kind: kind.kind.name(),
+        table: table.get_ref(),
+        span: table.span(),
+        trajectory,
+        arm,
+        control_period,
+    };
+    Ok(((kind.build)(&params)?, kind.kind))
+}
+
+/// The table entry of `kind = "..."`; an unknown kind lists the known ones.
+fn kind_of(loc: &Locator, table: &Spanned<ControllerTable>) -> Result<&'static Kind> {
     let t = table.get_ref();
     let Some((_, kind_value)) = t.iter().find(|(k, _)| k.get_ref() == "kind") else {
         return loc.at(
@@ -186,19 +249,30 @@ pub fn build(
             format!("controller kind must be a string: one of {}", names()),
         );
     };
-    let Some(kind) = KINDS.iter().find(|k| k.name == kind_name) else {
-        let names: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
-        let hint = nearest(kind_name, &names)
-            .map(|n| format!("did you mean \"{n}\"? "))
-            .unwrap_or_default();
-        return loc.at(
-            kind_value.span(),
-            format!(
-                "controller kind = \"{kind_name}\" is not known: {hint}use one of {}",
-                self::names()
-            ),
-        );
-    };
+    KINDS
+        .iter()
+        .find(|k| k.kind.name() == kind_name)
+        .map_or_else(
+            || {
+                let names: Vec<&str> = KINDS.iter().map(|k| k.kind.name()).collect();
+                let hint = nearest(kind_name, &names)
+                    .map(|n| format!("did you mean \"{n}\"? "))
+                    .unwrap_or_default();
+                loc.at(
+                    kind_value.span(),
+                    format!(
+                        "controller kind = \"{kind_name}\" is not known: {hint}use one of {}",
+                        self::names()
+                    ),
+                )
+            },
+            Ok,
+        )
+}
+
+/// Every key of the table is one `kind` takes, and the keys it needs are there.
+fn check_keys(loc: &Locator, table: &Spanned<ControllerTable>, kind: &Kind) -> Result<()> {
+    let (t, kind_name) = (table.get_ref(), kind.kind.name());
     for key in t.keys() {
         let k = key.get_ref().as_str();
         if k == "kind" || kind.keys.contains(&k) {
@@ -219,13 +293,11 @@ pub fn build(
             ),
         );
     }
-    let missing: Vec<&str> = kind
+    let missing = kind
         .required
         .iter()
-        .copied()
-        .filter(|r| !t.keys().any(|k| k.get_ref() == r))
-        .collect();
-    if !missing.is_empty() {
+        .any(|r| !t.keys().any(|k| k.get_ref() == r));
+    if missing {
         let list = match kind.required {
             [one] => one.to_string(),
             [init @ .., last] => format!("{} and {last}", init.join(", ")),
@@ -236,23 +308,18 @@ pub fn build(
             format!("controller kind = \"{kind_name}\" needs {list}"),
         );
     }
-    let params = Params {
-        loc,
-        kind: kind_name,
-        table: t,
-        span: table.span(),
-        trajectory,
-        arm,
-        control_period,
-    };
-    Ok(((kind.build)(&params)?, kind_name.to_string()))
+    Ok(())
 }
 
 fn names() -> String {
-    KINDS.iter().map(|k| k.name).collect::<Vec<_>>().join(", ")
+    KINDS
+        .iter()
+        .map(|k| k.kind.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
-fn pd(p: &Params) -> CliResult<Built> {
+fn pd(p: &Params) -> Result<Built> {
     let (kp, kd, target) = (p.gain2("kp")?, p.gain2("kd")?, p.angles("target")?);
     let gc = p.flag("gravity_compensation", false)?;
     Built::of(
@@ -261,7 +328,7 @@ fn pd(p: &Params) -> CliResult<Built> {
     )
 }
 
-fn computed_torque(p: &Params) -> CliResult<Built> {
+fn computed_torque(p: &Params) -> Result<Built> {
     let (kp, kd) = (p.gain2("kp")?, p.gain2("kd")?);
     let reference = match (p.trajectory, p.get("target")) {
         (Some(t), None) => trajectory::build(p.loc, t, p.arm)?,
@@ -287,7 +354,7 @@ fn computed_torque(p: &Params) -> CliResult<Built> {
     })
 }
 
-fn stiffness(p: &Params) -> CliResult<Built> {
+fn stiffness(p: &Params) -> Result<Built> {
     let k = p
         .matrix("stiffness")?
         .ok_or_else(|| p.missing("stiffness"))?;
@@ -298,7 +365,7 @@ fn stiffness(p: &Params) -> CliResult<Built> {
     Built::of(p.loc.lib(span, CartesianStiffness::new(k, d, x0, gc))?)
 }
 
-fn impedance(p: &Params) -> CliResult<Built> {
+fn impedance(p: &Params) -> Result<Built> {
     let k = p
         .matrix("stiffness")?
         .ok_or_else(|| p.missing("stiffness"))?;
@@ -309,7 +376,7 @@ fn impedance(p: &Params) -> CliResult<Built> {
     Built::of(p.loc.lib(span, CartesianImpedance::new(k, d, m, x0))?)
 }
 
-fn force(p: &Params) -> CliResult<Built> {
+fn force(p: &Params) -> Result<Built> {
     let f = p
         .get("force")
         .ok_or_else(|| p.missing("force = [fx, fy] (N, pushed by the tip)"))?;

@@ -20,7 +20,7 @@
 
 use super::controller::{Built, Params};
 use super::spec::shown;
-use crate::error::CliResult;
+use crate::error::Result;
 use elbow::lqr::{design, LqrDesign, Weights, UPRIGHT};
 use elbow::underactuated::{Lqr, SwingUp, SwingUpGains};
 use std::ops::Range;
@@ -31,7 +31,7 @@ pub const LQR_KEYS: &[&str] = &["q", "r", "at"];
 pub const SWING_UP_KEYS: &[&str] = &["q", "r", "at", "k_e", "k_p", "k_d", "threshold"];
 
 /// One or more finite numbers: `x` or `[x, y, …]`.
-fn numbers(p: &Params, key: &str) -> CliResult<Option<Vec<f64>>> {
+fn numbers(p: &Params, key: &str) -> Result<Option<Vec<f64>>> {
     let Some(v) = p.get(key) else {
         return Ok(None);
     };
@@ -56,7 +56,7 @@ fn numbers(p: &Params, key: &str) -> CliResult<Option<Vec<f64>>> {
     }
 }
 
-fn scalar(p: &Params, key: &str) -> CliResult<Option<f64>> {
+fn scalar(p: &Params, key: &str) -> Result<Option<f64>> {
     p.get(key)
         .map(|v| p.loc.scalar(&format!("controller.{key}"), v))
         .transpose()
@@ -76,7 +76,7 @@ fn blame(p: &Params, e: &elbow::Error) -> Range<usize> {
     p.span_of(key)
 }
 
-fn lqr_design(p: &Params) -> CliResult<LqrDesign> {
+fn lqr_design(p: &Params) -> Result<LqrDesign> {
     let d = Weights::default();
     let q = match numbers(p, "q")? {
         None => d.q,
@@ -101,7 +101,7 @@ fn lqr_design(p: &Params) -> CliResult<LqrDesign> {
 }
 
 /// `kind = "lqr"`.
-pub fn lqr(p: &Params) -> CliResult<Built> {
+pub fn lqr(p: &Params) -> Result<Built> {
     let d = lqr_design(p)?;
     Ok(Built {
         equilibrium: Some(d.equilibrium),
@@ -110,7 +110,7 @@ pub fn lqr(p: &Params) -> CliResult<Built> {
 }
 
 /// `kind = "swing_up"`.
-pub fn swing_up(p: &Params) -> CliResult<Built> {
+pub fn swing_up(p: &Params) -> Result<Built> {
     let d = SwingUpGains::for_arm(p.arm);
     let gains = SwingUpGains {
         k_e: scalar(p, "k_e")?.unwrap_or(d.k_e),

@@ -1,10 +1,14 @@
 //! Stage 1 of a sweep: the spec, its axes and the numbering of its points.
 
-use crate::error::{CliError, CliResult};
-use crate::files::{line_col, read_text, toml_error};
-use crate::scenario::{self, Scenario};
+use crate::arm::arm_table;
+use crate::error::{Error, Result};
+use crate::scenario::{self, Inputs, Scenario};
+use crate::source::{FileSystem, Source};
+use crate::text::{line_col, num, toml_error, Pair};
 use serde::Deserialize;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml::Spanned;
 
 /// The most points one sweep may have (all shards together).
@@ -15,7 +19,7 @@ pub const MAX_POINTS: u64 = 100_000_000;
 struct Vary {
     key: Spanned<String>,
     values: Option<Vec<toml::Value>>,
-    range: Option<Spanned<crate::files::Pair>>,
+    range: Option<Spanned<Pair>>,
     steps: Option<Spanned<i64>>,
 }
 
@@ -84,16 +88,18 @@ pub struct Plan {
     scenario_dir: PathBuf,
     varies_arm: bool,
     arm_override: Option<elbow::Arm>,
+    /// Where an `arm = "FILE"` of the scenario is read from, point by point.
+    source: Arc<dyn Source>,
 }
 
 /// `--shard K/N` → `(K − 1, N)`.
-pub fn parse_shard(s: &str) -> CliResult<(u64, u64)> {
+pub fn parse_shard(s: &str) -> Result<(u64, u64)> {
     let parsed = s
         .split_once('/')
         .and_then(|(k, n)| Some((k.trim().parse::<u64>().ok()?, n.trim().parse::<u64>().ok()?)));
     match parsed {
         Some((k, n)) if n >= 1 && (1..=n).contains(&k) => Ok((k - 1, n)),
-        _ => Err(CliError::input(format!(
+        _ => Err(Error::input(format!(
             "--shard {s}: write K/N with 1 <= K <= N, e.g. 2/8"
         ))),
     }
@@ -101,12 +107,12 @@ pub fn parse_shard(s: &str) -> CliResult<(u64, u64)> {
 
 /// The shard a Slurm job array assigns: task `SLURM_ARRAY_TASK_ID` of the tasks
 /// `SLURM_ARRAY_TASK_MIN ..= SLURM_ARRAY_TASK_MAX` (or `SLURM_ARRAY_TASK_COUNT` of them).
-pub fn slurm_shard() -> CliResult<Option<(u64, u64)>> {
-    let var = |name: &str| -> CliResult<Option<u64>> {
+pub fn slurm_shard() -> Result<Option<(u64, u64)>> {
+    let var = |name: &str| -> Result<Option<u64>> {
         match std::env::var(name) {
             Err(_) => Ok(None),
             Ok(v) => v.trim().parse::<u64>().map(Some).map_err(|_| {
-                CliError::input(format!(
+                Error::input(format!(
                     "{name}={v} is not a whole number; unset it or give --shard K/N"
                 ))
             }),
@@ -120,14 +126,14 @@ pub fn slurm_shard() -> CliResult<Option<(u64, u64)>> {
         (Some(c), _) => c,
         (None, Some(max)) if max >= min => max - min + 1,
         _ => {
-            return Err(CliError::input(
+            return Err(Error::input(
                 "SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is; give --shard K/N",
             ))
         }
     };
     match id.checked_sub(min) {
         Some(k) if k < count => Ok(Some((k, count))),
-        _ => Err(CliError::input(format!(
+        _ => Err(Error::input(format!(
             "SLURM_ARRAY_TASK_ID={id} is outside the array's {count} tasks from {min}; give --shard K/N"
         ))),
     }
@@ -181,211 +187,128 @@ fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), Str
 /// How a value is written in a CSV cell.
 pub fn cell(v: &toml::Value) -> String {
     match v {
-        toml::Value::Float(f) => crate::context::num(*f),
+        toml::Value::Float(f) => num(*f),
         toml::Value::Integer(i) => format!("{i}"),
         other => crate::report::csv_text(&other.to_string()),
     }
 }
 
+/// The scenario a sweep varies, as read: its table (with the spec's `duration`), its name,
+/// text and folder.
+struct BaseScenario {
+    table: toml::Table,
+    name: String,
+    text: String,
+    dir: PathBuf,
+}
+
+/// Errors located in the spec text.
+struct SpecText<'a> {
+    name: &'a str,
+    text: &'a str,
+}
+
+impl SpecText<'_> {
+    fn at(&self, span: Range<usize>, msg: String) -> Error {
+        let (l, c) = line_col(self.text, span.start);
+        Error::input(format!("{}:{l}:{c}: {msg}", self.name))
+    }
+}
+
 impl Plan {
-    /// Read and check the spec file `spec_path` (see [`Plan::from_text`]). `arm` replaces
-    /// the scenario's arm, as the command line's `--arm` does.
-    pub fn read(spec_path: &Path, arm: Option<&elbow::Arm>) -> CliResult<Plan> {
-        let text = read_text(spec_path)?;
+    /// Read and check the spec file `spec_path` from the file system (see
+    /// [`Plan::from_text`]). `arm` replaces the scenario's arm, as the command line's
+    /// `--arm` does.
+    pub fn read(spec_path: &Path, arm: Option<&elbow::Arm>) -> Result<Plan> {
+        let text = FileSystem.read(spec_path)?;
         let base_dir = spec_path.parent().unwrap_or(Path::new(""));
-        Plan::from_text(&spec_path.display().to_string(), &text, base_dir, arm)
+        Plan::from_text(
+            &spec_path.display().to_string(),
+            &text,
+            base_dir,
+            arm,
+            Arc::new(FileSystem),
+        )
     }
 
     /// Read and check a spec from its text: every key, every axis, the point count; point 0
     /// is built to check that every key applies. `name` names the spec in messages
-    /// (`NAME:LINE:COL: ...`); the spec's `scenario = "..."` is relative to `base_dir`.
-    /// `arm` replaces the scenario's arm (the command line's `--arm`).
+    /// (`NAME:LINE:COL: ...`); the spec's `scenario = "..."` is relative to `base_dir`, and
+    /// it (and the scenario's `arm = "FILE"`) is read from `source`. `arm` replaces the
+    /// scenario's arm (the command line's `--arm`).
     pub fn from_text(
         name: &str,
         text: &str,
         base_dir: &Path,
         arm: Option<&elbow::Arm>,
-    ) -> CliResult<Plan> {
-        let name = name.to_string();
-        let spec: SweepSpec = toml::from_str(text).map_err(|e| toml_error(&name, text, &e))?;
-        let at = |span: std::ops::Range<usize>, msg: String| {
-            let (l, c) = line_col(text, span.start);
-            CliError::input(format!("{name}:{l}:{c}: {msg}"))
-        };
-        let scenario_path = base_dir.join(spec.scenario.get_ref());
-        let scenario_text = read_text(&scenario_path).map_err(|e| {
-            at(
-                spec.scenario.span(),
-                format!("scenario = \"{}\": {}", spec.scenario.get_ref(), e.message),
-            )
-        })?;
-        let scenario_name = scenario_path.display().to_string();
-        let mut base: toml::Table = toml::from_str(&scenario_text)
-            .map_err(|e| toml_error(&scenario_name, &scenario_text, &e))?;
-        if let Some(d) = &spec.duration {
-            base.insert("duration".into(), toml::Value::Float(*d.get_ref()));
-        }
-        let scenario_dir = scenario_path
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
-        if spec.vary.is_empty() {
-            return Err(CliError::input(format!(
-                "{name}: add at least one [[vary]] table with key and values or range"
-            )));
-        }
-        let mut keys: Vec<String> = Vec::new();
-        for v in &spec.vary {
-            let k = v.get_ref().key.get_ref();
-            if keys.contains(k) {
-                return Err(at(
-                    v.get_ref().key.span(),
-                    format!("key = \"{k}\" is varied twice; give each key one [[vary]] table"),
-                ));
-            }
-            keys.push(k.clone());
-        }
+        source: Arc<dyn Source>,
+    ) -> Result<Plan> {
+        let spec: SweepSpec = toml::from_str(text).map_err(|e| toml_error(name, text, &e))?;
+        let at = SpecText { name, text };
+        let mut base = read_scenario(&spec, &at, base_dir, source.as_ref())?;
+        let keys = varied_keys(&spec, &at)?;
         // Varying arm parameters needs the arm as an inline table: materialise a file, preset
         // or default arm from the values it resolves to.
         let arm_override = arm.cloned();
         let varies_arm = keys.iter().any(|k| k.starts_with("arm."));
         if varies_arm
-            && (arm_override.is_some() || !matches!(base.get("arm"), Some(toml::Value::Table(_))))
+            && (arm_override.is_some()
+                || !matches!(base.table.get("arm"), Some(toml::Value::Table(_))))
         {
-            let sc = scenario::parse(
-                &scenario_name,
-                &scenario_text,
-                &scenario_dir,
-                arm_override.as_ref(),
-            )?;
-            base.insert("arm".into(), toml::Value::Table(arm_table(&sc.arm)));
-        }
-
-        let random = match &spec.mode {
-            None => false,
-            Some(m) if m.get_ref() == "grid" => false,
-            Some(m) if m.get_ref() == "random" => true,
-            Some(m) => {
-                return Err(at(
-                    m.span(),
-                    format!("mode = \"{}\": use \"grid\" or \"random\"", m.get_ref()),
-                ))
-            }
-        };
-        let mut axes = Vec::new();
-        let mut ranges = Vec::new();
-        for v in &spec.vary {
-            let vr = v.get_ref();
-            let lo_hi = vr.range.as_ref().map(|r| r.get_ref().0);
-            if let Some([lo, hi]) = lo_hi {
-                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                    return Err(at(
-                        v.span(),
-                        format!("range = [{lo}, {hi}] must be finite with lo <= hi"),
-                    ));
-                }
-            }
-            if random {
-                let (Some(r), None, None) = (lo_hi, &vr.values, &vr.steps) else {
-                    return Err(at(
-                        v.span(),
-                        "mode = \"random\" takes range = [lo, hi] (only) for every key".into(),
-                    ));
-                };
-                ranges.push(r);
-                continue;
-            }
-            if let Some(bad) = vr
-                .values
-                .iter()
-                .flatten()
-                .find(|x| matches!(x, toml::Value::Float(f) if !f.is_finite()))
-            {
-                return Err(at(
-                    v.span(),
-                    format!("values: {bad} is not a finite number; give finite values"),
-                ));
-            }
-            axes.push(match (&vr.values, lo_hi, &vr.steps) {
-                (Some(vals), None, None) if !vals.is_empty() => Axis::Values(vals.clone()),
-                (None, Some([lo, hi]), Some(n)) => {
-                    let steps = *n.get_ref();
-                    if !(1..=MAX_POINTS as i64).contains(&steps) {
-                        return Err(at(
-                            n.span(),
-                            format!("steps = {steps}: must be from 1 to {MAX_POINTS}"),
-                        ));
-                    }
-                    Axis::Range {
-                        lo,
-                        hi,
-                        steps: steps as u64,
-                    }
-                }
-                _ => {
-                    return Err(at(
-                        v.span(),
-                        "give either values = [...] (not empty) or range = [lo, hi] with steps = N"
-                            .into(),
-                    ))
-                }
-            });
-        }
-        let total = if random {
-            let Some(s) = &spec.samples else {
-                return Err(CliError::input(format!(
-                    "{name}: mode = \"random\" needs samples = N"
-                )));
+            let inputs = Inputs {
+                source: source.as_ref(),
+                base: &base.dir,
+                arm_override: arm_override.as_ref(),
+                default_arm: None,
             };
-            let n = *s.get_ref();
-            if !(0..=MAX_POINTS as i64).contains(&n) {
-                return Err(at(
-                    s.span(),
-                    format!("samples = {n}: must be from 0 to {MAX_POINTS}"),
-                ));
-            }
-            n as u64
+            let sc = scenario::parse(&base.name, &base.text, &inputs)?;
+            base.table
+                .insert("arm".into(), toml::Value::Table(arm_table(&sc.arm)));
+        }
+        let random = is_random(&spec, &at)?;
+        let (axes, ranges) = axes(&spec, random, &at)?;
+        let total = if random {
+            random_total(&spec, &at)?
         } else {
-            axes.iter()
-                .try_fold(1u64, |acc, a| acc.checked_mul(a.len()))
-                .filter(|&n| n <= MAX_POINTS)
-                .ok_or_else(|| {
-                    CliError::input(format!(
-                        "{name}: the grid has more than {MAX_POINTS} points; shrink it or use mode = \"random\""
-                    ))
-                })?
+            grid_total(&axes, name)?
         };
         let seed = match &spec.seed {
             None => 1,
             Some(s) => u64::try_from(*s.get_ref())
-                .map_err(|_| at(s.span(), "seed must be a whole number >= 0".into()))?,
+                .map_err(|_| at.at(s.span(), "seed must be a whole number >= 0".into()))?,
         };
         let plan = Plan {
-            name,
+            name: name.to_string(),
             keys,
             total,
             axes,
             ranges: random.then_some(ranges),
             seed,
-            base,
-            scenario_dir,
+            base: base.table,
+            scenario_dir: base.dir,
             varies_arm,
             arm_override,
+            source,
         };
-        // Every key must apply: a spec whose points all fail to build (a misspelt key, a key
-        // of another controller) is refused before anything runs. One point whose *values*
-        // are invalid is not the spec's fault: it gets an `invalid` row, so the check passes
-        // as soon as one of the first points builds (a random sweep must not run or fail
-        // depending on where its seed puts point 0).
-        if total > 0 {
-            let first = plan.build(0);
-            if let Err(e) = first {
-                if !(1..total.min(64)).any(|i| plan.build(i).is_ok()) {
-                    return Err(CliError::input(format!("{}: {}", plan.name, e.message)));
-                }
-            }
-        }
+        plan.check_keys_apply()?;
         Ok(plan)
+    }
+
+    /// Every key must apply: a spec whose points all fail to build (a misspelt key, a key
+    /// of another controller) is refused before anything runs. One point whose *values*
+    /// are invalid is not the spec's fault: it gets an `invalid` row, so the check passes
+    /// as soon as one of the first points builds (a random sweep must not run or fail
+    /// depending on where its seed puts point 0).
+    fn check_keys_apply(&self) -> Result<()> {
+        if self.total == 0 {
+            return Ok(());
+        }
+        match self.build(0) {
+            Err(e) if !(1..self.total.min(64)).any(|i| self.build(i).is_ok()) => {
+                Err(Error::input(format!("{}: {}", self.name, e.message)))
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Point `index`'s values, one per key.
@@ -431,7 +354,7 @@ impl Plan {
             .iter()
             .zip(&vals)
             .map(|(k, v)| match v {
-                toml::Value::Float(f) => format!("{k} = {}", crate::context::num(*f)),
+                toml::Value::Float(f) => format!("{k} = {}", num(*f)),
                 other => format!("{k} = {other}"),
             })
             .collect();
@@ -440,35 +363,41 @@ impl Plan {
 
     /// Point `index`'s scenario as a TOML table: the base scenario with the point's values
     /// set. Errors name the point and its values.
-    fn table(&self, index: u64) -> CliResult<toml::Table> {
+    fn table(&self, index: u64) -> Result<toml::Table> {
         let mut t = self.base.clone();
         for (k, v) in self.keys.iter().zip(self.values(index)) {
             set(&mut t, k, v)
-                .map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))?;
+                .map_err(|e| Error::input(format!("{}: {e}", self.describe(index))))?;
         }
         Ok(t)
     }
 
     /// The scenario of point `index`. Errors name the point and its values, not the text
     /// generated for it.
-    pub fn build(&self, index: u64) -> CliResult<Scenario> {
+    pub fn build(&self, index: u64) -> Result<Scenario> {
         let t = self.table(index)?;
         let text = toml::to_string(&t)
-            .map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))?;
+            .map_err(|e| Error::input(format!("{}: {e}", self.describe(index))))?;
         // Once materialised, the (varied) inline arm is the one to use.
         let o = if self.varies_arm {
             None
         } else {
             self.arm_override.as_ref()
         };
-        scenario::parse("@", &text, &self.scenario_dir, o).map_err(|e| {
+        let inputs = Inputs {
+            source: self.source.as_ref(),
+            base: &self.scenario_dir,
+            arm_override: o,
+            default_arm: None,
+        };
+        scenario::parse("@", &text, &inputs).map_err(|e| {
             // "@:L:C: message" points into generated text: keep the message only.
             let msg = e
                 .message
                 .strip_prefix("@:")
                 .and_then(|r| r.splitn(3, ':').nth(2))
                 .map_or(e.message.as_str(), str::trim);
-            CliError::input(format!("{}: {msg}", self.describe(index)))
+            Error::input(format!("{}: {msg}", self.describe(index)))
         })
     }
 
@@ -477,42 +406,173 @@ impl Plan {
     /// `arm` override) written inline, so that the text reads the same in any folder and on
     /// any machine ([`scenario::parse`] of it builds the same scenario as [`Plan::build`]).
     /// An invalid point gives the error [`Plan::build`] gives.
-    pub fn point_text(&self, index: u64) -> CliResult<String> {
+    pub fn point_text(&self, index: u64) -> Result<String> {
         let sc = self.build(index)?;
         let mut t = self.table(index)?;
         t.insert("arm".into(), toml::Value::Table(arm_table(&sc.arm)));
-        toml::to_string(&t).map_err(|e| CliError::input(format!("{}: {e}", self.describe(index))))
+        toml::to_string(&t).map_err(|e| Error::input(format!("{}: {e}", self.describe(index))))
     }
 }
 
-/// An arm in the arm-file format, as a TOML table.
-fn arm_table(arm: &elbow::Arm) -> toml::Table {
-    let link = |l: &elbow::Link| {
-        let mut t = toml::Table::new();
-        for (k, v) in [
-            ("mass", l.mass),
-            ("length", l.length),
-            ("com", l.com),
-            ("inertia", l.inertia),
-        ] {
-            t.insert(k.into(), toml::Value::Float(v));
-        }
-        toml::Value::Table(t)
-    };
-    let pair =
-        |v: [f64; 2]| toml::Value::Array(vec![toml::Value::Float(v[0]), toml::Value::Float(v[1])]);
-    let mut t = toml::Table::new();
-    t.insert("gravity".into(), toml::Value::Float(arm.gravity()));
-    t.insert("friction".into(), pair(arm.friction()));
-    if let Some(l) = arm.torque_limit() {
-        t.insert("torque_limit".into(), pair(l));
+/// The spec's `scenario = "..."`, read from `source` relative to `base_dir`, with the spec's
+/// `duration` set.
+fn read_scenario(
+    spec: &SweepSpec,
+    at: &SpecText,
+    base_dir: &Path,
+    source: &dyn Source,
+) -> Result<BaseScenario> {
+    let path = base_dir.join(spec.scenario.get_ref());
+    let text = source.read(&path).map_err(|e| {
+        at.at(
+            spec.scenario.span(),
+            format!("scenario = \"{}\": {}", spec.scenario.get_ref(), e.message),
+        )
+    })?;
+    let name = path.display().to_string();
+    let mut table: toml::Table =
+        toml::from_str(&text).map_err(|e| toml_error(&name, &text, &e))?;
+    if let Some(d) = &spec.duration {
+        table.insert("duration".into(), toml::Value::Float(*d.get_ref()));
     }
-    let act = arm.actuated();
-    t.insert(
-        "actuated".into(),
-        toml::Value::Array(act.map(toml::Value::Boolean).to_vec()),
-    );
-    t.insert("link1".into(), link(arm.link1()));
-    t.insert("link2".into(), link(arm.link2()));
-    t
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok(BaseScenario {
+        table,
+        name,
+        text,
+        dir,
+    })
+}
+
+/// The `[[vary]]` keys, in the spec's order, each varied once.
+fn varied_keys(spec: &SweepSpec, at: &SpecText) -> Result<Vec<String>> {
+    if spec.vary.is_empty() {
+        return Err(Error::input(format!(
+            "{}: add at least one [[vary]] table with key and values or range",
+            at.name
+        )));
+    }
+    let mut keys: Vec<String> = Vec::new();
+    for v in &spec.vary {
+        let k = v.get_ref().key.get_ref();
+        if keys.contains(k) {
+            return Err(at.at(
+                v.get_ref().key.span(),
+                format!("key = \"{k}\" is varied twice; give each key one [[vary]] table"),
+            ));
+        }
+        keys.push(k.clone());
+    }
+    Ok(keys)
+}
+
+/// `mode = "random"` (or `"grid"`, the default).
+fn is_random(spec: &SweepSpec, at: &SpecText) -> Result<bool> {
+    match &spec.mode {
+        None => Ok(false),
+        Some(m) if m.get_ref() == "grid" => Ok(false),
+        Some(m) if m.get_ref() == "random" => Ok(true),
+        Some(m) => Err(at.at(
+            m.span(),
+            format!("mode = \"{}\": use \"grid\" or \"random\"", m.get_ref()),
+        )),
+    }
+}
+
+/// The grid's axes, or (random) one range per key.
+fn axes(spec: &SweepSpec, random: bool, at: &SpecText) -> Result<(Vec<Axis>, Vec<[f64; 2]>)> {
+    let mut axes = Vec::new();
+    let mut ranges = Vec::new();
+    for v in &spec.vary {
+        let vr = v.get_ref();
+        let lo_hi = vr.range.as_ref().map(|r| r.get_ref().0);
+        if let Some([lo, hi]) = lo_hi {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(at.at(
+                    v.span(),
+                    format!("range = [{lo}, {hi}] must be finite with lo <= hi"),
+                ));
+            }
+        }
+        if random {
+            let (Some(r), None, None) = (lo_hi, &vr.values, &vr.steps) else {
+                return Err(at.at(
+                    v.span(),
+                    "mode = \"random\" takes range = [lo, hi] (only) for every key".into(),
+                ));
+            };
+            ranges.push(r);
+            continue;
+        }
+        axes.push(axis(v, at)?);
+    }
+    Ok((axes, ranges))
+}
+
+/// One grid axis: `values = [...]`, or `range = [lo, hi]` with `steps = N`.
+fn axis(v: &Spanned<Vary>, at: &SpecText) -> Result<Axis> {
+    let vr = v.get_ref();
+    if let Some(bad) = vr
+        .values
+        .iter()
+        .flatten()
+        .find(|x| matches!(x, toml::Value::Float(f) if !f.is_finite()))
+    {
+        return Err(at.at(
+            v.span(),
+            format!("values: {bad} is not a finite number; give finite values"),
+        ));
+    }
+    let lo_hi = vr.range.as_ref().map(|r| r.get_ref().0);
+    match (&vr.values, lo_hi, &vr.steps) {
+        (Some(vals), None, None) if !vals.is_empty() => Ok(Axis::Values(vals.clone())),
+        (None, Some([lo, hi]), Some(n)) => {
+            let steps = *n.get_ref();
+            if !(1..=MAX_POINTS as i64).contains(&steps) {
+                return Err(at.at(
+                    n.span(),
+                    format!("steps = {steps}: must be from 1 to {MAX_POINTS}"),
+                ));
+            }
+            Ok(Axis::Range {
+                lo,
+                hi,
+                steps: steps as u64,
+            })
+        }
+        _ => Err(at.at(
+            v.span(),
+            "give either values = [...] (not empty) or range = [lo, hi] with steps = N".into(),
+        )),
+    }
+}
+
+/// A random sweep's `samples = N`.
+fn random_total(spec: &SweepSpec, at: &SpecText) -> Result<u64> {
+    let Some(s) = &spec.samples else {
+        return Err(Error::input(format!(
+            "{}: mode = \"random\" needs samples = N",
+            at.name
+        )));
+    };
+    let n = *s.get_ref();
+    if !(0..=MAX_POINTS as i64).contains(&n) {
+        return Err(at.at(
+            s.span(),
+            format!("samples = {n}: must be from 0 to {MAX_POINTS}"),
+        ));
+    }
+    Ok(n as u64)
+}
+
+/// A grid's point count, the product of its axes' lengths (at most [`MAX_POINTS`]).
+fn grid_total(axes: &[Axis], name: &str) -> Result<u64> {
+    axes.iter()
+        .try_fold(1u64, |acc, a| acc.checked_mul(a.len()))
+        .filter(|&n| n <= MAX_POINTS)
+        .ok_or_else(|| {
+            Error::input(format!(
+                "{name}: the grid has more than {MAX_POINTS} points; shrink it or use mode = \"random\""
+            ))
+        })
 }

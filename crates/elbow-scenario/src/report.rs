@@ -2,18 +2,23 @@
 //! the same [`RunReport`], so they cannot disagree.
 
 use crate::scenario::Scenario;
+use crate::text::{no_negative_zero, num, sig};
 use elbow::kinematics::jacobian;
-use elbow::sim::{Divergence, Outcome, Run, Sample};
-use elbow::{dynamics, Vec2};
+use elbow::sim::{Divergence, Outcome, Run, RunSummary, Sample, SimConfig};
+use elbow::{dynamics, Arm, Vec2};
 use serde::Serialize;
 use std::fmt::Write as _;
 
 /// `summary.json`'s `final_state` (and `initial_state`).
 #[derive(Debug, Clone, Serialize)]
 pub struct StateReport {
+    /// Time (s).
     pub t: f64,
+    /// Joint angles, in the report's angle unit and `q2` convention.
     pub q: Vec2,
+    /// Joint rates, in that unit per second.
     pub qd: Vec2,
+    /// Tip position (m).
     pub tip: Vec2,
 }
 
@@ -21,7 +26,9 @@ pub struct StateReport {
 /// text follow them; the CSV stays SI, radians, relative `q2`.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Units {
+    /// Angles in degrees (else radians).
     pub deg: bool,
+    /// `q2` as link 2's absolute angle (else relative to link 1).
     pub absolute: bool,
 }
 
@@ -65,10 +72,15 @@ impl Units {
 }
 
 #[derive(Debug, Clone, Serialize)]
+/// `summary.json`'s `tracking_error`: joint and tip errors against the controller's reference; `null` where there is none.
 pub struct TrackingReport {
+    /// Largest joint error norm over the run (rad).
     pub joint_max: Option<f64>,
+    /// Joint error norm at the end (rad).
     pub joint_final: Option<f64>,
+    /// Largest tip error (m).
     pub tip_max: Option<f64>,
+    /// Tip error at the end (m).
     pub tip_final: Option<f64>,
     /// Root mean square of the joint error over the run (rad).
     pub joint_rms: Option<f64>,
@@ -86,11 +98,17 @@ pub struct TrackingReport {
 /// contact_work + friction_work)`, the work terms integrated with the step's own quadrature.
 #[derive(Debug, Clone, Serialize)]
 pub struct EnergyReport {
+    /// Mechanical energy `T + V` at the start (J).
     pub initial: f64,
+    /// Mechanical energy at the end (J).
     pub r#final: f64,
+    /// Work done by the motors (J).
     pub actuator_work: f64,
+    /// Work done by contact forces (J).
     pub contact_work: f64,
+    /// Work done by joint friction (J, <= 0).
     pub friction_work: f64,
+    /// `final - initial - (actuator_work + contact_work + friction_work)` (J).
     pub balance_error: f64,
     /// For a controller that stores energy (a virtual spring): the closed loop's energy
     /// `T + V + stored`, which an undamped spring conserves.
@@ -101,19 +119,29 @@ pub struct EnergyReport {
 /// The closed loop's energy (J) at the start and the end.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClosedLoopReport {
+    /// At the start (J).
     pub initial: f64,
+    /// At the end (J).
     pub r#final: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
+/// `summary.json`'s `contact`: the tip on the wall at the end, against statics.
 pub struct ContactReport {
+    /// The force of the tip on the wall at the end (N).
     pub force: Vec2,
+    /// The commanded force (N), for force control.
     pub command: Option<Vec2>,
+    /// The joint torques at the end (N m).
     pub tau: Vec2,
+    /// `J^T F + g(q)` at the end (N m): what the torques should be at rest.
     pub statics_tau: Vec2,
+    /// `|tau - statics_tau| / |statics_tau|`.
     pub statics_relative_error: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
+    /// `|F - F_command| / |F_command|`, for force control.
     pub force_relative_error: Option<f64>,
+    /// The largest contact force over the run (N).
     pub peak_force: f64,
 }
 
@@ -137,30 +165,44 @@ pub struct BalanceReport {
 /// Everything a run reports (the shape of `summary.json`, a contract: README).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
+    /// The scenario's name.
     pub scenario: String,
-    /// `completed`, `diverged`, `controller_failed` or `interrupted`.
+    /// `completed`, `diverged`, `controller_failed` or `interrupted` (`running` for a
+    /// report of a simulation that has not ended: Python's `Simulation.summary()`).
     pub status: &'static str,
     /// Why it did not complete; `null` when it did.
     pub message: Option<String>,
+    /// The controller's kind.
     pub controller: String,
+    /// The integrator's name.
     pub integrator: &'static str,
+    /// Step (s).
     pub dt: f64,
+    /// Steps taken.
     pub steps: u64,
+    /// Samples recorded (the CSV's rows).
     pub rows: u64,
     /// The unit of `initial_state` and `final_state`'s `q` (and per second, `qd`).
     pub angle_unit: &'static str,
     /// `relative` (link 2 from link 1) or `absolute` (link 2 from +x).
     pub q2: &'static str,
+    /// The state at `t = 0`.
     pub initial_state: StateReport,
+    /// The state at the end.
     pub final_state: StateReport,
+    /// How well a reference was tracked.
     pub tracking_error: TrackingReport,
+    /// The energy account.
     pub energy: EnergyReport,
+    /// The contact at the end, for a scenario with a wall; `null` otherwise.
     pub contact: Option<ContactReport>,
     /// When a `swing_up` controller first handed over to its LQR (s); `null` otherwise.
     pub switched_at: Option<f64>,
     /// For regulators about an equilibrium; `null` otherwise.
     pub balance: Option<BalanceReport>,
+    /// Wall time of the run (s).
     pub run_time_s: f64,
+    /// Peak resident memory of the process (MB), where the system tells it.
     pub peak_memory_mb: Option<f64>,
 }
 
@@ -183,45 +225,66 @@ fn relative(a: Vec2, b: Vec2) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1]) / b[0].hypot(b[1]).max(1e-300)
 }
 
+/// What a report says about a run's set-up: a [`Scenario`]'s ([`Scenario::facts`]), or a
+/// running simulation's with its scenario's labels.
+#[derive(Clone, Copy)]
+pub struct Facts<'a> {
+    /// The scenario's name.
+    pub scenario: &'a str,
+    /// The controller's kind (`ControllerKind::name`), or another label for it.
+    pub controller: &'a str,
+    /// The arm (the contact block's statics are computed on it).
+    pub arm: &'a Arm,
+    /// The run's settings (integrator, `dt`).
+    pub config: &'a SimConfig,
+    /// Whether the scenario has a wall (then the report has a contact block).
+    pub has_wall: bool,
+    /// The commanded contact force (N), for force control.
+    pub force_command: Option<Vec2>,
+    /// When a `swing_up` controller handed over to its LQR (s).
+    pub switched_at: Option<f64>,
+}
+
+impl Scenario {
+    /// What a report says about this scenario's set-up.
+    pub fn facts(&self) -> Facts<'_> {
+        Facts {
+            scenario: &self.name,
+            controller: self.controller_kind.name(),
+            arm: &self.arm,
+            config: &self.config,
+            has_wall: self.wall.is_some(),
+            force_command: self.force_command,
+            switched_at: self.controller.switched_at(),
+        }
+    }
+}
+
 impl RunReport {
     /// The report of `run` of scenario `sc`, which took `run_time` seconds of wall time.
     pub fn new(sc: &Scenario, run: &Run, run_time: f64, units: Units) -> RunReport {
-        let s = &run.summary;
-        let last = &s.last;
-        let e0 = s.initial.energy;
-        let w = last.work;
-        let closed_loop = match (s.initial.controller_energy, last.controller_energy) {
-            (Some(a), Some(b)) => Some(ClosedLoopReport {
-                initial: e0 + a,
-                r#final: last.energy + b,
-            }),
-            _ => None,
-        };
-        let contact = sc.wall.as_ref().map(|_| {
-            let (q, f) = (last.state.q, last.contact_force);
-            let jt = jacobian(&sc.arm, q).tr_mul_vec(f);
-            let g = dynamics::gravity(&sc.arm, q);
-            let statics = [jt[0] + g[0], jt[1] + g[1]];
-            ContactReport {
-                force: f,
-                command: sc.force_command,
-                tau: last.tau,
-                statics_tau: statics,
-                statics_relative_error: relative(last.tau, statics),
-                force_relative_error: sc.force_command.map(|fd| relative(f, fd)),
-                peak_force: s.peak_contact_force,
-            }
-        });
+        RunReport::of(&sc.facts(), &run.summary, Some(&run.outcome), run_time, units)
+    }
+
+    /// The report of a run with set-up `f`, summary `s` and `outcome` (`None`: still
+    /// running), which took `run_time` seconds of wall time.
+    pub fn of(
+        f: &Facts<'_>,
+        s: &RunSummary,
+        outcome: Option<&Outcome>,
+        run_time: f64,
+        units: Units,
+    ) -> RunReport {
         RunReport {
-            scenario: sc.name.clone(),
-            status: run.outcome.status(),
-            message: match &run.outcome {
-                Outcome::Completed => None,
-                other => Some(outcome_text(other)),
+            scenario: f.scenario.to_string(),
+            status: outcome.map_or("running", Outcome::status),
+            message: match outcome {
+                None | Some(Outcome::Completed) => None,
+                Some(other) => Some(outcome_text(other)),
             },
-            controller: sc.controller_kind.clone(),
-            integrator: sc.config.integrator.name(),
-            dt: sc.config.dt,
+            controller: f.controller.to_string(),
+            integrator: f.config.integrator.name(),
+            dt: f.config.dt,
             steps: s.steps,
             rows: s.rows,
             angle_unit: units.angle_unit(),
@@ -231,28 +294,11 @@ impl RunReport {
                 "relative"
             },
             initial_state: units.state(&s.initial),
-            final_state: units.state(last),
-            tracking_error: TrackingReport {
-                joint_max: s.max_joint_error,
-                joint_final: s.final_joint_error,
-                tip_max: s.max_tip_error,
-                tip_final: s.final_tip_error,
-                joint_rms: s.joint_error.map(|e| e.rms),
-                tip_rms: s.tip_error.map(|e| e.rms),
-                settling_time: s.tip_error.or(s.joint_error).map(|e| e.settling_time),
-                overshoot: s.tip_error.or(s.joint_error).map(|e| e.overshoot),
-            },
-            energy: EnergyReport {
-                initial: e0,
-                r#final: last.energy,
-                actuator_work: w.actuator,
-                contact_work: w.external,
-                friction_work: w.friction,
-                balance_error: last.energy - e0 - w.total(),
-                closed_loop,
-            },
-            contact,
-            switched_at: sc.controller.switched_at(),
+            final_state: units.state(&s.last),
+            tracking_error: TrackingReport::of(s),
+            energy: EnergyReport::of(s),
+            contact: f.has_wall.then(|| ContactReport::of(f, s)),
+            switched_at: f.switched_at,
             balance: s.balance.map(|b| BalanceReport {
                 target: units.q(b.target),
                 angle_tolerance_rad: elbow::sim::Balance::ANGLE_TOLERANCE,
@@ -265,12 +311,33 @@ impl RunReport {
         }
     }
 
+    /// The report as a JSON value, with any `-0` written as `0`: the one serialisation of
+    /// the report (summary.json, `--json`, Python's summary).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        no_negative_zero(&mut v);
+        v
+    }
+
+    /// `summary.json`'s text: [`RunReport::to_json`], pretty, with a final newline.
+    pub fn summary_json(&self) -> String {
+        serde_json::to_string_pretty(&self.to_json()).unwrap_or_default() + "\n"
+    }
+
     /// The human summary, a few lines.
     pub fn human(&self, description: Option<&str>) -> String {
-        let f = crate::context::sig;
-        let g = |x: f64| format!("{x:.3e}");
-        let o = |x: Option<f64>| x.map_or("-".to_string(), f);
         let mut t = String::new();
+        self.human_state(&mut t, description);
+        self.human_tracking(&mut t);
+        self.human_energy(&mut t);
+        self.human_contact_and_balance(&mut t);
+        let _ = write!(t, "  {} steps in {:.3} s", self.steps, self.run_time_s);
+        t
+    }
+
+    /// The first lines: what ran, how it ended, where the arm ended.
+    fn human_state(&self, t: &mut String, description: Option<&str>) {
+        let f = sig;
         let fs = &self.final_state;
         let _ = writeln!(
             t,
@@ -298,6 +365,11 @@ impl RunReport {
             f(fs.tip[0]),
             f(fs.tip[1])
         );
+    }
+
+    /// The tracking errors, for a controller that tracks something.
+    fn human_tracking(&self, t: &mut String) {
+        let o = |x: Option<f64>| x.map_or("-".to_string(), sig);
         let te = &self.tracking_error;
         if te.joint_max.is_some() {
             let _ = writeln!(
@@ -315,6 +387,11 @@ impl RunReport {
                 o(te.tip_final)
             );
         }
+    }
+
+    /// The energy account.
+    fn human_energy(&self, t: &mut String) {
+        let f = sig;
         let e = &self.energy;
         let passive = e.actuator_work == 0.0 && e.contact_work == 0.0 && e.friction_work == 0.0;
         if passive {
@@ -334,7 +411,7 @@ impl RunReport {
                 f(e.actuator_work),
                 f(e.contact_work),
                 f(e.friction_work),
-                g(e.balance_error)
+                format_args!("{:.3e}", e.balance_error)
             );
         }
         if let Some(c) = &e.closed_loop {
@@ -345,6 +422,11 @@ impl RunReport {
                 f(c.r#final)
             );
         }
+    }
+
+    /// The contact with the wall, the hand-over to the LQR and the balance.
+    fn human_contact_and_balance(&self, t: &mut String) {
+        let f = sig;
         if let Some(c) = &self.contact {
             let _ = writeln!(
                 t,
@@ -377,14 +459,12 @@ impl RunReport {
                 (None, None) => writeln!(t, "  never balanced at {at}"),
             };
         }
-        let _ = write!(t, "  {} steps in {:.3} s", self.steps, self.run_time_s);
-        t
     }
 
     /// The sweep row's cells after the index and the varied values, in the order of
     /// [`SWEEP_COLUMNS`].
     pub fn row(&self) -> [String; SWEEP_COLUMNS.len()] {
-        let n = |x: f64| crate::context::num(x);
+        let n = |x: f64| num(x);
         let o = |x: Option<f64>| x.map_or(String::new(), n);
         let fs = &self.final_state;
         let force = self.contact.as_ref().map_or([0.0, 0.0], |c| c.force);
@@ -446,4 +526,73 @@ pub const SWEEP_COLUMNS: [&str; 21] = [
 pub fn csv_text(s: &str) -> String {
     let one_line = s.replace(['\n', '\r'], " ");
     format!("\"{}\"", one_line.replace('"', "\"\""))
+}
+
+impl TrackingReport {
+    fn of(s: &RunSummary) -> TrackingReport {
+        TrackingReport {
+            joint_max: s.max_joint_error,
+            joint_final: s.final_joint_error,
+            tip_max: s.max_tip_error,
+            tip_final: s.final_tip_error,
+            joint_rms: s.joint_error.map(|e| e.rms),
+            tip_rms: s.tip_error.map(|e| e.rms),
+            settling_time: s.tip_error.or(s.joint_error).map(|e| e.settling_time),
+            overshoot: s.tip_error.or(s.joint_error).map(|e| e.overshoot),
+        }
+    }
+}
+
+impl EnergyReport {
+    fn of(s: &RunSummary) -> EnergyReport {
+        let (last, e0) = (&s.last, s.initial.energy);
+        let w = last.work;
+        let closed_loop = match (s.initial.controller_energy, last.controller_energy) {
+            (Some(a), Some(b)) => Some(ClosedLoopReport {
+                initial: e0 + a,
+                r#final: last.energy + b,
+            }),
+            _ => None,
+        };
+        EnergyReport {
+            initial: e0,
+            r#final: last.energy,
+            actuator_work: w.actuator,
+            contact_work: w.external,
+            friction_work: w.friction,
+            balance_error: last.energy - e0 - w.total(),
+            closed_loop,
+        }
+    }
+}
+
+impl ContactReport {
+    /// The contact at the end: the force, the torques, and the statics they should match.
+    fn of(f: &Facts<'_>, s: &RunSummary) -> ContactReport {
+        let last = &s.last;
+        let (q, force) = (last.state.q, last.contact_force);
+        let jt = jacobian(f.arm, q).tr_mul_vec(force);
+        let g = dynamics::gravity(f.arm, q);
+        let statics = [jt[0] + g[0], jt[1] + g[1]];
+        ContactReport {
+            force,
+            command: f.force_command,
+            tau: last.tau,
+            statics_tau: statics,
+            statics_relative_error: relative(last.tau, statics),
+            force_relative_error: f.force_command.map(|fd| relative(force, fd)),
+            peak_force: s.peak_contact_force,
+        }
+    }
+}
+
+/// The kind of error a run that ended with `o` is, or `None` for a completed run: a
+/// divergence, an interruption, or bad input (a controller that failed on its values).
+pub fn outcome_kind(o: &Outcome) -> Option<crate::ErrorKind> {
+    match o {
+        Outcome::Completed => None,
+        Outcome::Diverged { .. } => Some(crate::ErrorKind::Diverged),
+        Outcome::ControllerFailed { .. } => Some(crate::ErrorKind::Input),
+        Outcome::Interrupted { .. } => Some(crate::ErrorKind::Interrupted),
+    }
 }

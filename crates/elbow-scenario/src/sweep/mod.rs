@@ -15,8 +15,10 @@
 //!    [`Plan::row`] the line; an invalid point's line is [`Plan::invalid_row`], with the
 //!    reason [`Plan::invalid_reason`] finds. [`Plan::run_row`] does all of it for one point.
 
-pub use crate::commands::sweep::plan::{Plan, MAX_POINTS};
+mod plan;
+
 pub use crate::report::SWEEP_COLUMNS;
+pub use plan::{cell, parse_shard, slurm_shard, Plan, MAX_POINTS};
 
 use crate::report::{csv_text, RunReport};
 use crate::scenario::Scenario;
@@ -75,7 +77,7 @@ impl Plan {
     pub fn value_cells(&self, index: u64) -> Vec<String> {
         self.values(index)
             .iter()
-            .map(crate::commands::sweep::plan::cell)
+            .map(plan::cell)
             .collect()
     }
 

@@ -1,9 +1,9 @@
 //! Stage 1 of a scenario: the file's shape (serde, with spans), and the typed reading of
 //! its values with errors located at the value and phrased in the file's own words.
 
-use crate::error::CliError;
-use crate::files::line_col;
-pub use crate::files::Pair;
+use crate::error::Error;
+pub use crate::text::Pair;
+use crate::text::{line_col, num};
 use elbow::{Mat2, Vec2};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -98,20 +98,20 @@ pub struct Locator<'a> {
 }
 
 impl Locator<'_> {
-    pub fn err(&self, span: Range<usize>, msg: impl std::fmt::Display) -> CliError {
+    pub fn err(&self, span: Range<usize>, msg: impl std::fmt::Display) -> Error {
         let (l, c) = line_col(self.text, span.start);
-        CliError::input(format!("{}:{l}:{c}: {msg}", self.name))
+        Error::input(format!("{}:{l}:{c}: {msg}", self.name))
     }
-    pub fn at<T>(&self, span: Range<usize>, msg: impl std::fmt::Display) -> Result<T, CliError> {
+    pub fn at<T>(&self, span: Range<usize>, msg: impl std::fmt::Display) -> Result<T, Error> {
         Err(self.err(span, msg))
     }
     /// Map a library error to the place that caused it.
-    pub fn lib<T>(&self, span: Range<usize>, r: elbow::Result<T>) -> Result<T, CliError> {
+    pub fn lib<T>(&self, span: Range<usize>, r: elbow::Result<T>) -> Result<T, Error> {
         r.or_else(|e| self.at(span, e))
     }
 
     /// A pair of finite numbers.
-    pub fn finite2(&self, what: &str, v: &Spanned<Pair>) -> Result<Vec2, CliError> {
+    pub fn finite2(&self, what: &str, v: &Spanned<Pair>) -> Result<Vec2, Error> {
         let x = v.get_ref().0;
         if x.iter().all(|c| c.is_finite()) {
             Ok(x)
@@ -121,7 +121,7 @@ impl Locator<'_> {
     }
 
     /// An angle pair (or rate pair) as written, in radians.
-    pub fn angles2(&self, what: &str, v: &Spanned<Pair>) -> Result<Vec2, CliError> {
+    pub fn angles2(&self, what: &str, v: &Spanned<Pair>) -> Result<Vec2, Error> {
         let x = self.finite2(what, v)?;
         Ok([x[0] * self.angle, x[1] * self.angle])
     }
@@ -140,7 +140,7 @@ fn number(v: &toml::Value) -> Option<f64> {
 pub fn shown(v: &toml::Value) -> String {
     match v {
         // Shortest digits, with an exponent for large ones: `1e308`, as it was written.
-        toml::Value::Float(f) => crate::context::num(*f),
+        toml::Value::Float(f) => num(*f),
         toml::Value::Array(a) => {
             format!("[{}]", a.iter().map(shown).collect::<Vec<_>>().join(", "))
         }
@@ -150,7 +150,7 @@ pub fn shown(v: &toml::Value) -> String {
 
 impl Locator<'_> {
     /// A finite number.
-    pub fn scalar(&self, key: &str, v: &Spanned<toml::Value>) -> Result<f64, CliError> {
+    pub fn scalar(&self, key: &str, v: &Spanned<toml::Value>) -> Result<f64, Error> {
         match number(v.get_ref()) {
             Some(x) if x.is_finite() => Ok(x),
             _ => self.at(
@@ -161,7 +161,7 @@ impl Locator<'_> {
     }
 
     /// Exactly two finite numbers.
-    pub fn pair(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Vec2, CliError> {
+    pub fn pair(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Vec2, Error> {
         let bad = || {
             self.at(
                 v.span(),
@@ -186,7 +186,7 @@ impl Locator<'_> {
     }
 
     /// A gain per joint or axis: a number for both, or `[a, b]`.
-    pub fn gain2(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Vec2, CliError> {
+    pub fn gain2(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Vec2, Error> {
         match number(v.get_ref()) {
             Some(_) => self.scalar(key, v).map(|x| [x, x]),
             None => self.pair(key, v).map_err(|_| {
@@ -204,7 +204,7 @@ impl Locator<'_> {
     /// A gain matrix: a number `k` (`k I`), a diagonal `[a, b]` or a full `[[a, b], [c, d]]`;
     /// a negative diagonal or an overflowing determinant is refused here, in the words the
     /// user wrote (the library would report the determinant, not the value).
-    pub fn gain_matrix(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Mat2, CliError> {
+    pub fn gain_matrix(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Mat2, Error> {
         let m = self.gain_matrix_as_written(key, v)?;
         let a = m.0;
         if a[0][0] < 0.0 || a[1][1] < 0.0 {
@@ -232,7 +232,7 @@ impl Locator<'_> {
         &self,
         key: &str,
         v: &Spanned<toml::Value>,
-    ) -> Result<Mat2, CliError> {
+    ) -> Result<Mat2, Error> {
         let bad = || {
             self.err(
                 v.span(),
@@ -271,7 +271,7 @@ impl Locator<'_> {
     }
 
     /// A boolean.
-    pub fn boolean(&self, key: &str, v: &Spanned<toml::Value>) -> Result<bool, CliError> {
+    pub fn boolean(&self, key: &str, v: &Spanned<toml::Value>) -> Result<bool, Error> {
         v.get_ref().as_bool().map_or_else(
             || {
                 self.at(

@@ -11,7 +11,7 @@
 //!   lists what elbow wrote there, so the next run removes its own old files that it does not
 //!   write again, and never a file it did not write.
 
-use crate::error::{CliError, CliResult};
+use crate::error::{Error, Result};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::{Component, Path, PathBuf};
@@ -26,12 +26,12 @@ enum Target {
     Atomic(PathBuf),
 }
 
-fn io_error(path: &Path, e: &io::Error) -> CliError {
-    CliError::io(format!("cannot write {}: {e}", path.display()))
+fn io_error(path: &Path, e: &io::Error) -> Error {
+    Error::io(format!("cannot write {}: {e}", path.display()))
 }
 
 /// Follow symlinks (also dangling ones) to the path that is really written.
-fn target_of(path: &Path) -> CliResult<Target> {
+fn target_of(path: &Path) -> Result<Target> {
     if path.as_os_str() == "-" {
         return Ok(Target::Stdout);
     }
@@ -48,7 +48,7 @@ fn target_of(path: &Path) -> CliResult<Target> {
                 };
             }
             Ok(m) if m.is_dir() => {
-                return Err(CliError::io(format!(
+                return Err(Error::io(format!(
                     "cannot write {}: it is a directory; give a file name",
                     path.display()
                 )))
@@ -57,7 +57,7 @@ fn target_of(path: &Path) -> CliResult<Target> {
             Ok(_) => return Ok(Target::Direct(p)),
         }
     }
-    Err(CliError::io(format!(
+    Err(Error::io(format!(
         "cannot write {}: too many levels of symbolic links",
         path.display()
     )))
@@ -112,7 +112,7 @@ pub struct OutFile {
 impl OutFile {
     /// Start writing `path` (nothing is visible at `path` until [`OutFile::commit`] for a
     /// regular file).
-    pub fn create(path: &Path) -> CliResult<OutFile> {
+    pub fn create(path: &Path) -> Result<OutFile> {
         let (sink, rename) = match target_of(path)? {
             Target::Stdout => (Sink::Stdout(io::stdout()), None),
             Target::Direct(p) => {
@@ -168,7 +168,7 @@ impl OutFile {
 
     /// Finish: flush, and for a regular file rename the temporary onto the target.
     /// On any error the temporary is removed and the first error is returned.
-    pub fn commit(mut self) -> CliResult<()> {
+    pub fn commit(mut self) -> Result<()> {
         self.flush();
         if let Some(e) = self.error.take() {
             return Err(io_error(&self.shown, &e));
@@ -200,7 +200,7 @@ impl Drop for OutFile {
 }
 
 /// Write `bytes` to `path` whole or not at all (see the module documentation).
-pub fn write_file(path: &Path, bytes: &[u8]) -> CliResult<()> {
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut f = OutFile::create(path)?;
     f.write(bytes);
     f.commit()
@@ -227,7 +227,7 @@ pub struct Lock {
 
 impl Lock {
     /// Take the lock in `lock_path`, or fail at once naming `what` is busy.
-    pub fn take(lock_path: &Path, what: &Path) -> CliResult<Lock> {
+    pub fn take(lock_path: &Path, what: &Path) -> Result<Lock> {
         let file = OpenOptions::new()
             .create(true)
             .truncate(false)
@@ -237,7 +237,7 @@ impl Lock {
                 // Name what the user gave, not the lock beside it: the usual cause is a
                 // folder that does not exist.
                 Some(dir) if e.kind() == io::ErrorKind::NotFound && !dir.as_os_str().is_empty() => {
-                    CliError::io(format!(
+                    Error::io(format!(
                         "cannot write {}: the folder {} does not exist; create it or choose another path",
                         what.display(),
                         dir.display()
@@ -247,7 +247,7 @@ impl Lock {
             })?;
         match file.try_lock() {
             Ok(()) => Ok(Lock { _file: file }),
-            Err(fs::TryLockError::WouldBlock) => Err(CliError::io(format!(
+            Err(fs::TryLockError::WouldBlock) => Err(Error::io(format!(
                 "{} is in use by another elbow run; wait for it to finish or choose another output",
                 what.display()
             ))),
@@ -257,7 +257,7 @@ impl Lock {
 
     /// The lock for a single output file `path`: `.NAME.lock` in its folder (none for
     /// standard output or a device).
-    pub fn for_file(path: &Path) -> CliResult<Option<Lock>> {
+    pub fn for_file(path: &Path) -> Result<Option<Lock>> {
         match target_of(path)? {
             Target::Atomic(p) => {
                 let (dir, name) = dir_and_name(&p);
@@ -280,7 +280,7 @@ pub struct OutputDir {
 
 impl OutputDir {
     /// Create the folder if needed and take its lock.
-    pub fn claim(dir: &Path) -> CliResult<OutputDir> {
+    pub fn claim(dir: &Path) -> Result<OutputDir> {
         // Follows symlinks: a link to a folder is that folder.
         if let Ok(m) = fs::metadata(dir) {
             if !m.is_dir() {
@@ -289,7 +289,7 @@ impl OutputDir {
                 } else {
                     "a device or FIFO"
                 };
-                return Err(CliError::io(format!(
+                return Err(Error::io(format!(
                     "--out {}: it is {what}; give a folder",
                     dir.display()
                 )));
@@ -311,7 +311,7 @@ impl OutputDir {
 
     /// Start writing `rel` (a relative path inside the folder); the file becomes visible at
     /// [`OutputDir::commit`]. Returns its index for [`OutputDir::file`].
-    pub fn create(&mut self, rel: &str) -> CliResult<usize> {
+    pub fn create(&mut self, rel: &str) -> Result<usize> {
         let path = self.dir.join(rel);
         if let Some(parent) = path.parent() {
             fs::create_dir_all(parent).map_err(|e| io_error(parent, &e))?;
@@ -327,7 +327,7 @@ impl OutputDir {
     }
 
     /// Write a whole file `rel` with `bytes` (visible at commit).
-    pub fn put(&mut self, rel: &str, bytes: &[u8]) -> CliResult<()> {
+    pub fn put(&mut self, rel: &str, bytes: &[u8]) -> Result<()> {
         let i = self.create(rel)?;
         self.file(i).write(bytes);
         Ok(())
@@ -336,7 +336,7 @@ impl OutputDir {
     /// Make this run's files visible, then remove the files the previous run wrote that this
     /// one did not, and record this run's set. On the first error every temporary left is
     /// removed and that error is returned.
-    pub fn commit(mut self) -> CliResult<Vec<PathBuf>> {
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let files = std::mem::take(&mut self.files);
         let mut written = Vec::with_capacity(files.len());
         for (rel, f) in files {

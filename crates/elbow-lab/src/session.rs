@@ -11,7 +11,6 @@ use elbow::statics::joint_torques;
 use elbow::{ik, ik_all, ik_near, Arm, ElbowBranch, Vec2};
 use elbow_draw::{fbd, render, Format};
 use serde_json::Value;
-use std::sync::Arc;
 use std::time::Instant;
 use tokio::sync::{mpsc, watch};
 

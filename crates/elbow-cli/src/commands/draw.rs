@@ -273,7 +273,7 @@ fn draw_ik(
 /// `draw strobe`: run the scenario (writing nothing else), draw what it computed, and fail
 /// as `simulate` does when the run did not complete (the figure shows it up to then).
 fn strobe(ctx: &Context, scenario: &Path, out: &Path) -> CliResult<()> {
-    use elbow::sim::{RunOptions, Simulation};
+    use elbow::sim::RunOptions;
     let fmt = format_of(out)?;
     // Held from before the run to the write: a second `draw strobe` into the same file is
     // refused at once instead of both running and the last one winning.

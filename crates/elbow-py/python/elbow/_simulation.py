@@ -18,10 +18,14 @@ class SimulationResult:
     ``columns``: the CSV's columns of ``elbow simulate`` (``t`` s, ``q1 q2`` rad, ``qd1 qd2``
     rad/s, ``tau1 tau2`` N·m, ``x y`` m, ``xd yd`` m/s, ``fx fy`` N the tip exerts on the
     obstacles, ``energy`` J) as float64 arrays, each a contiguous view of one (14, rows) block
-    (also attributes: ``result.q1``). ``summary``: steps, rows, initial and final samples,
-    tracking errors, peak contact force, and ``balance`` (for ``lqr``/``swing_up``:
-    ``target`` rad, ``reached_at`` and ``held_from`` s, the first instant within 0.01 rad and
-    0.1 rad/s of the target and the one from which it stayed so to the end; else ``None``).
+    (also attributes: ``result.q1``). ``summary``: every key of ``elbow simulate``'s
+    summary.json, with the same values (``scenario``, ``status``, ``controller``, ``steps``,
+    ``rows``, ``initial_state`` and ``final_state``, ``tracking_error`` with its RMS,
+    settling time and overshoot, the ``energy`` account, the ``contact`` block, ``balance``
+    (for ``lqr``/``swing_up``: ``target`` rad, ``reached_at`` and ``held_from`` s, the first
+    instant within 0.01 rad and 0.1 rad/s of the target and the one from which it stayed so
+    to the end; else ``None``), ...), then the initial and final samples (``initial``,
+    ``final``: dicts of the columns), the error maxima and the peak contact force.
     ``status``: ``"completed"``, ``"diverged"``,
     ``"controller_failed"`` or ``"interrupted"``; ``outcome``: its one-line message.
     ``sweep_cells``: the run's row of an ``elbow sweep`` CSV after the index and the varied

@@ -4,8 +4,8 @@
 
 use crate::error::{CliError, CliResult};
 use elbow::Arm;
-use elbow_scenario::source::{FileSystem, Source};
 pub use elbow_scenario::parse_arm;
+use elbow_scenario::source::{FileSystem, Source};
 use std::path::Path;
 
 /// Resolve `--arm`: a preset name (when no such file exists) or a file path; absent: the default.

@@ -286,12 +286,7 @@ async fn ws(
         .max_frame_size(session::MAX_MESSAGE_BYTES)
         .on_upgrade(move |socket| async move {
             let s = &guard.0;
-            session::serve(
-                socket,
-                s.options.arm.clone(),
-                s.shutdown.clone(),
-            )
-            .await;
+            session::serve(socket, s.options.arm.clone(), s.shutdown.clone()).await;
             drop(guard);
         })
 }

@@ -61,11 +61,7 @@ struct Session {
 }
 
 /// Serve one connection until it closes or the server stops.
-pub async fn serve(
-    mut socket: WebSocket,
-    arm: Arm,
-    mut shutdown: watch::Receiver<bool>,
-) {
+pub async fn serve(mut socket: WebSocket, arm: Arm, mut shutdown: watch::Receiver<bool>) {
     let mut s = Session {
         arm,
         q: START_POSE,
@@ -225,14 +221,7 @@ impl Session {
                 self.stop();
                 let (ftx, frx) = watch::channel(None);
                 let (rtx, rrx) = mpsc::channel(64);
-                match Live::start(
-                    scenario,
-                    self.arm.clone(),
-                    self.speed,
-                    id.clone(),
-                    ftx,
-                    rtx,
-                ) {
+                match Live::start(scenario, self.arm.clone(), self.speed, id.clone(), ftx, rtx) {
                     Ok(live) => {
                         self.live = Some(live);
                         self.frames = Some(frx);

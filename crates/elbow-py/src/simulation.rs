@@ -63,10 +63,7 @@ pub(crate) fn read_text(path: &Path) -> PyResult<String> {
 }
 
 /// A scenario from a path, TOML text or a dict, parsed as the CLI parses it.
-fn scenario_of(
-    scenario: &Bound<'_, PyAny>,
-    arm: Option<&PyArm>,
-) -> PyResult<Scenario> {
+fn scenario_of(scenario: &Bound<'_, PyAny>, arm: Option<&PyArm>) -> PyResult<Scenario> {
     let (name, text, base) = if let Ok(d) = scenario.cast::<PyDict>() {
         let text = toml::to_string(&to_toml(d.as_any())?).map_err(value_error)?;
         ("<dict>".to_string(), text, PathBuf::from("."))
@@ -187,7 +184,11 @@ fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py
 /// dict has always had (`initial` and `final` as dicts of the CSV's columns,
 /// `max_joint_error`, `final_joint_error`, `max_tip_error`, `final_tip_error`,
 /// `peak_contact_force`).
-fn summary_dict<'py>(py: Python<'py>, report: &RunReport, s: &elbow::RunSummary) -> PyResult<Bound<'py, PyDict>> {
+fn summary_dict<'py>(
+    py: Python<'py>,
+    report: &RunReport,
+    s: &elbow::RunSummary,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = json_to_py(py, &report.to_json())?.cast_into::<PyDict>()?;
     d.set_item("initial", sample_dict(py, &s.initial)?)?;
     d.set_item("final", sample_dict(py, &s.last)?)?;

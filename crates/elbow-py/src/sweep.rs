@@ -10,11 +10,11 @@ use crate::arm::PyArm;
 use crate::{py_error, value_error};
 use elbow_scenario::sweep::{Plan, SWEEP_COLUMNS};
 use elbow_scenario::FileSystem;
-use std::sync::Arc;
 use pyo3::exceptions::{PyIndexError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The points of a sweep spec (the `elbow sweep` format: `scenario = "..."`, `mode`,
 /// `samples`, `seed`, `duration`, `[[vary]]` tables), numbered as `elbow sweep` numbers them.
@@ -118,8 +118,8 @@ impl PySweepPlan {
             arm.as_deref().map(|a| &a.inner),
             Arc::new(FileSystem),
         )
-            .map(|plan| PySweepPlan { plan })
-            .map_err(py_error)
+        .map(|plan| PySweepPlan { plan })
+        .map_err(py_error)
     }
 
     /// The number of points (all shards of the sweep).

@@ -263,7 +263,13 @@ impl Scenario {
 impl RunReport {
     /// The report of `run` of scenario `sc`, which took `run_time` seconds of wall time.
     pub fn new(sc: &Scenario, run: &Run, run_time: f64, units: Units) -> RunReport {
-        RunReport::of(&sc.facts(), &run.summary, Some(&run.outcome), run_time, units)
+        RunReport::of(
+            &sc.facts(),
+            &run.summary,
+            Some(&run.outcome),
+            run_time,
+            units,
+        )
     }
 
     /// The report of a run with set-up `f`, summary `s` and `outcome` (`None`: still

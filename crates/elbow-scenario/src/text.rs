@@ -45,7 +45,6 @@ pub fn toml_error(name: &str, text: &str, e: &toml::de::Error) -> Error {
     }
 }
 
-
 /// Round-trip safe text for a number: shortest digits, like JSON; an exponent for very
 /// large or small magnitudes (`1e308`, not 309 digits).
 pub fn num(v: f64) -> String {
@@ -109,4 +108,3 @@ pub fn no_negative_zero(v: &mut serde_json::Value) {
         _ => {}
     }
 }
-

@@ -210,8 +210,8 @@ fn draw_workspace(ctx: &Context, pose: Option<&[f64]>, out: &Path) -> CliResult<
 
     let fmt = format_of(out)?;
     let q = pose.map(|p| ctx.q_in([p[0], p[1]]));
-    let bytes = render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q))
-        .map_err(draw_err)?;
+    let bytes =
+        render(fmt, 720, 660, &|c| arm_view::draw_workspace(c, arm, q)).map_err(draw_err)?;
     let w = elbow::Workspace::of(arm);
     write(
         ctx,

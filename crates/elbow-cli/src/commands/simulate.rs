@@ -9,11 +9,11 @@
 
 use crate::context::Context;
 use crate::error::{CliError, CliResult};
+use elbow::sim::{Outcome, Recorder, RunOptions, Sample, Simulation};
 use elbow_scenario::output::{OutFile, OutputDir};
 use elbow_scenario::report::RunReport;
 use elbow_scenario::scenario::{self, Inputs, Scenario};
 use elbow_scenario::source::read_text;
-use elbow::sim::{Outcome, Recorder, RunOptions, Sample, Simulation};
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};

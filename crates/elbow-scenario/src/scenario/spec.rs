@@ -228,11 +228,7 @@ impl Locator<'_> {
         Ok(m)
     }
 
-    fn gain_matrix_as_written(
-        &self,
-        key: &str,
-        v: &Spanned<toml::Value>,
-    ) -> Result<Mat2, Error> {
+    fn gain_matrix_as_written(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Mat2, Error> {
         let bad = || {
             self.err(
                 v.span(),

@@ -75,10 +75,7 @@ impl Plan {
 
     /// Point `index`'s values as CSV cells, one per varied key.
     pub fn value_cells(&self, index: u64) -> Vec<String> {
-        self.values(index)
-            .iter()
-            .map(plan::cell)
-            .collect()
+        self.values(index).iter().map(plan::cell).collect()
     }
 
     /// Point `index`'s CSV line (no newline): the index, its values, then `cells` (from

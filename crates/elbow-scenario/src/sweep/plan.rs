@@ -430,8 +430,7 @@ fn read_scenario(
         )
     })?;
     let name = path.display().to_string();
-    let mut table: toml::Table =
-        toml::from_str(&text).map_err(|e| toml_error(&name, &text, &e))?;
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| toml_error(&name, &text, &e))?;
     if let Some(d) = &spec.duration {
         table.insert("duration".into(), toml::Value::Float(*d.get_ref()));
     }

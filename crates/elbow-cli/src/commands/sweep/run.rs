@@ -7,10 +7,10 @@
 //! every finished row is kept (written, then the file committed), and the command exits
 //! with 130; `--resume` then runs only the missing points.
 
-use elbow_scenario::sweep::{cell, Plan};
 use crate::error::{CliError, CliResult, ErrorKind};
 use elbow_scenario::output::{Lock, OutFile};
 use elbow_scenario::report::SWEEP_COLUMNS;
+use elbow_scenario::sweep::{cell, Plan};
 use std::collections::BTreeMap;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};

@@ -705,9 +705,11 @@ fn a_million_mangled_inputs_in_process() {
                         Ok(Some(e)) => {
                             let m = e.to_string();
                             assert!(
-                                !m.is_empty() && !m.contains('\n') && e.code == 2,
+                                !m.is_empty()
+                                    && !m.contains('\n')
+                                    && elbow_cli::error::exit_code(e.kind) == 2,
                                 "{kind}: bad error {m:?} (exit {}) on:\n{text}",
-                                e.code
+                                elbow_cli::error::exit_code(e.kind)
                             );
                         }
                         Ok(None) => {}

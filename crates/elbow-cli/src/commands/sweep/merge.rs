@@ -4,6 +4,9 @@ use crate::error::{CliError, CliResult};
 use elbow_scenario::source::read_text;
 use std::path::{Path, PathBuf};
 
+/// One row of a shard file: its index and its line.
+type Row = (u64, String);
+
 /// Combine shard outputs: same header, rows sorted by index, no duplicates.
 pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> CliResult<()> {
     if files.is_empty() {
@@ -27,7 +30,7 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
 
 /// The shard files' common header and all their rows, `(index, line)`, each row checked
 /// for its width and its index.
-fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<(u64, String)>)> {
+fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<Row>)> {
     let mut header: Option<String> = None;
     let mut rows: Vec<(u64, String)> = Vec::new();
     for f in files {
@@ -83,7 +86,7 @@ fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<(u64, String
 
 /// Sort the rows by index; refuse a point given twice, no rows at all, and (unless
 /// allowed) gaps. Returns the number of gaps.
-fn check_rows(rows: &mut [(u64, String)], allow_gaps: bool) -> CliResult<usize> {
+fn check_rows(rows: &mut [Row], allow_gaps: bool) -> CliResult<usize> {
     rows.sort_by_key(|r| r.0);
     if let Some(w) = rows.windows(2).find(|w| w[0].0 == w[1].0) {
         return Err(CliError::input(format!(

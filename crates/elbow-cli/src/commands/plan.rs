@@ -31,12 +31,13 @@
 //! the exit status is then 3.
 
 use crate::context::Context;
-use crate::error::{CliError, CliResult, EXIT_DIVERGED};
-use crate::files::{parse_arm, read_text};
-use crate::output::OutputDir;
+use crate::error::{CliError, CliResult, ErrorKind};
 use elbow::integrate::Integrator;
 use elbow::plan::{CostWeights, Options, Problem, Solution, Solver};
 use elbow::{Arm, State};
+use elbow_scenario::output::OutputDir;
+use elbow_scenario::parse_arm;
+use elbow_scenario::source::read_text;
 use serde::Deserialize;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -97,7 +98,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let name = a.problem.display().to_string();
     let text = read_text(&a.problem)?;
     let spec: ProblemSpec =
-        toml::from_str(&text).map_err(|e| crate::files::toml_error(&name, &text, &e))?;
+        toml::from_str(&text).map_err(|e| elbow_scenario::text::toml_error(&name, &text, &e))?;
     let base = a.problem.parent().unwrap_or(Path::new("."));
     let arm = if ctx.arm_given {
         ctx.arm.clone()
@@ -146,10 +147,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     if plan.converged() {
         Ok(())
     } else {
-        Err(CliError {
-            message: String::new(),
-            code: EXIT_DIVERGED,
-        })
+        Err(CliError::new(ErrorKind::Diverged, ""))
     }
 }
 

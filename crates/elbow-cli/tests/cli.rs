@@ -1208,7 +1208,7 @@ fn flags_without_meaning_are_errors_and_errors_point_to_the_subcommand() {
     // Every subcommand's help ends with examples.
     for sub in [
         "fk", "jacobian", "ik", "statics", "dynamics", "export", "info", "bench", "sweep",
-        "simulate", "lqr", "lab",
+        "simulate", "lqr", "lab", "plan", "score",
     ] {
         let help = String::from_utf8(elbow(&[sub, "--help"]).stdout).unwrap();
         let tail = help.rsplit("Examples:").next().unwrap();

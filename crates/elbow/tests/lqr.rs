@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::panic, clippy::needless_range_loop)]
 
 use elbow::lqr::{care, dare, design, discretize_zoh, Mat4, Weights, UPRIGHT};
-use elbow::{Arm, Error};
+use elbow::{Arm, Error, Link};
 
 type M4 = [[f64; 4]; 4];
 
@@ -608,4 +608,115 @@ fn short_periods_give_the_continuous_gain_in_the_limit() {
         assert!(rel < 1e-3, "{h}: |K_d − K| / |K| = {rel}");
         assert!(d.closed_loop_eigenvalues.iter().all(|z| z[0] < 1.0), "{h}");
     }
+}
+
+/// Issue 18, item 9: a rank test on `[B, AB, A²B, A³B]` with a fixed threshold called damped
+/// and badly scaled arms "cannot be stabilised" although SciPy stabilises each. The solver
+/// decides now; each design here must satisfy its own Riccati equation (recomputed in this
+/// test) and give a stable closed loop (eigenvalues from the characteristic polynomial's
+/// Routh–Hurwitz test, independent of the library's eigen-solver).
+#[test]
+fn damped_and_badly_scaled_arms_are_stabilised() {
+    let uniform = Link::uniform_rod;
+    let acrobot = |friction: [f64; 2], lc2: Option<f64>| {
+        let mut l2 = uniform(1.0, 1.0);
+        if let Some(c) = lc2 {
+            l2.com = c;
+            l2.inertia = 0.1;
+        }
+        Arm::new(uniform(1.0, 1.0), l2, 9.81)
+            .unwrap()
+            .with_friction(friction)
+            .unwrap()
+            .with_actuated([false, true])
+            .unwrap()
+    };
+    let pendubot = Arm::new(uniform(1.0, 1.0), uniform(1.0, 1.0), 9.81)
+        .unwrap()
+        .with_friction([10.0, 10.0])
+        .unwrap()
+        .with_actuated([true, false])
+        .unwrap();
+    let swing_up = Arm::spong_acrobot()
+        .with_friction([0.0, 10.0])
+        .unwrap()
+        .with_actuated([false, true])
+        .unwrap();
+    let expensive = Weights {
+        q: [10.0, 10.0, 1.0, 1.0],
+        r: [1e6, 1e6],
+    };
+    let cases: Vec<(&str, Arm, Weights)> = vec![
+        (
+            "acrobot friction [0, 5]",
+            acrobot([0.0, 5.0], None),
+            Weights::default(),
+        ),
+        ("pendubot friction [10, 10]", pendubot, Weights::default()),
+        (
+            "Spong acrobot, elbow damping 10",
+            swing_up,
+            Weights::default(),
+        ),
+        (
+            "acrobot lc2 = 0",
+            acrobot([0.0, 0.0], Some(0.0)),
+            Weights::default(),
+        ),
+        ("Spong, r = 1e6", Arm::spong_acrobot(), expensive),
+    ];
+    for (name, arm, w) in cases {
+        let d = design(&arm, UPRIGHT, &w, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let act = arm.actuated();
+        let r = [
+            if act[0] { w.r[0] } else { 1.0 },
+            if act[1] { w.r[1] } else { 1.0 },
+        ];
+        let g = gmat(&d.b, r);
+        let s = &d.riccati.s;
+        let q = diag(w.q);
+        let (ats, sa, sgs) = (mm(&tr(&d.a), s), mm(s, &d.a), mm(&mm(s, &g), s));
+        let mut res = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                res[i][j] = ats[i][j] + sa[i][j] - sgs[i][j] + q[i][j];
+            }
+        }
+        let scale = fro(&ats) + fro(&sa) + fro(&sgs) + fro(&q);
+        assert!(
+            fro(&res) <= 1e-8 * scale,
+            "{name}: residual {}",
+            fro(&res) / scale
+        );
+        // Closed loop A − B K: stable iff every Hurwitz determinant of its characteristic
+        // polynomial is positive.
+        let k = &d.riccati.k;
+        let mut ac = d.a;
+        for i in 0..4 {
+            for j in 0..4 {
+                ac[i][j] -= d.b[i][0] * k[0][j] + d.b[i][1] * k[1][j];
+            }
+        }
+        assert!(hurwitz_stable(&ac), "{name}: closed loop not stable");
+    }
+}
+
+/// Routh–Hurwitz for a 4×4 matrix: `λ⁴ + c1 λ³ + c2 λ² + c3 λ + c4` from the traces of its
+/// powers (Newton's identities), stable iff `c1, c3, c4 > 0`, `c1 c2 − c3 > 0` and
+/// `c3 (c1 c2 − c3) − c1² c4 > 0`.
+fn hurwitz_stable(a: &M4) -> bool {
+    let a2 = mm(a, a);
+    let a3 = mm(&a2, a);
+    let a4 = mm(&a3, a);
+    let t = |m: &M4| (0..4).map(|i| m[i][i]).sum::<f64>();
+    let (p1, p2, p3, p4) = (t(a), t(&a2), t(&a3), t(&a4));
+    let c1 = -p1;
+    let c2 = -(c1 * p1 + p2) / 2.0;
+    let c3 = -(c2 * p1 + c1 * p2 + p3) / 3.0;
+    let c4 = -(c3 * p1 + c2 * p2 + c1 * p3 + p4) / 4.0;
+    c1 > 0.0
+        && c3 > 0.0
+        && c4 > 0.0
+        && c1 * c2 - c3 > 0.0
+        && c3 * (c1 * c2 - c3) - c1 * c1 * c4 > 0.0
 }

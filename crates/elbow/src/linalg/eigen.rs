@@ -209,6 +209,54 @@ fn pair_conjugates(out: &mut [Complex; 4], n: usize) {
     }
 }
 
+/// The diagonal `d` (powers of two) for which `D⁻¹ A D` is [`balance`]d, `D = diag(d)`:
+/// a change of state units that evens out rows and columns (a milligram arm's accelerations
+/// are 1e4 times its angles). `A` itself is left as it is.
+pub(crate) fn balancing_scales(a: &Mat4) -> [f64; 4] {
+    let mut m = *a;
+    let mut d = [1.0; 4];
+    for _ in 0..MAX_SWEEPS {
+        let mut changed = false;
+        for i in 0..4 {
+            if let Some(f) = balance_factor(&m, 4, i) {
+                changed = true;
+                d[i] *= f;
+                for j in 0..4 {
+                    m[i][j] /= f;
+                    m[j][i] *= f;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    d
+}
+
+/// The power of two by which row `i` is divided and column `i` multiplied to even them out,
+/// or `None` when that would not shrink their sum by 5 %.
+fn balance_factor(m: &Mat4, n: usize, i: usize) -> Option<f64> {
+    let c: f64 = (0..n).filter(|j| *j != i).map(|j| m[j][i].abs()).sum();
+    let r: f64 = (0..n).filter(|j| *j != i).map(|j| m[i][j].abs()).sum();
+    if c == 0.0 || r == 0.0 {
+        return None;
+    }
+    let mut f = 1.0;
+    let (mut cc, mut rr) = (c, r);
+    while cc < rr / 2.0 {
+        f *= 2.0;
+        cc *= 2.0;
+        rr /= 2.0;
+    }
+    while cc > rr * 2.0 {
+        f /= 2.0;
+        cc /= 2.0;
+        rr *= 2.0;
+    }
+    ((cc + rr) < 0.95 * (c + r)).then_some(f)
+}
+
 /// Parlett–Reinsch balancing of the top-left `n×n` block: a diagonal similarity by powers of
 /// two (exact, eigenvalues unchanged) that evens out each row's and column's size, so that
 /// the characteristic polynomial of a badly scaled matrix keeps its small roots.
@@ -216,24 +264,7 @@ fn balance(m: &mut Mat4, n: usize) {
     for _ in 0..MAX_SWEEPS {
         let mut changed = false;
         for i in 0..n {
-            let c: f64 = (0..n).filter(|j| *j != i).map(|j| m[j][i].abs()).sum();
-            let r: f64 = (0..n).filter(|j| *j != i).map(|j| m[i][j].abs()).sum();
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let mut f = 1.0;
-            let (mut cc, mut rr) = (c, r);
-            while cc < rr / 2.0 {
-                f *= 2.0;
-                cc *= 2.0;
-                rr /= 2.0;
-            }
-            while cc > rr * 2.0 {
-                f /= 2.0;
-                cc /= 2.0;
-                rr *= 2.0;
-            }
-            if (cc + rr) < 0.95 * (c + r) {
+            if let Some(f) = balance_factor(m, n, i) {
                 changed = true;
                 for j in 0..n {
                     m[i][j] /= f;

@@ -7,8 +7,9 @@ use super::checks::{check_inputs, check_stabilizable};
 use super::{refine, riccati_error, Mat4, Mat4x2, Riccati, MAX_ITERATIONS, RESIDUAL_TOLERANCE};
 use crate::error::Result;
 use crate::linalg::dense::{
-    add, frobenius, inverse, mul, solve, sub, symmetrize, transpose, unvec,
+    add, frobenius, inverse, mul, scale, solve, sub, symmetrize, transpose, unvec,
 };
+use crate::linalg::eigen::balancing_scales;
 use crate::linalg::eigenvalues4;
 
 /// Solve the CARE `Aᵀ S + S A − S B R⁻¹ Bᵀ S + Q = 0` for its stabilising solution, and
@@ -24,11 +25,91 @@ use crate::linalg::eigenvalues4;
 /// closed loop `A − B K` is not stable.
 pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati> {
     let rinv = check_inputs(a, b, q, r)?;
-    check_stabilizable(a, b, false)?;
+    // The solve is the test of stabilisability: a rank test on [B, AB, A²B, A³B] alone
+    // refused damped and badly scaled arms that SciPy balances (issue 18, item 9). Only when
+    // the solve fails does the Kalman decomposition say which mode no input reaches.
+    let solved = match state_units(a) {
+        None => solve_care(a, b, q, &rinv),
+        Some(d) => solve_in_units(a, b, q, &rinv, &d),
+    };
+    solved.or_else(|e| {
+        check_stabilizable(a, b, false)?;
+        Err(e)
+    })
+}
+
+/// The balancing scales of `A` (`x = D x'`) when they span more than `2^6`, else `None`:
+/// well-scaled arms are solved as they are, so the designs that worked keep their bits.
+fn state_units(a: &Mat4) -> Option<[f64; 4]> {
+    let d = balancing_scales(a);
+    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    });
+    (hi / lo > 64.0).then_some(d)
+}
+
+/// [`solve_care`] in the balanced state units `x = D x'`: `A' = D⁻¹ A D`, `B' = D⁻¹ B`,
+/// `Q' = D Q D`, then back, `S = D⁻¹ S' D⁻¹`, `K = K' D⁻¹` (the closed loop is similar, so
+/// its eigenvalues are the same); the residual is that of `S` in the original units.
+fn solve_in_units(
+    a: &Mat4,
+    b: &Mat4x2,
+    q: &Mat4,
+    rinv: &[[f64; 2]; 2],
+    d: &[f64; 4],
+) -> Result<Riccati> {
+    let mut a1 = *a;
+    let mut b1 = *b;
+    let mut q1 = *q;
+    for i in 0..4 {
+        for j in 0..4 {
+            a1[i][j] *= d[j] / d[i];
+            q1[i][j] *= d[i] * d[j];
+        }
+        for j in 0..2 {
+            b1[i][j] /= d[i];
+        }
+    }
+    let mut r = solve_care(&a1, &b1, &q1, rinv)?;
+    for i in 0..4 {
+        for j in 0..4 {
+            r.s[i][j] /= d[i] * d[j];
+        }
+    }
+    for row in r.k.iter_mut() {
+        for j in 0..4 {
+            row[j] /= d[j];
+        }
+    }
+    let g = mul(&mul(b, rinv), &transpose(b));
+    r.residual = care_residual(a, &g, q, &r.s);
+    if !(r.residual <= RESIDUAL_TOLERANCE) {
+        return Err(riccati_error(
+            "continuous",
+            "the solution fails the residual check",
+            r.iterations,
+            r.residual,
+        ));
+    }
+    Ok(r)
+}
+
+/// [`care`] after its input checks: sign iteration, Newton–Kleinman, residual and
+/// closed-loop checks.
+fn solve_care(a: &Mat4, b: &Mat4x2, q: &Mat4, rinv: &[[f64; 2]; 2]) -> Result<Riccati> {
+    let rinv = *rinv;
     let g = mul(&mul(b, &rinv), &transpose(b));
-    let mut z = hamiltonian(a, &g, q);
+    // Balance the Hamiltonian's off-diagonal blocks: with S = σ S̃ the equation reads
+    // Aᵀ S̃ + S̃ A − S̃ (σ G) S̃ + Q/σ = 0, i.e. the similarity diag(I, I/σ) of H. Expensive
+    // torque (r = 1e6) or a milligram arm (G ~ 1e24) put ‖G‖ and ‖Q‖ dozens of decades apart,
+    // and the sign iteration then converged to a non-stabilising S. σ is a power of two
+    // (exact), and 1 where it would be within 2^8 of 1, so the designs that
+    // worked before keep their bits.
+    let sigma = hamiltonian_balance(&g, q);
+    let (gs, qs) = (scale(&g, sigma), scale(q, 1.0 / sigma));
+    let mut z = hamiltonian(a, &gs, &qs);
     let mut iterations = sign_iteration(&mut z)?;
-    let s0 = stable_subspace(&z, iterations)?;
+    let s0 = scale(&stable_subspace(&z, iterations)?, sigma);
     // Newton–Kleinman: (A − G S)ᵀ S' + S' (A − G S) = −(Q + S G S).
     let (s, res) = refine(
         symmetrize(&s0),
@@ -46,7 +127,11 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
     }
     let k = mul(&mul(&rinv, &transpose(b)), &s);
     let eig = eigenvalues4(&sub(a, &mul(b, &k)));
-    if let Some(l) = eig.iter().find(|l| !(l[0] < 0.0)) {
+    // A mode no input reaches keeps its eigenvalue in the closed loop; on the imaginary axis
+    // it comes out as ±1e-16 either side, so "stable" needs a margin of a few ulps of the
+    // spectrum's size.
+    let size = eig.iter().map(|l| l[0].hypot(l[1])).fold(0.0, f64::max);
+    if let Some(l) = eig.iter().find(|l| !(l[0] < -1e-12 * size)) {
         return Err(riccati_error(
             "continuous",
             &format!(
@@ -149,6 +234,21 @@ fn stable_subspace(z: &[[f64; 8]; 8], iterations: usize) -> Result<Mat4> {
             f64::NAN,
         )
     })
+}
+
+/// The scale `σ = 2^k` that brings `‖σ G‖_F` and `‖Q / σ‖_F` together,
+/// `σ ≈ sqrt(‖Q‖_F / ‖G‖_F)`, or 1 when that is within `2^8` of 1 (or either norm is zero).
+fn hamiltonian_balance(g: &Mat4, q: &Mat4) -> f64 {
+    let (ng, nq) = (frobenius(g), frobenius(q));
+    if !(ng > 0.0 && nq > 0.0) {
+        return 1.0;
+    }
+    let k = (0.5 * (nq / ng).log2()).round();
+    if k.abs() <= 8.0 || !k.is_finite() {
+        1.0
+    } else {
+        2f64.powi(k as i32)
+    }
 }
 
 /// Relative residual of the CARE: `‖Aᵀ S + S A − S G S + Q‖_F` over the sum of the terms' norms.

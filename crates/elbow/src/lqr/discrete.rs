@@ -24,7 +24,22 @@ use crate::linalg::eigenvalues4;
 /// Errors: as [`care`](super::care), with `|z| ≥ 1` in place of `Re λ ≥ 0`.
 pub fn dare(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati> {
     let rinv = check_inputs(a, b, q, r)?;
-    check_stabilizable(a, b, true)?;
+    // As in `care`: the solve decides, the Kalman decomposition explains a failure.
+    solve_dare(a, b, q, r, &rinv).or_else(|e| {
+        check_stabilizable(a, b, true)?;
+        Err(e)
+    })
+}
+
+/// [`dare`] after its input checks: doubling, Hewer's steps, residual and closed-loop checks.
+fn solve_dare(
+    a: &Mat4,
+    b: &Mat4x2,
+    q: &Mat4,
+    r: &[[f64; 2]; 2],
+    rinv: &[[f64; 2]; 2],
+) -> Result<Riccati> {
+    let rinv = *rinv;
     let (hk, mut iterations) = doubling(a, &mul(&mul(b, &rinv), &transpose(b)), q)?;
     // Hewer: K from S, then S' = Acᵀ S' Ac + Q + Kᵀ R K.
     let (s, res) = refine(
@@ -213,6 +228,8 @@ fn discrete_eigenvalues(ac: &Mat4) -> ([Complex; 4], bool) {
     let w = eigenvalues4(&sub(ac, &eye()));
     let stable = w
         .iter()
-        .all(|l| 2.0 * l[0] + l[0] * l[0] + l[1] * l[1] < 0.0);
+        // |z|² − 1 = 2 Re w + |w|² with w = z − 1, below zero by a margin: a mode no input
+        // reaches stays on the unit circle (z = −1 at a period of π/ω) and rounds either side.
+        .all(|l| 2.0 * l[0] + l[0] * l[0] + l[1] * l[1] < -1e-12);
     (w.map(|l| [1.0 + l[0], l[1]]), stable)
 }

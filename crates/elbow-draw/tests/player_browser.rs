@@ -10,42 +10,24 @@
 
 use elbow::control::ForceControl;
 use elbow::{simulate, Arm, Mat2, SimConfig, State, Wall};
-use std::path::PathBuf;
+use elbow_testkit::browser::browser_for;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn chromium() -> Option<PathBuf> {
-    ["chromium", "chromium-browser", "google-chrome"]
-        .iter()
-        .find_map(|name| {
-            let out = Command::new("which").arg(name).output().ok()?;
-            out.status
-                .success()
-                .then(|| PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()))
-        })
-}
-
-fn headless(browser: &PathBuf, profile: &std::path::Path) -> Command {
-    let mut c = Command::new(browser);
+/// Headless Chromium (the testkit's flags and a fresh profile) sized for the player.
+fn headless(browser: &Path, profile: &Path) -> Command {
+    let mut c = elbow_testkit::browser::headless(browser, profile);
     c.args([
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
         "--hide-scrollbars",
         "--window-size=1200,820",
         "--virtual-time-budget=4000",
     ]);
-    c.arg(format!("--user-data-dir={}", profile.display()));
     c
 }
 
 /// Write `html` into a fresh folder `name`, open it with `#selftest` in headless Chromium
 /// (device pixel ratio 2) and return the folder, the page, the self-test's JSON and the DOM.
-fn selftest(browser: &PathBuf, name: &str, html: &str) -> (PathBuf, PathBuf, String, String) {
+fn selftest(browser: &Path, name: &str, html: &str) -> (PathBuf, PathBuf, String, String) {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -74,19 +56,6 @@ fn selftest(browser: &PathBuf, name: &str, html: &str) -> (PathBuf, PathBuf, Str
         .replace("&lt;", "<")
         .replace("&gt;", ">");
     (dir, page, json, dom.into_owned())
-}
-
-/// The browser, or `None` (the test `name` is skipped) when there is none outside CI.
-fn browser_for(name: &str) -> Option<PathBuf> {
-    let found = chromium();
-    if found.is_none() {
-        if std::env::var_os("CI").is_none() {
-            eprintln!("SKIPPED {name}: no chromium (apt-get install chromium)");
-            return None;
-        }
-        panic!("chromium not found under CI: .ci/run installs Debian's chromium; install it");
-    }
-    found
 }
 
 #[test]

@@ -2,9 +2,11 @@
 //! publishes the latest state.
 //!
 //! The thread parses the scenario and steps the library's `Simulation`, off the async
-//! runtime, so a heavy run never delays another session's I/O. It publishes each frame into a `watch` channel, which holds only the newest: a slow client
-//! skips frames instead of queueing them. Replies to commands (with their id) and errors go
-//! through a small bounded channel.
+//! runtime, so a heavy run never delays another session's I/O. It publishes each frame into
+//! a `watch` channel, which holds only the newest: a slow client skips frames instead of
+//! queueing them. Replies to commands (with their id) and errors go through a small bounded
+//! channel, and so does the end of a run ([`Reply::End`]): its last `state`, once, then an
+//! `error` with the run's id if it failed; nothing follows.
 
 use crate::protocol::{error_json, SimStatus, StateMsg};
 use crate::Parsers;
@@ -29,6 +31,18 @@ pub struct Frame {
     pub json: Arc<str>,
     /// Joint angles shown (rad).
     pub q: Vec2,
+    /// What the simulation was doing.
+    pub sim: SimStatus,
+}
+
+/// What the simulation thread says besides frames.
+#[derive(Debug)]
+pub enum Reply {
+    /// A reply to a command (with its id), or an error.
+    Message(String),
+    /// The run is over: these messages, in order (the last `state`, then an `error` if it
+    /// failed), and no frame after them.
+    End(Vec<String>),
 }
 
 /// A command for the simulation thread, with the id to echo.
@@ -69,7 +83,7 @@ impl Live {
         speed: f64,
         id: Option<Value>,
         frames: watch::Sender<Option<Frame>>,
-        replies: mpsc::Sender<String>,
+        replies: mpsc::Sender<Reply>,
     ) -> std::io::Result<Live> {
         let (tx, rx) = sync_channel(32);
         std::thread::Builder::new()
@@ -78,14 +92,14 @@ impl Live {
                 let setup = match parsers.scenario(&scenario, &arm) {
                     Ok(s) => s,
                     Err(e) => {
-                        let _ = replies.try_send(error_json(id, e));
+                        let _ = replies.try_send(Reply::Message(error_json(id, e)));
                         return;
                     }
                 };
                 let sim = match Simulation::new(setup) {
                     Ok(s) => s,
                     Err(e) => {
-                        let _ = replies.try_send(error_json(id, e.to_string()));
+                        let _ = replies.try_send(Reply::Message(error_json(id, e.to_string())));
                         return;
                     }
                 };
@@ -95,8 +109,9 @@ impl Live {
                     paused: false,
                     frames,
                     replies,
+                    run_id: id,
                 }
-                .run(rx, id);
+                .run(rx);
             })?;
         Ok(Live { commands: tx })
     }
@@ -115,7 +130,9 @@ struct Runner {
     speed: f64,
     paused: bool,
     frames: watch::Sender<Option<Frame>>,
-    replies: mpsc::Sender<String>,
+    replies: mpsc::Sender<Reply>,
+    /// The id of the `run` command: its end's `error` carries it.
+    run_id: Option<Value>,
 }
 
 impl Runner {
@@ -149,6 +166,7 @@ impl Runner {
         self.frames.send_replace(Some(Frame {
             json: json.into(),
             q,
+            sim: self.status(),
         }));
     }
 
@@ -159,11 +177,12 @@ impl Runner {
     fn reply(&self, id: Option<Value>) {
         let with_id = id.is_some();
         let (json, q) = self.message(id);
-        let _ = self.replies.try_send(json.clone());
+        let _ = self.replies.try_send(Reply::Message(json.clone()));
         let json = if with_id { self.message(None).0 } else { json };
         self.frames.send_replace(Some(Frame {
             json: json.into(),
             q,
+            sim: self.status(),
         }));
     }
 
@@ -180,9 +199,9 @@ impl Runner {
         true
     }
 
-    fn run(mut self, rx: Receiver<SimCommand>, id: Option<Value>) {
+    fn run(mut self, rx: Receiver<SimCommand>) {
         let period = Duration::from_secs_f64(1.0 / FRAME_RATE);
-        self.reply(id);
+        self.reply(self.run_id.clone());
         let mut anchor = (Instant::now(), self.sim.time());
         let mut next = Instant::now() + period;
         loop {
@@ -211,10 +230,11 @@ impl Runner {
                 // Behind real time: re-anchor so the run does not try to catch up forever.
                 anchor = (now, self.sim.time());
             }
-            self.publish();
+            // The end is sent once, by `finish`, not as a frame as well.
             if self.sim.outcome().is_some() {
                 return self.finish();
             }
+            self.publish();
             next += period;
             if next < now {
                 next = now + period;
@@ -251,14 +271,14 @@ impl Runner {
         }
     }
 
-    /// The last frame, and an error message if the run failed.
+    /// The last `state`, then an `error` with the run's id if the run failed; waits for room
+    /// in the channel (the end must not be lost), and none of it goes through the frames.
     fn finish(self) {
-        self.publish();
+        let mut end = vec![self.message(None).0];
         match self.sim.outcome() {
             Some(Outcome::Completed) | None => {}
-            Some(o) => {
-                let _ = self.replies.try_send(error_json(None, o.to_string()));
-            }
+            Some(o) => end.push(error_json(self.run_id.clone(), o.to_string())),
         }
+        let _ = self.replies.blocking_send(Reply::End(end));
     }
 }

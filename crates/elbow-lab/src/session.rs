@@ -1,11 +1,22 @@
 //! One WebSocket connection's session: its arm, pose, speed and live simulation.
 //! Sessions share nothing but the read-only parsers.
+//!
+//! [`serve`] is a loop of two steps: wait for the next [`Event`] (the server stopping, the
+//! session idle, a reply or a frame of the live simulation, a client message), then act on
+//! it. Every send is bounded (it gives up when the server stops or the client reads nothing
+//! for [`Limits::send_stall`]), so nothing a client does holds the server.
+//!
+//! Stream frames go out behind a window: each is followed by a Ping carrying its number,
+//! and while [`FRAME_WINDOW`] frames are unanswered no new one is sent; the newest waits in
+//! the simulation's `watch` and goes out when a Pong comes back. A browser answers Pings as
+//! it reads, so a slow reader gets the latest state, never a backlog of old ones.
 
-use crate::live::{Frame, Live, SendError, SimCommand};
+use crate::live::{Frame, Live, Reply, SendError, SimCommand};
+use crate::protocol::SimStatus;
 use crate::protocol::{
     self, error_json, to_json, BranchChoice, Command, IkEntry, IkMsg, StateMsg, StaticsMsg,
 };
-use crate::Parsers;
+use crate::{Limits, Parsers};
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket};
 use elbow::kinematics::elbow_position;
 use elbow::statics::joint_torques;
@@ -13,7 +24,7 @@ use elbow::{ik, ik_all, ik_near, Arm, ElbowBranch, Vec2};
 use elbow_draw::{fbd, render, Format};
 use serde_json::Value;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, watch};
 
 /// Largest message accepted (bytes); a larger one closes the connection with code 1009.
@@ -24,10 +35,18 @@ pub const RATE_PER_SECOND: f64 = 200.0;
 pub const RATE_BURST: f64 = 400.0;
 /// The pose a session starts in (rad): link 1 along +x, link 2 up.
 pub const START_POSE: Vec2 = [0.0, std::f64::consts::FRAC_PI_2];
+/// Stream frames sent and not yet answered by a Pong, at most.
+pub const FRAME_WINDOW: u64 = 4;
 
-/// Close codes (RFC 6455).
-const CLOSE_GOING_AWAY: u16 = 1001;
-const CLOSE_TOO_BIG: u16 = 1009;
+/// Close code when the server stops (RFC 6455 "going away").
+pub const CLOSE_GOING_AWAY: u16 = 1001;
+/// Close code for a message over [`MAX_MESSAGE_BYTES`] (RFC 6455 "message too big").
+pub const CLOSE_TOO_BIG: u16 = 1009;
+/// Close code for an idle session (private range 4000–4999): no message for
+/// [`Limits::session_idle`] and no simulation running.
+pub const CLOSE_IDLE: u16 = 4000;
+/// Close code for a client that read nothing for [`Limits::send_stall`].
+pub const CLOSE_STALLED: u16 = 4001;
 
 /// A token bucket: `RATE_BURST` tokens, refilled at `RATE_PER_SECOND`.
 struct Bucket {
@@ -50,6 +69,18 @@ impl Bucket {
     }
 }
 
+/// What a session starts from.
+pub struct Context {
+    /// Arm and scenario parsers.
+    pub parsers: Arc<dyn Parsers>,
+    /// The arm the session starts with.
+    pub arm: Arm,
+    /// Turns true when the server stops.
+    pub stopping: watch::Receiver<bool>,
+    /// Deadlines.
+    pub limits: Limits,
+}
+
 struct Session {
     parsers: Arc<dyn Parsers>,
     arm: Arm,
@@ -59,113 +90,236 @@ struct Session {
     /// The live simulation's newest frame.
     frames: Option<watch::Receiver<Option<Frame>>>,
     /// The live simulation's replies.
-    replies: Option<mpsc::Receiver<String>>,
+    replies: Option<mpsc::Receiver<Reply>>,
+    /// Whether the live simulation's last frame said it is running.
+    running: bool,
     bucket: Bucket,
 }
 
-/// Serve one connection until it closes or the server stops.
-pub async fn serve(
-    mut socket: WebSocket,
-    parsers: Arc<dyn Parsers>,
-    arm: Arm,
-    mut shutdown: watch::Receiver<bool>,
-) {
-    let mut s = Session {
+/// The socket with its bounds: the stop signal, the stall deadline, the frame window.
+struct Link {
+    socket: WebSocket,
+    stopping: watch::Receiver<bool>,
+    send_stall: Duration,
+    /// Frames sent, and the highest frame number a Pong has answered.
+    sent: u64,
+    answered: u64,
+}
+
+/// Why a session ends.
+enum Gone {
+    /// The server is stopping.
+    Stopping,
+    /// The client read nothing for the stall deadline.
+    Stalled,
+    /// The connection is closed or broken.
+    Closed,
+}
+
+/// What the session waits for.
+enum Event {
+    Stopping,
+    Idle,
+    Reply(Option<Reply>),
+    Frame(Option<Frame>),
+    Message(Option<Result<Message, axum::Error>>),
+}
+
+/// Serve one connection until it closes, idles out or the server stops.
+pub async fn serve(socket: WebSocket, context: Context) {
+    let Context {
         parsers,
         arm,
-        q: START_POSE,
-        speed: 1.0,
-        live: None,
-        frames: None,
-        replies: None,
-        bucket: Bucket {
-            tokens: RATE_BURST,
-            last: Instant::now(),
-        },
+        stopping,
+        limits,
+    } = context;
+    let mut link = Link {
+        socket,
+        stopping,
+        send_stall: limits.send_stall,
+        sent: 0,
+        answered: 0,
     };
-    loop {
-        let out: Option<String> = tokio::select! {
-            biased;
-            _ = shutdown.changed() => {
-                close(&mut socket, CLOSE_GOING_AWAY, "the server is stopping").await;
-                return;
-            }
-            r = next_reply(&mut s.replies) => r,
-            f = next_frame(&mut s.frames) => match f {
-                Some(frame) => {
-                    s.q = frame.q;
-                    Some(frame.json.to_string())
-                }
-                None => {
-                    // The simulation thread has ended: deliver what it left, then forget it.
-                    let mut left = Vec::new();
-                    if let Some(r) = s.replies.as_mut() {
-                        while let Ok(m) = r.try_recv() {
-                            left.push(m);
-                        }
-                    }
-                    s.stop();
-                    for r in left {
-                        if send(&mut socket, r).await.is_err() {
-                            return;
-                        }
-                    }
-                    None
-                }
-            },
-            m = socket.recv() => match m {
-                None | Some(Ok(Message::Close(_))) => return,
-                Some(Err(e)) => {
-                    let text = e.to_string();
-                    if text.contains("too long") || text.contains("too big") || text.contains("Space limit") {
-                        close(&mut socket, CLOSE_TOO_BIG, "message too big").await;
-                    }
-                    return;
-                }
-                Some(Ok(Message::Text(t))) => {
-                    for reply in s.handle(t.as_str()) {
-                        if send(&mut socket, reply).await.is_err() {
-                            return;
-                        }
-                    }
-                    None
-                }
-                Some(Ok(Message::Binary(_))) => Some(if s.bucket.take() {
-                    error_json(None, "binary messages are not part of the protocol; send JSON text")
-                } else {
-                    error_json(None, "rate limit exceeded; message dropped")
-                }),
-                Some(Ok(_)) => None, // ping/pong: answered by the WebSocket layer
-            },
-        };
-        if let Some(text) = out {
-            if send(&mut socket, text).await.is_err() {
-                return;
-            }
+    let mut s = Session::new(parsers, arm);
+    let mut last_message = Instant::now();
+    let gone = loop {
+        let idle_at = last_message + limits.session_idle;
+        let event = next_event(&mut link, &mut s, idle_at.into()).await;
+        if matches!(
+            event,
+            Event::Message(Some(Ok(Message::Text(_) | Message::Binary(_))))
+        ) {
+            last_message = Instant::now();
         }
+        if let Err(gone) = act(&mut link, &mut s, event, limits).await {
+            break gone;
+        }
+    };
+    match gone {
+        Gone::Stopping => link.close(CLOSE_GOING_AWAY, "the server is stopping").await,
+        Gone::Stalled => {
+            link.close(CLOSE_STALLED, "the page read nothing for too long")
+                .await
+        }
+        Gone::Closed => {}
     }
 }
 
-async fn send(socket: &mut WebSocket, text: String) -> Result<(), axum::Error> {
-    socket.send(Message::Text(Utf8Bytes::from(text))).await
+/// Wait for the next event. Frames wait while the window is full; the idle deadline only
+/// counts while no simulation runs.
+async fn next_event(link: &mut Link, s: &mut Session, idle_at: tokio::time::Instant) -> Event {
+    let window_open = link.sent - link.answered < FRAME_WINDOW;
+    let running = s.running;
+    tokio::select! {
+        biased;
+        _ = crate::stopped(&mut link.stopping) => Event::Stopping,
+        r = next_reply(&mut s.replies) => Event::Reply(r),
+        f = next_frame(&mut s.frames), if window_open => Event::Frame(f),
+        m = link.socket.recv() => Event::Message(m),
+        _ = tokio::time::sleep_until(idle_at), if !running => Event::Idle,
+    }
 }
 
-async fn close(socket: &mut WebSocket, code: u16, reason: &'static str) {
-    let _ = socket
-        .send(Message::Close(Some(CloseFrame {
+/// Act on one event; `Err` ends the session.
+async fn act(link: &mut Link, s: &mut Session, event: Event, limits: Limits) -> Result<(), Gone> {
+    match event {
+        Event::Stopping => Err(Gone::Stopping),
+        Event::Idle => {
+            let reason = format!(
+                "idle: no message for {} s and nothing running; the page reconnects on your next action",
+                limits.session_idle.as_secs_f64()
+            );
+            link.close(CLOSE_IDLE, &reason).await;
+            Err(Gone::Closed)
+        }
+        Event::Reply(Some(Reply::Message(m))) => link.send(m).await,
+        Event::Reply(Some(Reply::End(messages))) => {
+            s.stop();
+            for m in messages {
+                link.send(m).await?;
+            }
+            Ok(())
+        }
+        // The simulation thread is gone without an end (it failed to start): forget it.
+        Event::Reply(None) | Event::Frame(None) => {
+            let left = s.drain_replies();
+            s.stop();
+            for m in left {
+                link.send(m).await?;
+            }
+            Ok(())
+        }
+        Event::Frame(Some(frame)) => {
+            s.q = frame.q;
+            s.running = frame.sim == SimStatus::Running;
+            link.send_frame(frame.json.to_string()).await
+        }
+        Event::Message(m) => on_message(link, s, m).await,
+    }
+}
+
+/// A client message: commands answered, Pongs counted, errors closed on.
+async fn on_message(
+    link: &mut Link,
+    s: &mut Session,
+    m: Option<Result<Message, axum::Error>>,
+) -> Result<(), Gone> {
+    match m {
+        None | Some(Ok(Message::Close(_))) => Err(Gone::Closed),
+        Some(Err(e)) => {
+            if is_too_big(&e) {
+                let reason =
+                    format!("message too big: the lab takes up to {MAX_MESSAGE_BYTES} bytes");
+                link.close(CLOSE_TOO_BIG, &reason).await;
+            }
+            Err(Gone::Closed)
+        }
+        Some(Ok(Message::Text(t))) => {
+            for reply in s.handle(t.as_str()) {
+                link.send(reply).await?;
+            }
+            Ok(())
+        }
+        Some(Ok(Message::Binary(_))) => {
+            let reply = if s.bucket.take() {
+                error_json(
+                    None,
+                    "binary messages are not part of the protocol; send JSON text",
+                )
+            } else {
+                error_json(None, "rate limit exceeded; message dropped")
+            };
+            link.send(reply).await
+        }
+        Some(Ok(Message::Pong(payload))) => {
+            if let Ok(n) = <[u8; 8]>::try_from(payload.as_ref()) {
+                let n = u64::from_be_bytes(n);
+                if n <= link.sent {
+                    link.answered = link.answered.max(n);
+                }
+            }
+            Ok(())
+        }
+        Some(Ok(Message::Ping(_))) => Ok(()), // answered by the WebSocket layer
+    }
+}
+
+/// Whether a receive error is a message or frame over the size limit (tungstenite's
+/// capacity errors; axum passes them on as text only).
+fn is_too_big(e: &axum::Error) -> bool {
+    let text = e.to_string();
+    ["too long", "too big", "Space limit", "capacity"]
+        .iter()
+        .any(|w| text.contains(w))
+}
+
+impl Link {
+    /// Send, unless the server stops or the client reads nothing for the stall deadline.
+    async fn send(&mut self, text: String) -> Result<(), Gone> {
+        let message = Message::Text(Utf8Bytes::from(text));
+        tokio::select! {
+            r = self.socket.send(message) => r.map_err(|_| Gone::Closed),
+            _ = crate::stopped(&mut self.stopping) => Err(Gone::Stopping),
+            _ = tokio::time::sleep(self.send_stall) => Err(Gone::Stalled),
+        }
+    }
+
+    /// Send a stream frame and the Ping that counts it.
+    async fn send_frame(&mut self, text: String) -> Result<(), Gone> {
+        self.send(text).await?;
+        self.sent += 1;
+        let ping = Message::Ping(self.sent.to_be_bytes().to_vec().into());
+        tokio::select! {
+            r = self.socket.send(ping) => r.map_err(|_| Gone::Closed),
+            _ = crate::stopped(&mut self.stopping) => Err(Gone::Stopping),
+            _ = tokio::time::sleep(self.send_stall) => Err(Gone::Stalled),
+        }
+    }
+
+    /// A close frame with `code` and `reason` (at most 123 bytes), if it goes out within
+    /// 100 ms; the connection is dropped after either way.
+    async fn close(&mut self, code: u16, reason: &str) {
+        let mut end = reason.len().min(123);
+        while !reason.is_char_boundary(end) {
+            end -= 1;
+        }
+        let frame = CloseFrame {
             code,
-            reason: Utf8Bytes::from_static(reason),
-        })))
+            reason: Utf8Bytes::from(reason[..end].to_string()),
+        };
+        let _ = tokio::time::timeout(
+            Duration::from_millis(100),
+            self.socket.send(Message::Close(Some(frame))),
+        )
         .await;
+    }
 }
 
-/// The next reply of the live simulation; pending forever without one.
-async fn next_reply(replies: &mut Option<mpsc::Receiver<String>>) -> Option<String> {
+/// The next reply of the live simulation (`None` once its thread is gone); pending forever
+/// without one.
+async fn next_reply(replies: &mut Option<mpsc::Receiver<Reply>>) -> Option<Reply> {
     match replies {
-        Some(r) => match r.recv().await {
-            Some(r) => Some(r),
-            None => std::future::pending().await,
-        },
+        Some(r) => r.recv().await,
         None => std::future::pending().await,
     }
 }
@@ -196,17 +350,53 @@ impl Session {
         }
     }
 
+    fn new(parsers: Arc<dyn Parsers>, arm: Arm) -> Session {
+        Session {
+            parsers,
+            arm,
+            q: START_POSE,
+            speed: 1.0,
+            live: None,
+            frames: None,
+            replies: None,
+            running: false,
+            bucket: Bucket {
+                tokens: RATE_BURST,
+                last: Instant::now(),
+            },
+        }
+    }
+
+    /// What the live simulation left in its channel.
+    fn drain_replies(&mut self) -> Vec<String> {
+        let mut left = Vec::new();
+        if let Some(r) = self.replies.as_mut() {
+            while let Ok(m) = r.try_recv() {
+                match m {
+                    Reply::Message(m) => left.push(m),
+                    Reply::End(ms) => left.extend(ms),
+                }
+            }
+        }
+        left
+    }
+
     fn rest(&self, id: Option<Value>) -> String {
         StateMsg::at_rest(&self.arm, self.q, self.speed)
             .with_id(id)
             .to_json()
     }
 
-    /// Stop the live simulation, if any, and drop its channels so no stale frame arrives.
+    /// Stop the live simulation, if any, and drop its channels so no stale frame arrives;
+    /// the pose is the newest frame's (also one the window held back).
     fn stop(&mut self) {
+        if let Some(Some(f)) = self.frames.as_ref().map(|f| f.borrow().clone()) {
+            self.q = f.q;
+        }
         self.live = None;
         self.frames = None;
         self.replies = None;
+        self.running = false;
     }
 
     fn command(&mut self, c: Command, id: Option<Value>) -> Vec<String> {
@@ -243,6 +433,7 @@ impl Session {
                         self.live = Some(live);
                         self.frames = Some(frx);
                         self.replies = Some(rrx);
+                        self.running = true;
                         vec![]
                     }
                     Err(e) => vec![error_json(id, format!("cannot start a simulation: {e}"))],

@@ -1,5 +1,6 @@
-//! `elbow lab [--port N] [--host ADDR] [--no-open] [--arm FILE|PRESET] [SCENARIO]`: the
-//! interactive teaching page, served until Ctrl-C or SIGTERM.
+//! `elbow lab [--port N] [--host ADDR|localhost] [--allow-origin NAME]... [--no-open]
+//! [--arm FILE|PRESET] [SCENARIO]`: the interactive teaching page, served until Ctrl-C or
+//! SIGTERM.
 //!
 //! The first line on stdout is exactly `elbow lab: http://HOST:PORT/`. The page reads arm
 //! and scenario TOML through this crate's own parsers (`files::parse_arm`,
@@ -10,7 +11,7 @@ use crate::error::{CliError, CliResult};
 use crate::files::{parse_arm, read_text};
 use crate::scenario;
 use elbow::Arm;
-use elbow_lab::{LabOptions, Parsers, SimSetup};
+use elbow_lab::{Access, LabOptions, Limits, Parsers, SimSetup};
 use std::io::Write;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::{Path, PathBuf};
@@ -22,14 +23,32 @@ pub struct Args {
     /// Port to listen on; 0 picks a free one.
     #[arg(long, default_value_t = 8765)]
     pub port: u16,
-    /// Address to listen on. Anything but loopback makes the lab reachable from other machines.
-    #[arg(long, default_value_t = IpAddr::V4(Ipv4Addr::LOCALHOST))]
+    /// Address to listen on: an IP address, or `localhost` (127.0.0.1). Anything but
+    /// loopback makes the lab reachable from other machines.
+    #[arg(long, default_value = "127.0.0.1", value_parser = parse_host)]
     pub host: IpAddr,
+    /// Another name the page may be reached by (`HOST`, `HOST:PORT` or `http://HOST:PORT`),
+    /// besides the bound address; repeatable. Requests naming any other host are refused.
+    #[arg(long = "allow-origin", value_name = "NAME")]
+    pub allow_origin: Vec<String>,
     /// Do not open a browser.
     #[arg(long)]
     pub no_open: bool,
     /// A scenario file to load into the page.
     pub scenario: Option<PathBuf>,
+    /// The global `--deg`, hidden here: the lab's protocol is in radians, and `--deg` is
+    /// refused for `elbow lab` (it takes the global flag's place, so the help omits it).
+    #[arg(long, hide = true)]
+    pub deg: bool,
+}
+
+/// `--host`: an IP address or `localhost` (no name is looked up).
+fn parse_host(s: &str) -> Result<IpAddr, String> {
+    if s.eq_ignore_ascii_case("localhost") {
+        return Ok(IpAddr::V4(Ipv4Addr::LOCALHOST));
+    }
+    s.parse()
+        .map_err(|_| format!("'{s}' is not an IP address or localhost (the lab looks up no names)"))
 }
 
 /// The CLI's arm and scenario parsers, for the lab's `arm` and `run` commands.
@@ -76,6 +95,11 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             Some(text)
         }
     };
+    if a.deg {
+        return Err(CliError::input(
+            "--deg has no meaning for 'elbow lab'; leave it out (see 'elbow lab --help')",
+        ));
+    }
     if !a.host.is_loopback() {
         eprintln!(
             "elbow lab: warning: listening on {}, reachable from other machines; the lab has no authentication",
@@ -88,6 +112,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let addr = listener
         .local_addr()
         .map_err(|e| CliError::io(format!("cannot read the bound address: {e}")))?;
+    // Malformed names fail here, before the first line.
+    Access::new(addr, &a.allow_origin).map_err(CliError::input)?;
     let url = format!("http://{addr}/");
     println!("elbow lab: {url}");
     let _ = std::io::stdout().flush();
@@ -98,6 +124,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         parsers: Arc::new(CliParsers),
         arm: ctx.arm.clone(),
         scenario: scenario_text,
+        allow_origins: a.allow_origin.clone(),
+        limits: Limits::default(),
     };
     elbow_lab::run(listener, options).map_err(|e| CliError::io(format!("server failed: {e}")))?;
     eprintln!("elbow lab: stopped");

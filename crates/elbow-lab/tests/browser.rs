@@ -1,0 +1,169 @@
+//! The lab page in headless Chromium, driven over the DevTools protocol against a real
+//! `elbow lab`: it loads with no console errors; a synthesised pointer drag of the tip moves
+//! the arm and the q it reports is the IK solution; clicking the ghost flips the branch; a
+//! live simulation advances; the statics bars show what `elbow statics` prints; a screenshot
+//! is non-blank.
+//!
+//! The screenshot goes to `target/test-artifacts/lab.png`, and to `docs/figures/lab.png` when
+//! that is missing or `ELBOW_UPDATE_FIGURES=1` (a screenshot is not byte-reproducible, so the
+//! committed one is not compared).
+//!
+//! Needs Debian's `chromium` (elbow-testkit's rule, the same as the player's test): under
+//! CI (`CI` set) a missing browser fails the test; elsewhere the test says it was skipped
+//! and passes. The server runs in-process.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+mod common;
+
+use common::{close, setup_of, statics_tau, v2, Lab};
+use elbow::{ik, Arm, ElbowBranch};
+use elbow_testkit::browser::browser_for;
+use elbow_testkit::devtools::{launch, Cdp};
+use serde_json::{json, Value};
+use std::path::PathBuf;
+
+fn branch(name: &Value) -> ElbowBranch {
+    match name.as_str() {
+        Some("up") => ElbowBranch::Up,
+        Some("down") => ElbowBranch::Down,
+        other => panic!("branch {other:?}"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lab_page_in_headless_chromium() {
+    let Some(browser) = browser_for("lab_page_in_headless_chromium") else {
+        return;
+    };
+    let server = Lab::start();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lab-browser-test");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let chrome = launch(
+        &browser,
+        &dir.join("profile"),
+        &["--hide-scrollbars", "--window-size=1400,1450"],
+    );
+    let devtools = chrome.devtools.clone();
+
+    // The self-test: drag, flip, statics, a live run, a push (lab.js, `selftest`).
+    let mut page = Cdp::open(&devtools, &format!("{}#selftest", server.url())).await;
+    let text = page
+        .until("document.getElementById('selftest').textContent", 60)
+        .await;
+    let r: Value = serde_json::from_str(text.as_str().unwrap()).unwrap();
+    eprintln!("self-test: {r}");
+    assert!(page.errors.is_empty(), "browser errors: {:?}", page.errors);
+    assert_eq!(r["errors"], json!([]), "page errors: {r}");
+    assert_eq!(r["ok"], json!(true), "{r}");
+    let arm = Arm::default();
+    // Dragging the tip: the arm reaches the pointer, on the IK solution of its branch.
+    let target = v2(&r["drag"]["target"]);
+    let q = v2(&r["drag"]["q"]);
+    assert!(close(v2(&r["drag"]["tip"]), target, 1e-9), "{r}");
+    assert!(
+        !close(v2(&r["drag"]["from"]), target, 0.1),
+        "the arm moved: {r}"
+    );
+    let want = ik(&arm, target, branch(&r["drag"]["branch"])).unwrap();
+    assert!(close(q, want, 1e-9), "q {q:?} vs IK {want:?}");
+    // The flip: the other branch at the same tip.
+    assert_ne!(r["flip"]["before"], r["flip"]["after"]);
+    let want = ik(&arm, target, branch(&r["flip"]["after"])).unwrap();
+    assert!(close(v2(&r["flip"]["q"]), want, 1e-9), "{r}");
+    // The statics bars are `elbow statics`.
+    let (sq, sf) = (v2(&r["statics"]["q"]), v2(&r["statics"]["force"]));
+    assert_eq!(sf, [12.5, -7.0]);
+    let bars = &r["statics"]["bars"];
+    assert!(
+        close(v2(&bars["tau"]), statics_tau(&arm, sq, sf, false), 1e-12),
+        "{r}"
+    );
+    assert!(
+        close(v2(&bars["total"]), statics_tau(&arm, sq, sf, true), 1e-12),
+        "{r}"
+    );
+    assert_eq!(r["statics"]["fbd"], json!(true));
+    // The live run advanced and the push reached the server and was released.
+    assert!(r["live"]["t"].as_f64().unwrap() > 0.5, "{r}");
+    // (The frame rate itself is the protocol test's; here: frames keep arriving.)
+    assert!(r["live"]["frames"].as_u64().unwrap() >= 10, "{r}");
+    assert!(r["live"]["moved"].as_f64().unwrap() > 1e-3, "{r}");
+    // The virtual spring: 200 N/m times the 0.3 m the pointer was dragged above the tip.
+    assert!(r["push"][1].as_f64().unwrap() > 10.0, "{r}");
+    assert_eq!(v2(&r["released"]), [0.0, 0.0]);
+
+    // The acrobot: the page drew the shoulder as passive, the server holds it with no
+    // torque, and the live swing-up never drove it while it pumped energy in within the
+    // elbow's 20 N·m.
+    let a = &r["acrobot"];
+    assert_eq!(a["still"]["actuated"], json!([false, true]), "{a}");
+    assert_eq!(a["still"]["tau"][0].as_f64(), Some(0.0), "{a}");
+    assert_eq!(a["still"]["drawn"], json!(["true", "false"]), "{a}");
+    assert_eq!(a["still"]["cross"], json!([true, false]), "{a}");
+    assert_eq!(a["sim"], json!("running"), "{a}");
+    // A field that is not a number is named on the page, not thrown away silently.
+    assert!(
+        a["badField"]
+            .as_str()
+            .unwrap()
+            .contains("torque-limit = \"lots\""),
+        "{a}"
+    );
+    assert!(a["t"].as_f64().unwrap() > 2.5, "{a}");
+    let taus = a["shoulder_tau"].as_array().unwrap();
+    assert!(
+        taus.len() >= 10 && taus.iter().all(|t| t.as_f64() == Some(0.0)),
+        "{a}"
+    );
+    let elbow_max = a["elbow_tau_max"].as_f64().unwrap();
+    assert!(elbow_max > 0.1 && elbow_max <= 20.0, "{a}");
+    assert!(
+        a["e"].as_f64().unwrap() > a["e0"].as_f64().unwrap() + 1.0,
+        "{a}"
+    );
+    let sc = a["scenario"].as_str().unwrap();
+    assert!(
+        sc.contains("kind = \"swing_up\"")
+            && sc.contains("actuated = [false, true]")
+            && sc.contains("friction = [0.1, 0.1]")
+            && sc.contains("torque_limit = [20.0, 20.0]"),
+        "{sc}"
+    );
+
+    // The set-up the page ran, exported, is a scenario `elbow simulate` runs.
+    let exported = r["exported"].as_str().unwrap();
+    assert!(exported.contains("kind = \"stiffness\"") && exported.contains("[arm.link1]"));
+    let mut setup = setup_of(&exported.replace("duration = 600.0", "duration = 0.2"));
+    setup.config.duration = 0.2;
+    let mut samples = Vec::new();
+    let run = elbow::simulate(setup, &mut samples, elbow::RunOptions::default());
+    assert!(run.is_ok(), "{run:?}");
+
+    // A screenshot of a posed page.
+    let mut shot = Cdp::open(&devtools, &format!("{}#demo", server.url())).await;
+    shot.until("document.title === 'demo ready'", 30).await;
+    let bytes = shot.screenshot().await;
+    assert!(shot.errors.is_empty(), "browser errors: {:?}", shot.errors);
+    let pix = tiny_skia::Pixmap::decode_png(&bytes).unwrap();
+    let data = pix.data();
+    let n = data.len() / 4;
+    let first = &data[0..4];
+    let differ = data.chunks(4).filter(|p| *p != first).count();
+    assert!(differ * 10 > n, "the screenshot is mostly blank");
+    // The arm's blue is on it.
+    let blue = data
+        .chunks(4)
+        .filter(|p| p[2] > 150 && p[0] < 80 && p[1] < 130)
+        .count();
+    assert!(blue > 500, "no arm in the screenshot ({blue} blue pixels)");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let artifacts = root.join("target/test-artifacts");
+    std::fs::create_dir_all(&artifacts).unwrap();
+    std::fs::write(artifacts.join("lab.png"), &bytes).unwrap();
+    let doc = root.join("docs/figures/lab.png");
+    if !doc.exists() || std::env::var_os("ELBOW_UPDATE_FIGURES").is_some() {
+        std::fs::write(&doc, &bytes).unwrap();
+    }
+    drop(chrome);
+}

@@ -73,6 +73,9 @@ pub struct Limits {
     pub send_stall: Duration,
     /// Most WebSocket sessions at once; more get 503 (default 128).
     pub max_sessions: usize,
+    /// Most HTTP connections at once (sessions apart); more are closed when accepted
+    /// (default [`MAX_CONNECTIONS`]).
+    pub max_connections: usize,
     /// After the stop signal, how long sessions and connections get to close before they are
     /// dropped (default 0.5 s; `serve` returns within it plus a few milliseconds).
     pub shutdown_grace: Duration,
@@ -85,6 +88,7 @@ impl Default for Limits {
             session_idle: Duration::from_secs(60),
             send_stall: Duration::from_secs(10),
             max_sessions: MAX_SESSIONS,
+            max_connections: MAX_CONNECTIONS,
             shutdown_grace: Duration::from_millis(500),
         }
     }

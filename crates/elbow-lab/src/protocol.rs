@@ -107,13 +107,25 @@ pub fn parse(text: &str) -> (Option<Value>, Result<Command, String>) {
     (id, cmd.and_then(validate))
 }
 
+/// A number for a message: the shortest text that reads back to `x`, in exponent form
+/// beyond `1e6` or below `1e-4` (Rust's `{}` prints `1e300` as 301 digits).
+pub fn short(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn check(what: &str, v: Vec2, limit: f64, unit: &str) -> Result<(), String> {
     if v.iter().all(|c| c.is_finite() && c.abs() <= limit) {
         Ok(())
     } else {
         Err(format!(
             "{what} must be finite with |{what}| <= {limit:e} {unit}, got [{}, {}]",
-            v[0], v[1]
+            short(v[0]),
+            short(v[1])
         ))
     }
 }
@@ -131,7 +143,8 @@ fn validate(c: Command) -> Result<Command, String> {
             let (lo, hi) = SPEED_RANGE;
             if !(factor.is_finite() && *factor >= lo && *factor <= hi) {
                 return Err(format!(
-                    "speed factor must be within [{lo}, {hi}], got {factor}"
+                    "speed factor must be within [{lo}, {hi}], got {}",
+                    short(*factor)
                 ));
             }
         }
@@ -372,6 +385,32 @@ pub fn to_json<T: Serialize>(v: &T) -> String {
         Ok(value) if all_finite(&value) => value.to_string(),
         Ok(_) => error_json(None, "a result was not finite (the input is too extreme)"),
         Err(e) => error_json(None, format!("internal: cannot encode a reply: {e}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn short_numbers_read_back_exactly() {
+        for x in [
+            0.0,
+            1.5,
+            -2.5e15,
+            1e300,
+            1e-300,
+            123456.75,
+            5e-5,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ] {
+            let s = short(x);
+            assert!(s.len() <= 24, "{s}");
+            assert_eq!(s.parse::<f64>(), Ok(x), "{s}");
+        }
+        assert_eq!(short(1e300), "1e300");
+        assert_eq!(short(0.25), "0.25");
     }
 }
 

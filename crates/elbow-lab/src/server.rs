@@ -18,8 +18,8 @@ use tokio::sync::watch;
 use tokio::task::JoinSet;
 use tokio::time::Instant;
 
-/// Most HTTP connections at once (WebSocket sessions are counted apart); more are closed as
-/// soon as they are accepted. Every one of them is freed by its head deadline.
+/// Most HTTP connections at once by default (WebSocket sessions are counted apart); more are
+/// closed as soon as they are accepted. Every one of them is freed by its head deadline.
 pub const MAX_CONNECTIONS: usize = 512;
 
 /// Kernel send buffer per connection (bytes; Linux doubles it). Small on purpose: with the
@@ -43,7 +43,7 @@ pub(crate) async fn accept_loop(
         tokio::select! {
             _ = &mut stop => break,
             accepted = listener.accept() => match accepted {
-                Ok((tcp, _)) if conns.len() < MAX_CONNECTIONS => {
+                Ok((tcp, _)) if conns.len() < limits.max_connections => {
                     tune(&tcp);
                     conns.spawn(connection(tcp, app.clone(), limits.header_read, stopping.subscribe()));
                 }

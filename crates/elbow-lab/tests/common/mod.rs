@@ -157,16 +157,19 @@ impl Drop for Lab {
     }
 }
 
-/// A plain HTTP/1.1 GET: (status, headers and body as text).
+/// A plain HTTP/1.1 GET: (status, headers and body as text); status 0 when the server
+/// closed the connection without an answer.
 pub fn http_get(port: u16, path: &str, host: Option<&str>) -> (u16, String) {
     let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let host = host.map_or(format!("127.0.0.1:{port}"), str::to_string);
-    write!(
+    let asked = write!(
         s,
         "GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
+    );
+    if asked.is_err() {
+        return (0, String::new());
+    }
     let mut text = String::new();
     let _ = s.read_to_string(&mut text);
     let status = text

@@ -378,3 +378,81 @@ async fn the_arm_and_scenario_of_the_command_line_reach_the_page() {
     assert_eq!(v2(&v["workspace"]), [spong.inner_reach(), spong.reach()]);
     assert_eq!(v2(&v["tip"]), forward_kinematics(&spong, [0.2, 0.7]).tip);
 }
+
+/// Issue 20, item 1: SIGTERM ends the lab within a second although a client holds a
+/// half-sent request (it used to run on for 71 s, deaf to a second signal).
+#[test]
+fn sigterm_stops_the_lab_within_a_second_while_a_request_is_half_sent() {
+    let mut s = Server::start(&[]);
+    let mut held = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    write!(
+        held,
+        "GET / HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nX-Slow: ",
+        s.port
+    )
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    let start = std::time::Instant::now();
+    let status = s.terminate();
+    let took = start.elapsed();
+    assert!(status.success(), "{status:?}");
+    assert!(took < Duration::from_secs(1), "SIGTERM took {took:?}");
+}
+
+/// Issue 20, item 3: `--host localhost` is 127.0.0.1; a malformed `--allow-origin` fails
+/// before anything listens.
+#[test]
+fn host_localhost_is_accepted_and_a_malformed_allow_origin_refused() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(["lab", "--no-open", "--port", "0", "--host", "localhost"])
+        .args(["--allow-origin", "lab.example:8000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(line.starts_with("elbow lab: http://127.0.0.1:"), "{line}");
+    for bad in ["https://lab.example", "lab.example/x", "lab.example:99999"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
+            .args(["lab", "--no-open", "--port", "0", "--allow-origin", bad])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        assert!(out.stdout.is_empty(), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--allow-origin") && err.lines().count() == 1,
+            "{err}"
+        );
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(["lab", "--no-open", "--host", "lab.example"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("localhost"));
+}
+
+/// Issue 20, item 15: `elbow lab --help` does not offer `--deg`, which the lab refuses.
+#[test]
+fn lab_help_leaves_out_deg_which_is_refused() {
+    let help = Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(["lab", "--help"])
+        .output()
+        .unwrap();
+    assert!(help.status.success());
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(text.contains("--allow-origin"), "{text}");
+    assert!(!text.contains("--deg"), "{text}");
+    let out = Command::new(env!("CARGO_BIN_EXE_elbow"))
+        .args(["lab", "--no-open", "--port", "0", "--deg"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--deg has no meaning"));
+}

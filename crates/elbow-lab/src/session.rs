@@ -297,7 +297,8 @@ impl Link {
     }
 
     /// A close frame with `code` and `reason` (at most 123 bytes), if it goes out within
-    /// 100 ms; the connection is dropped after either way.
+    /// 100 ms, then the client's answering close, for another 100 ms at most (a clean close
+    /// handshake, so the client is not reset while it answers); dropped after either way.
     async fn close(&mut self, code: u16, reason: &str) {
         let mut end = reason.len().min(123);
         while !reason.is_char_boundary(end) {
@@ -307,11 +308,21 @@ impl Link {
             code,
             reason: Utf8Bytes::from(reason[..end].to_string()),
         };
-        let _ = tokio::time::timeout(
+        let sent = tokio::time::timeout(
             Duration::from_millis(100),
             self.socket.send(Message::Close(Some(frame))),
         )
         .await;
+        if matches!(sent, Ok(Ok(()))) {
+            let answer = async {
+                while let Some(Ok(m)) = self.socket.recv().await {
+                    if matches!(m, Message::Close(_)) {
+                        break;
+                    }
+                }
+            };
+            let _ = tokio::time::timeout(Duration::from_millis(100), answer).await;
+        }
     }
 }
 

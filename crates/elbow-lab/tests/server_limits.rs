@@ -57,7 +57,10 @@ async fn close_frame(c: &mut Client) -> Option<(CloseCode, String)> {
         match tokio::time::timeout(Duration::from_secs(10), c.ws.next()).await {
             Ok(Some(Ok(Message::Close(Some(f))))) => return Some((f.code, f.reason.to_string())),
             Ok(Some(Ok(_))) => continue,
-            _ => return None,
+            other => {
+                eprintln!("no close frame: {other:?}");
+                return None;
+            }
         }
     }
     None
@@ -117,7 +120,8 @@ fn connections_come_back_once_half_sent_ones_expire() {
 }
 
 /// Item 1: the stop ends within a second with half-sent requests, a WebSocket client that
-/// reads nothing while its run streams, and an idle one; the idle one is told 1001.
+/// reads nothing while its run streams, an idle one and a running one; both of these are
+/// told 1001.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_stop_ends_within_a_second_whatever_clients_do() {
     let mut lab = Lab::start();
@@ -139,14 +143,28 @@ async fn a_stop_ends_within_a_second_whatever_clients_do() {
         deaf.send(Message::text(m.to_string())).await.unwrap();
     }
     let mut idle = lab.client().await;
+    let mut running = lab.client().await;
+    running
+        .ask(
+            json!({"cmd":"run","scenario":hold_scenario([0.2, 0.4], 600.0)}),
+            1,
+        )
+        .await;
+    // Both read on, as a page does (and so answer the frame window's Pings at once: a
+    // Pong left unsent meets a closed socket).
+    let idle = tokio::spawn(async move { close_frame(&mut idle).await });
+    let running = tokio::spawn(async move { close_frame(&mut running).await });
     tokio::time::sleep(Duration::from_millis(500)).await;
     let took = tokio::task::spawn_blocking(move || lab.stop())
         .await
         .unwrap();
     let took = took.expect("the server stopped");
     assert!(took < Duration::from_secs(1), "the stop took {took:?}");
-    let (code, _) = close_frame(&mut idle).await.expect("a close frame");
-    assert_eq!(code, CloseCode::Away);
+    for (name, c) in [("idle", idle), ("running", running)] {
+        let got = c.await.unwrap();
+        let (code, _) = got.unwrap_or_else(|| panic!("{name}: no close frame"));
+        assert_eq!(code, CloseCode::Away, "{name}");
+    }
     drop(held);
 }
 

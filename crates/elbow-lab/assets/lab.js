@@ -1,14 +1,14 @@
 // elbow lab: the page. Every number shown comes from the server (the elbow library);
 // this file only draws, reads the controls and speaks the protocol (README, "elbow lab").
 
-const $ = (id) => document.getElementById(id);
-const errors = [];
+export const $ = (id) => document.getElementById(id);
+export const errors = [];
 window.addEventListener("error", (e) => errors.push(String(e.message)));
 window.addEventListener("unhandledrejection", (e) => errors.push(String(e.reason)));
 const origError = console.error.bind(console);
 console.error = (...a) => { errors.push(a.map(String).join(" ")); origError(...a); };
 
-const lab = {
+export const lab = {
   setup: null,          // /api/setup
   state: null,          // latest state message
   ik: null,             // latest ik message
@@ -22,15 +22,22 @@ const lab = {
   pushing: false,
   pointer: null,        // world coordinates of the pointer while dragging
   frames: 0,
+  armToml: null,        // the last arm the server accepted from this page (restored on reconnect)
+  closed: null,         // the last close event's {code, reason}
+  reconnects: 0,
 };
+// Close codes the server uses (the crate's README, "Limits and close codes").
+const CLOSE_IDLE = 4000;
 const PUSH_STIFFNESS = 200; // N/m: the virtual spring between the pointer and the tip
 let ws = null;
 let nextId = 1;
 const waiters = new Map(); // id -> {type, resolve}
 
-function fmt(v, d = 4) {
+export function fmt(v, d = 4) {
   if (v === null || v === undefined || !Number.isFinite(v)) return "–";
   const a = Math.abs(v);
+  // Round-off (|v| far below the shown digits) prints as a clean 0, not 3.003e-16.
+  if (a < 1e-12) return (0).toFixed(d);
   if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential(3);
   return v.toFixed(d);
 }
@@ -43,14 +50,22 @@ function tomlNum(v) {
 const tomlPair = (p) => `[${tomlNum(p[0])}, ${tomlNum(p[1])}]`;
 
 // ---------------------------------------------------------------- protocol
-function send(cmd) {
-  if (!ws || ws.readyState !== WebSocket.OPEN) return null;
+export function send(cmd) {
+  if (!ws || ws.readyState !== WebSocket.OPEN) { connectAgain(); return null; }
   const id = nextId++;
-  ws.send(JSON.stringify({ ...cmd, id }));
+  const text = JSON.stringify({ ...cmd, id });
+  // The server closes the connection on a message over its limit: say so here instead.
+  const max = lab.setup && lab.setup.limits ? lab.setup.limits.max_message_bytes : Infinity;
+  const bytes = new TextEncoder().encode(text).length;
+  if (bytes > max) {
+    $("status").textContent = `not sent: this ${cmd.cmd} is ${(bytes / 1024).toFixed(0)} KiB; the lab takes up to ${(max / 1024).toFixed(0)} KiB per message`;
+    return null;
+  }
+  ws.send(text);
   return id;
 }
 // Send and wait for the reply of `type` (or an error) with the same id.
-function request(cmd, type) {
+export function request(cmd, type) {
   return new Promise((resolve) => {
     const id = send(cmd);
     if (id === null) return resolve(null);
@@ -83,15 +98,38 @@ const sendPose = gated();
 const sendStatics = gated();
 const sendPush = gated();
 
+// The connection: opened at start, and again after any close. An idle close (the server
+// frees a session nobody uses) waits for the user's next action; any other close retries
+// after a second or two. Reopened, the page restores its arm, speed and pose.
+let retry = null;
 function connect() {
-  const url = `ws://${location.host}/ws`;
-  ws = new WebSocket(url);
+  clearTimeout(retry); retry = null;
+  ws = new WebSocket(`ws://${location.host}/ws`);
   ws.onopen = () => {
     $("conn").textContent = "connected"; $("conn").className = "pill ok";
-    applyArm().then(() => setPose(lab.initialQ || [0.4, 1.2]));
+    if (lab.closed) { lab.reconnects++; $("status").textContent = ""; }
+    restore();
   };
-  ws.onclose = (e) => { $("conn").textContent = `closed (${e.code})`; $("conn").className = "pill bad"; };
+  ws.onclose = (e) => {
+    lab.closed = { code: e.code, reason: e.reason };
+    $("conn").textContent = e.code === CLOSE_IDLE ? "idle: reconnects on your next action" : `closed (${e.code})`;
+    $("conn").className = "pill bad";
+    $("status").textContent = e.reason ? `connection closed: ${e.reason}` : `connection closed (${e.code}); reconnecting`;
+    for (const [id, w] of waiters) { waiters.delete(id); w.resolve(null); }
+    if (e.code !== CLOSE_IDLE) retry = setTimeout(connect, 1500);
+  };
   ws.onmessage = (ev) => onMessage(JSON.parse(ev.data));
+}
+// On a user action while closed: open again now.
+function connectAgain() {
+  if (ws && (ws.readyState === WebSocket.OPEN || ws.readyState === WebSocket.CONNECTING)) return;
+  connect();
+}
+async function restore() {
+  if (lab.armToml) await request({ cmd: "arm", toml: lab.armToml }, "arm");
+  const speed = parseFloat($("speed").value);
+  if (speed !== 1) await request({ cmd: "speed", factor: speed }, "state");
+  setPose(lab.state ? lab.state.q : [0.4, 1.2]);
 }
 
 function onMessage(m) {
@@ -99,6 +137,7 @@ function onMessage(m) {
   else if (m.type === "ik") onIk(m);
   else if (m.type === "statics") onStatics(m);
   else if (m.type === "error") onError(m);
+  else if (m.type === "arm") lab.serverArm = m.arm;
   if (m.id !== undefined && waiters.has(m.id)) {
     const w = waiters.get(m.id);
     if (w.type === "*" || w.type === m.type || m.type === "error") {
@@ -177,12 +216,12 @@ function showKinematics() {
   if (m.sim === "idle" && lab.ik === null) $("branch").textContent = m.q[1] > 0 ? "down" : "up";
 }
 
-function setPose(q) { lab.ik = null; sendPose({ cmd: "pose", q }); }
+export function setPose(q) { lab.ik = null; sendPose({ cmd: "pose", q }); }
 function setTip(target, branch) {
   lab.target = target;
   sendTip({ cmd: "tip", target, branch: branch || lab.branch });
 }
-function flipBranch() {
+export function flipBranch() {
   if (!lab.state) return Promise.resolve(null);
   const other = (lab.ik ? lab.ik.chosen : $("branch").textContent) === "up" ? "down" : "up";
   lab.target = lab.state.tip;
@@ -238,7 +277,7 @@ const PARAMS = {
   lqr: [],
   swing_up: [],
 };
-function showParams() {
+export function showParams() {
   const kind = $("controller").value;
   const box = $("params");
   box.innerHTML = "";
@@ -258,12 +297,12 @@ function showParams() {
 const pnum = (n) => { const v = parseFloat($("p-" + n).value); if (!Number.isFinite(v)) throw new Error(`${n} is not a number`); return v; };
 const pbool = (n) => $("p-" + n).checked;
 
-function armToml(prefix) {
+export function armToml(prefix) {
   const a = readArmFields();
   const t = [];
   t.push(`${prefix ? "[arm]\n" : ""}gravity = ${tomlNum(a.gravity)}`);
   t.push(`friction = ${tomlPair(a.friction)}`);
-  if (a.torque_limit !== null) t.push(`torque_limit = ${tomlPair([a.torque_limit, a.torque_limit])}`);
+  if (a.torque_limit !== null) t.push(`torque_limit = ${tomlPair(a.torque_limit)}`);
   t.push(`actuated = [${a.actuated.join(", ")}]`);
   for (const k of ["link1", "link2"]) {
     t.push(`[${prefix ? "arm." : ""}${k}]`);
@@ -271,45 +310,58 @@ function armToml(prefix) {
   }
   return t.join("\n") + "\n";
 }
-function readArmFields() {
+export function readArmFields() {
   const v = (id) => {
     const x = parseFloat($(id).value);
     if (!Number.isFinite(x)) throw new Error(`arm: ${id} = "${$(id).value}" is not a number`);
     return x;
   };
   const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia") });
-  // An empty torque limit is "no limit"; anything else must be a number the server checks.
+  // An empty torque limit is "no limit"; one number limits both joints, two ("50, 2") one
+  // each; anything else is named as not a number (the server checks the values).
   const lim = $("torque-limit").value.trim();
+  const parts = lim.split(",").map((x) => x.trim());
+  const limit = parts.map((x) => Number(x));
+  if (lim !== "" && (parts.length > 2 || parts.some((x) => x === "") || !limit.every(Number.isFinite)))
+    throw new Error(`arm: torque-limit = "${$("torque-limit").value}" is not a number (or two, for the two joints)`);
   return {
     gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
     friction: [v("b1"), v("b2")],
-    torque_limit: lim === "" ? null : v("torque-limit"),
+    torque_limit: lim === "" ? null : limit.length === 1 ? [limit[0], limit[0]] : limit,
     actuated: $("actuated").value.split(",").map((x) => x === "true"),
   };
 }
-function fillArmFields(a) {
+export function fillArmFields(a) {
   $("gravity").value = a.gravity;
   const fr = a.friction || [0, 0];
   $("b1").value = fr[0]; $("b2").value = fr[1];
-  // One limit field for both joints: the larger of the two (an arm file's limits usually match).
-  $("torque-limit").value = a.torque_limit ? Math.max(a.torque_limit[0], a.torque_limit[1]) : "";
+  // Every number as the shortest text that reads back to it: the arm the page sends is the
+  // arm the server holds, to the last bit (a rounded inertia changed runs by 0.1 rad).
+  const lim = a.torque_limit;
+  $("torque-limit").value = !lim ? "" : lim[0] === lim[1] ? String(lim[0]) : `${lim[0]}, ${lim[1]}`;
   $("actuated").value = (a.actuated || [true, true]).join(",");
   for (const [p, k] of [["l1", "link1"], ["l2", "link2"]])
-    for (const f of ["mass", "length", "com", "inertia"]) $(`${p}-${f}`).value = +a[k][f].toPrecision(6);
+    for (const f of ["mass", "length", "com", "inertia"]) $(`${p}-${f}`).value = String(a[k][f]);
 }
-function applyArm() {
+export function applyArm() {
   let toml;
   try { toml = armToml(false); }
   catch (e) { $("status").textContent = e.message; return Promise.resolve(null); }
-  return request({ cmd: "arm", toml }, "state");
+  // The server answers with `state`, then `arm` (the arm it now holds).
+  return request({ cmd: "arm", toml }, "arm").then((m) => {
+    if (m && m.type === "arm") lab.armToml = toml;
+    return m;
+  });
 }
 
 // The current set-up as a scenario file `elbow simulate` runs.
-function scenarioToml(from) {
+// Live runs from the page last 600 s (they go on until stopped); an exported file says 10 s.
+export const LIVE_DURATION = 600, EXPORT_DURATION = 10;
+export function scenarioToml(from, duration = LIVE_DURATION) {
   const kind = $("controller").value;
   const q = from ? from.q : lab.state.q;
   const qd = from ? from.qd : [0, 0];
-  const L = [`# exported by elbow lab`, `name = "lab"`, `duration = 600.0`, `dt = 0.001`, `integrator = "rk4"`, ``];
+  const L = [`# exported by elbow lab`, `name = "lab"`, `duration = ${tomlNum(duration)}`, `dt = 0.001`, `integrator = "rk4"`, ``];
   L.push(armToml(true));
   L.push(`[initial]`, `q = ${tomlPair(q)}`, `qd = ${tomlPair(qd)}`, ``);
   L.push(`[controller]`, `kind = "${kind}"`);
@@ -333,12 +385,12 @@ function scenarioToml(from) {
   return L.join("\n") + "\n";
 }
 
-function run(text) {
+export function run(text) {
   lab.history = [];
   lab.scenarioText = text;
   return request({ cmd: "run", scenario: text }, "state");
 }
-function runFromHere() {
+export function runFromHere() {
   let text;
   try { text = scenarioToml(lab.state && lab.state.sim !== "idle" ? lab.state : null); }
   catch (e) { $("status").textContent = e.message; return Promise.resolve(null); }
@@ -472,7 +524,7 @@ function draw() {
 }
 
 // Pointer in world coordinates (metres).
-function world(ev) {
+export function world(ev) {
   const svg = $("scene");
   const pt = svg.createSVGPoint();
   pt.x = ev.clientX; pt.y = ev.clientY;
@@ -480,7 +532,7 @@ function world(ev) {
   return [p.x, p.y];
 }
 // Screen coordinates of a world point (for the self-test's synthesised events).
-function screen(p) {
+export function screen(p) {
   const svg = $("scene");
   const pt = svg.createSVGPoint();
   pt.x = p[0]; pt.y = p[1];
@@ -533,8 +585,18 @@ function onUp() {
   draw();
 }
 
+// The set-up as a scenario file: mid-run, from the current state (q and q̇).
+export function exportText() {
+  const live = lab.state && (lab.state.sim === "running" || lab.state.sim === "paused");
+  try { return scenarioToml(live ? lab.state : null, EXPORT_DURATION); }
+  catch (e) { $("status").textContent = e.message; return null; }
+}
+
 // ---------------------------------------------------------------- wiring
 function wire() {
+  // Any action of the user reopens a closed connection (an idle close waits for one).
+  for (const type of ["pointerdown", "keydown", "input", "change"])
+    document.addEventListener(type, connectAgain, true);
   const scene = $("scene");
   scene.addEventListener("pointerdown", onDown);
   window.addEventListener("pointermove", onMove);
@@ -565,8 +627,8 @@ function wire() {
   });
   $("run-text").addEventListener("click", () => run($("scenario").value));
   $("export").addEventListener("click", () => {
-    let text;
-    try { text = scenarioToml(null); } catch (e) { $("status").textContent = e.message; return; }
+    const text = exportText();
+    if (text === null) return;
     $("scenario").value = text;
     const a = document.createElement("a");
     a.href = URL.createObjectURL(new Blob([text], { type: "application/toml" }));
@@ -593,123 +655,11 @@ async function start() {
   if (lab.setup.scenario) $("scenario").value = lab.setup.scenario;
   showParams();
   connect();
-  if (location.hash === "#selftest") selftest();
-  if (location.hash === "#demo") demo();
+  // The browser test's self-tests live apart (lab-test.js), loaded only when asked for.
+  const test = location.hash.slice(1);
+  if (["selftest", "demo", "armtest", "reconnect"].includes(test))
+    import("/assets/lab-test.js").then((m) => m[test]());
 }
 
-// ---------------------------------------------------------------- self-test (browser test)
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-async function until(cond, ms = 5000) {
-  const t0 = performance.now();
-  while (!cond()) { if (performance.now() - t0 > ms) return false; await sleep(20); }
-  return true;
-}
-function pointer(type, p, target) {
-  const [x, y] = screen(p);
-  const el = target || document.elementFromPoint(x, y) || $("scene");
-  el.dispatchEvent(new PointerEvent(type, { clientX: x, clientY: y, bubbles: true, pointerId: 1, pointerType: "mouse", isPrimary: true }));
-}
-async function selftest() {
-  const out = { errors, ok: false };
-  try {
-    await until(() => lab.state && lab.state.sim === "idle" && lab.statics);
-    // 1. Drag the tip from where it is to a target: the arm follows through IK.
-    const from = lab.state.tip.slice();
-    const target = [0.9, 0.8];
-    pointer("pointerdown", from, $("tip"));
-    for (let k = 1; k <= 10; k++) {
-      const p = [from[0] + ((target[0] - from[0]) * k) / 10, from[1] + ((target[1] - from[1]) * k) / 10];
-      pointer("pointermove", p);
-      await sleep(30);
-    }
-    pointer("pointerup", target);
-    const dragTarget = world({ clientX: screen(target)[0], clientY: screen(target)[1] });
-    await until(() => lab.ik && Math.hypot(lab.state.tip[0] - dragTarget[0], lab.state.tip[1] - dragTarget[1]) < 1e-9);
-    out.drag = { from, target: dragTarget, q: lab.state.q, tip: lab.state.tip, branch: lab.ik.chosen };
-    // 2. Click the ghost: the other branch.
-    const ghost = $("ghost-elbow");
-    const before = lab.ik.chosen, q2 = lab.state.q[1];
-    ghost.dispatchEvent(new PointerEvent("pointerdown", { bubbles: true, pointerId: 1 }));
-    await until(() => lab.ik && lab.ik.chosen !== before && Math.sign(lab.state.q[1]) !== Math.sign(q2));
-    out.flip = { before, after: lab.ik.chosen, q: lab.state.q, tip: lab.state.tip };
-    // 3. Statics: type a force; read the bars back.
-    $("fx").value = "12.5"; $("fy").value = "-7";
-    $("fx").dispatchEvent(new Event("input"));
-    await until(() => lab.statics && lab.force[0] === 12.5 && lab.force[1] === -7 && document.querySelectorAll("#bars .bar").length === 6);
-    await sleep(200);
-    const bars = {};
-    document.querySelectorAll("#bars .bar").forEach((b) => {
-      const k = b.dataset.row === "Jᵀ F" ? "tau" : b.dataset.row === "g(q)" ? "gravity" : "total";
-      (bars[k] = bars[k] || [0, 0])[+b.dataset.joint] = parseFloat(b.dataset.value);
-    });
-    out.statics = { q: lab.state.q, force: lab.force, bars, fbd: $("fbd").innerHTML.startsWith("<svg") };
-    // 4. A live simulation advances.
-    $("controller").value = "stiffness"; showParams();
-    lab.x0 = [lab.state.tip[0] - 0.2, lab.state.tip[1]];
-    await runFromHere();
-    const f0 = lab.frames;
-    await until(() => lab.state.t > 0.5, 8000);
-    out.exported = lab.scenarioText;
-    out.live = { t: lab.state.t, frames: lab.frames - f0, sim: lab.state.sim, moved: Math.hypot(lab.state.tip[0] - out.flip.tip[0], lab.state.tip[1] - out.flip.tip[1]) };
-    // 5. Push the tip while it runs.
-    pointer("pointerdown", lab.state.tip, $("tip"));
-    pointer("pointermove", [lab.state.tip[0], lab.state.tip[1] + 0.3]);
-    await until(() => lab.state.push[1] > 10, 3000);
-    out.push = lab.state.push;
-    pointer("pointerup", [0, 0]);
-    await until(() => lab.state.push[1] === 0, 3000);
-    out.released = lab.state.push;
-    send({ cmd: "pause" });
-    // 6. An acrobot through the arm editor: Spong's links, elbow motor only, Drake's
-    // friction and limit; hanging, a little off; the swing-up pumps energy in.
-    fillArmFields(lab.setup.presets.spong);
-    $("torque-limit").value = "lots";
-    await applyArm();
-    const badField = $("status").textContent;
-    $("actuated").value = "false,true";
-    $("b1").value = "0.1"; $("b2").value = "0.1"; $("torque-limit").value = "20";
-    await applyArm();
-    await request({ cmd: "pose", q: [-Math.PI / 2 + 0.1, -0.1] }, "state");
-    await until(() => $("base").dataset.passive === "true", 3000); // drawn on the next frame
-    const still = { actuated: lab.state.actuated, tau: lab.state.tau,
-      drawn: [$("base").dataset.passive, $("elbow").dataset.passive],
-      cross: [$("base-cross").classList.contains("passive"), $("elbow-cross").classList.contains("passive")] };
-    $("controller").value = "swing_up"; showParams();
-    await request({ cmd: "speed", factor: 2 }, "state");
-    lab.history = [];
-    await runFromHere();
-    const e0 = lab.state.energy.total;
-    await until(() => lab.state.t > 2.5 || lab.state.sim === "failed", 15000);
-    const live = lab.history.filter((h) => h.sim === "running");
-    out.acrobot = { still, e0, e: lab.state.energy.total, t: lab.state.t, sim: lab.state.sim,
-      frames: live.length, shoulder_tau: live.map((h) => h.tau[0]),
-      elbow_tau_max: Math.max(...live.map((h) => Math.abs(h.tau[1]))),
-      scenario: lab.scenarioText, status: $("status").textContent, badField };
-    send({ cmd: "pause" });
-    out.ok = true;
-  } catch (e) {
-    out.exception = String(e && e.stack || e);
-  }
-  const pre = $("selftest");
-  pre.textContent = JSON.stringify(out);
-  pre.hidden = false;
-  document.title = "selftest done";
-}
-
-// A page worth a screenshot: a force with its torques and free-body diagrams, then the
-// spring controller pulling the tip towards x0 for a moment, paused with its plots.
-async function demo() {
-  await until(() => lab.state && lab.statics);
-  lab.force = [15, -10]; $("fx").value = 15; $("fy").value = -10;
-  await request({ cmd: "tip", target: [1.1, 0.9], branch: "down" }, "state");
-  await request({ cmd: "statics", q: lab.state.q, force: lab.force }, "statics");
-  $("controller").value = "stiffness"; showParams();
-  lab.x0 = [1.35, 0.2];
-  await runFromHere();
-  await until(() => lab.state.t > 1.6, 8000);
-  await request({ cmd: "pause" }, "state");
-  await sleep(200);
-  document.title = "demo ready";
-}
 
 start();

@@ -17,6 +17,11 @@ pub const ASSETS: &[(&str, &str, &[u8])] = &[
         include_bytes!("../assets/lab.js"),
     ),
     (
+        "lab-test.js",
+        "text/javascript; charset=utf-8",
+        include_bytes!("../assets/lab-test.js"),
+    ),
+    (
         "lab.css",
         "text/css; charset=utf-8",
         include_bytes!("../assets/lab.css"),

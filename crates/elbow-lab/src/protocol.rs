@@ -356,6 +356,20 @@ pub struct StaticsMsg {
     pub fbd_svg: String,
 }
 
+/// The `arm` reply, after the `state` that answers an `arm` command: the arm the session
+/// now holds, in `/api/setup`'s shape (every number exact, so a page can check its copy).
+#[derive(Debug, Clone, Serialize)]
+pub struct ArmMsg {
+    /// Always `"arm"`.
+    #[serde(rename = "type")]
+    pub kind: &'static str,
+    /// The id of the `arm` command.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub id: Option<Value>,
+    /// `{"gravity","friction","torque_limit","actuated","link1","link2"}`.
+    pub arm: Value,
+}
+
 /// The `error` reply.
 #[derive(Debug, Clone, Serialize)]
 pub struct ErrorMsg {
@@ -419,9 +433,9 @@ fn all_finite(v: &Value) -> bool {
         // serde_json turns NaN and ±∞ into null; the fields that may be null are handled by
         // the caller (Option), so a null number here came from a non-finite value.
         Value::Array(a) => a.iter().all(|x| !x.is_null() && all_finite(x)),
-        Value::Object(o) => o
-            .iter()
-            .all(|(k, x)| (k == "force_map" || k == "id" || !x.is_null()) && all_finite(x)),
+        Value::Object(o) => o.iter().all(|(k, x)| {
+            (k == "force_map" || k == "id" || k == "torque_limit" || !x.is_null()) && all_finite(x)
+        }),
         _ => true,
     }
 }

@@ -14,7 +14,7 @@
 use crate::live::{Frame, Live, Reply, SendError, SimCommand};
 use crate::protocol::SimStatus;
 use crate::protocol::{
-    self, error_json, to_json, BranchChoice, Command, IkEntry, IkMsg, StateMsg, StaticsMsg,
+    self, error_json, to_json, ArmMsg, BranchChoice, Command, IkEntry, IkMsg, StateMsg, StaticsMsg,
 };
 use crate::{Limits, Parsers};
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket};
@@ -416,7 +416,12 @@ impl Session {
                 Ok(arm) => {
                     self.stop();
                     self.arm = arm;
-                    vec![self.rest(id)]
+                    let held = ArmMsg {
+                        kind: "arm",
+                        id: id.clone(),
+                        arm: crate::arm_json(&self.arm),
+                    };
+                    vec![self.rest(id), to_json(&held)]
                 }
                 Err(e) => vec![error_json(id, e)],
             },

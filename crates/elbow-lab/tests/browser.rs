@@ -167,3 +167,127 @@ async fn lab_page_in_headless_chromium() {
     }
     drop(chrome);
 }
+
+/// JSON values equal with numbers compared as f64 (JavaScript writes 50 where Rust writes
+/// 50.0), keys in any order.
+fn same(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => x.as_f64() == y.as_f64(),
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+/// Open `hash` on a fresh browser against `lab`, wait for its self-test (at most 60 s) and
+/// return its findings; browser and page errors fail the test.
+async fn self_test(browser: &std::path::Path, lab: &Lab, name: &str, hash: &str) -> Value {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let chrome = launch(
+        browser,
+        &dir.join("profile"),
+        &["--hide-scrollbars", "--window-size=1400,1450"],
+    );
+    let mut page = Cdp::open(&chrome.devtools, &format!("{}#{hash}", lab.url())).await;
+    let text = page
+        .until("document.getElementById('selftest').textContent", 60)
+        .await;
+    let r: Value = serde_json::from_str(text.as_str().unwrap()).unwrap();
+    eprintln!("{hash}: {r}");
+    assert!(page.errors.is_empty(), "browser errors: {:?}", page.errors);
+    assert_eq!(r["errors"], json!([]), "page errors: {r}");
+    assert_eq!(r["ok"], json!(true), "{r}");
+    r
+}
+
+/// Issue 20, items 6 and 8: the page's arm is the server's after every edit, to the last
+/// bit (per-joint torque limits, inertia 1/12), and an export mid-run holds the current q,
+/// q̇ and a 10 s duration.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
+    let Some(browser) =
+        browser_for("lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state")
+    else {
+        return;
+    };
+    let arm = Arm::default()
+        .with_torque_limits(Some([50.0, 2.0]))
+        .unwrap();
+    let lab = Lab::with(elbow_lab::LabOptions {
+        arm: arm.clone(),
+        ..common::options()
+    });
+    let r = self_test(&browser, &lab, "lab-armtest", "armtest").await;
+    let steps = r["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 5, "{r}");
+    assert!(same(&steps[0]["server"], &elbow_lab::arm_json(&arm)), "{r}");
+    for s in steps {
+        assert!(
+            same(&s["page"], &s["server"]),
+            "{}: page and server differ",
+            s["what"]
+        );
+    }
+    let server = |k: usize| &steps[k]["server"];
+    assert!(same(&server(1)["torque_limit"], &json!([50.0, 2.0])));
+    assert!(same(&server(1)["link1"]["inertia"], &json!(1.0 / 12.0)));
+    assert!(same(
+        &server(2)["link2"]["mass"],
+        &json!(1.2345678901234567)
+    ));
+    assert!(same(&server(3)["link1"]["inertia"], &json!(1.0 / 3.0)));
+    assert!(same(&server(3)["torque_limit"], &json!([7.5, 0.125])));
+    assert_eq!(server(4)["torque_limit"], Value::Null);
+    assert!(same(&server(4)["friction"], &json!([0.0, 0.0625])));
+    // The export mid-run: what `elbow simulate` reads is the state the page showed.
+    let e = &r["exported"];
+    let setup = setup_of(e["text"].as_str().unwrap());
+    assert_eq!(setup.initial.q, v2(&e["q"]), "{e}");
+    assert_eq!(setup.initial.qd, v2(&e["qd"]), "{e}");
+    assert!(setup.initial.qd.iter().any(|v| v.abs() > 1e-3), "{e}");
+    assert_eq!(setup.config.duration, 10.0);
+}
+
+/// Issue 20, items 2 and 5: a scenario over the message limit is refused on the page and
+/// the connection stays; an idle close shows its reason; the next action reconnects and
+/// the server holds the page's arm again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lab_page_refuses_oversize_and_reconnects_after_an_idle_close() {
+    let Some(browser) = browser_for("lab_page_refuses_oversize_and_reconnects_after_an_idle_close")
+    else {
+        return;
+    };
+    let lab = Lab::with(elbow_lab::LabOptions {
+        limits: elbow_lab::Limits {
+            session_idle: std::time::Duration::from_millis(1500),
+            ..elbow_lab::Limits::default()
+        },
+        ..common::options()
+    });
+    let r = self_test(&browser, &lab, "lab-reconnect", "reconnect").await;
+    let big = &r["big"];
+    assert_eq!(big["open"], json!(true), "{r}");
+    let said = big["status"].as_str().unwrap();
+    assert!(
+        said.contains("not sent") && said.contains("256 KiB"),
+        "{said}"
+    );
+    let closed = &r["closed"];
+    assert_eq!(closed["code"], json!(elbow_lab::session::CLOSE_IDLE), "{r}");
+    assert!(closed["reason"].as_str().unwrap().contains("idle"), "{r}");
+    assert!(
+        closed["status"].as_str().unwrap().contains("idle"),
+        "the page shows why: {r}"
+    );
+    assert_eq!(r["before"]["link2"]["mass"], json!(1.75), "{r}");
+    assert!(
+        same(&r["after"]["arm"], &r["before"]),
+        "the arm is restored: {r}"
+    );
+    assert!(same(&r["after"]["arm"], &r["after"]["page"]), "{r}");
+    assert_eq!(r["after"]["conn"], json!("connected"), "{r}");
+}

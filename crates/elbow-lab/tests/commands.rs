@@ -292,3 +292,26 @@ async fn a_diverging_scenario_is_an_error_and_the_session_goes_on() {
     assert_eq!(v["type"], "state");
     assert_eq!(v["sim"], "idle");
 }
+
+/// Issue 20, item 6: after the `state`, an `arm` reply holds the arm the server now runs,
+/// every number exact (per-joint torque limits, the inertia to the last bit).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn arm_replies_with_the_arm_it_holds_exactly() {
+    let s = Lab::start();
+    let mut c = s.client().await;
+    let toml = "torque_limit = [50.0, 2.0]\nfriction = [0.1, 0.0625]\n[link1]\nmass = 1.0\nlength = 1.0\ninertia = 0.08333333333333333\n[link2]\nmass = 1.2345678901234567\nlength = 0.7\n";
+    let st = c.ask(json!({"cmd":"arm","toml":toml}), 1).await;
+    assert_eq!(st["type"], "state");
+    let held = c.recv().await;
+    assert_eq!(held["type"], "arm", "{held}");
+    assert_eq!(held["id"], json!(1));
+    let want = elbow_cli::files::parse_arm("arm", toml).unwrap();
+    assert_eq!(held["arm"], elbow_lab::arm_json(&want));
+    assert_eq!(held["arm"]["torque_limit"], json!([50.0, 2.0]));
+    assert_eq!(held["arm"]["link1"]["inertia"], json!(1.0 / 12.0));
+    // Without a limit: null.
+    c.ask(json!({"cmd":"arm","toml":"[link1]\nmass = 1.0\nlength = 1.0\n[link2]\nmass = 1.0\nlength = 1.0\n"}), 2)
+        .await;
+    let held = c.recv().await;
+    assert_eq!(held["arm"]["torque_limit"], serde_json::Value::Null);
+}

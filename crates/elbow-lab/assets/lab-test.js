@@ -1,0 +1,186 @@
+// elbow lab: the self-tests the browser test runs (crates/elbow-lab/tests/browser.rs),
+// loaded by lab.js only for `#selftest`, `#demo`, `#armtest` and `#reconnect`. Each writes
+// its findings as JSON into <pre id="selftest"> and sets the title.
+import {
+  $, lab, errors, send, request, showParams, fillArmFields, readArmFields, applyArm,
+  runFromHere, world, screen, exportText,
+} from "/assets/lab.js";
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+async function until(cond, ms = 5000) {
+  const t0 = performance.now();
+  while (!cond()) { if (performance.now() - t0 > ms) return false; await sleep(20); }
+  return true;
+}
+function pointer(type, p, target) {
+  const [x, y] = screen(p);
+  const el = target || document.elementFromPoint(x, y) || $("scene");
+  el.dispatchEvent(new PointerEvent(type, { clientX: x, clientY: y, bubbles: true, pointerId: 1, pointerType: "mouse", isPrimary: true }));
+}
+export async function selftest() {
+  const out = { errors, ok: false };
+  try {
+    await until(() => lab.state && lab.state.sim === "idle" && lab.statics);
+    // 1. Drag the tip from where it is to a target: the arm follows through IK.
+    const from = lab.state.tip.slice();
+    const target = [0.9, 0.8];
+    pointer("pointerdown", from, $("tip"));
+    for (let k = 1; k <= 10; k++) {
+      const p = [from[0] + ((target[0] - from[0]) * k) / 10, from[1] + ((target[1] - from[1]) * k) / 10];
+      pointer("pointermove", p);
+      await sleep(30);
+    }
+    pointer("pointerup", target);
+    const dragTarget = world({ clientX: screen(target)[0], clientY: screen(target)[1] });
+    await until(() => lab.ik && Math.hypot(lab.state.tip[0] - dragTarget[0], lab.state.tip[1] - dragTarget[1]) < 1e-9);
+    out.drag = { from, target: dragTarget, q: lab.state.q, tip: lab.state.tip, branch: lab.ik.chosen };
+    // 2. Click the ghost: the other branch.
+    const ghost = $("ghost-elbow");
+    const before = lab.ik.chosen, q2 = lab.state.q[1];
+    ghost.dispatchEvent(new PointerEvent("pointerdown", { bubbles: true, pointerId: 1 }));
+    await until(() => lab.ik && lab.ik.chosen !== before && Math.sign(lab.state.q[1]) !== Math.sign(q2));
+    out.flip = { before, after: lab.ik.chosen, q: lab.state.q, tip: lab.state.tip };
+    // 3. Statics: type a force; read the bars back.
+    $("fx").value = "12.5"; $("fy").value = "-7";
+    $("fx").dispatchEvent(new Event("input"));
+    await until(() => lab.statics && lab.force[0] === 12.5 && lab.force[1] === -7 && document.querySelectorAll("#bars .bar").length === 6);
+    await sleep(200);
+    const bars = {};
+    document.querySelectorAll("#bars .bar").forEach((b) => {
+      const k = b.dataset.row === "Jᵀ F" ? "tau" : b.dataset.row === "g(q)" ? "gravity" : "total";
+      (bars[k] = bars[k] || [0, 0])[+b.dataset.joint] = parseFloat(b.dataset.value);
+    });
+    out.statics = { q: lab.state.q, force: lab.force, bars, fbd: $("fbd").innerHTML.startsWith("<svg") };
+    // 4. A live simulation advances.
+    $("controller").value = "stiffness"; showParams();
+    lab.x0 = [lab.state.tip[0] - 0.2, lab.state.tip[1]];
+    await runFromHere();
+    const f0 = lab.frames;
+    await until(() => lab.state.t > 0.5, 8000);
+    out.exported = lab.scenarioText;
+    out.live = { t: lab.state.t, frames: lab.frames - f0, sim: lab.state.sim, moved: Math.hypot(lab.state.tip[0] - out.flip.tip[0], lab.state.tip[1] - out.flip.tip[1]) };
+    // 5. Push the tip while it runs.
+    pointer("pointerdown", lab.state.tip, $("tip"));
+    pointer("pointermove", [lab.state.tip[0], lab.state.tip[1] + 0.3]);
+    await until(() => lab.state.push[1] > 10, 3000);
+    out.push = lab.state.push;
+    pointer("pointerup", [0, 0]);
+    await until(() => lab.state.push[1] === 0, 3000);
+    out.released = lab.state.push;
+    send({ cmd: "pause" });
+    // 6. An acrobot through the arm editor: Spong's links, elbow motor only, Drake's
+    // friction and limit; hanging, a little off; the swing-up pumps energy in.
+    fillArmFields(lab.setup.presets.spong);
+    $("torque-limit").value = "lots";
+    await applyArm();
+    const badField = $("status").textContent;
+    $("actuated").value = "false,true";
+    $("b1").value = "0.1"; $("b2").value = "0.1"; $("torque-limit").value = "20";
+    await applyArm();
+    await request({ cmd: "pose", q: [-Math.PI / 2 + 0.1, -0.1] }, "state");
+    await until(() => $("base").dataset.passive === "true", 3000); // drawn on the next frame
+    const still = { actuated: lab.state.actuated, tau: lab.state.tau,
+      drawn: [$("base").dataset.passive, $("elbow").dataset.passive],
+      cross: [$("base-cross").classList.contains("passive"), $("elbow-cross").classList.contains("passive")] };
+    $("controller").value = "swing_up"; showParams();
+    await request({ cmd: "speed", factor: 2 }, "state");
+    lab.history = [];
+    await runFromHere();
+    const e0 = lab.state.energy.total;
+    await until(() => lab.state.t > 2.5 || lab.state.sim === "failed", 15000);
+    const live = lab.history.filter((h) => h.sim === "running");
+    out.acrobot = { still, e0, e: lab.state.energy.total, t: lab.state.t, sim: lab.state.sim,
+      frames: live.length, shoulder_tau: live.map((h) => h.tau[0]),
+      elbow_tau_max: Math.max(...live.map((h) => Math.abs(h.tau[1]))),
+      scenario: lab.scenarioText, status: $("status").textContent, badField };
+    send({ cmd: "pause" });
+    out.ok = true;
+  } catch (e) {
+    out.exception = String(e && e.stack || e);
+  }
+  report(out);
+}
+function report(out) {
+  const pre = $("selftest");
+  pre.textContent = JSON.stringify(out);
+  pre.hidden = false;
+  document.title = "selftest done";
+}
+
+// A page worth a screenshot: a force with its torques and free-body diagrams, then the
+// spring controller pulling the tip towards x0 for a moment, paused with its plots.
+export async function demo() {
+  await until(() => lab.state && lab.statics);
+  lab.force = [15, -10]; $("fx").value = 15; $("fy").value = -10;
+  await request({ cmd: "tip", target: [1.1, 0.9], branch: "down" }, "state");
+  await request({ cmd: "statics", q: lab.state.q, force: lab.force }, "statics");
+  $("controller").value = "stiffness"; showParams();
+  lab.x0 = [1.35, 0.2];
+  await runFromHere();
+  await until(() => lab.state.t > 1.6, 8000);
+  await request({ cmd: "pause" }, "state");
+  await sleep(200);
+  document.title = "demo ready";
+}
+
+// Issue 20, items 6 and 8: the arm travels losslessly both ways (the server started on an arm
+// with per-joint torque limits and full-precision inertia), after every edit; export mid-run
+// writes the current q and q̇ and a 10 s duration.
+export async function armtest() {
+  const out = { errors, ok: false, steps: [] };
+  try {
+    await until(() => lab.state && lab.statics);
+    out.steps.push({ what: "load", page: readArmFields(), server: lab.setup.arm });
+    const edits = [
+      () => {},
+      () => { $("l2-mass").value = "1.2345678901234567"; },
+      () => { $("l1-inertia").value = String(1 / 3); $("torque-limit").value = "7.5, 0.125"; },
+      () => { $("torque-limit").value = ""; $("b2").value = "0.0625"; },
+    ];
+    for (const [k, edit] of edits.entries()) {
+      edit();
+      lab.serverArm = null;
+      const m = await applyArm();
+      out.steps.push({ what: `edit ${k}`, page: readArmFields(), server: m && m.arm });
+    }
+    // Export mid-run: the current state, a sensible duration.
+    $("controller").value = "stiffness"; showParams();
+    lab.x0 = [lab.state.tip[0] - 0.3, lab.state.tip[1]];
+    await runFromHere();
+    await until(() => lab.state.t > 0.3 && Math.abs(lab.state.qd[0]) + Math.abs(lab.state.qd[1]) > 1e-3, 8000);
+    await request({ cmd: "pause" }, "state");
+    out.exported = { text: exportText(), q: lab.state.q, qd: lab.state.qd };
+    out.ok = true;
+  } catch (e) {
+    out.exception = String(e && e.stack || e);
+  }
+  report(out);
+}
+
+// Issue 20, items 2 and 5: an oversized scenario is refused on the page (the socket stays
+// open); an idle close shows its reason; the next action reconnects and restores the arm.
+export async function reconnect() {
+  const out = { errors, ok: false };
+  try {
+    await until(() => lab.state && lab.statics);
+    $("scenario").value = "# " + "x".repeat(lab.setup.limits.max_message_bytes) + "\nduration = 1.0\n";
+    $("run-text").click();
+    await sleep(300);
+    out.big = { status: $("status").textContent, open: lab.closed === null };
+    $("l2-mass").value = "1.75";
+    await applyArm();
+    out.before = lab.serverArm;
+    await until(() => lab.closed !== null, 10000);
+    await sleep(100);
+    out.closed = { code: lab.closed.code, reason: lab.closed.reason, conn: $("conn").textContent, status: $("status").textContent };
+    // The user acts: the page reconnects and restores the arm it had.
+    lab.serverArm = null;
+    $("q1n").dispatchEvent(new Event("change", { bubbles: true }));
+    await until(() => lab.reconnects === 1 && lab.serverArm, 5000);
+    out.after = { arm: lab.serverArm, page: readArmFields(), conn: $("conn").textContent };
+    out.ok = true;
+  } catch (e) {
+    out.exception = String(e && e.stack || e);
+  }
+  report(out);
+}

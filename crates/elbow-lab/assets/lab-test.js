@@ -3,7 +3,7 @@
 // its findings as JSON into <pre id="selftest"> and sets the title.
 import {
   $, lab, errors, send, request, showParams, fillArmFields, readArmFields, applyArm,
-  runFromHere, world, screen, exportText,
+  runFromHere, runText, world, screen, exportText,
 } from "/assets/lab.js";
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
@@ -150,6 +150,17 @@ export async function armtest() {
     await until(() => lab.state.t > 0.3 && Math.abs(lab.state.qd[0]) + Math.abs(lab.state.qd[1]) > 1e-3, 8000);
     await request({ cmd: "pause" }, "state");
     out.exported = { text: exportText(), q: lab.state.q, qd: lab.state.qd };
+    // Item 7: a new facing mid-run reaches the simulation (the run restarts with it).
+    $("wall-on").checked = true;
+    await runFromHere();
+    $("wall-normal").value = "0,1";
+    $("wall-normal").dispatchEvent(new Event("change"));
+    await until(() => lab.scenarioText.includes("normal = [0.0, 1.0]") && lab.state.sim === "running", 5000);
+    out.facing = { scenario: lab.scenarioText, sim: lab.state.sim };
+    await request({ cmd: "pause" }, "state");
+    // Item 7: a scenario without an arm runs on the page's arm, and the page says so.
+    await runText("duration = 1.0\ndt = 0.001\n[initial]\nq = [0.2, 0.4]\n[controller]\nkind = \"gravity_compensation\"\n");
+    out.noArm = $("status").textContent;
     out.ok = true;
   } catch (e) {
     out.exception = String(e && e.stack || e);

@@ -390,6 +390,13 @@ export function run(text) {
   lab.scenarioText = text;
   return request({ cmd: "run", scenario: text }, "state");
 }
+// A scenario from the editor; one that names no arm runs on the page's arm: say so.
+export function runText(text) {
+  const namesArm = /^\s*(arm\s*=|\[arm[\].])/m.test(text);
+  const p = run(text);
+  $("status").textContent = namesArm ? "" : "this scenario names no arm: it runs on the page's arm (Arm panel)";
+  return p;
+}
 export function runFromHere() {
   let text;
   try { text = scenarioToml(lab.state && lab.state.sim !== "idle" ? lab.state : null); }
@@ -613,7 +620,12 @@ function wire() {
   $("show-force").addEventListener("change", draw);
   $("controller").addEventListener("change", showParams);
   $("wall-on").addEventListener("change", draw);
-  $("wall-normal").addEventListener("change", () => { lab.wall.normal = $("wall-normal").value.split(",").map(Number); draw(); });
+  // A new facing mid-run takes effect at once, as a dragged wall does: re-run from here.
+  $("wall-normal").addEventListener("change", () => {
+    lab.wall.normal = $("wall-normal").value.split(",").map(Number);
+    draw();
+    if (lab.state && (lab.state.sim === "running" || lab.state.sim === "paused")) runFromHere();
+  });
   $("run").addEventListener("click", runFromHere);
   $("pause").addEventListener("click", () => send({ cmd: lab.state.sim === "paused" ? "resume" : "pause" }));
   $("step").addEventListener("click", () => send({ cmd: "step" }));
@@ -625,7 +637,7 @@ function wire() {
     const f = $("file").files[0];
     if (f) $("scenario").value = await f.text();
   });
-  $("run-text").addEventListener("click", () => run($("scenario").value));
+  $("run-text").addEventListener("click", () => runText($("scenario").value));
   $("export").addEventListener("click", () => {
     const text = exportText();
     if (text === null) return;

@@ -250,6 +250,14 @@ async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
     assert_eq!(setup.initial.qd, v2(&e["qd"]), "{e}");
     assert!(setup.initial.qd.iter().any(|v| v.abs() > 1e-3), "{e}");
     assert_eq!(setup.config.duration, 10.0);
+    // Item 7: the facing changed mid-run is the wall the new run simulates.
+    let sc = r["facing"]["scenario"].as_str().unwrap();
+    assert!(
+        sc.contains("[wall]") && sc.contains("normal = [0.0, 1.0]"),
+        "{sc}"
+    );
+    assert_eq!(r["facing"]["sim"], json!("running"));
+    assert!(r["noArm"].as_str().unwrap().contains("names no arm"), "{r}");
 }
 
 /// Issue 20, items 2 and 5: a scenario over the message limit is refused on the page and

@@ -402,6 +402,18 @@ pub fn to_json<T: Serialize>(v: &T) -> String {
     }
 }
 
+fn all_finite(v: &Value) -> bool {
+    match v {
+        // serde_json turns NaN and ±∞ into null; the fields that may be null are handled by
+        // the caller (Option), so a null number here came from a non-finite value.
+        Value::Array(a) => a.iter().all(|x| !x.is_null() && all_finite(x)),
+        Value::Object(o) => o.iter().all(|(k, x)| {
+            (k == "force_map" || k == "id" || k == "torque_limit" || !x.is_null()) && all_finite(x)
+        }),
+        _ => true,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::short;
@@ -425,17 +437,5 @@ mod tests {
         }
         assert_eq!(short(1e300), "1e300");
         assert_eq!(short(0.25), "0.25");
-    }
-}
-
-fn all_finite(v: &Value) -> bool {
-    match v {
-        // serde_json turns NaN and ±∞ into null; the fields that may be null are handled by
-        // the caller (Option), so a null number here came from a non-finite value.
-        Value::Array(a) => a.iter().all(|x| !x.is_null() && all_finite(x)),
-        Value::Object(o) => o.iter().all(|(k, x)| {
-            (k == "force_map" || k == "id" || k == "torque_limit" || !x.is_null()) && all_finite(x)
-        }),
-        _ => true,
     }
 }

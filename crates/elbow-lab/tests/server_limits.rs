@@ -311,11 +311,9 @@ async fn a_run_ends_with_one_last_state_then_its_error_with_the_run_id() {
     ] {
         c.send(json!({"cmd":"run","scenario":text,"id":id})).await;
         let mut seen: Vec<Value> = Vec::new();
-        loop {
-            match tokio::time::timeout(Duration::from_millis(500), c.recv()).await {
-                Ok(v) => seen.push(v),
-                Err(_) => break, // quiet: the run is over
-            }
+        // Until 0.5 s of quiet: the run is over.
+        while let Ok(v) = tokio::time::timeout(Duration::from_millis(500), c.recv()).await {
+            seen.push(v);
         }
         let ends: Vec<usize> = (0..seen.len())
             .filter(|&i| seen[i]["type"] == "state" && seen[i]["sim"] == last)

@@ -182,7 +182,9 @@ pub fn split_csv(line: &str) -> Vec<String> {
 pub struct Rng(pub u64);
 
 impl Rng {
-    /// The next 64 random bits.
+    /// The next 64 random bits. (Named as the CLI's tests call it; not an `Iterator`, which
+    /// would suggest an end.)
+    #[allow(clippy::should_implement_trait)]
     pub fn next(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;

@@ -393,9 +393,8 @@ export function run(text) {
 // A scenario from the editor; one that names no arm runs on the page's arm: say so.
 export function runText(text) {
   const namesArm = /^\s*(arm\s*=|\[arm[\].])/m.test(text);
-  const p = run(text);
   $("status").textContent = namesArm ? "" : "this scenario names no arm: it runs on the page's arm (Arm panel)";
-  return p;
+  return run(text); // (a refusal to send replaces the note)
 }
 export function runFromHere() {
   let text;

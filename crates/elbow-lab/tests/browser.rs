@@ -22,6 +22,10 @@ use elbow_testkit::devtools::{launch, Cdp};
 use serde_json::{json, Value};
 use std::path::PathBuf;
 
+/// One browser at a time: three Chromiums at once on a small machine starve the pages'
+/// timers (the statics gate frees itself after 0.5 s) and make the tests slow and flaky.
+static ONE_BROWSER: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 fn branch(name: &Value) -> ElbowBranch {
     match name.as_str() {
         Some("up") => ElbowBranch::Up,
@@ -35,6 +39,7 @@ async fn lab_page_in_headless_chromium() {
     let Some(browser) = browser_for("lab_page_in_headless_chromium") else {
         return;
     };
+    let _one = ONE_BROWSER.lock().await;
     let server = Lab::start();
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lab-browser-test");
     let _ = std::fs::remove_dir_all(&dir);
@@ -214,6 +219,7 @@ async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
     else {
         return;
     };
+    let _one = ONE_BROWSER.lock().await;
     let arm = Arm::default()
         .with_torque_limits(Some([50.0, 2.0]))
         .unwrap();
@@ -269,6 +275,7 @@ async fn lab_page_refuses_oversize_and_reconnects_after_an_idle_close() {
     else {
         return;
     };
+    let _one = ONE_BROWSER.lock().await;
     let lab = Lab::with(elbow_lab::LabOptions {
         limits: elbow_lab::Limits {
             session_idle: std::time::Duration::from_millis(1500),

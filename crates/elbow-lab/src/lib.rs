@@ -4,8 +4,9 @@
 //! - [`serve`] runs the server on a bound listener until a stop future resolves; [`run`]
 //!   until Ctrl-C or SIGTERM.
 //! - [`protocol`]: the JSON messages (the contract; this crate's README).
-//! - [`Parsers`]: how arm and scenario TOML become library objects. The CLI supplies its own
-//!   file parsers, so the lab reads exactly what `elbow simulate` reads.
+//! - [`inputs`]: how arm and scenario TOML become library objects: the shared crate's
+//!   readers (`elbow_scenario`), so the lab reads exactly what `elbow simulate` reads, but
+//!   never a file.
 //! - [`Limits`]: every deadline and cap, with the defaults the README documents.
 //!
 //! Only the embedded assets are served (there is no file system path to traverse); every
@@ -16,6 +17,7 @@
 
 mod access;
 pub mod assets;
+pub mod inputs;
 pub mod live;
 pub mod protocol;
 mod routes;
@@ -35,19 +37,8 @@ use tokio::sync::watch;
 
 pub use elbow::sim::SimSetup;
 
-/// Turns the TOML texts of the protocol into library objects.
-pub trait Parsers: Send + Sync + 'static {
-    /// An arm file's text → a validated arm; the error is one line (with line and column).
-    fn arm(&self, toml: &str) -> Result<Arm, String>;
-    /// A scenario file's text → everything a simulation needs. `session_arm` is the arm
-    /// the page has set, for a scenario that names none.
-    fn scenario(&self, toml: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String>;
-}
-
 /// What the server starts with.
 pub struct LabOptions {
-    /// Parsers for arm and scenario TOML.
-    pub parsers: Arc<dyn Parsers>,
     /// The arm every new session starts with.
     pub arm: Arm,
     /// A scenario file's text to offer the page at start (`elbow lab SCENARIO`).
@@ -111,7 +102,6 @@ pub async fn serve(
     let (stopping, stopping_rx) = watch::channel(false);
     let sessions = Arc::new(AtomicUsize::new(0));
     let shared = Arc::new(routes::Shared {
-        parsers: options.parsers,
         arm: options.arm,
         scenario: options.scenario,
         access,

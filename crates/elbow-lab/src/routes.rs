@@ -2,7 +2,7 @@
 //! Every handler checks the request's `Host` first (access.rs).
 
 use crate::access::Access;
-use crate::{arm_json, assets, live, protocol, session, Limits, Parsers};
+use crate::{arm_json, assets, live, protocol, session, Limits};
 use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::State as AxState;
 use axum::http::{HeaderMap, StatusCode, Uri};
@@ -17,7 +17,6 @@ use tokio::sync::watch;
 
 /// What every handler reads.
 pub(crate) struct Shared {
-    pub parsers: Arc<dyn Parsers>,
     pub arm: Arm,
     pub scenario: Option<String>,
     pub access: Access,
@@ -131,7 +130,6 @@ async fn ws(
         .on_upgrade(move |socket| async move {
             let s = &guard.0;
             let context = session::Context {
-                parsers: s.parsers.clone(),
                 arm: s.arm.clone(),
                 stopping: s.stopping.clone(),
                 limits: s.limits,

@@ -1,5 +1,5 @@
 //! One WebSocket connection's session: its arm, pose, speed and live simulation.
-//! Sessions share nothing but the read-only parsers.
+//! Sessions share nothing.
 //!
 //! [`serve`] is a loop of two steps: wait for the next [`Event`] (the server stopping, the
 //! session idle, a reply or a frame of the live simulation, a client message), then act on
@@ -16,14 +16,13 @@ use crate::protocol::SimStatus;
 use crate::protocol::{
     self, error_json, to_json, ArmMsg, BranchChoice, Command, IkEntry, IkMsg, StateMsg, StaticsMsg,
 };
-use crate::{Limits, Parsers};
+use crate::Limits;
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket};
 use elbow::kinematics::elbow_position;
 use elbow::statics::joint_torques;
 use elbow::{ik, ik_all, ik_near, Arm, ElbowBranch, Vec2};
 use elbow_draw::{fbd, render, Format};
 use serde_json::Value;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, watch};
 
@@ -71,8 +70,6 @@ impl Bucket {
 
 /// What a session starts from.
 pub struct Context {
-    /// Arm and scenario parsers.
-    pub parsers: Arc<dyn Parsers>,
     /// The arm the session starts with.
     pub arm: Arm,
     /// Turns true when the server stops.
@@ -82,7 +79,6 @@ pub struct Context {
 }
 
 struct Session {
-    parsers: Arc<dyn Parsers>,
     arm: Arm,
     q: Vec2,
     speed: f64,
@@ -128,7 +124,6 @@ enum Event {
 /// Serve one connection until it closes, idles out or the server stops.
 pub async fn serve(socket: WebSocket, context: Context) {
     let Context {
-        parsers,
         arm,
         stopping,
         limits,
@@ -140,7 +135,7 @@ pub async fn serve(socket: WebSocket, context: Context) {
         sent: 0,
         answered: 0,
     };
-    let mut s = Session::new(parsers, arm);
+    let mut s = Session::new(arm);
     let mut last_message = Instant::now();
     let gone = loop {
         let idle_at = last_message + limits.session_idle;
@@ -361,9 +356,8 @@ impl Session {
         }
     }
 
-    fn new(parsers: Arc<dyn Parsers>, arm: Arm) -> Session {
+    fn new(arm: Arm) -> Session {
         Session {
-            parsers,
             arm,
             q: START_POSE,
             speed: 1.0,
@@ -412,7 +406,7 @@ impl Session {
 
     fn command(&mut self, c: Command, id: Option<Value>) -> Vec<String> {
         match c {
-            Command::Arm { toml } => match self.parsers.arm(&toml) {
+            Command::Arm { toml } => match crate::inputs::arm(&toml) {
                 Ok(arm) => {
                     self.stop();
                     self.arm = arm;
@@ -436,15 +430,7 @@ impl Session {
                 self.stop();
                 let (ftx, frx) = watch::channel(None);
                 let (rtx, rrx) = mpsc::channel(64);
-                match Live::start(
-                    self.parsers.clone(),
-                    scenario,
-                    self.arm.clone(),
-                    self.speed,
-                    id.clone(),
-                    ftx,
-                    rtx,
-                ) {
+                match Live::start(scenario, self.arm.clone(), self.speed, id.clone(), ftx, rtx) {
                     Ok(live) => {
                         self.live = Some(live);
                         self.frames = Some(frx);

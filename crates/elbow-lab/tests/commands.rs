@@ -305,7 +305,7 @@ async fn arm_replies_with_the_arm_it_holds_exactly() {
     let held = c.recv().await;
     assert_eq!(held["type"], "arm", "{held}");
     assert_eq!(held["id"], json!(1));
-    let want = elbow_cli::files::parse_arm("arm", toml).unwrap();
+    let want = elbow_scenario::parse_arm("arm", toml).unwrap();
     assert_eq!(held["arm"], elbow_lab::arm_json(&want));
     assert_eq!(held["arm"]["torque_limit"], json!([50.0, 2.0]));
     assert_eq!(held["arm"]["link1"]["inertia"], json!(1.0 / 12.0));

@@ -81,7 +81,7 @@ async fn an_acrobot_has_a_passive_shoulder_at_rest_and_running() {
     assert_eq!(v["actuated"], json!([false, true]), "{v}");
     let v = c.ask(json!({"cmd":"pose","q":[0.3, 0.4]}), 2).await;
     assert_eq!(v["tau"][0].as_f64(), Some(0.0), "{v}");
-    let arm = elbow_cli::files::parse_arm("arm", &arm).unwrap();
+    let arm = elbow_scenario::parse_arm("arm", &arm).unwrap();
     assert_eq!(
         v["tau"][1].as_f64(),
         Some(elbow::dynamics::gravity(&arm, [0.3, 0.4])[1])

@@ -4,56 +4,19 @@
 #![allow(clippy::unwrap_used, clippy::panic, dead_code)]
 
 use elbow::Arm;
-use elbow_lab::{LabOptions, Limits, Parsers, SimSetup};
+use elbow_lab::{LabOptions, Limits, SimSetup};
 use futures_util::{SinkExt, StreamExt};
 use serde_json::{json, Value};
 use std::io::{Read, Write};
 use std::path::Path;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::net::TcpStream;
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 
-/// The command line's arm and scenario parsers (until the lab has its own): the same rules
-/// as `elbow lab`, which reads no file for a page.
-struct CliParsers;
-
-impl Parsers for CliParsers {
-    fn arm(&self, toml: &str) -> Result<Arm, String> {
-        elbow_cli::files::parse_arm("arm", toml).map_err(|e| e.to_string())
-    }
-
-    fn scenario(&self, text: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String> {
-        let has_arm = match toml::from_str::<toml::Table>(text) {
-            Ok(t) => match t.get("arm") {
-                Some(toml::Value::String(s)) if Arm::preset_named(s).is_none() => {
-                    return Err(format!(
-                        "scenario: arm = \"{s}\": the lab takes a preset ({}) or an inline [arm] table, not a file",
-                        Arm::PRESET_NAMES.join(", ")
-                    ))
-                }
-                Some(_) => true,
-                None => false,
-            },
-            Err(_) => true,
-        };
-        let override_arm = (!has_arm).then_some(session_arm);
-        let sc = elbow_cli::scenario::parse(
-            "scenario",
-            text,
-            Path::new("/nonexistent/elbow-lab"),
-            override_arm,
-        )
-        .map_err(|e| e.to_string())?;
-        Ok(sc.into_setup())
-    }
-}
-
 /// What `elbow lab` starts with by default: the default arm, no scenario.
 pub fn options() -> LabOptions {
     LabOptions {
-        parsers: Arc::new(CliParsers),
         arm: Arm::default(),
         scenario: None,
         allow_origins: Vec::new(),
@@ -64,7 +27,7 @@ pub fn options() -> LabOptions {
 /// A scenario's set-up as `elbow simulate` reads it (for comparing a live run with the
 /// library's own run).
 pub fn setup_of(text: &str) -> SimSetup<'static> {
-    CliParsers.scenario(text, &Arm::default()).unwrap()
+    elbow_lab::inputs::scenario(text, &Arm::default()).unwrap()
 }
 
 /// A server on `127.0.0.1:0`.

@@ -22,6 +22,7 @@ use elbow::kinematics::elbow_position;
 use elbow::statics::joint_torques;
 use elbow::{ik, ik_all, ik_near, Arm, ElbowBranch, Vec2};
 use elbow_draw::{fbd, render, Format};
+use futures_util::SinkExt;
 use serde_json::Value;
 use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, watch};
@@ -279,13 +280,17 @@ impl Link {
         }
     }
 
-    /// Send a stream frame and the Ping that counts it.
+    /// Send a stream frame and the Ping that counts it, in one write.
     async fn send_frame(&mut self, text: String) -> Result<(), Gone> {
-        self.send(text).await?;
         self.sent += 1;
         let ping = Message::Ping(self.sent.to_be_bytes().to_vec().into());
+        let socket = &mut self.socket;
+        let both = async move {
+            socket.feed(Message::Text(Utf8Bytes::from(text))).await?;
+            socket.send(ping).await
+        };
         tokio::select! {
-            r = self.socket.send(ping) => r.map_err(|_| Gone::Closed),
+            r = both => r.map_err(|_| Gone::Closed),
             _ = crate::stopped(&mut self.stopping) => Err(Gone::Stopping),
             _ = tokio::time::sleep(self.send_stall) => Err(Gone::Stalled),
         }

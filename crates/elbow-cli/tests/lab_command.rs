@@ -2,6 +2,7 @@
 //! `SCENARIO`), SIGTERM, and agreement with the other subcommands (`elbow statics`,
 //! `elbow draw fbd`, `elbow simulate`). The protocol itself is elbow-lab's own tests'
 //! (crates/elbow-lab/tests/), which run the server in-process.
+#![cfg(feature = "lab")]
 #![allow(clippy::unwrap_used, clippy::panic, dead_code)]
 
 use elbow::kinematics::forward_kinematics;

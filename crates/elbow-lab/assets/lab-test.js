@@ -161,6 +161,11 @@ export async function armtest() {
     // Item 7: a scenario without an arm runs on the page's arm, and the page says so.
     await runText("duration = 1.0\ndt = 0.001\n[initial]\nq = [0.2, 0.4]\n[controller]\nkind = \"gravity_compensation\"\n");
     out.noArm = $("status").textContent;
+    // Item 14: the out-of-reach message goes once the target is back in reach.
+    await request({ cmd: "tip", target: [5, 0] }, "state");
+    const during = $("status").textContent;
+    await request({ cmd: "tip", target: [1, 0.5] }, "state");
+    out.reach = { during, after: $("status").textContent };
     out.ok = true;
   } catch (e) {
     out.exception = String(e && e.stack || e);

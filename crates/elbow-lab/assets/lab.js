@@ -149,11 +149,14 @@ function onMessage(m) {
 
 function onError(m) {
   $("status").textContent = m.message;
-  if (m.message.includes("out of reach") || m.message.includes("at the base")) $("ikmsg").textContent = m.message;
+  lab.reachError = m.message.includes("out of reach") || m.message.includes("at the base") || m.message.includes("inner radius");
+  if (lab.reachError) $("ikmsg").textContent = m.message;
 }
 
 function onState(m) {
   lab.state = m;
+  // A pose answered: an out-of-reach message no longer holds.
+  if (m.id !== undefined && lab.reachError) { lab.reachError = false; $("status").textContent = ""; }
   lab.frames++;
   const live = m.sim !== "idle";
   if (live) {

@@ -264,6 +264,15 @@ async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
     );
     assert_eq!(r["facing"]["sim"], json!("running"));
     assert!(r["noArm"].as_str().unwrap().contains("names no arm"), "{r}");
+    // Item 14: the out-of-reach message is gone once the target is reachable again.
+    assert!(
+        r["reach"]["during"]
+            .as_str()
+            .unwrap()
+            .contains("out of reach"),
+        "{r}"
+    );
+    assert_eq!(r["reach"]["after"], json!(""), "{r}");
 }
 
 /// Issue 20, items 2 and 5: a scenario over the message limit is refused on the page and

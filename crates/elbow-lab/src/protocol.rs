@@ -107,13 +107,25 @@ pub fn parse(text: &str) -> (Option<Value>, Result<Command, String>) {
     (id, cmd.and_then(validate))
 }
 
+/// A number for a message: the shortest text that reads back to `x`, in exponent form
+/// beyond `1e6` or below `1e-4` (Rust's `{}` prints `1e300` as 301 digits).
+pub fn short(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn check(what: &str, v: Vec2, limit: f64, unit: &str) -> Result<(), String> {
     if v.iter().all(|c| c.is_finite() && c.abs() <= limit) {
         Ok(())
     } else {
         Err(format!(
             "{what} must be finite with |{what}| <= {limit:e} {unit}, got [{}, {}]",
-            v[0], v[1]
+            short(v[0]),
+            short(v[1])
         ))
     }
 }
@@ -131,7 +143,8 @@ fn validate(c: Command) -> Result<Command, String> {
             let (lo, hi) = SPEED_RANGE;
             if !(factor.is_finite() && *factor >= lo && *factor <= hi) {
                 return Err(format!(
-                    "speed factor must be within [{lo}, {hi}], got {factor}"
+                    "speed factor must be within [{lo}, {hi}], got {}",
+                    short(*factor)
                 ));
             }
         }
@@ -343,6 +356,20 @@ pub struct StaticsMsg {
     pub fbd_svg: String,
 }
 
+/// The `arm` reply, after the `state` that answers an `arm` command: the arm the session
+/// now holds, in `/api/setup`'s shape (every number exact, so a page can check its copy).
+#[derive(Debug, Clone, Serialize)]
+pub struct ArmMsg {
+    /// Always `"arm"`.
+    #[serde(rename = "type")]
+    pub kind: &'static str,
+    /// The id of the `arm` command.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub id: Option<Value>,
+    /// `{"gravity","friction","torque_limit","actuated","link1","link2"}`.
+    pub arm: Value,
+}
+
 /// The `error` reply.
 #[derive(Debug, Clone, Serialize)]
 pub struct ErrorMsg {
@@ -380,9 +407,35 @@ fn all_finite(v: &Value) -> bool {
         // serde_json turns NaN and ±∞ into null; the fields that may be null are handled by
         // the caller (Option), so a null number here came from a non-finite value.
         Value::Array(a) => a.iter().all(|x| !x.is_null() && all_finite(x)),
-        Value::Object(o) => o
-            .iter()
-            .all(|(k, x)| (k == "force_map" || k == "id" || !x.is_null()) && all_finite(x)),
+        Value::Object(o) => o.iter().all(|(k, x)| {
+            (k == "force_map" || k == "id" || k == "torque_limit" || !x.is_null()) && all_finite(x)
+        }),
         _ => true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn short_numbers_read_back_exactly() {
+        for x in [
+            0.0,
+            1.5,
+            -2.5e15,
+            1e300,
+            1e-300,
+            123456.75,
+            5e-5,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ] {
+            let s = short(x);
+            assert!(s.len() <= 24, "{s}");
+            assert_eq!(s.parse::<f64>(), Ok(x), "{s}");
+        }
+        assert_eq!(short(1e300), "1e300");
+        assert_eq!(short(0.25), "0.25");
     }
 }

@@ -1,0 +1,317 @@
+//! The lab page in headless Chromium, driven over the DevTools protocol against a real
+//! `elbow lab`: it loads with no console errors; a synthesised pointer drag of the tip moves
+//! the arm and the q it reports is the IK solution; clicking the ghost flips the branch; a
+//! live simulation advances; the statics bars show what `elbow statics` prints; a screenshot
+//! is non-blank.
+//!
+//! The screenshot goes to `target/test-artifacts/lab.png`, and to `docs/figures/lab.png` when
+//! that is missing or `ELBOW_UPDATE_FIGURES=1` (a screenshot is not byte-reproducible, so the
+//! committed one is not compared).
+//!
+//! Needs Debian's `chromium` (elbow-testkit's rule, the same as the player's test): under
+//! CI (`CI` set) a missing browser fails the test; elsewhere the test says it was skipped
+//! and passes. The server runs in-process.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+mod common;
+
+use common::{close, setup_of, statics_tau, v2, Lab};
+use elbow::{ik, Arm, ElbowBranch};
+use elbow_testkit::browser::browser_for;
+use elbow_testkit::devtools::{launch, Cdp};
+use serde_json::{json, Value};
+use std::path::PathBuf;
+
+/// One browser at a time: three Chromiums at once on a small machine starve the pages'
+/// timers (the statics gate frees itself after 0.5 s) and make the tests slow and flaky.
+static ONE_BROWSER: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
+fn branch(name: &Value) -> ElbowBranch {
+    match name.as_str() {
+        Some("up") => ElbowBranch::Up,
+        Some("down") => ElbowBranch::Down,
+        other => panic!("branch {other:?}"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lab_page_in_headless_chromium() {
+    let Some(browser) = browser_for("lab_page_in_headless_chromium") else {
+        return;
+    };
+    let _one = ONE_BROWSER.lock().await;
+    let server = Lab::start();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lab-browser-test");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let chrome = launch(
+        &browser,
+        &dir.join("profile"),
+        &["--hide-scrollbars", "--window-size=1400,1450"],
+    );
+    let devtools = chrome.devtools.clone();
+
+    // The self-test: drag, flip, statics, a live run, a push (lab.js, `selftest`).
+    let mut page = Cdp::open(&devtools, &format!("{}#selftest", server.url())).await;
+    let text = page
+        .until("document.getElementById('selftest').textContent", 60)
+        .await;
+    let r: Value = serde_json::from_str(text.as_str().unwrap()).unwrap();
+    eprintln!("self-test: {r}");
+    assert!(page.errors.is_empty(), "browser errors: {:?}", page.errors);
+    assert_eq!(r["errors"], json!([]), "page errors: {r}");
+    assert_eq!(r["ok"], json!(true), "{r}");
+    let arm = Arm::default();
+    // Dragging the tip: the arm reaches the pointer, on the IK solution of its branch.
+    let target = v2(&r["drag"]["target"]);
+    let q = v2(&r["drag"]["q"]);
+    assert!(close(v2(&r["drag"]["tip"]), target, 1e-9), "{r}");
+    assert!(
+        !close(v2(&r["drag"]["from"]), target, 0.1),
+        "the arm moved: {r}"
+    );
+    let want = ik(&arm, target, branch(&r["drag"]["branch"])).unwrap();
+    assert!(close(q, want, 1e-9), "q {q:?} vs IK {want:?}");
+    // The flip: the other branch at the same tip.
+    assert_ne!(r["flip"]["before"], r["flip"]["after"]);
+    let want = ik(&arm, target, branch(&r["flip"]["after"])).unwrap();
+    assert!(close(v2(&r["flip"]["q"]), want, 1e-9), "{r}");
+    // The statics bars are `elbow statics`.
+    let (sq, sf) = (v2(&r["statics"]["q"]), v2(&r["statics"]["force"]));
+    assert_eq!(sf, [12.5, -7.0]);
+    let bars = &r["statics"]["bars"];
+    assert!(
+        close(v2(&bars["tau"]), statics_tau(&arm, sq, sf, false), 1e-12),
+        "{r}"
+    );
+    assert!(
+        close(v2(&bars["total"]), statics_tau(&arm, sq, sf, true), 1e-12),
+        "{r}"
+    );
+    assert_eq!(r["statics"]["fbd"], json!(true));
+    // The live run advanced and the push reached the server and was released.
+    assert!(r["live"]["t"].as_f64().unwrap() > 0.5, "{r}");
+    // (The frame rate itself is the protocol test's; here: frames keep arriving.)
+    assert!(r["live"]["frames"].as_u64().unwrap() >= 10, "{r}");
+    assert!(r["live"]["moved"].as_f64().unwrap() > 1e-3, "{r}");
+    // The virtual spring: 200 N/m times the 0.3 m the pointer was dragged above the tip.
+    assert!(r["push"][1].as_f64().unwrap() > 10.0, "{r}");
+    assert_eq!(v2(&r["released"]), [0.0, 0.0]);
+
+    // The acrobot: the page drew the shoulder as passive, the server holds it with no
+    // torque, and the live swing-up never drove it while it pumped energy in within the
+    // elbow's 20 N·m.
+    let a = &r["acrobot"];
+    assert_eq!(a["still"]["actuated"], json!([false, true]), "{a}");
+    assert_eq!(a["still"]["tau"][0].as_f64(), Some(0.0), "{a}");
+    assert_eq!(a["still"]["drawn"], json!(["true", "false"]), "{a}");
+    assert_eq!(a["still"]["cross"], json!([true, false]), "{a}");
+    assert_eq!(a["sim"], json!("running"), "{a}");
+    // A field that is not a number is named on the page, not thrown away silently.
+    assert!(
+        a["badField"]
+            .as_str()
+            .unwrap()
+            .contains("torque-limit = \"lots\""),
+        "{a}"
+    );
+    assert!(a["t"].as_f64().unwrap() > 2.5, "{a}");
+    let taus = a["shoulder_tau"].as_array().unwrap();
+    assert!(
+        taus.len() >= 10 && taus.iter().all(|t| t.as_f64() == Some(0.0)),
+        "{a}"
+    );
+    let elbow_max = a["elbow_tau_max"].as_f64().unwrap();
+    assert!(elbow_max > 0.1 && elbow_max <= 20.0, "{a}");
+    assert!(
+        a["e"].as_f64().unwrap() > a["e0"].as_f64().unwrap() + 1.0,
+        "{a}"
+    );
+    let sc = a["scenario"].as_str().unwrap();
+    assert!(
+        sc.contains("kind = \"swing_up\"")
+            && sc.contains("actuated = [false, true]")
+            && sc.contains("friction = [0.1, 0.1]")
+            && sc.contains("torque_limit = [20.0, 20.0]"),
+        "{sc}"
+    );
+
+    // The set-up the page ran, exported, is a scenario `elbow simulate` runs.
+    let exported = r["exported"].as_str().unwrap();
+    assert!(exported.contains("kind = \"stiffness\"") && exported.contains("[arm.link1]"));
+    let mut setup = setup_of(&exported.replace("duration = 600.0", "duration = 0.2"));
+    setup.config.duration = 0.2;
+    let mut samples = Vec::new();
+    let run = elbow::simulate(setup, &mut samples, elbow::RunOptions::default());
+    assert!(run.is_ok(), "{run:?}");
+
+    // A screenshot of a posed page.
+    let mut shot = Cdp::open(&devtools, &format!("{}#demo", server.url())).await;
+    shot.until("document.title === 'demo ready'", 30).await;
+    let bytes = shot.screenshot().await;
+    assert!(shot.errors.is_empty(), "browser errors: {:?}", shot.errors);
+    let pix = tiny_skia::Pixmap::decode_png(&bytes).unwrap();
+    let data = pix.data();
+    let n = data.len() / 4;
+    let first = &data[0..4];
+    let differ = data.chunks(4).filter(|p| *p != first).count();
+    assert!(differ * 10 > n, "the screenshot is mostly blank");
+    // The arm's blue is on it.
+    let blue = data
+        .chunks(4)
+        .filter(|p| p[2] > 150 && p[0] < 80 && p[1] < 130)
+        .count();
+    assert!(blue > 500, "no arm in the screenshot ({blue} blue pixels)");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let artifacts = root.join("target/test-artifacts");
+    std::fs::create_dir_all(&artifacts).unwrap();
+    std::fs::write(artifacts.join("lab.png"), &bytes).unwrap();
+    let doc = root.join("docs/figures/lab.png");
+    if !doc.exists() || std::env::var_os("ELBOW_UPDATE_FIGURES").is_some() {
+        std::fs::write(&doc, &bytes).unwrap();
+    }
+    drop(chrome);
+}
+
+/// JSON values equal with numbers compared as f64 (JavaScript writes 50 where Rust writes
+/// 50.0), keys in any order.
+fn same(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => x.as_f64() == y.as_f64(),
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+/// Open `hash` on a fresh browser against `lab`, wait for its self-test (at most 60 s) and
+/// return its findings; browser and page errors fail the test.
+async fn self_test(browser: &std::path::Path, lab: &Lab, name: &str, hash: &str) -> Value {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let chrome = launch(
+        browser,
+        &dir.join("profile"),
+        &["--hide-scrollbars", "--window-size=1400,1450"],
+    );
+    let mut page = Cdp::open(&chrome.devtools, &format!("{}#{hash}", lab.url())).await;
+    let text = page
+        .until("document.getElementById('selftest').textContent", 60)
+        .await;
+    let r: Value = serde_json::from_str(text.as_str().unwrap()).unwrap();
+    eprintln!("{hash}: {r}");
+    assert!(page.errors.is_empty(), "browser errors: {:?}", page.errors);
+    assert_eq!(r["errors"], json!([]), "page errors: {r}");
+    assert_eq!(r["ok"], json!(true), "{r}");
+    r
+}
+
+/// Issue 20, items 6 and 8: the page's arm is the server's after every edit, to the last
+/// bit (per-joint torque limits, inertia 1/12), and an export mid-run holds the current q,
+/// q̇ and a 10 s duration.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
+    let Some(browser) =
+        browser_for("lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state")
+    else {
+        return;
+    };
+    let _one = ONE_BROWSER.lock().await;
+    let arm = Arm::default()
+        .with_torque_limits(Some([50.0, 2.0]))
+        .unwrap();
+    let lab = Lab::with(elbow_lab::LabOptions {
+        arm: arm.clone(),
+        ..common::options()
+    });
+    let r = self_test(&browser, &lab, "lab-armtest", "armtest").await;
+    let steps = r["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 5, "{r}");
+    assert!(same(&steps[0]["server"], &elbow_lab::arm_json(&arm)), "{r}");
+    for s in steps {
+        assert!(
+            same(&s["page"], &s["server"]),
+            "{}: page and server differ",
+            s["what"]
+        );
+    }
+    let server = |k: usize| &steps[k]["server"];
+    assert!(same(&server(1)["torque_limit"], &json!([50.0, 2.0])));
+    assert!(same(&server(1)["link1"]["inertia"], &json!(1.0 / 12.0)));
+    assert!(same(
+        &server(2)["link2"]["mass"],
+        &json!(1.2345678901234567)
+    ));
+    assert!(same(&server(3)["link1"]["inertia"], &json!(1.0 / 3.0)));
+    assert!(same(&server(3)["torque_limit"], &json!([7.5, 0.125])));
+    assert_eq!(server(4)["torque_limit"], Value::Null);
+    assert!(same(&server(4)["friction"], &json!([0.0, 0.0625])));
+    // The export mid-run: what `elbow simulate` reads is the state the page showed.
+    let e = &r["exported"];
+    let setup = setup_of(e["text"].as_str().unwrap());
+    assert_eq!(setup.initial.q, v2(&e["q"]), "{e}");
+    assert_eq!(setup.initial.qd, v2(&e["qd"]), "{e}");
+    assert!(setup.initial.qd.iter().any(|v| v.abs() > 1e-3), "{e}");
+    assert_eq!(setup.config.duration, 10.0);
+    // Item 7: the facing changed mid-run is the wall the new run simulates.
+    let sc = r["facing"]["scenario"].as_str().unwrap();
+    assert!(
+        sc.contains("[wall]") && sc.contains("normal = [0.0, 1.0]"),
+        "{sc}"
+    );
+    assert_eq!(r["facing"]["sim"], json!("running"));
+    assert!(r["noArm"].as_str().unwrap().contains("names no arm"), "{r}");
+    // Item 14: the out-of-reach message is gone once the target is reachable again.
+    assert!(
+        r["reach"]["during"]
+            .as_str()
+            .unwrap()
+            .contains("out of reach"),
+        "{r}"
+    );
+    assert_eq!(r["reach"]["after"], json!(""), "{r}");
+}
+
+/// Issue 20, items 2 and 5: a scenario over the message limit is refused on the page and
+/// the connection stays; an idle close shows its reason; the next action reconnects and
+/// the server holds the page's arm again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lab_page_refuses_oversize_and_reconnects_after_an_idle_close() {
+    let Some(browser) = browser_for("lab_page_refuses_oversize_and_reconnects_after_an_idle_close")
+    else {
+        return;
+    };
+    let _one = ONE_BROWSER.lock().await;
+    let lab = Lab::with(elbow_lab::LabOptions {
+        limits: elbow_lab::Limits {
+            session_idle: std::time::Duration::from_millis(1500),
+            ..elbow_lab::Limits::default()
+        },
+        ..common::options()
+    });
+    let r = self_test(&browser, &lab, "lab-reconnect", "reconnect").await;
+    let big = &r["big"];
+    assert_eq!(big["open"], json!(true), "{r}");
+    let said = big["status"].as_str().unwrap();
+    assert!(
+        said.contains("not sent") && said.contains("256 KiB"),
+        "{said}"
+    );
+    let closed = &r["closed"];
+    assert_eq!(closed["code"], json!(elbow_lab::session::CLOSE_IDLE), "{r}");
+    assert!(closed["reason"].as_str().unwrap().contains("idle"), "{r}");
+    assert!(
+        closed["status"].as_str().unwrap().contains("idle"),
+        "the page shows why: {r}"
+    );
+    assert_eq!(r["before"]["link2"]["mass"], json!(1.75), "{r}");
+    assert!(
+        same(&r["after"]["arm"], &r["before"]),
+        "the arm is restored: {r}"
+    );
+    assert!(same(&r["after"]["arm"], &r["after"]["page"]), "{r}");
+    assert_eq!(r["after"]["conn"], json!("connected"), "{r}");
+}

@@ -1,0 +1,335 @@
+#!/usr/bin/env python3
+"""DFKI's system-identification pipeline re-implemented in NumPy/SciPy, independent of elbow's
+Rust code: the oracle for `elbow::sysid` and the source of the held-out table in docs/sysid.md.
+
+    python3 validation/sysid.py [--data DIR] [--research] [--json OUT]
+
+DIR defaults to shared/data/dfki-acrobot-c1 beside the repository (or beside its parent) (the measured runs of
+DFKI's real acrobot, design C.1, with the lab's identified `model_parameters.yml`).
+
+Model (DFKI convention: q1 from the downward vertical, q2 relative to link 1):
+
+    tau = M(q) qdd + C(q, qd) qd - G(q) + b qd + c (2/pi) atan(qd / v)
+
+M11 = I1 + I2 + m2 l1^2 + 2 m2 l1 r2 cos q2 + n1^2 Ir + Ir,  M12 = I2 + m2 l1 r2 cos q2 + n2 Ir,
+M22 = I2 + n2^2 Ir (rotor 1 on the base turning at n1 qd1, rotor 2 on link 1 turning at
+qd1 + n2 qd2 relative to the base; DFKI's hardware n = [6, -6]);
+G1 = -(m1 r1 + m2 l1) g sin q1 - m2 r2 g sin(q1 + q2),  G2 = -m2 r2 g sin(q1 + q2).
+DFKI's Coulomb term cf atan(100 qd) is elbow's c (2/pi) atan(qd / v) with c = cf pi/2, v = 0.01.
+
+The torques are linear in the base parameters (l1, g, n known from the base arm)
+
+    theta = [I1 + m2 l1^2, I2, m2 r2, m1 r1 + m2 l1, Ir, b1, b2, c1, c2]
+
+(I1, I2 about the joints): tau = Y(q, qd, qdd; v) theta, built by `regressor`. `m1`, `m2`,
+`r1` and `I1` enter only through these sums, so a valid arm needs a choice (see
+crates/elbow/src/sysid/).
+
+The lab's evaluation protocol (README of the data): zero-phase Butterworth low-pass, order 3,
+normalised cut-off 0.02, forwards and backwards (scipy.signal.filtfilt) on the measured torques
+and rates; accelerations as the filtered gradient of the filtered gradient of the angles;
+angles unfiltered; the first and last 100 rows dropped. Every error below is measured that way,
+whatever preprocessing a fit itself uses.
+
+The fit elbow ships (`elbow_fit`): the same preprocessing, each run's per-joint torque offset
+absorbed by centring the run (a current-sensor offset that differs between runs; it is not part
+of the arm), the runs weighted equally, rotor inertia and frictions bounded below by 0 (a valid arm),
+and the Coulomb rate scale v chosen by an inner
+leave-one-run-out cross-validation over `COULOMB_SPEEDS`. `--research` prints the evidence for
+these choices (delays, filters, weights, friction laws).
+
+Exits non-zero if the regressor disagrees with the closed-form model.
+"""
+import argparse
+import gzip
+import json
+import os
+import pathlib
+import sys
+
+import numpy as np
+from scipy import optimize, signal
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+# The shared data sit beside the clone (../shared/data, as in CI) or beside the folder of
+# worktrees (../../shared/data); ELBOW_SHARED_DATA overrides both.
+SHARED_CANDIDATES = [pathlib.Path(p) for p in [os.environ.get("ELBOW_SHARED_DATA", "")] if p] + [
+    REPO.parent / "shared" / "data", REPO.parent.parent / "shared" / "data"]
+DEFAULT_DATA = next((c for c in SHARED_CANDIDATES if c.is_dir()), SHARED_CANDIDATES[-1]) / "dfki-acrobot-c1"
+# The README's figures for the lab's model over the ten runs of the recording (only seven
+# are shipped, so the figures over the shipped runs differ).
+README_LAB_RMS = (0.159, 0.114)
+GEAR = (6.0, -6.0)
+TRIM = 100
+BUTTER_ORDER, BUTTER_CUTOFF = 3, 0.02
+COULOMB_SPEEDS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
+NAMES = ["I1 + m2 l1^2", "I2", "m2 r2", "m1 r1 + m2 l1", "Ir", "b1", "b2", "c1", "c2"]
+
+
+def load_run(path):
+    """Columns of a DFKI trajectory.csv(.gz) as a dict of arrays."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as f:
+        data = np.genfromtxt(f, delimiter=",", names=True)
+    return {name: np.asarray(data[name], dtype=float) for name in data.dtype.names}
+
+
+def load_lab_model(path):
+    """model_parameters.yml (flat `key: value` lines) as a dict of floats."""
+    params = {}
+    for line in pathlib.Path(path).read_text().splitlines():
+        if ":" in line:
+            key, value = line.split(":", 1)
+            params[key.strip()] = float(value)
+    return params
+
+
+def lowpass(x):
+    b, a = signal.butter(BUTTER_ORDER, BUTTER_CUTOFF)
+    return signal.filtfilt(b, a, x)
+
+
+def protocol(run, shift=0):
+    """The README's fixed preprocessing; `shift` pairs tau[i + shift] with the state at i."""
+    t = run["time"]
+    out = {}
+    for j in (1, 2):
+        q = run[f"pos_meas{j}"]
+        out[f"q{j}"] = q
+        out[f"qd{j}"] = lowpass(run[f"vel_meas{j}"])
+        out[f"qdd{j}"] = lowpass(np.gradient(lowpass(np.gradient(q, t)), t))
+        out[f"tau{j}"] = np.roll(lowpass(run[f"tau_meas{j}"]), -shift)
+    return {k: v[TRIM:-TRIM] for k, v in out.items()}
+
+
+def lab_torques(s, p):
+    """Inverse dynamics of DFKI's model written out term by term (not through the regressor)."""
+    q1, q2, qd1, qd2, a1, a2 = (s[k] for k in ("q1", "q2", "qd1", "qd2", "qdd1", "qdd2"))
+    h = p["m2"] * p["l1"] * p["r2"]
+    ir, gr = p["Ir"], p["gr"]
+    m11 = p["I1"] + p["I2"] + p["m2"] * p["l1"] ** 2 + 2 * h * np.cos(q2) + gr**2 * ir + ir
+    m12 = p["I2"] + h * np.cos(q2) - gr * ir
+    m22 = p["I2"] + gr**2 * ir
+    c1 = -h * np.sin(q2) * (2 * qd1 * qd2 + qd2**2)
+    c2 = h * np.sin(q2) * qd1**2
+    g1 = -p["m1"] * p["g"] * p["r1"] * np.sin(q1) - p["m2"] * p["g"] * (
+        p["l1"] * np.sin(q1) + p["r2"] * np.sin(q1 + q2))
+    g2 = -p["m2"] * p["g"] * p["r2"] * np.sin(q1 + q2)
+    f1 = p["b1"] * qd1 + p["cf1"] * np.arctan(100 * qd1)
+    f2 = p["b2"] * qd2 + p["cf2"] * np.arctan(100 * qd2)
+    return m11 * a1 + m12 * a2 + c1 - g1 + f1, m12 * a1 + m22 * a2 + c2 - g2 + f2
+
+
+def lab_theta(p):
+    """The lab's parameters as the base vector (c = cf pi/2 for v = 0.01)."""
+    return np.array([p["I1"] + p["m2"] * p["l1"] ** 2, p["I2"], p["m2"] * p["r2"],
+                     p["m1"] * p["r1"] + p["m2"] * p["l1"], p["Ir"], p["b1"], p["b2"],
+                     p["cf1"] * np.pi / 2, p["cf2"] * np.pi / 2])
+
+
+def regressor(s, l1, g, v=0.01, gear=GEAR):
+    """Y1, Y2 (n x 9): tau_j = Y_j theta."""
+    q1, q2, qd1, qd2, a1, a2 = (s[k] for k in ("q1", "q2", "qd1", "qd2", "qdd1", "qdd2"))
+    z = np.zeros_like(q1)
+    c2, s2, s12 = np.cos(q2), np.sin(q2), np.sin(q1 + q2)
+    n1, n2 = gear
+    y1 = [a1, a1 + a2,
+          l1 * (c2 * (2 * a1 + a2) - s2 * (2 * qd1 * qd2 + qd2**2)) + g * s12,
+          g * np.sin(q1), (n1**2 + 1) * a1 + n2 * a2, qd1, z,
+          2 / np.pi * np.arctan(qd1 / v), z]
+    y2 = [z, a1 + a2, l1 * (c2 * a1 + s2 * qd1**2) + g * s12, z,
+          n2 * a1 + n2**2 * a2, z, qd2, z, 2 / np.pi * np.arctan(qd2 / v)]
+    return np.stack(y1, 1), np.stack(y2, 1)
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def errors(theta, s, l1, g, v):
+    y1, y2 = regressor(s, l1, g, v)
+    return rms(y1 @ theta - s["tau1"]), rms(y2 @ theta - s["tau2"])
+
+
+def least_squares(samples, l1, g, v, centre=False, equal_runs=False, w2=1.0):
+    """Stacked least squares over runs; `centre` removes each run's per-joint mean (the fit
+    with a free torque offset per run and joint, by Frisch-Waugh-Lovell)."""
+    rows, rhs = [], []
+    for s in samples:
+        y1, y2 = regressor(s, l1, g, v)
+        t1, t2 = s["tau1"], s["tau2"]
+        if centre:
+            y1, y2 = y1 - y1.mean(0), y2 - y2.mean(0)
+            t1, t2 = t1 - t1.mean(), t2 - t2.mean()
+        w = 1 / np.sqrt(len(t1)) if equal_runs else 1.0
+        rows += [w * y1, w * w2 * y2]
+        rhs += [w * t1, w * w2 * t2]
+    return np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+
+
+def plain_fit(samples, l1, g):
+    return least_squares(samples, l1, g, 0.01), 0.01
+
+
+def normal_equations(s, l1, g, v):
+    """One run's centred, equally weighted contribution (A^T A, A^T y) to the fit, cached:
+    the runs' sums are the least-squares problem of any subset of runs."""
+    key = (id(s), v)
+    if key not in _GRAM:
+        y1, y2 = regressor(s, l1, g, v)
+        a = np.vstack([y1 - y1.mean(0), y2 - y2.mean(0)]) / np.sqrt(len(y1))
+        y = np.concatenate([s["tau1"] - s["tau1"].mean(), s["tau2"] - s["tau2"].mean()]) / np.sqrt(len(y1))
+        _GRAM[key] = (a.T @ a, a.T @ y, errors_fn(y1, y2, s))
+    return _GRAM[key]
+
+
+_GRAM = {}
+
+
+def errors_fn(y1, y2, s):
+    return lambda theta: (rms(y1 @ theta - s["tau1"]), rms(y2 @ theta - s["tau2"]))
+
+
+# Lower bounds of a valid arm on the base parameters: Ir, b and c >= 0 (elbow refuses negative
+# friction or rotor inertia); the inertias and moments are left free (M > 0 is checked after).
+LOWER = np.array([-np.inf, -np.inf, -np.inf, -np.inf, 0, 0, 0, 0, 0])
+
+
+def solve_runs(parts):
+    """min |A theta - y|^2 subject to LOWER <= theta, from the summed normal equations
+    (A^T A = R^T R, so the problem is |R theta - R^-T A^T y|^2 up to a constant)."""
+    gram, rhs = sum(p[0] for p in parts), sum(p[1] for p in parts)
+    r = np.linalg.cholesky(gram).T
+    return optimize.lsq_linear(r, np.linalg.solve(r.T, rhs), bounds=(LOWER, np.inf),
+                               method="bvls", tol=1e-14).x
+
+
+def elbow_fit(samples, l1, g):
+    """Centred, equal-run least squares with v chosen by inner leave-one-run-out CV (the
+    same as `least_squares(..., centre=True, equal_runs=True)`, through normal equations)."""
+    def cv_error(v):
+        parts = [normal_equations(s, l1, g, v) for s in samples]
+        errs = [parts[k][2](solve_runs(parts[:k] + parts[k + 1:])) for k in range(len(parts))]
+        e = np.mean(errs, 0)
+        return e[0] + e[1]
+    v = min(COULOMB_SPEEDS, key=cv_error)
+    return solve_runs([normal_equations(s, l1, g, v) for s in samples]), v
+
+
+def leave_one_run_out(samples, fit, l1, g):
+    """Per held-out run: (shoulder, elbow) RMS of the fit that never saw it, and its v."""
+    out = []
+    for k in range(len(samples)):
+        theta, v = fit([s for i, s in enumerate(samples) if i != k], l1, g)
+        out.append((*errors(theta, samples[k], l1, g, v), v))
+    return out
+
+
+def check_regressor(samples, lab, rng):
+    """Y theta equals the closed form for the lab's arm and for random arms."""
+    worst = 0.0
+    for s in samples:
+        for trial in range(4):
+            p = dict(lab)
+            if trial:
+                for key in ("I1", "I2", "m1", "m2", "r1", "r2", "Ir", "b1", "b2", "cf1", "cf2"):
+                    p[key] = lab[key] * rng.uniform(0.3, 3.0)
+            y1, y2 = regressor(s, p["l1"], p["g"], 0.01, (p["gr"], -p["gr"]))
+            t1, t2 = lab_torques(s, p)
+            th = lab_theta(p)
+            worst = max(worst, np.max(np.abs(y1 @ th - t1)), np.max(np.abs(y2 @ th - t2)))
+    return worst
+
+
+def research(runs, samples, l1, g, lab_mean):
+    """Evidence table: held-out (leave-one-run-out) mean RMS relative to the lab's model."""
+    def row(label, fit, prep=None):
+        fit_samples = [protocol(r, shift=prep) for r in runs] if prep else samples
+        errs = []
+        for k in range(len(samples)):
+            theta, v = fit([s for i, s in enumerate(fit_samples) if i != k])
+            errs.append(errors(theta, samples[k], l1, g, v))
+        m = np.mean(errs, 0)
+        print(f"| {label:<46} | {m[0]:.4f} | {m[1]:.4f} | {1 - m[0] / lab_mean[0]:+6.1%} "
+              f"| {1 - m[1] / lab_mean[1]:+6.1%} |")
+
+    print("\n| fit (held-out, README protocol)                | shoulder | elbow | gain sh. | gain el. |")
+    print("|---|---|---|---|---|")
+    row("plain least squares, v = 0.01", lambda t: (least_squares(t, l1, g, 0.01), 0.01))
+    for k in (-4, -2, -1, 1, 2, 4):
+        row(f"tau shifted by {k:+d} samples in the fit", lambda t: (least_squares(t, l1, g, 0.01), 0.01), k)
+    for v in (0.05, 0.1, 0.2, 0.5):
+        row(f"Coulomb speed v = {v}", lambda t, v=v: (least_squares(t, l1, g, v), v))
+    row("runs weighted equally", lambda t: (least_squares(t, l1, g, 0.01, equal_runs=True), 0.01))
+    for w2 in (0.5, 1.5):
+        row(f"elbow rows weighted x{w2}", lambda t, w2=w2: (least_squares(t, l1, g, 0.01, w2=w2), 0.01))
+    row("per-run torque offsets (centred runs)", lambda t: (least_squares(t, l1, g, 0.01, centre=True), 0.01))
+    row("centred, equal runs, v = 0.1", lambda t: (least_squares(t, l1, g, 0.1, True, True), 0.1))
+    row("elbow fit (centred, equal runs, v by inner CV)", lambda t: elbow_fit(t, l1, g))
+    # Bounds: the in-sample optimum of the model class (the held-out run in the fit).
+    for v in (0.01, 0.1):
+        theta = least_squares(samples, l1, g, v)
+        m = np.mean([errors(theta, s, l1, g, v) for s in samples], 0)
+        print(f"| {'bound: all runs in the fit, v = ' + str(v):<46} | {m[0]:.4f} | {m[1]:.4f} "
+              f"| {1 - m[0] / lab_mean[0]:+6.1%} | {1 - m[1] / lab_mean[1]:+6.1%} |")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", type=pathlib.Path, default=DEFAULT_DATA)
+    ap.add_argument("--research", action="store_true", help="print the evidence table")
+    ap.add_argument("--json", type=pathlib.Path, help="write the numbers as JSON here")
+    args = ap.parse_args()
+
+    paths = sorted(args.data.glob("*.csv*"))
+    if not paths:
+        sys.exit(f"no runs in {args.data}")
+    lab = load_lab_model(args.data / "model_parameters.yml")
+    l1, g = lab["l1"], lab["g"]
+    runs = [load_run(p) for p in paths]
+    samples = [protocol(r) for r in runs]
+
+    worst = check_regressor(samples, lab, np.random.default_rng(22))
+    print(f"regressor vs closed form: max |Y theta - tau| = {worst:.1e} N m")
+    if worst > 1e-12:
+        sys.exit("regressor disagrees with the closed-form model")
+
+    lab_rms = [errors(lab_theta(lab), s, l1, g, 0.01) for s in samples]
+    direct = [tuple(rms(t - s[f"tau{j + 1}"]) for j, t in enumerate(lab_torques(s, lab))) for s in samples]
+    assert np.allclose(lab_rms, direct, rtol=1e-12)
+    pooled = [rms(np.concatenate([lab_torques(s, lab)[j] - s[f"tau{j + 1}"] for s in samples]))
+              for j in range(2)]
+    print(f"lab model, README protocol, {len(runs)} runs pooled: shoulder {pooled[0]:.4f}, "
+          f"elbow {pooled[1]:.4f} N m (README, ten runs: {README_LAB_RMS[0]} / {README_LAB_RMS[1]})")
+
+    plain = leave_one_run_out(samples, plain_fit, l1, g)
+    ours = leave_one_run_out(samples, elbow_fit, l1, g)
+    print("\n| held-out run | lab shoulder | lab elbow | LS shoulder | LS elbow | fit shoulder | fit elbow | v |")
+    print("|---|---|---|---|---|---|---|---|")
+    for p, lr, pl, ou in zip(paths, lab_rms, plain, ours):
+        print(f"| {p.name.split('.')[0]} | {lr[0]:.4f} | {lr[1]:.4f} | {pl[0]:.4f} | {pl[1]:.4f} "
+              f"| {ou[0]:.4f} | {ou[1]:.4f} | {ou[2]} |")
+    lm, pm, om = (np.mean([r[:2] for r in x], 0) for x in (lab_rms, plain, ours))
+    print(f"| mean | {lm[0]:.4f} | {lm[1]:.4f} | {pm[0]:.4f} | {pm[1]:.4f} | {om[0]:.4f} | {om[1]:.4f} | |")
+    print(f"| gain vs lab | | | {1 - pm[0] / lm[0]:.1%} | {1 - pm[1] / lm[1]:.1%} "
+          f"| {1 - om[0] / lm[0]:.1%} | {1 - om[1] / lm[1]:.1%} | |")
+
+    if args.research:
+        research(runs, samples, l1, g, lm)
+
+    theta, v = elbow_fit(samples, l1, g)
+    if args.json:
+        args.json.write_text(json.dumps({
+            "generator": "validation/sysid.py (NumPy/SciPy)",
+            "runs": [p.name for p in paths],
+            "lab_rms": lab_rms, "lab_rms_pooled": pooled,
+            "plain_holdout": plain, "fit_holdout": ours,
+            "fit_all": {"coulomb_speed": v, "names": NAMES, "theta": theta.tolist()},
+        }, indent=1) + "\n")
+    print("\nfit on all runs (v = %g):" % v)
+    for name, value in zip(NAMES, theta):
+        print(f"  {name:<16} {value: .6g}")
+
+
+if __name__ == "__main__":
+    main()

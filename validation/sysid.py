@@ -127,6 +127,13 @@ def lab_theta(p):
                      p["cf1"] * np.pi / 2, p["cf2"] * np.pi / 2])
 
 
+def to_elbow_basis(theta, gear=GEAR):
+    """The same model in the basis of elbow::sysid (BASE_NAMES there): rotor 1's inertia
+    joins the first parameter, `J1 + m2 l1^2 + n1^2 Ir1`, and the order puts Ir last."""
+    z, i2, m2r2, first, ir, b1, b2, c1, c2 = theta
+    return np.array([z + gear[0] ** 2 * ir, i2, m2r2, first, b1, b2, c1, c2, ir])
+
+
 def regressor(s, l1, g, v=0.01, gear=GEAR):
     """Y1, Y2 (n x 9): tau_j = Y_j theta."""
     q1, q2, qd1, qd2, a1, a2 = (s[k] for k in ("q1", "q2", "qd1", "qd2", "qdd1", "qdd2"))
@@ -319,12 +326,15 @@ def main():
 
     theta, v = elbow_fit(samples, l1, g)
     if args.json:
+        b, a = signal.butter(BUTTER_ORDER, BUTTER_CUTOFF)
         args.json.write_text(json.dumps({
             "generator": "validation/sysid.py (NumPy/SciPy)",
+            "butter": {"order": BUTTER_ORDER, "cutoff": BUTTER_CUTOFF, "b": b.tolist(), "a": a.tolist()},
             "runs": [p.name for p in paths],
+            "lab_theta_elbow_basis": to_elbow_basis(lab_theta(lab)).tolist(),
             "lab_rms": lab_rms, "lab_rms_pooled": pooled,
             "plain_holdout": plain, "fit_holdout": ours,
-            "fit_all": {"coulomb_speed": v, "names": NAMES, "theta": theta.tolist()},
+            "fit_all": {"coulomb_speed": v, "theta_elbow_basis": to_elbow_basis(theta).tolist()},
         }, indent=1) + "\n")
     print("\nfit on all runs (v = %g):" % v)
     for name, value in zip(NAMES, theta):

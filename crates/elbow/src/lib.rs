@@ -36,6 +36,7 @@ pub mod lqr;
 pub mod sim;
 pub mod statespace;
 pub mod statics;
+pub mod sysid;
 pub mod trajectory;
 pub mod trig;
 pub mod underactuated;

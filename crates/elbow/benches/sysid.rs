@@ -7,7 +7,9 @@
 #[path = "../tests/sysid_common/mod.rs"]
 mod sysid_common;
 
-use elbow::sysid::{fit, leave_one_run_out, preprocess, FitOptions, Known, Model, Preprocess, Run, Samples};
+use elbow::sysid::{
+    fit, leave_one_run_out, preprocess, FitOptions, Known, Model, Preprocess, Run, Samples,
+};
 use std::sync::OnceLock;
 
 fn runs() -> &'static [Run] {
@@ -16,10 +18,18 @@ fn runs() -> &'static [Run] {
 }
 
 fn samples() -> Vec<Samples> {
-    runs().iter().map(|r| preprocess(r, &Preprocess::default()).expect("preprocess")).collect()
+    runs()
+        .iter()
+        .map(|r| preprocess(r, &Preprocess::default()).expect("preprocess"))
+        .collect()
 }
 
-const KNOWN: Known = Known { l1: 0.2, gravity: 9.81, gear: [6.0, -6.0], coulomb_speed: 0.01 };
+const KNOWN: Known = Known {
+    l1: 0.2,
+    gravity: 9.81,
+    gear: [6.0, -6.0],
+    coulomb_speed: 0.01,
+};
 
 fn main() {
     if runs().is_empty() {
@@ -37,7 +47,8 @@ fn preprocess_runs() -> Vec<Samples> {
 #[divan::bench(sample_count = 10)]
 fn fit_rotor_model_with_cv(bencher: divan::Bencher) {
     let s = samples();
-    bencher.bench(|| fit(divan::black_box(&s), &FitOptions::new(Model::Rotor, KNOWN)).expect("fit"));
+    bencher
+        .bench(|| fit(divan::black_box(&s), &FitOptions::new(Model::Rotor, KNOWN)).expect("fit"));
 }
 
 #[divan::bench(sample_count = 10)]
@@ -48,5 +59,8 @@ fn preprocess_and_fit(bencher: divan::Bencher) {
 #[divan::bench(sample_count = 5)]
 fn leave_one_run_out_table(bencher: divan::Bencher) {
     let s = samples();
-    bencher.bench(|| leave_one_run_out(divan::black_box(&s), &FitOptions::new(Model::Rotor, KNOWN)).expect("loro"));
+    bencher.bench(|| {
+        leave_one_run_out(divan::black_box(&s), &FitOptions::new(Model::Rotor, KNOWN))
+            .expect("loro")
+    });
 }

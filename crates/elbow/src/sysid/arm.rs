@@ -117,11 +117,36 @@ impl IdentifiedArm {
             ("link2.mass", self.mass[1], self.mass[1] > 0.0, "> 0"),
             ("link1.com", self.com[0], self.com[0] >= 0.0, ">= 0"),
             ("link2.com", self.com[1], self.com[1] >= 0.0, ">= 0"),
-            ("friction", self.friction[0].min(self.friction[1]), self.friction.iter().all(|&b| b >= 0.0), ">= 0"),
-            ("coulomb", self.coulomb[0].min(self.coulomb[1]), self.coulomb.iter().all(|&c| c >= 0.0), ">= 0"),
-            ("coulomb_speed", self.coulomb_speed, self.coulomb_speed > 0.0, "> 0"),
-            ("rotor_inertia", self.rotor_inertia[0].min(self.rotor_inertia[1]), self.rotor_inertia.iter().all(|&r| r >= 0.0), ">= 0"),
-            ("joint_inertia", self.joint_inertia[0].min(self.joint_inertia[1]), self.joint_inertia.iter().all(|v| v.is_finite()), "finite"),
+            (
+                "friction",
+                self.friction[0].min(self.friction[1]),
+                self.friction.iter().all(|&b| b >= 0.0),
+                ">= 0",
+            ),
+            (
+                "coulomb",
+                self.coulomb[0].min(self.coulomb[1]),
+                self.coulomb.iter().all(|&c| c >= 0.0),
+                ">= 0",
+            ),
+            (
+                "coulomb_speed",
+                self.coulomb_speed,
+                self.coulomb_speed > 0.0,
+                "> 0",
+            ),
+            (
+                "rotor_inertia",
+                self.rotor_inertia[0].min(self.rotor_inertia[1]),
+                self.rotor_inertia.iter().all(|&r| r >= 0.0),
+                ">= 0",
+            ),
+            (
+                "joint_inertia",
+                self.joint_inertia[0].min(self.joint_inertia[1]),
+                self.joint_inertia.iter().all(|v| v.is_finite()),
+                "finite",
+            ),
         ];
         for (name, value, ok, rule) in checks {
             if !ok || !value.is_finite() {
@@ -136,7 +161,9 @@ impl IdentifiedArm {
             let m = self.mass_matrix(c);
             let det = m[0][0] * m[1][1] - m[0][1] * m[0][1];
             if det <= 0.0 {
-                return bad(format!("det M = {det:.6e} kg² m⁴ at cos q2 = {c} must be > 0 (M positive definite)"));
+                return bad(format!(
+                    "det M = {det:.6e} kg² m⁴ at cos q2 = {c} must be > 0 (M positive definite)"
+                ));
             }
         }
         Ok(())
@@ -170,7 +197,10 @@ pub fn choose_arm(fit: &Fit, base: &BaseArm) -> Result<(IdentifiedArm, Vec<Strin
     }
     if m2 <= 0.0 {
         return Err(SysidError::InvalidArm {
-            reason: format!("m1 lc1 + m2 l1 = {} kg m leaves no positive link2.mass", th[3]),
+            reason: format!(
+                "m1 lc1 + m2 l1 = {} kg m leaves no positive link2.mass",
+                th[3]
+            ),
         });
     }
     let rotor = fit.model >= Model::Rotor;
@@ -185,7 +215,10 @@ pub fn choose_arm(fit: &Fit, base: &BaseArm) -> Result<(IdentifiedArm, Vec<Strin
         gravity: base.gravity,
         mass: [base.mass[0], m2],
         com: [(th[3] - m2 * l1) / base.mass[0], th[2] / m2],
-        joint_inertia: [th[0] - m2 * l1 * l1 - base.gear_ratio[0].powi(2) * ir1, th[1]],
+        joint_inertia: [
+            th[0] - m2 * l1 * l1 - base.gear_ratio[0].powi(2) * ir1,
+            th[1],
+        ],
         friction: [pick(Model::Viscous, 4), pick(Model::Viscous, 5)],
         coulomb: [pick(Model::Coulomb, 6), pick(Model::Coulomb, 7)],
         coulomb_speed: fit.known.coulomb_speed,

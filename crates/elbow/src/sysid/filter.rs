@@ -34,7 +34,10 @@ impl Complex {
     }
     fn div(self, o: Complex) -> Complex {
         let d = o.0 * o.0 + o.1 * o.1;
-        Complex((self.0 * o.0 + self.1 * o.1) / d, (self.1 * o.0 - self.0 * o.1) / d)
+        Complex(
+            (self.0 * o.0 + self.1 * o.1) / d,
+            (self.1 * o.0 - self.0 * o.1) / d,
+        )
     }
 }
 

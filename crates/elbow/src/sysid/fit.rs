@@ -111,7 +111,11 @@ pub fn run_triangle(samples: &Samples, known: &Known, opts: &FitOptions) -> Tria
             }
         }
     }
-    let w = if opts.equal_runs { 1.0 / (n.max(1) as f64).sqrt() } else { 1.0 };
+    let w = if opts.equal_runs {
+        1.0 / (n.max(1) as f64).sqrt()
+    } else {
+        1.0
+    };
     let mut t = Triangle::new(p);
     for i in 0..n {
         let y = regressor(known, samples.q[i], samples.qd[i], samples.qdd[i]);
@@ -147,22 +151,41 @@ impl<'a> Reduced<'a> {
             speeds = vec![opts.known.coulomb_speed];
         }
         if let Some(&v) = speeds.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
-            return Err(SysidError::Setting { name: "coulomb_speed", value: v, rule: "must be > 0 (rad/s)" });
+            return Err(SysidError::Setting {
+                name: "coulomb_speed",
+                value: v,
+                rule: "must be > 0 (rad/s)",
+            });
         }
-        let opts = FitOptions { coulomb_speeds: speeds, ..opts.clone() };
+        let opts = FitOptions {
+            coulomb_speeds: speeds,
+            ..opts.clone()
+        };
         let triangles = opts
             .coulomb_speeds
             .iter()
             .map(|&v| {
-                let known = Known { coulomb_speed: v, ..opts.known };
-                runs.iter().map(|s| run_triangle(s, &known, &opts)).collect()
+                let known = Known {
+                    coulomb_speed: v,
+                    ..opts.known
+                };
+                runs.iter()
+                    .map(|s| run_triangle(s, &known, &opts))
+                    .collect()
             })
             .collect();
-        Ok(Reduced { runs, opts, triangles })
+        Ok(Reduced {
+            runs,
+            opts,
+            triangles,
+        })
     }
 
     fn known(&self, candidate: usize) -> Known {
-        Known { coulomb_speed: self.opts.coulomb_speeds[candidate], ..self.opts.known }
+        Known {
+            coulomb_speed: self.opts.coulomb_speeds[candidate],
+            ..self.opts.known
+        }
     }
 
     fn merged(&self, candidate: usize, runs: &[usize]) -> Triangle {
@@ -175,7 +198,8 @@ impl<'a> Reduced<'a> {
 
     fn solve(&self, candidate: usize, runs: &[usize]) -> Option<([f64; P], u32, Triangle)> {
         let t = self.merged(candidate, runs);
-        t.solve_bounded(self.opts.model.nonnegative()).map(|(theta, fixed)| (theta, fixed, t))
+        t.solve_bounded(self.opts.model.nonnegative())
+            .map(|(theta, fixed)| (theta, fixed, t))
     }
 
     /// Mean over held-out runs of (shoulder + elbow) RMS error, leaving each of `runs` out.
@@ -183,7 +207,12 @@ impl<'a> Reduced<'a> {
         let known = self.known(candidate);
         let mut total = 0.0;
         for (k, &held) in runs.iter().enumerate() {
-            let train: Vec<usize> = runs.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, &r)| r).collect();
+            let train: Vec<usize> = runs
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != k)
+                .map(|(_, &r)| r)
+                .collect();
             let Some((theta, _, _)) = self.solve(candidate, &train) else {
                 return f64::INFINITY;
             };
@@ -209,7 +238,11 @@ impl<'a> Reduced<'a> {
         let merged = self.merged(best, runs);
         let p = self.opts.model.parameters();
         let (sigma, vectors) = merged.svd();
-        let condition = if sigma[p - 1] > 0.0 { sigma[0] / sigma[p - 1] } else { f64::INFINITY };
+        let condition = if sigma[p - 1] > 0.0 {
+            sigma[0] / sigma[p - 1]
+        } else {
+            f64::INFINITY
+        };
         if !(condition < 1e12) {
             return Err(SysidError::Unidentifiable {
                 parameters: super::report::weak_parameters(&sigma, &vectors, p),
@@ -222,7 +255,13 @@ impl<'a> Reduced<'a> {
                 condition,
             });
         };
-        let dof = t.rows.saturating_sub(p + if self.opts.centre_runs { 2 * runs.len() } else { 0 });
+        let dof = t.rows.saturating_sub(
+            p + if self.opts.centre_runs {
+                2 * runs.len()
+            } else {
+                0
+            },
+        );
         let sigma2 = t.residual(&theta) / dof.max(1) as f64;
         let diag = t.inverse_gram_diagonal().unwrap_or([f64::INFINITY; P]);
         let mut std_error = [0.0; P];
@@ -252,7 +291,10 @@ pub fn fit(runs: &[Samples], opts: &FitOptions) -> Result<Fit, SysidError> {
 
 /// Leave-one-run-out: for each run, the shoulder and elbow RMS errors (N·m) of the fit on all
 /// the others, with that fit.
-pub fn leave_one_run_out(runs: &[Samples], opts: &FitOptions) -> Result<Vec<([f64; 2], Fit)>, SysidError> {
+pub fn leave_one_run_out(
+    runs: &[Samples],
+    opts: &FitOptions,
+) -> Result<Vec<([f64; 2], Fit)>, SysidError> {
     let reduced = Reduced::new(runs, opts)?;
     (0..runs.len())
         .map(|k| {

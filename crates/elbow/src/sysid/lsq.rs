@@ -115,7 +115,9 @@ impl Triangle {
     /// with at most a handful of bounded unknowns every face is tried and the best feasible
     /// one kept (exact, no iteration). Returns θ and the mask of bounds that are active.
     pub fn solve_bounded(&self, bounded: u32) -> Option<([f64; P], u32)> {
-        let bits: Vec<u32> = (0..self.n as u32).filter(|j| bounded & (1 << j) != 0).collect();
+        let bits: Vec<u32> = (0..self.n as u32)
+            .filter(|j| bounded & (1 << j) != 0)
+            .collect();
         let mut best: Option<([f64; P], u32, f64)> = None;
         for subset in 0..(1u32 << bits.len()) {
             let fixed = bits

@@ -15,7 +15,12 @@
 //!
 //! The oracle is `validation/sysid.py` (NumPy/SciPy); `docs/sysid.md` is the guide.
 
+// Dense small-matrix code reads as its formulas with explicit indices (as in `lqr`), and
+// `!(x > 0.0)` is how NaN is refused along with the out-of-range values.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod arm;
+pub mod design;
 
 pub mod filter;
 pub mod fit;
@@ -98,21 +103,39 @@ impl fmt::Display for SysidError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SysidError::Setting { name, value, rule } => write!(f, "{name} = {value}: {rule}"),
-            SysidError::TooShort { what, samples, needed } => {
+            SysidError::TooShort {
+                what,
+                samples,
+                needed,
+            } => {
                 write!(f, "{what}: {samples} samples, needs at least {needed}")
             }
-            SysidError::NonFinite { run, row } => write!(f, "{run}: row {row} holds NaN or infinity"),
-            SysidError::TimeNotIncreasing { run, row, time, previous } => write!(
+            SysidError::NonFinite { run, row } => {
+                write!(f, "{run}: row {row} holds NaN or infinity")
+            }
+            SysidError::TimeNotIncreasing {
+                run,
+                row,
+                time,
+                previous,
+            } => write!(
                 f,
                 "{run}: time must increase, but row {row} has t = {time} after t = {previous}"
             ),
             SysidError::Shape { run, reason } => write!(f, "{run}: {reason}"),
             SysidError::NoRuns => write!(f, "no samples to fit"),
-            SysidError::Unidentifiable { parameters, condition } => write!(
+            SysidError::Unidentifiable {
+                parameters,
+                condition,
+            } => write!(
                 f,
                 "the runs cannot identify {} (regressor condition number {condition:.3e}); \
                  add runs that move both joints, or fit a smaller --model",
-                if parameters.is_empty() { "every parameter".to_string() } else { parameters.join(", ") }
+                if parameters.is_empty() {
+                    "every parameter".to_string()
+                } else {
+                    parameters.join(", ")
+                }
             ),
             SysidError::InvalidArm { reason } => write!(f, "no valid arm fits: {reason}"),
         }

@@ -109,11 +109,11 @@ pub fn regressor(known: &Known, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [[f
     let coulomb = |w: f64| std::f64::consts::FRAC_2_PI * (w / v).atan();
     [
         [
-            a1,                                                                           // J1 + m2 l1² + n1² Ir1
-            a1 + a2,                                                                      // J2
+            a1,      // J1 + m2 l1² + n1² Ir1
+            a1 + a2, // J2
             l1 * (c2 * (2.0 * a1 + a2) - s2 * (2.0 * qd[0] * qd[1] + qd[1] * qd[1])) + g * c12, // m2 lc2
-            g * c1,                                                                       // m1 lc1 + m2 l1
-            qd[0],                                                                        // b1
+            g * c1, // m1 lc1 + m2 l1
+            qd[0],  // b1
             0.0,
             coulomb(qd[0]), // c1
             0.0,
@@ -134,7 +134,13 @@ pub fn regressor(known: &Known, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [[f
 }
 
 /// `τ = Y θ` at one sample (N·m).
-pub fn torque(known: &Known, theta: &[f64; P], q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [f64; 2] {
+pub fn torque(
+    known: &Known,
+    theta: &[f64; P],
+    q: [f64; 2],
+    qd: [f64; 2],
+    qdd: [f64; 2],
+) -> [f64; 2] {
     let y = regressor(known, q, qd, qdd);
     let dot = |row: &[f64; P]| row.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
     [dot(&y[0]), dot(&y[1])]

@@ -105,9 +105,18 @@ fn check_run(run: &Run) -> Result<(), SysidError> {
         });
     }
     for i in 0..n {
-        let row = [run.time[i], run.q[i][0], run.q[i][1], run.qd[i][0], run.qd[i][1]];
+        let row = [
+            run.time[i],
+            run.q[i][0],
+            run.q[i][1],
+            run.qd[i][0],
+            run.qd[i][1],
+        ];
         if row.iter().chain(&run.tau[i]).any(|v| !v.is_finite()) {
-            return Err(SysidError::NonFinite { run: run.name.clone(), row: i });
+            return Err(SysidError::NonFinite {
+                run: run.name.clone(),
+                row: i,
+            });
         }
         if i > 0 && run.time[i] <= run.time[i - 1] {
             return Err(SysidError::TimeNotIncreasing {
@@ -135,11 +144,18 @@ pub fn preprocess(run: &Run, settings: &Preprocess) -> Result<Samples, SysidErro
     let n = run.time.len();
     let needed = 2 * settings.trim + 50;
     if n < needed {
-        return Err(SysidError::TooShort { what: "run", samples: n, needed });
+        return Err(SysidError::TooShort {
+            what: "run",
+            samples: n,
+            needed,
+        });
     }
     let filter = Butterworth::new(settings.order, settings.cutoff)?;
     let t = &run.time;
-    let mut cols = [[Vec::new(), Vec::new(), Vec::new(), Vec::new()], Default::default()];
+    let mut cols = [
+        [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
+        Default::default(),
+    ];
     for (j, out) in cols.iter_mut().enumerate() {
         let q = column(&run.q, j);
         let qd = filter.filtfilt(&column(&run.qd, j))?;
@@ -153,7 +169,10 @@ pub fn preprocess(run: &Run, settings: &Preprocess) -> Result<Samples, SysidErro
     };
     let range = settings.trim..n - settings.trim;
     let pair = |k: usize, shift: f64| -> Vec<[f64; 2]> {
-        range.clone().map(|i| [cols[0][k][i] + shift, cols[1][k][i]]).collect()
+        range
+            .clone()
+            .map(|i| [cols[0][k][i] + shift, cols[1][k][i]])
+            .collect()
     };
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_by(f64::total_cmp);

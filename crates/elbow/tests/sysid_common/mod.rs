@@ -1,7 +1,7 @@
 //! Shared by tests/sysid*.rs and benches/sysid.rs: reading DFKI's measured runs from the
 //! shared data beside the repository (`../shared/data`, or `../../shared/data` for a
 //! worktree; `ELBOW_SHARED_DATA` overrides).
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::panic, clippy::expect_used)]
 
 use elbow::sysid::Run;
 use std::io::Read;
@@ -10,10 +10,16 @@ use std::path::PathBuf;
 /// The folder of DFKI's measured runs, if present.
 pub fn dfki_dir() -> Option<PathBuf> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut candidates: Vec<PathBuf> = std::env::var_os("ELBOW_SHARED_DATA").map(PathBuf::from).into_iter().collect();
+    let mut candidates: Vec<PathBuf> = std::env::var_os("ELBOW_SHARED_DATA")
+        .map(PathBuf::from)
+        .into_iter()
+        .collect();
     candidates.push(root.join("../shared/data"));
     candidates.push(root.join("../../shared/data"));
-    candidates.into_iter().map(|c| c.join("dfki-acrobot-c1")).find(|c| c.is_dir())
+    candidates
+        .into_iter()
+        .map(|c| c.join("dfki-acrobot-c1"))
+        .find(|c| c.is_dir())
 }
 
 /// Parse a DFKI `trajectory.csv` (plain text) into a run.
@@ -30,9 +36,15 @@ pub fn parse_dfki(name: &str, text: &str) -> Run {
         col("tau_meas1"),
         col("tau_meas2"),
     ];
-    let mut run = Run { name: name.to_string(), ..Run::default() };
+    let mut run = Run {
+        name: name.to_string(),
+        ..Run::default()
+    };
     for line in lines.filter(|l| !l.trim().is_empty()) {
-        let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().expect("number")).collect();
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|x| x.trim().parse().expect("number"))
+            .collect();
         let g = |k: usize| v[idx[k]];
         run.time.push(g(0));
         run.q.push([g(1), g(2)]);

@@ -122,6 +122,8 @@ enum Command {
         after_help = "Examples:\n  elbow lab\n  elbow lab --port 0 --no-open --arm spong\n  elbow lab scenarios/spring-undamped.toml"
     )]
     Lab(commands::lab::Args),
+    /// Fit the arm's parameters to measured runs, or design an excitation trajectory.
+    Sysid(commands::sysid::Args),
 }
 
 /// The whole command line: parse the arguments, run the command, report.
@@ -273,5 +275,6 @@ fn run(cli: Cli) -> error::CliResult<()> {
         Command::Sweep(a) => commands::sweep::run(&ctx, &a),
         Command::Simulate(a) => commands::simulate::run(&ctx, &a),
         Command::Lab(a) => commands::lab::run(&ctx, &a),
+        Command::Sysid(a) => commands::sysid::run(&ctx, &a),
     }
 }

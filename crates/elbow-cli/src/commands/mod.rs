@@ -13,3 +13,4 @@ pub mod lqr;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;
+pub mod sysid;

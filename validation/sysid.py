@@ -89,14 +89,17 @@ def lowpass(x):
     return signal.filtfilt(b, a, x)
 
 
-def protocol(run, shift=0):
-    """The README's fixed preprocessing; `shift` pairs tau[i + shift] with the state at i."""
+def protocol(run, shift=0, rates_from_angles=False):
+    """The README's fixed preprocessing; `shift` pairs tau[i + shift] with the state at i;
+    `rates_from_angles` takes q' as the filtered derivative of the angles instead of the
+    filtered measured rates (choices a fit may make; the evaluation never does)."""
     t = run["time"]
     out = {}
     for j in (1, 2):
         q = run[f"pos_meas{j}"]
         out[f"q{j}"] = q
-        out[f"qd{j}"] = lowpass(run[f"vel_meas{j}"])
+        rate = np.gradient(q, t) if rates_from_angles else run[f"vel_meas{j}"]
+        out[f"qd{j}"] = lowpass(rate)
         out[f"qdd{j}"] = lowpass(np.gradient(lowpass(np.gradient(q, t)), t))
         out[f"tau{j}"] = np.roll(lowpass(run[f"tau_meas{j}"]), -shift)
     return {k: v[TRIM:-TRIM] for k, v in out.items()}
@@ -249,9 +252,11 @@ def check_regressor(samples, lab, rng):
 
 
 def research(runs, samples, l1, g, lab_mean):
-    """Evidence table: held-out (leave-one-run-out) mean RMS relative to the lab's model."""
-    def row(label, fit, prep=None):
-        fit_samples = [protocol(r, shift=prep) for r in runs] if prep else samples
+    """Evidence table: held-out (leave-one-run-out) mean RMS relative to the lab's model.
+    Rows other than the elbow fit are unbounded least squares (one choice changed at a time)."""
+    def row(label, fit, prep=None, rates_from_angles=False):
+        fit_samples = ([protocol(r, shift=prep or 0, rates_from_angles=rates_from_angles) for r in runs]
+                       if prep or rates_from_angles else samples)
         errs = []
         for k in range(len(samples)):
             theta, v = fit([s for i, s in enumerate(fit_samples) if i != k])
@@ -265,6 +270,8 @@ def research(runs, samples, l1, g, lab_mean):
     row("plain least squares, v = 0.01", lambda t: (least_squares(t, l1, g, 0.01), 0.01))
     for k in (-4, -2, -1, 1, 2, 4):
         row(f"tau shifted by {k:+d} samples in the fit", lambda t: (least_squares(t, l1, g, 0.01), 0.01), k)
+    row("rates from filtered angles in the fit", lambda t: (least_squares(t, l1, g, 0.01), 0.01),
+        rates_from_angles=True)
     for v in (0.05, 0.1, 0.2, 0.5):
         row(f"Coulomb speed v = {v}", lambda t, v=v: (least_squares(t, l1, g, v), v))
     row("runs weighted equally", lambda t: (least_squares(t, l1, g, 0.01, equal_runs=True), 0.01))

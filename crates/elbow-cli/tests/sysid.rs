@@ -1,0 +1,201 @@
+//! `elbow sysid` end to end: a synthetic log of a known arm is fitted back through the whole
+//! pipeline (CSV, gzip, filtering, fit, arm file); bad input exits 2 and writes nothing.
+#![allow(clippy::unwrap_used, clippy::panic, clippy::expect_used)]
+
+mod common;
+
+use common::{elbow_in, fresh_dir};
+use elbow::sysid::{torque, IdentifiedArm};
+use std::io::Write;
+use std::path::Path;
+
+fn truth() -> IdentifiedArm {
+    IdentifiedArm {
+        length: [0.2, 0.3],
+        gravity: 9.81,
+        mass: [0.52, 0.63],
+        com: [0.15, 0.25],
+        joint_inertia: [0.03, 0.05],
+        friction: [0.004, 0.003],
+        coulomb: [0.2, 0.15],
+        coulomb_speed: 0.2,
+        rotor_inertia: [6e-5, 6e-5],
+        gear_ratio: [6.0, -6.0],
+    }
+}
+
+/// A DFKI-convention log of the true arm on a sum of sines (500 Hz, 12 s), run `k`.
+fn log_text(k: usize) -> String {
+    let a = truth();
+    let mut out =
+        String::from("time,pos_meas1,pos_meas2,vel_meas1,vel_meas2,tau_meas1,tau_meas2\n");
+    let w = [0.31 + 0.05 * k as f64, 0.53, 0.87 - 0.04 * k as f64];
+    for i in 0..6000 {
+        let t = 0.002 * i as f64;
+        let (mut q, mut qd, mut qdd) = ([-std::f64::consts::FRAC_PI_2, 0.0], [0.0; 2], [0.0; 2]);
+        for (j, amp) in [[0.8, 0.3, 0.2], [0.6, 0.5, 0.3]].iter().enumerate() {
+            for (m, &wm) in w.iter().enumerate() {
+                let (sn, cs) = (
+                    (wm * (j + 1) as f64 * t + m as f64).sin(),
+                    (wm * (j + 1) as f64 * t + m as f64).cos(),
+                );
+                let f = wm * (j + 1) as f64 * std::f64::consts::TAU / std::f64::consts::TAU;
+                q[j] += amp[m] * sn;
+                qd[j] += amp[m] * f * cs;
+                qdd[j] -= amp[m] * f * f * sn;
+            }
+        }
+        let tau = torque(&a.known(), &a.base_parameters(), q, qd, qdd);
+        out += &format!(
+            "{t},{},{},{},{},{},{}\n",
+            q[0] + std::f64::consts::FRAC_PI_2,
+            q[1],
+            qd[0],
+            qd[1],
+            tau[0],
+            tau[1]
+        );
+    }
+    out
+}
+
+fn write_logs(dir: &Path) -> Vec<String> {
+    std::fs::write(
+        dir.join("base.toml"),
+        "gravity = 9.81\n[link1]\nmass = 0.52\nlength = 0.2\n[link2]\nmass = 0.63\nlength = 0.3\n",
+    )
+    .unwrap();
+    (0..3)
+        .map(|k| {
+            let name = format!("run{k}.csv.gz");
+            let mut gz = flate2::write::GzEncoder::new(
+                std::fs::File::create(dir.join(&name)).unwrap(),
+                flate2::Compression::fast(),
+            );
+            gz.write_all(log_text(k).as_bytes()).unwrap();
+            gz.finish().unwrap();
+            name
+        })
+        .collect()
+}
+
+#[test]
+fn a_synthetic_log_is_fitted_back_to_its_arm() {
+    let dir = fresh_dir("sysid-synthetic");
+    let runs = write_logs(&dir);
+    let mut args: Vec<&str> = vec!["sysid"];
+    args.extend(runs.iter().map(String::as_str));
+    args.extend([
+        "--arm",
+        "base.toml",
+        "--gear",
+        "6,-6",
+        "--out",
+        "fitted.toml",
+        "--json",
+    ]);
+    let out = elbow_in(&dir, &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["model"], "rotor");
+    assert_eq!(report["fit"]["coulomb_speed"], 0.2);
+    let want = truth().base_parameters();
+    for (k, b) in report["base_parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+    {
+        let got = b["value"].as_f64().unwrap();
+        // The low-pass acts on τ once and on q̈ twice: a slight mismatch, under 2 %; the
+        // small viscous terms share it with the soft Coulomb term (within 1e-3 N m s, i.e.
+        // 2e-3 N m at 2 rad/s).
+        let tol = if b["name"].as_str().unwrap().starts_with('b') {
+            1e-3
+        } else {
+            0.02 * want[k].abs()
+        };
+        assert!(
+            (got - want[k]).abs() <= tol,
+            "{}: {got} vs {}",
+            b["name"],
+            want[k]
+        );
+    }
+    let toml = std::fs::read_to_string(dir.join("fitted.toml")).unwrap();
+    assert!(
+        toml.contains("# chosen, not identified: rotor_inertia[0] = rotor_inertia[1]"),
+        "{toml}"
+    );
+    assert!(toml.contains("gear_ratio = [6, -6]"), "{toml}");
+}
+
+fn refused(dir: &Path, args: &[&str], says: &str) {
+    let out = elbow_in(dir, args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(says), "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        !dir.join("fitted.toml").exists(),
+        "{args:?} wrote its output"
+    );
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = fresh_dir("sysid-bad");
+    let runs = write_logs(&dir);
+    let good = log_text(0);
+    let edit =
+        |name: &str, f: &dyn Fn(&str) -> String| std::fs::write(dir.join(name), f(&good)).unwrap();
+    edit("nocol.csv", &|t| t.replacen("tau_meas2", "torque2", 1));
+    edit("time.csv", &|t| {
+        let mut lines: Vec<String> = t.lines().map(String::from).collect();
+        lines.swap(40, 41);
+        lines.join("\n")
+    });
+    edit("short.csv", &|t| {
+        t.lines().take(150).collect::<Vec<_>>().join("\n")
+    });
+    let r0 = runs[0].as_str();
+    let base = [
+        "--arm",
+        "base.toml",
+        "--gear",
+        "6,-6",
+        "--out",
+        "fitted.toml",
+    ];
+    let with =
+        |first: &'static str| -> Vec<&str> { [vec!["sysid", first], base.to_vec()].concat() };
+    refused(&dir, &with("nocol.csv"), "no column 'tau_meas2'");
+    refused(&dir, &with("time.csv"), "time must increase");
+    refused(&dir, &with("short.csv"), "samples, needs at least");
+    refused(
+        &dir,
+        &["sysid", r0, "--out", "fitted.toml"],
+        "needs --arm BASE",
+    );
+    refused(
+        &dir,
+        &[
+            vec!["sysid", r0, runs[1].as_str(), "--convention", "elbow"],
+            base.to_vec(),
+        ]
+        .concat(),
+        "--convention dfki",
+    );
+    // A NaN in a data row names the row (data row 500 is line 502 of the file).
+    edit("nan.csv", &|t| {
+        let mut lines: Vec<String> = t.lines().map(String::from).collect();
+        let cells: Vec<&str> = lines[501].split(',').collect();
+        lines[501] = [&cells[..2], &["NaN"], &cells[3..]].concat().join(",");
+        lines.join("\n")
+    });
+    refused(&dir, &with("nan.csv"), "row 500 holds NaN");
+}

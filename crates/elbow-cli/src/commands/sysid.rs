@@ -263,7 +263,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         report["leave_one_run_out"] = leave_one_out(&train, &fit)?;
     }
     if let Some(out) = &a.out {
-        crate::output::write_file(out, fitted_toml(&arm, &report).as_bytes())?;
+        elbow_scenario::output::write_file(out, fitted_toml(&arm, &report).as_bytes())?;
     }
     if ctx.json {
         ctx.print_json(&report);
@@ -515,7 +515,7 @@ fn run_design(ctx: &Context, a: &Args) -> CliResult<()> {
                 .join(",");
             csv.push('\n');
         }
-        crate::output::write_file(out, csv.as_bytes())?;
+        elbow_scenario::output::write_file(out, csv.as_bytes())?;
     }
     let report = json!({
         "model": model.name(), "harmonics": x.harmonics, "base_frequency": x.base_frequency,

@@ -186,3 +186,20 @@ fn hot_paths_allocate_nothing() {
     let v: Vec<u8> = Vec::with_capacity(10);
     assert!(ALLOCATIONS.with(Cell::get) > before && v.capacity() >= 10);
 }
+
+#[test]
+fn sysid_regressor_and_row_folding_allocate_nothing() {
+    use elbow::sysid::lsq::{Triangle, P};
+    use elbow::sysid::{regressor, Known};
+    let known = Known { l1: 0.2, gravity: 9.81, gear: [6.0, -6.0], coulomb_speed: 0.01 };
+    let mut t = Triangle::new(P);
+    allocations_in("sysid regressor and Givens folding", || {
+        for i in 0..100 {
+            let x = i as f64 * 0.1;
+            let y = regressor(&known, [x.sin(), x.cos()], [x, -x], [1.0 - x, x]);
+            t.add_row(&y[0], 0.3);
+            t.add_row(&y[1], -0.2);
+        }
+    });
+    assert_eq!(t.rows, 200);
+}

@@ -191,7 +191,12 @@ fn hot_paths_allocate_nothing() {
 fn sysid_regressor_and_row_folding_allocate_nothing() {
     use elbow::sysid::lsq::{Triangle, P};
     use elbow::sysid::{regressor, Known};
-    let known = Known { l1: 0.2, gravity: 9.81, gear: [6.0, -6.0], coulomb_speed: 0.01 };
+    let known = Known {
+        l1: 0.2,
+        gravity: 9.81,
+        gear: [6.0, -6.0],
+        coulomb_speed: 0.01,
+    };
     let mut t = Triangle::new(P);
     allocations_in("sysid regressor and Givens folding", || {
         for i in 0..100 {

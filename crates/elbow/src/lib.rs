@@ -43,6 +43,7 @@ pub mod sim;
 pub mod simd;
 pub mod statespace;
 pub mod statics;
+pub mod sysid;
 pub mod trajectory;
 pub mod trig;
 pub mod underactuated;

@@ -16,3 +16,4 @@ pub mod score;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;
+pub mod sysid;

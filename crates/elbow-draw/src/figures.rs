@@ -34,7 +34,7 @@ fn time_chart(title: &str, y: &str, series: Vec<Series>) -> Chart {
 /// ```text
 /// motors   W_m(t) = ∫ τ · q̇ dt            (τ after saturation)
 /// wall     W_c(t) = −∫ F · ẋ dt           (F: the tip's push on the wall, so −F acts on the tip)
-/// friction W_f(t) = −∫ q̇ᵀ B q̇ dt
+/// friction W_f(t) = −∫ q̇ · F(q̇) dt
 /// balance  E(t) − E(0) − (W_m + W_c + W_f)  (zero up to that quadrature)
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -53,12 +53,12 @@ pub struct EnergyAccount {
 
 /// Mechanical power into the arm at one sample (W): motors, wall, friction.
 fn powers(arm: &Arm, s: &Sample) -> [f64; 3] {
-    let (qd, b) = (s.state.qd, arm.friction());
+    let (qd, fr) = (s.state.qd, elbow::dynamics::friction(arm, s.state.qd));
     let f = s.contact_force;
     [
         s.tau[0] * qd[0] + s.tau[1] * qd[1],
         -(f[0] * s.tip_velocity[0] + f[1] * s.tip_velocity[1]),
-        -(b[0] * qd[0] * qd[0] + b[1] * qd[1] * qd[1]),
+        -(fr[0] * qd[0] + fr[1] * qd[1]),
     ]
 }
 

@@ -25,7 +25,7 @@ fn every_free_body_diagram_balances() {
                 mass: r(0.1, 5.0),
                 length: len,
                 com: r(0.0, 1.0) * len,
-                inertia: r(0.01, 1.0),
+                inertia: elbow::Inertia::AboutCom(r(0.01, 1.0)),
             }
         };
         let arm = Arm::new(l(&mut r), l(&mut r), r(0.0, 12.0)).unwrap();

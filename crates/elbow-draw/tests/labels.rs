@@ -24,7 +24,7 @@ fn random_arm(r: &mut dyn FnMut(f64, f64) -> f64) -> Arm {
             mass: r(0.1, 5.0),
             length: len,
             com: r(0.1, 0.9) * len,
-            inertia: r(0.01, 1.0),
+            inertia: elbow::Inertia::AboutCom(r(0.01, 1.0)),
         }
     };
     let (a, b) = (l(), l());

@@ -72,6 +72,8 @@ impl Batch {
 /// This repeats the closed form of [`crate::dynamics::forward_dynamics_unchecked`] on purpose:
 /// sharing one body between the two (measured) slowed the scalar RK4 loop from 61 to 81 µs per
 /// 1024 states. `batch_forward_dynamics_equals_scalar` keeps the copies equal to 1e-13.
+/// Viscous friction only: an arm with Coulomb friction (an `atan` per joint, which does not
+/// vectorise) takes the scalar path ([`vector_path`]).
 #[inline(always)]
 fn fd_one(arm: &Arm, q1: f64, q2: f64, w1: f64, w2: f64, t1: f64, t2: f64) -> (f64, f64) {
     let k = &arm.k;
@@ -85,8 +87,9 @@ fn fd_one(arm: &Arm, q1: f64, q2: f64, w1: f64, w2: f64, t1: f64, t2: f64) -> (f
     let r1 = t1 + h * (2.0 * w1 * w2 + w2 * w2) - k.g1 * c1 - t2g - b[0] * w1;
     let r2 = t2 - h * w1 * w1 - t2g - b[1] * w2;
     let m11 = k.a + 2.0 * bc;
-    let m12 = k.d + bc;
-    let inv_det = 1.0 / (k.p1 * k.d - bc * bc);
+    let m12 = k.e + bc;
+    let m12_abs = bc + k.r;
+    let inv_det = 1.0 / (k.p1 * k.d - m12_abs * m12_abs);
     (
         (k.d * r1 - m12 * r2) * inv_det,
         (m11 * r2 - m12 * r1) * inv_det,
@@ -98,6 +101,11 @@ fn fd_one(arm: &Arm, q1: f64, q2: f64, w1: f64, w2: f64, t1: f64, t2: f64) -> (f
 #[inline]
 fn use_avx2(simd: Simd) -> bool {
     simd == Simd::Best && std::is_x86_feature_detected!("avx2")
+}
+
+/// Whether the vectorised loops apply: no Coulomb friction, every angle in the fast range.
+fn vector_path(arm: &Arm, x: &Batch) -> bool {
+    !arm.has_coulomb() && in_fast_range(&x.q1) && in_fast_range(&x.q2)
 }
 
 fn in_fast_range(xs: &[f64]) -> bool {
@@ -143,7 +151,7 @@ pub fn forward_dynamics_with(
     qdd2: &mut [f64],
 ) -> Result<()> {
     let n = x.check(&[tau1.len(), tau2.len(), qdd1.len(), qdd2.len()])?;
-    if !(in_fast_range(&x.q1) && in_fast_range(&x.q2)) {
+    if !vector_path(arm, x) {
         for i in 0..n {
             let a = crate::dynamics::forward_dynamics_unchecked(
                 arm,
@@ -224,7 +232,7 @@ pub fn step_rk4_with(
             rule: "time step must be finite and > 0 (s)",
         });
     }
-    let fast = in_fast_range(&x.q1) && in_fast_range(&x.q2);
+    let fast = vector_path(arm, x);
     let mut start = 0;
     while start < n {
         let m = CHUNK.min(n - start);

@@ -1,19 +1,21 @@
 //! Rigid-body dynamics of the arm, in closed form (derivation: `docs/derivation.md`).
 //!
 //! ```text
-//! M(q) q̈ + C(q, q̇) q̇ + τ_g(q) + B q̇ = τ
+//! M(q) q̈ + C(q, q̇) q̇ + τ_g(q) + F(q̇) = τ
 //!
-//! M11 = a + 2 b c2     a = I1 + I2 + m1 lc1² + m2 (l1² + lc2²)
-//! M12 = d + b c2       b = m2 l1 lc2
-//! M22 = d              d = I2 + m2 lc2²
+//! M11 = a + 2 b c2     a = J1 + J2 + m2 l1² + n1² Ir1 + Ir2     J1 = I1 + m1 lc1²
+//! M12 = e + b c2       b = m2 l1 lc2,  e = J2 + n2 Ir2          J2 = I2 + m2 lc2²
+//! M22 = d              d = J2 + n2² Ir2
 //! C   = h [[−q̇2, −(q̇1 + q̇2)], [q̇1, 0]]            h = b sin q2   (Christoffel form)
 //! C q̇ = h [−(2 q̇1 q̇2 + q̇2²), q̇1²]
 //! τ_g = [G1 c1 + G2 c12, G2 c12]   G1 = g (m1 lc1 + m2 l1),  G2 = g m2 lc2
-//! B   = diag(b1, b2)   (viscous joint friction)
+//! F_i = b_i q̇_i + c_i (2/π) atan(q̇_i / v)   (viscous and smoothed Coulomb joint friction)
 //! ```
+//! `I` are the inertias about the centres of mass, `J` about the joints; `Ir`, `n` the
+//! rotors' inertias and gear ratios ([`Arm::with_rotors`]), whose kinetic energy `M` holds.
 //!
 //! `C` is built from the Christoffel symbols of `M`, so `Ṁ − 2C` is skew-symmetric.
-//! Energies: `T = ½ q̇ᵀ M q̇`, `V = g (m1 y_c1 + m2 y_c2)`, zero with the links level with
+//! Energies: `T = ½ q̇ᵀ M q̇` (links and rotors), `V = g (m1 y_c1 + m2 y_c2)`, zero with the links level with
 //! the base. The absolute-angle form of the source notes is in [`absolute`].
 
 use crate::arm::Arm;
@@ -27,7 +29,7 @@ use crate::trig::sin_cos;
 pub fn mass_matrix(arm: &Arm, q: Vec2) -> Mat2 {
     let k = &arm.k;
     let bc = k.b * sin_cos(q[1]).1;
-    let m12 = k.d + bc;
+    let m12 = k.e + bc;
     Mat2([[k.a + 2.0 * bc, m12], [m12, k.d]])
 }
 
@@ -57,14 +59,39 @@ pub fn gravity(arm: &Arm, q: Vec2) -> Vec2 {
     [k.g1 * sin_cos(q[0]).1 + t2, t2]
 }
 
-/// Viscous friction torques `B q̇ = [b1 q̇1, b2 q̇2]` (N·m), opposing the motion.
+/// Joint friction torques `F(q̇)` (N·m), opposing the motion: viscous `b_i q̇_i` plus the
+/// smoothed Coulomb `c_i (2/π) atan(q̇_i / v)` ([`Arm::with_coulomb`]).
 #[inline]
 pub fn friction(arm: &Arm, qd: Vec2) -> Vec2 {
     let b = arm.friction();
-    [b[0] * qd[0], b[1] * qd[1]]
+    let viscous = [b[0] * qd[0], b[1] * qd[1]];
+    if !arm.has_coulomb() {
+        return viscous;
+    }
+    let (c, v) = (arm.k.coulomb, arm.coulomb_speed());
+    [
+        viscous[0] + c[0] * (qd[0] / v).atan(),
+        viscous[1] + c[1] * (qd[1] / v).atan(),
+    ]
 }
 
-/// Bias torques `C q̇ + g + B q̇` (N·m): what `τ` must supply at `q̈ = 0`.
+/// The slopes `∂F_i/∂q̇_i = b_i + c_i (2/π) / (v (1 + (q̇_i / v)²))` (N·m·s/rad) of
+/// [`friction`]; `F` is diagonal (each joint's friction depends on its own rate only).
+#[inline]
+pub fn friction_slope(arm: &Arm, qd: Vec2) -> Vec2 {
+    let b = arm.friction();
+    if !arm.has_coulomb() {
+        return b;
+    }
+    let (c, v) = (arm.k.coulomb, arm.coulomb_speed());
+    let slope = |i: usize| {
+        let x = qd[i] / v;
+        b[i] + c[i] / (v * (1.0 + x * x))
+    };
+    [slope(0), slope(1)]
+}
+
+/// Bias torques `C q̇ + g + F(q̇)` (N·m): what `τ` must supply at `q̈ = 0`.
 ///
 /// Equivalent to [`inverse_dynamics_unchecked`] with `q̈ = 0`.
 #[inline]
@@ -73,7 +100,7 @@ pub fn bias(arm: &Arm, q: Vec2, qd: Vec2) -> Vec2 {
     [c[0] + g[0] + f[0], c[1] + g[1] + f[1]]
 }
 
-/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − B q̇)` (rad/s²), inputs checked.
+/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − F(q̇))` (rad/s²), inputs checked.
 ///
 /// Errors: [`Error::NonFinite`] for a non-finite `q`, `qd` or `tau`.
 #[inline]
@@ -86,32 +113,33 @@ pub fn forward_dynamics(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Result<Vec2>
 
 /// [`forward_dynamics`] without the input checks, for inner loops that check the state
 /// themselves. Non-finite inputs give non-finite outputs; a validated arm never makes `M`
-/// singular (`det M ≥ (I1 + m1 lc1²)(I2 + m2 lc2²) > 0`).
+/// singular (validation checks `det M > 0` at every `q2`).
 #[inline]
 pub fn forward_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
     let k = &arm.k;
-    let b = arm.friction();
+    let f = friction(arm, qd);
     let (s1, c1) = sin_cos(q[0]);
     let (s2, c2) = sin_cos(q[1]);
     // cos(q1 + q2) from the two pairs: one trigonometric evaluation fewer.
     let c12 = c1 * c2 - s1 * s2;
     let h = k.b * s2;
     let bc = k.b * c2;
-    // Right-hand side τ − C q̇ − g − B q̇.
+    // Right-hand side τ − C q̇ − g − F(q̇).
     let t2g = k.g2 * c12;
-    let r1 = tau[0] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) - k.g1 * c1 - t2g - b[0] * qd[0];
-    let r2 = tau[1] - h * qd[0] * qd[0] - t2g - b[1] * qd[1];
-    // M⁻¹ by Cramer: det M = (a + 2bc) d − (d + bc)² = p1 d − (b c2)².
+    let r1 = tau[0] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) - k.g1 * c1 - t2g - f[0];
+    let r2 = tau[1] - h * qd[0] * qd[0] - t2g - f[1];
+    // M⁻¹ by Cramer: det M = (a + 2bc) d − (e + bc)² = p1 d − (b c2 + r)², r = e − d.
     let m11 = k.a + 2.0 * bc;
-    let m12 = k.d + bc;
-    let inv_det = 1.0 / (k.p1 * k.d - bc * bc);
+    let m12 = k.e + bc;
+    let m12_abs = bc + k.r;
+    let inv_det = 1.0 / (k.p1 * k.d - m12_abs * m12_abs);
     [
         (k.d * r1 - m12 * r2) * inv_det,
         (m11 * r2 - m12 * r1) * inv_det,
     ]
 }
 
-/// Inverse dynamics `τ = M q̈ + C q̇ + g + B q̇` (N·m), inputs checked.
+/// Inverse dynamics `τ = M q̈ + C q̇ + g + F(q̇)` (N·m), inputs checked.
 pub fn inverse_dynamics(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Result<Vec2> {
     check_finite("q", q)?;
     check_finite("qd", qd)?;
@@ -127,7 +155,7 @@ pub fn inverse_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Ve
     [m[0] + n[0], m[1] + n[1]]
 }
 
-/// Kinetic energy `T = ½ q̇ᵀ M(q) q̇` (J).
+/// Kinetic energy `T = ½ q̇ᵀ M(q) q̇` (J), the rotors' included.
 #[inline]
 pub fn kinetic_energy(arm: &Arm, q: Vec2, qd: Vec2) -> f64 {
     let mqd = mass_matrix(arm, q).mul_vec(qd);
@@ -194,12 +222,13 @@ pub fn operational_space_inertia(arm: &Arm, q: Vec2) -> Result<Mat2> {
 /// The dynamics in the source notes' absolute angles `θ = [q1, q1 + q2]`.
 ///
 /// ```text
-/// M_abs(θ) θ̈ + c_abs(θ, θ̇) + g_abs(θ) + Sᵀ B S θ̇ = τ_abs = [τ1 − τ2, τ2]
-/// M_abs = [[p1, b cos(θ2 − θ1)], [b cos(θ2 − θ1), d]]     p1 = I1 + m1 lc1² + m2 l1²
+/// M_abs(θ) θ̈ + c_abs(θ, θ̇) + g_abs(θ) + Sᵀ F(S θ̇) = τ_abs = [τ1 − τ2, τ2]
+/// M_abs = [[p1, b cos(θ2 − θ1) + r], [b cos(θ2 − θ1) + r, d]]   p1 = J1 + m2 l1² (+ rotors)
 /// c_abs = b sin(θ2 − θ1) [−θ̇2², θ̇1²]
 /// g_abs = [G1 cos θ1, G2 cos θ2]
 /// ```
-/// `M_abs = Sᵀ M S` with `q = S θ`, `S = [[1, 0], [−1, 1]]`.
+/// `M_abs = Sᵀ M S` with `q = S θ`, `S = [[1, 0], [−1, 1]]`; `r = n2 (1 − n2) Ir2` is 0
+/// without rotors.
 pub mod absolute {
     use super::*;
     use crate::angles::{to_relative, torque_to_absolute};
@@ -208,7 +237,7 @@ pub mod absolute {
     #[inline]
     pub fn mass_matrix(arm: &Arm, theta: Vec2) -> Mat2 {
         let k = &arm.k;
-        let m12 = k.b * (theta[1] - theta[0]).cos();
+        let m12 = k.b * (theta[1] - theta[0]).cos() + k.r;
         Mat2([[k.p1, m12], [m12, k.d]])
     }
 
@@ -225,7 +254,7 @@ pub mod absolute {
         [arm.k.g1 * theta[0].cos(), arm.k.g2 * theta[1].cos()]
     }
 
-    /// Friction generalised forces `Sᵀ B (S θ̇)` (N·m): joint friction acts on the relative
+    /// Friction generalised forces `Sᵀ F(S θ̇)` (N·m): joint friction acts on the relative
     /// joint rates `q̇ = [θ̇1, θ̇2 − θ̇1]`.
     #[inline]
     pub fn friction(arm: &Arm, thetad: Vec2) -> Vec2 {

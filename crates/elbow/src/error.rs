@@ -19,6 +19,19 @@ pub enum Error {
         /// The rule it broke, e.g. `"must be > 0"`.
         rule: &'static str,
     },
+    /// The links' parameters, each valid alone, give a mass matrix `M(q)` that is not
+    /// positive definite at some `q2`: `det M = p1 M22 − M12_abs² ≤ 0` there, with
+    /// `p1 = J1 + m2 l1² (+ rotors)` and `M12_abs = m2 l1 lc2 cos q2 + n2 (1 − n2) Ir2`.
+    NotPositiveDefinite {
+        /// Where `det M` is smallest (rad): 0 or π.
+        q2: f64,
+        /// `det M` there (kg²·m⁴), `≤ 0`.
+        det: f64,
+        /// `max M12_abs² = (m2 l1 lc2 + |n2 (1 − n2) Ir2|)²` (kg²·m⁴), which `p1 M22` must exceed.
+        needed: f64,
+        /// `p1 M22` (kg²·m⁴).
+        have: f64,
+    },
     /// An input was NaN or infinite.
     NonFinite {
         /// What the input was, e.g. `"q"`, `"tau"`, `"target"`.
@@ -106,6 +119,22 @@ impl fmt::Display for Error {
             Error::InvalidParameter { field, value, rule } => {
                 write!(f, "invalid parameter {field} = {value}: {rule}")
             }
+            Error::NotPositiveDefinite {
+                q2,
+                det,
+                needed,
+                have,
+            } => write!(
+                f,
+                "the arm's mass matrix M(q) is not positive definite: det M = {} kg^2 m^4 at q2 = {}; \
+                 it needs (J1 + m2 l1^2 + n1^2 Ir1 + (1 - n2)^2 Ir2)(J2 + n2^2 Ir2) = {} above (m2 l1 lc2 + |n2 (1 - n2) Ir2|)^2 = {}, short by {} kg^2 m^4; \
+                 raise the inertias about the joints or lower m2 l1 lc2",
+                num(*det),
+                num(*q2),
+                num(*have),
+                num(*needed),
+                num(needed - have)
+            ),
             Error::NonFinite { what, value } => {
                 write!(f, "{what} must be finite, got [{}, {}]", value[0], value[1])
             }

@@ -28,9 +28,23 @@
 //! `∂H/∂q|_p = −∂T/∂q|_q̇ + ∂V/∂q`, and `∂H/∂q` is taken at `(q, p⁺)`, i.e. at `q̇ = v`. On the
 //! same swing its energy error stays within ±0.25 J over 100 s. Applied torques are sampled
 //! at the start of the step.
+//!
+//! **Stiff Coulomb friction.** The smoothed Coulomb torque `c (2/π) atan(q̇ / v)`
+//! ([`Arm::with_coulomb`]) has the slope `(2/π) c / v` at rest, a large viscous friction
+//! (DFKI's `cf atan(100 q̇)` has slope `100 cf`). Near rest the rates then decay at the
+//! eigenvalues `λ` of `M(q)⁻¹ diag(b + (2/π) c / v)`, and an explicit method is stable
+//! only while `λ_max dt` stays inside its stability region: `λ_max dt ≤ 2` for
+//! [`Integrator::Euler`], `≤ 2.78` for [`Integrator::Rk4`]. Beyond that the rates do not
+//! settle at rest but chatter at about `v` around it, feeding energy into the arm (a spurious
+//! limit cycle, not a blow-up: the slope falls away from rest). [`Integrator::SemiImplicitEuler`]
+//! takes the friction at the new rate (implicitly, by a safeguarded Newton solve), so it is
+//! stable at any step; [`Integrator::DormandPrince45`] stays stable by shortening its steps,
+//! at a cost. For DFKI's hardware acrobot (`c ≈ 0.15, 0.12` N·m, `v = 0.01` rad/s, rotors)
+//! `λ_max ≈ 700 /s` at the hanging pose: RK4 at the leaderboard's `dt = 2` ms is stable,
+//! at 5 ms it chatters (`tests/friction.rs` checks both sides of the bound).
 
 use crate::arm::Arm;
-use crate::dynamics::{forward_dynamics_unchecked, gravity, mass_matrix};
+use crate::dynamics::{forward_dynamics_unchecked, friction, friction_slope, gravity, mass_matrix};
 use crate::error::{Error, Result};
 use crate::linalg::{Mat2, Vec2};
 use crate::statespace::State;
@@ -57,7 +71,7 @@ pub enum Integrator {
     /// Explicit Euler: `x ← x + dt f(x)`.
     Euler,
     /// Semi-implicit (symplectic) Euler in momentum form: with `p = M(q) q̇`, the new rate
-    /// `v` solves `M(q) v = p + dt (τ − B v − τ_g(q) + ∂T/∂q(q, v))` (a 2×2 Newton solve),
+    /// `v` solves `M(q) v = p + dt (τ − F(v) − τ_g(q) + ∂T/∂q(q, v))` (a 2×2 Newton solve),
     /// then `q ← q + dt v` ([`semi_implicit_euler`]).
     SemiImplicitEuler,
     /// Classic fourth-order Runge–Kutta.
@@ -162,7 +176,7 @@ impl Integrator {
     /// the ODE, by the same stages and weights):
     ///
     /// ```text
-    /// W_motor = ∫ τ_motor · q̇ dt     W_external = ∫ τ_external · q̇ dt     W_friction = −∫ q̇ᵀ B q̇ dt
+    /// W_motor = ∫ τ_motor · q̇ dt     W_external = ∫ τ_external · q̇ dt     W_friction = −∫ q̇ · F(q̇) dt
     /// ```
     /// so that `E(t + dt) − E(t) = W_motor + W_external + W_friction` up to the method's own
     /// error (`E = T + V`). `torques(t, x)` gives the motor and external joint torques apart.
@@ -181,7 +195,6 @@ impl Integrator {
         F: FnMut(f64, &State) -> Result<Torques>,
     {
         check_dt(dt)?;
-        let fr = arm.friction();
         if let Integrator::SemiImplicitEuler = self {
             let tq = torques(t, x)?;
             let tau = [tq.motor[0] + tq.external[0], tq.motor[1] + tq.external[1]];
@@ -191,7 +204,7 @@ impl Integrator {
             let work = Work {
                 actuator: dt * (tq.motor[0] * v[0] + tq.motor[1] * v[1]),
                 external: dt * (tq.external[0] * v[0] + tq.external[1] * v[1]),
-                friction: -dt * (fr[0] * v[0] * v[0] + fr[1] * v[1] * v[1]),
+                friction: -dt * friction_power(arm, v),
             };
             return Ok((x1, work));
         }
@@ -208,7 +221,7 @@ impl Integrator {
                 a[1],
                 tq.motor[0] * qd[0] + tq.motor[1] * qd[1],
                 tq.external[0] * qd[0] + tq.external[1] * qd[1],
-                -(fr[0] * qd[0] * qd[0] + fr[1] * qd[1] * qd[1]),
+                -friction_power(arm, qd),
             ])
         };
         let y0 = [x.q[0], x.q[1], x.qd[0], x.qd[1], 0.0, 0.0, 0.0];
@@ -260,7 +273,7 @@ pub struct Work {
     pub actuator: f64,
     /// By external forces on the tip (walls, pushes): `∫ (Jᵀ F) · q̇ dt`.
     pub external: f64,
-    /// By joint friction: `−∫ q̇ᵀ B q̇ dt` (≤ 0).
+    /// By joint friction, viscous and Coulomb: `−∫ q̇ · F(q̇) dt` (≤ 0).
     pub friction: f64,
 }
 
@@ -277,6 +290,13 @@ impl std::ops::AddAssign for Work {
         self.external += o.external;
         self.friction += o.friction;
     }
+}
+
+/// The power the joint friction takes out, `q̇ · F(q̇) ≥ 0` (W).
+#[inline]
+fn friction_power(arm: &Arm, qd: Vec2) -> f64 {
+    let f = friction(arm, qd);
+    qd[0] * f[0] + qd[1] * f[1]
 }
 
 fn check_dt(dt: f64) -> Result<()> {
@@ -341,43 +361,79 @@ fn try_euler<E, const N: usize, F: FnMut(f64, &[f64; N]) -> std::result::Result<
 }
 
 /// One symplectic Euler step in momentum form (see the module documentation) under the
-/// applied torques `tau` (N·m), held over the step.
+/// applied torques `tau` (N·m), held over the step. The friction `F(v)` is taken at the new
+/// rate, which keeps the step stable under stiff Coulomb friction.
 pub fn semi_implicit_euler(arm: &Arm, tau: Vec2, x: &State, dt: f64) -> State {
     let m = mass_matrix(arm, x.q);
     let p = m.mul_vec(x.qd);
     let g = gravity(arm, x.q);
-    let fr = arm.friction();
     let hb = -arm.k.b * x.q[1].sin(); // ∂T/∂q2 = hb (v1² + v1 v2)
-                                      // Residual R(v) = M v − p − dt (τ − B v − g + ∂T/∂q(v)); Newton from v = q̇.
-    let mut v = x.qd;
-    for _ in 0..8 {
-        let dtq2 = hb * (v[0] * v[0] + v[0] * v[1]);
-        let mv = m.mul_vec(v);
-        let r = [
-            mv[0] - p[0] - dt * (tau[0] - fr[0] * v[0] - g[0]),
-            mv[1] - p[1] - dt * (tau[1] - fr[1] * v[1] - g[1] + dtq2),
-        ];
-        let jac = Mat2([
-            [m.0[0][0] + dt * fr[0], m.0[0][1]],
-            [
-                m.0[1][0] - dt * hb * (2.0 * v[0] + v[1]),
-                m.0[1][1] + dt * fr[1] - dt * hb * v[0],
-            ],
-        ]);
-        let Some(dv) = jac.solve(r) else { break };
-        v = [v[0] - dv[0], v[1] - dv[1]];
-        if dv[0].abs() + dv[1].abs() <= 1e-15 * (1.0 + v[0].abs() + v[1].abs()) {
-            break;
-        }
-    }
+    let v = solve_momentum_step(arm, tau, &m, p, g, hb, x.qd, dt);
+    let f = friction(arm, v);
     let dtq2 = hb * (v[0] * v[0] + v[0] * v[1]);
     let p1 = [
-        p[0] + dt * (tau[0] - fr[0] * v[0] - g[0]),
-        p[1] + dt * (tau[1] - fr[1] * v[1] - g[1] + dtq2),
+        p[0] + dt * (tau[0] - f[0] - g[0]),
+        p[1] + dt * (tau[1] - f[1] - g[1] + dtq2),
     ];
     let q1 = [x.q[0] + dt * v[0], x.q[1] + dt * v[1]];
     let qd1 = mass_matrix(arm, q1).solve(p1).unwrap_or(v);
     State { q: q1, qd: qd1 }
+}
+
+/// The rate `v` of [`semi_implicit_euler`]: the root of
+/// `R(v) = M v − p − dt (τ − F(v) − τ_g + ∂T/∂q(v))` by Newton from `v = q̇`. With Coulomb
+/// friction `R` is steep near `v = 0` and bends away from it, where a full Newton step can
+/// overshoot; each step is then halved until `|R|` falls (`R` is monotone in `v` for the
+/// steps in use, so this converges).
+#[allow(clippy::too_many_arguments)]
+fn solve_momentum_step(
+    arm: &Arm,
+    tau: Vec2,
+    m: &Mat2,
+    p: Vec2,
+    g: Vec2,
+    hb: f64,
+    start: Vec2,
+    dt: f64,
+) -> Vec2 {
+    let residual = |v: Vec2| {
+        let f = friction(arm, v);
+        let dtq2 = hb * (v[0] * v[0] + v[0] * v[1]);
+        let mv = m.mul_vec(v);
+        [
+            mv[0] - p[0] - dt * (tau[0] - f[0] - g[0]),
+            mv[1] - p[1] - dt * (tau[1] - f[1] - g[1] + dtq2),
+        ]
+    };
+    let size = |r: Vec2| r[0].abs() + r[1].abs();
+    let safeguarded = arm.has_coulomb();
+    let mut v = start;
+    let mut r = residual(v);
+    for _ in 0..if safeguarded { 60 } else { 8 } {
+        let fs = friction_slope(arm, v);
+        let jac = Mat2([
+            [m.0[0][0] + dt * fs[0], m.0[0][1]],
+            [
+                m.0[1][0] - dt * hb * (2.0 * v[0] + v[1]),
+                m.0[1][1] + dt * fs[1] - dt * hb * v[0],
+            ],
+        ]);
+        let Some(mut dv) = jac.solve(r) else { break };
+        let mut next = [v[0] - dv[0], v[1] - dv[1]];
+        let mut r_next = residual(next);
+        let mut halvings = 0;
+        while safeguarded && size(r_next) > size(r) && halvings < 40 {
+            dv = [0.5 * dv[0], 0.5 * dv[1]];
+            next = [v[0] - dv[0], v[1] - dv[1]];
+            r_next = residual(next);
+            halvings += 1;
+        }
+        (v, r) = (next, r_next);
+        if dv[0].abs() + dv[1].abs() <= 1e-15 * (1.0 + v[0].abs() + v[1].abs()) {
+            break;
+        }
+    }
+    v
 }
 
 /// One classic RK4 step of `q̈ = accel(t, x)`.

@@ -40,7 +40,7 @@ pub mod trajectory;
 pub mod trig;
 pub mod underactuated;
 
-pub use arm::{Arm, DhRow, Link};
+pub use arm::{Arm, DhRow, Inertia, Link};
 pub use control::Controller;
 pub use environment::{Environment, Wall};
 pub use error::{Error, Result};

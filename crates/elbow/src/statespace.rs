@@ -1,8 +1,8 @@
-//! State-space form `s = (q, q̇)`, `ṡ = f(s, τ) = (q̇, M⁻¹(τ − C q̇ − τ_g − B q̇))`, its
+//! State-space form `s = (q, q̇)`, `ṡ = f(s, τ) = (q̇, M⁻¹(τ − C q̇ − τ_g − F(q̇)))`, its
 //! linearisation and the equilibria under gravity.
 
 use crate::arm::Arm;
-use crate::dynamics::{forward_dynamics, mass_matrix};
+use crate::dynamics::{forward_dynamics, friction_slope, mass_matrix};
 use crate::error::Result;
 use crate::linalg::Vec2;
 use std::f64::consts::FRAC_PI_2;
@@ -55,13 +55,15 @@ pub struct Linearization {
 
 /// Analytic linearisation of the dynamics at `(s, τ)` (the state `s` passed as `x`).
 ///
-/// Differentiating `M q̈ = τ − n(q, q̇)` with `n = C q̇ + τ_g + B q̇`:
+/// Differentiating `M q̈ = τ − n(q, q̇)` with `n = C q̇ + τ_g + F(q̇)`:
 /// `∂q̈/∂s_j = M⁻¹ (−(∂M/∂x_j) q̈ − ∂n/∂s_j)`, `∂q̈/∂τ = M⁻¹`. Only `q2` enters `M` and
-/// `C`: `∂M/∂q2 = −b s2 [[2, 1], [1, 0]]`.
+/// `C`: `∂M/∂q2 = −b s2 [[2, 1], [1, 0]]` (the rotors add constants). The friction is
+/// diagonal, `∂F_i/∂q̇_i` = [`friction_slope`]: at rest the smoothed Coulomb term acts as a
+/// viscous one of `(2/π) c / v`, which is what an LQR design about an equilibrium sees.
 pub fn linearize(arm: &Arm, x: &State, tau: Vec2) -> Result<Linearization> {
     let qdd = forward_dynamics(arm, x.q, x.qd, tau)?;
     let k = &arm.k;
-    let fr = arm.friction();
+    let fr = friction_slope(arm, x.qd);
     let [q1, q2] = x.q;
     let [w1, w2] = x.qd;
     let (s2, c2) = q2.sin_cos();

@@ -221,28 +221,28 @@ impl SwingUp {
     /// The swing-up law alone (module docs), before saturation (N·m).
     ///
     /// Written out on one evaluation of the sines and cosines (this runs at every integrator
-    /// stage): with `c2 = cos q2` etc., `M = [[a + 2 b c2, d + b c2], [d + b c2, d]]`,
-    /// `n = C q̇ + g + B q̇` as in [`crate::dynamics::bias`], and `E = ½ q̇ᵀ M q̇ + g1 s1 + g2 s12`
+    /// stage): with `c2 = cos q2` etc., `M = [[a + 2 b c2, e + b c2], [e + b c2, d]]`,
+    /// `n = C q̇ + g + F(q̇)` as in [`crate::dynamics::bias`], and `E = ½ q̇ᵀ M q̇ + g1 s1 + g2 s12`
     /// as in [`crate::dynamics::energy`].
     #[inline]
     pub fn pump(&self, arm: &Arm, x: &State) -> Vec2 {
         let (a, p) = (self.a, 1 - self.a);
         let g = &self.gains;
         let k = &arm.k;
-        let fr = arm.friction();
+        let fr = crate::dynamics::friction(arm, x.qd);
         let [w1, w2] = x.qd;
         let (s1, c1) = sin_cos(x.q[0]);
         let (s2, c2) = sin_cos(x.q[1]);
         let (s12, c12) = (s1 * c2 + c1 * s2, c1 * c2 - s1 * s2);
         // M(q).
         let bc = k.b * c2;
-        let m = [[k.a + 2.0 * bc, k.d + bc], [k.d + bc, k.d]];
-        // Bias n = C q̇ + g + B q̇.
+        let m = [[k.a + 2.0 * bc, k.e + bc], [k.e + bc, k.d]];
+        // Bias n = C q̇ + g + F(q̇).
         let h = k.b * s2;
         let gt2 = k.g2 * c12;
         let n = [
-            -h * (2.0 * w1 * w2 + w2 * w2) + k.g1 * c1 + gt2 + fr[0] * w1,
-            h * w1 * w1 + gt2 + fr[1] * w2,
+            -h * (2.0 * w1 * w2 + w2 * w2) + k.g1 * c1 + gt2 + fr[0],
+            h * w1 * w1 + gt2 + fr[1],
         ];
         // Energy T + V, with V = 0 at the base's height.
         let kinetic = 0.5 * (m[0][0] * w1 * w1 + 2.0 * m[0][1] * w1 * w2 + m[1][1] * w2 * w2);

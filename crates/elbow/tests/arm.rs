@@ -1,7 +1,7 @@
 //! Parameter validation: every rule, with the field, the value and the rule in the error.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use elbow::{Arm, Error, Link};
+use elbow::{Arm, Error, Inertia, Link};
 
 fn rod() -> Link {
     Link::uniform_rod(1.0, 1.0)
@@ -37,11 +37,10 @@ fn every_rule_names_its_field() {
             9.81,
             "link1.length",
         ),
-        (rod(), Link { com: 1.5, ..rod() }, 9.81, "link2.com"),
         (rod(), Link { com: -0.1, ..rod() }, 9.81, "link2.com"),
         (
             Link {
-                inertia: -1e-3,
+                inertia: Inertia::AboutCom(-1e-3),
                 ..rod()
             },
             rod(),
@@ -52,7 +51,7 @@ fn every_rule_names_its_field() {
             rod(),
             Link {
                 com: 0.0,
-                inertia: 0.0,
+                inertia: Inertia::AboutCom(0.0),
                 ..rod()
             },
             9.81,
@@ -70,7 +69,7 @@ fn every_rule_names_its_field() {
         (
             rod(),
             Link {
-                inertia: f64::INFINITY,
+                inertia: Inertia::AboutCom(f64::INFINITY),
                 ..rod()
             },
             9.81,
@@ -115,17 +114,20 @@ fn defaults_are_uniform_rods() {
             mass: 1.0,
             length: 1.0,
             com: 0.5,
-            inertia: 1.0 / 12.0
+            inertia: Inertia::AboutCom(1.0 / 12.0)
         }
     );
     assert_eq!(arm.gravity(), 9.81);
     let s = Arm::spong_acrobot();
     assert_eq!(
         (s.link2().length, s.link2().com, s.link2().inertia),
-        (2.0, 1.0, 0.33)
+        (2.0, 1.0, Inertia::AboutCom(0.33))
     );
     let g = Arm::gymnasium_acrobot();
-    assert_eq!((g.link1().inertia, g.gravity()), (1.0, 9.8));
+    assert_eq!(
+        (g.link1().inertia, g.gravity()),
+        (Inertia::AboutCom(1.0), 9.8)
+    );
     for name in Arm::PRESET_NAMES {
         assert!(Arm::preset_named(name).is_some(), "{name}");
     }

@@ -9,7 +9,7 @@
 
 use elbow::dynamics::{gravity, mass_matrix};
 use elbow::statespace::{gravity_equilibria, linearize};
-use elbow::{Arm, Integrator, Link, State, Vec2};
+use elbow::{Arm, Integrator, Inertia, Link, State, Vec2};
 
 fn arms() -> Vec<(&'static str, Arm)> {
     let lumpy = Arm::new(
@@ -17,13 +17,13 @@ fn arms() -> Vec<(&'static str, Arm)> {
             mass: 2.3,
             length: 0.9,
             com: 0.21,
-            inertia: 0.031,
+            inertia: Inertia::AboutCom(0.031),
         },
         Link {
             mass: 0.7,
             length: 1.4,
             com: 1.05,
-            inertia: 0.46,
+            inertia: Inertia::AboutCom(0.46),
         },
         9.81,
     )
@@ -191,7 +191,7 @@ fn with_lc2_zero_the_equilibria_are_two_lines() {
             mass: 0.5,
             length: 0.8,
             com: 0.0,
-            inertia: 0.02,
+            inertia: Inertia::AboutCom(0.02),
         },
         9.81,
     )

@@ -4,7 +4,7 @@
 mod common;
 use elbow::kinematics::*;
 use elbow::statics::*;
-use elbow::{dynamics, statespace, Arm, Integrator, Link, State};
+use elbow::{dynamics, statespace, Arm, Integrator, Inertia, Link, State};
 use proptest::prelude::*;
 
 fn wild() -> impl Strategy<Value = f64> {
@@ -28,7 +28,7 @@ proptest! {
 
     #[test]
     fn nothing_panics(p in proptest::collection::vec(wild(), 9), q in wild2(), qd in wild2(), v in wild2()) {
-        let link = |o: usize| Link { mass: p[o], length: p[o + 1], com: p[o + 2], inertia: p[o + 3] };
+        let link = |o: usize| Link { mass: p[o], length: p[o + 1], com: p[o + 2], inertia: Inertia::AboutCom(p[o + 3]) };
         let arm = Arm::new(link(0), link(4), p[8]).unwrap_or_default();
         let _ = ik_all(&arm, v);
         let _ = ik(&arm, v, ElbowBranch::Down);

@@ -4,7 +4,7 @@
 
 use elbow::dynamics::*;
 use elbow::kinematics::{jacobian, tip_position};
-use elbow::{Arm, Link};
+use elbow::{Arm, Inertia, Link};
 use serde_json::Value;
 
 fn reference() -> Value {
@@ -52,13 +52,13 @@ fn closed_form_dynamics_match_sympy() {
                 mass: f("m1"),
                 length: f("l1"),
                 com: f("lc1"),
-                inertia: f("I1"),
+                inertia: Inertia::AboutCom(f("I1")),
             },
             Link {
                 mass: f("m2"),
                 length: f("l2"),
                 com: f("lc2"),
-                inertia: f("I2"),
+                inertia: Inertia::AboutCom(f("I2")),
             },
             f("g"),
         )

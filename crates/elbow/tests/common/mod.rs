@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 #![allow(dead_code)]
 
-use elbow::{Arm, Link};
+use elbow::{Arm, Inertia, Link};
 use proptest::prelude::*;
 
 /// Random valid arms, well away from uniform rods as often as near them.
@@ -17,7 +17,7 @@ pub fn arm() -> impl Strategy<Value = Arm> {
                 mass: m,
                 length: l,
                 com: c * l,
-                inertia: i * m * l * l,
+                inertia: Inertia::AboutCom(i * m * l * l),
             };
             Arm::new(link(a), link(b), g).expect("strategy builds valid arms")
         })

@@ -39,9 +39,10 @@
 //! limit cycle, not a blow-up: the slope falls away from rest). [`Integrator::SemiImplicitEuler`]
 //! takes the friction at the new rate (implicitly, by a safeguarded Newton solve), so it is
 //! stable at any step; [`Integrator::DormandPrince45`] stays stable by shortening its steps,
-//! at a cost. For DFKI's hardware acrobot (`c ≈ 0.15, 0.12` N·m, `v = 0.01` rad/s, rotors)
-//! `λ_max ≈ 700 /s` at the hanging pose: RK4 at the leaderboard's `dt = 2` ms is stable,
-//! at 5 ms it chatters (`tests/friction.rs` checks both sides of the bound).
+//! at a cost. `λ` depends on the pose through `M(q)`. For DFKI's hardware acrobot
+//! (`c = 0.25, 0.19` N·m, `v = 0.01` rad/s, rotors with `n = 6, −6`) `λ_max ≈ 1130 /s` at the
+//! hanging pose: RK4 is stable up to `dt ≈ 2.4` ms (the leaderboard's 2 ms is inside),
+//! explicit Euler up to 1.7 ms (`tests/friction.rs` checks both sides of each bound).
 
 use crate::arm::Arm;
 use crate::dynamics::{forward_dynamics_unchecked, friction, friction_slope, gravity, mass_matrix};

@@ -571,7 +571,8 @@ def run_checks(verbose=False):
         done.append(section)
         if verbose:
             print("  ok", section)
-    return done
+    import derive_arm_model  # §12 lives in its own file (it imports this one)
+    return done + derive_arm_model.run_checks(verbose)
 
 
 # ------------------------------------------------------------------------------------------

@@ -297,7 +297,7 @@ fn dynamics_shape_and_values() {
     ]);
     assert_eq!(
         keys(&v),
-        ["mass_matrix", "coriolis", "gravity", "qdd", "energy"]
+        ["mass_matrix", "coriolis", "gravity", "friction", "qdd", "energy"]
     );
     assert_eq!(keys(&v["energy"]), ["kinetic", "potential", "total"]);
     let arm = elbow::Arm::default();
@@ -309,11 +309,12 @@ fn dynamics_shape_and_values() {
     assert!(close(v2(&v["coriolis"]), c, 1e-13));
     let qdd = elbow::dynamics::forward_dynamics(&arm, q, qd, [1.0, 2.0]).unwrap();
     assert!(close(v2(&v["qdd"]), qdd, 1e-12));
-    // M q̈ + C q̇ + g = τ, from the printed numbers alone.
+    // M q̈ + C q̇ + g + F = τ, from the printed numbers alone.
     let (mm, g, a) = (v["mass_matrix"].clone(), v2(&v["gravity"]), v2(&v["qdd"]));
+    let f = v2(&v["friction"]);
     for i in 0..2 {
         let row = v2(&mm[i]);
-        let tau = row[0] * a[0] + row[1] * a[1] + v2(&v["coriolis"])[i] + g[i];
+        let tau = row[0] * a[0] + row[1] * a[1] + v2(&v["coriolis"])[i] + g[i] + f[i];
         assert!((tau - [1.0, 2.0][i]).abs() < 1e-11, "{tau}");
     }
     let e = &v["energy"];

@@ -265,9 +265,12 @@ function armToml(prefix) {
   t.push(`friction = ${tomlPair(a.friction)}`);
   if (a.torque_limit !== null) t.push(`torque_limit = ${tomlPair([a.torque_limit, a.torque_limit])}`);
   t.push(`actuated = [${a.actuated.join(", ")}]`);
+  t.push(`coulomb = ${tomlPair(a.coulomb)}`, `coulomb_speed = ${tomlNum(a.coulomb_speed)}`);
+  t.push(`rotor_inertia = ${tomlPair(a.rotor_inertia)}`, `gear_ratio = ${tomlPair(a.gear_ratio)}`);
   for (const k of ["link1", "link2"]) {
     t.push(`[${prefix ? "arm." : ""}${k}]`);
-    for (const f of ["mass", "length", "com", "inertia"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
+    for (const f of ["mass", "length", "com"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
+    t.push(`${a[k].about} = ${tomlNum(a[k].inertia)}`);
   }
   return t.join("\n") + "\n";
 }
@@ -277,12 +280,15 @@ function readArmFields() {
     if (!Number.isFinite(x)) throw new Error(`arm: ${id} = "${$(id).value}" is not a number`);
     return x;
   };
-  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia") });
+  // inertia is about the centre of mass or the joint, as the link's "about" selector says.
+  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia"), about: $(p + "-about").value });
   // An empty torque limit is "no limit"; anything else must be a number the server checks.
   const lim = $("torque-limit").value.trim();
   return {
     gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
     friction: [v("b1"), v("b2")],
+    coulomb: [v("c1"), v("c2")], coulomb_speed: v("cv"),
+    rotor_inertia: [v("ir1"), v("ir2")], gear_ratio: [v("n1"), v("n2")],
     torque_limit: lim === "" ? null : v("torque-limit"),
     actuated: $("actuated").value.split(",").map((x) => x === "true"),
   };
@@ -294,8 +300,17 @@ function fillArmFields(a) {
   // One limit field for both joints: the larger of the two (an arm file's limits usually match).
   $("torque-limit").value = a.torque_limit ? Math.max(a.torque_limit[0], a.torque_limit[1]) : "";
   $("actuated").value = (a.actuated || [true, true]).join(",");
-  for (const [p, k] of [["l1", "link1"], ["l2", "link2"]])
-    for (const f of ["mass", "length", "com", "inertia"]) $(`${p}-${f}`).value = +a[k][f].toPrecision(6);
+  const pairOf = (x, d) => x || [d, d];
+  const [c, ir, n] = [pairOf(a.coulomb, 0), pairOf(a.rotor_inertia, 0), pairOf(a.gear_ratio, 1)];
+  $("c1").value = c[0]; $("c2").value = c[1]; $("cv").value = a.coulomb_speed || 0.01;
+  $("ir1").value = ir[0]; $("ir2").value = ir[1]; $("n1").value = n[0]; $("n2").value = n[1];
+  for (const [p, k] of [["l1", "link1"], ["l2", "link2"]]) {
+    for (const f of ["mass", "length", "com"]) $(`${p}-${f}`).value = +a[k][f].toPrecision(6);
+    // Shown as given: about the joint for an identified arm, else about the centre of mass.
+    const about = "joint_inertia" in a[k] ? "joint_inertia" : "inertia";
+    $(`${p}-about`).value = about;
+    $(`${p}-inertia`).value = +a[k][about].toPrecision(6);
+  }
 }
 function applyArm() {
   let toml;

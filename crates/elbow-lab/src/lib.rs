@@ -263,10 +263,20 @@ async fn setup(AxState(shared): AxState<Arc<Shared>>, headers: HeaderMap) -> Res
 
 /// An arm's parameters, as the arm file names them.
 pub fn arm_json(a: &Arm) -> serde_json::Value {
-    let link = |l: &elbow::Link| json!({ "mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia });
+    // The inertia under the key it was given with: "inertia" (about the centre of mass) or
+    // "joint_inertia" (about the joint).
+    let link = |l: &elbow::Link| {
+        let mut v = json!({ "mass": l.mass, "length": l.length, "com": l.com });
+        v[l.inertia.key()] = json!(l.inertia.value());
+        v
+    };
     json!({
         "gravity": a.gravity(),
         "friction": a.friction(),
+        "coulomb": a.coulomb(),
+        "coulomb_speed": a.coulomb_speed(),
+        "rotor_inertia": a.rotor_inertia(),
+        "gear_ratio": a.gear_ratio(),
         "torque_limit": a.torque_limit(),
         "actuated": a.actuated(),
         "link1": link(a.link1()),

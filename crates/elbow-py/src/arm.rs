@@ -4,36 +4,59 @@
 //! defaults, unknown keys rejected, errors as `NAME:LINE:COL: message`).
 
 use crate::value_error;
-use elbow::{Arm, Link};
+use elbow::{Arm, Inertia, Link};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-/// A link from the file's or the keywords' values: `com` defaults to `l/2`, `inertia` to
-/// `m l²/12` (a uniform rod), as in the arm file format.
-fn link_from(mass: f64, length: f64, com: Option<f64>, inertia: Option<f64>) -> Link {
+/// A link from the file's or the keywords' values: `com` defaults to `l/2`; the inertia is
+/// `inertia` (about the centre of mass) or `joint_inertia` (about the joint), at most one of
+/// them, default `m l²/12` about the centre of mass (a uniform rod), as in the arm file format.
+fn link_from(
+    name: &str,
+    mass: f64,
+    length: f64,
+    com: Option<f64>,
+    inertia: Option<f64>,
+    joint_inertia: Option<f64>,
+) -> PyResult<Link> {
     let rod = Link::uniform_rod(mass, length);
-    Link {
+    let inertia = match (inertia, joint_inertia) {
+        (Some(_), Some(_)) => {
+            return Err(value_error(format!(
+                "{name}: give inertia (about the centre of mass) or joint_inertia (about the joint), not both"
+            )))
+        }
+        (Some(i), None) => Inertia::AboutCom(i),
+        (None, Some(j)) => Inertia::AboutJoint(j),
+        (None, None) => rod.inertia,
+    };
+    Ok(Link {
         mass,
         length,
         com: com.unwrap_or(rod.com),
-        inertia: inertia.unwrap_or(rod.inertia),
-    }
+        inertia,
+    })
 }
 
-fn build(
-    l1: Link,
-    l2: Link,
-    g: f64,
-    friction: Option<[f64; 2]>,
-    limit: Option<[f64; 2]>,
-) -> elbow::Result<Arm> {
-    Arm::new(l1, l2, g)
-        .and_then(|a| match friction {
-            Some(f) => a.with_friction(f),
-            None => Ok(a),
-        })
-        .and_then(|a| a.with_torque_limits(limit))
+/// The arm-wide parameters beyond the links, as the keywords give them.
+struct Extras {
+    friction: [f64; 2],
+    torque_limit: Option<[f64; 2]>,
+    actuated: [bool; 2],
+    coulomb: [f64; 2],
+    coulomb_speed: f64,
+    rotor_inertia: [f64; 2],
+    gear_ratio: [f64; 2],
+}
+
+fn build(l1: Link, l2: Link, g: f64, x: &Extras) -> elbow::Result<Arm> {
+    Arm::new(l1, l2, g)?
+        .with_friction(x.friction)?
+        .with_torque_limits(x.torque_limit)?
+        .with_actuated(x.actuated)?
+        .with_coulomb(x.coulomb, x.coulomb_speed)?
+        .with_rotors(x.rotor_inertia, x.gear_ratio)
 }
 
 /// Parse an arm file's `text` with the CLI's own reader; `name` prefixes every message
@@ -49,12 +72,18 @@ fn toml_float(v: f64) -> String {
 
 /// Parameters of a planar two-link revolute arm (SI units), validated when built.
 ///
-/// `Arm(link1=None, link2=None, gravity=9.81, friction=(0, 0), torque_limit=None)`: each link is
-/// a dict with `mass` (kg, > 0), `length` (m, > 0), and optional `com` (m from the link's own
-/// joint, default `length/2`) and `inertia` (kg·m² about the centre of mass, default
-/// `mass·length²/12`); `gravity` (m/s², ≥ 0, along −y); `friction` viscous joint coefficients
-/// (N·m·s/rad); `torque_limit` symmetric joint torque limits (N·m) or None. Omitted links are
-/// uniform 1 kg, 1 m rods. Also `Arm.from_toml`, `Arm.from_file`, `Arm.preset`.
+/// `Arm(link1=None, link2=None, gravity=9.81, friction=(0, 0), torque_limit=None,
+/// actuated=(True, True), coulomb=(0, 0), coulomb_speed=0.01, rotor_inertia=(0, 0),
+/// gear_ratio=(1, 1))`: each link is a dict with `mass` (kg, > 0), `length` (m, > 0), and
+/// optional `com` (m from the link's own joint, default `length/2`, may exceed the length) and
+/// either `inertia` (kg·m² about the centre of mass, default `mass·length²/12`) or
+/// `joint_inertia` (kg·m² about the joint); `gravity` (m/s², ≥ 0, along −y); `friction`
+/// viscous joint coefficients (N·m·s/rad); `torque_limit` symmetric joint torque limits (N·m)
+/// or None; `actuated` which joints have a motor; `coulomb` the Coulomb friction sizes `c`
+/// (N·m) of `c (2/π) atan(q̇ / coulomb_speed)`; `rotor_inertia` (kg·m²) and `gear_ratio`
+/// (signed) of motor rotors (`M11 += n1² Ir1 + Ir2`, `M12 += n2 Ir2`, `M22 += n2² Ir2`).
+/// Omitted links are uniform 1 kg, 1 m rods. Also `Arm.from_toml`, `Arm.from_file`,
+/// `Arm.preset`.
 #[pyclass(frozen, name = "Arm", module = "elbow")]
 #[derive(Clone)]
 pub struct PyArm {
@@ -68,10 +97,10 @@ fn link_from_dict(name: &str, d: Option<&Bound<'_, PyAny>>) -> PyResult<Link> {
     };
     let d = d.cast::<PyDict>().map_err(|_| {
         PyTypeError::new_err(format!(
-            "{name} must be a dict with keys mass, length, com, inertia"
+            "{name} must be a dict with keys mass, length, com, inertia or joint_inertia"
         ))
     })?;
-    let mut vals: [Option<f64>; 4] = [None; 4];
+    let mut vals: [Option<f64>; 5] = [None; 5];
     for (k, v) in d.iter() {
         let key: String = k.extract()?;
         let slot = match key.as_str() {
@@ -79,9 +108,10 @@ fn link_from_dict(name: &str, d: Option<&Bound<'_, PyAny>>) -> PyResult<Link> {
             "length" => 1,
             "com" => 2,
             "inertia" => 3,
+            "joint_inertia" => 4,
             other => {
                 return Err(value_error(format!(
-                    "{name}: unknown key '{other}', expected one of mass, length, com, inertia"
+                    "{name}: unknown key '{other}', expected one of mass, length, com, inertia, joint_inertia"
                 )))
             }
         };
@@ -93,12 +123,14 @@ fn link_from_dict(name: &str, d: Option<&Bound<'_, PyAny>>) -> PyResult<Link> {
     let need = |i: usize, key: &str| {
         vals[i].ok_or_else(|| value_error(format!("{name}: missing key '{key}'")))
     };
-    Ok(link_from(
+    link_from(
+        name,
         need(0, "mass")?,
         need(1, "length")?,
         vals[2],
         vals[3],
-    ))
+        vals[4],
+    )
 }
 
 fn link_dict<'py>(py: Python<'py>, l: &Link) -> PyResult<Bound<'py, PyDict>> {
@@ -106,7 +138,7 @@ fn link_dict<'py>(py: Python<'py>, l: &Link) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("mass", l.mass)?;
     d.set_item("length", l.length)?;
     d.set_item("com", l.com)?;
-    d.set_item("inertia", l.inertia)?;
+    d.set_item(l.inertia.key(), l.inertia.value())?;
     Ok(d)
 }
 
@@ -120,24 +152,35 @@ fn py_float_repr(v: f64) -> String {
 #[pymethods]
 impl PyArm {
     #[new]
-    #[pyo3(signature = (link1=None, link2=None, gravity=9.81, friction=(0.0, 0.0), torque_limit=None))]
+    #[pyo3(signature = (link1=None, link2=None, gravity=9.81, friction=(0.0, 0.0), torque_limit=None,
+                        actuated=(true, true), coulomb=(0.0, 0.0), coulomb_speed=Arm::DEFAULT_COULOMB_SPEED,
+                        rotor_inertia=(0.0, 0.0), gear_ratio=(1.0, 1.0)))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         link1: Option<&Bound<'_, PyAny>>,
         link2: Option<&Bound<'_, PyAny>>,
         gravity: f64,
         friction: (f64, f64),
         torque_limit: Option<(f64, f64)>,
+        actuated: (bool, bool),
+        coulomb: (f64, f64),
+        coulomb_speed: f64,
+        rotor_inertia: (f64, f64),
+        gear_ratio: (f64, f64),
     ) -> PyResult<PyArm> {
         let l1 = link_from_dict("link1", link1)?;
         let l2 = link_from_dict("link2", link2)?;
-        let inner = build(
-            l1,
-            l2,
-            gravity,
-            Some([friction.0, friction.1]),
-            torque_limit.map(|t| [t.0, t.1]),
-        )
-        .map_err(value_error)?;
+        let pair = |p: (f64, f64)| [p.0, p.1];
+        let extras = Extras {
+            friction: pair(friction),
+            torque_limit: torque_limit.map(pair),
+            actuated: [actuated.0, actuated.1],
+            coulomb: pair(coulomb),
+            coulomb_speed,
+            rotor_inertia: pair(rotor_inertia),
+            gear_ratio: pair(gear_ratio),
+        };
+        let inner = build(l1, l2, gravity, &extras).map_err(value_error)?;
         Ok(PyArm { inner })
     }
 
@@ -164,7 +207,9 @@ impl PyArm {
     }
 
     /// A built-in arm: `"default"` (two uniform 1 kg, 1 m rods, g = 9.81), `"spong"` (Drake's
-    /// acrobot), `"gymnasium"` (Gymnasium's Acrobot-v1 links, g = 9.8).
+    /// acrobot), `"gymnasium"` (Gymnasium's Acrobot-v1 links, g = 9.8), `"dfki-acrobot"` and
+    /// `"dfki-pendubot"` (the RealAIGym leaderboard's arms, in elbow's angles: hanging is
+    /// `q1 = −π/2`).
     #[staticmethod]
     fn preset(name: &str) -> PyResult<PyArm> {
         Arm::preset_named(name)
@@ -183,12 +228,13 @@ impl PyArm {
         Arm::PRESET_NAMES.to_vec()
     }
 
-    /// Link 1 (base to elbow): dict of mass (kg), length (m), com (m), inertia (kg·m²).
+    /// Link 1 (base to elbow): dict of mass (kg), length (m), com (m), and inertia (kg·m²,
+    /// about the centre of mass) or joint_inertia (about the joint), whichever it was given.
     #[getter]
     fn link1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         link_dict(py, self.inner.link1())
     }
-    /// Link 2 (elbow to tip): dict of mass (kg), length (m), com (m), inertia (kg·m²).
+    /// Link 2 (elbow to tip): dict as for `link1`.
     #[getter]
     fn link2<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         link_dict(py, self.inner.link2())
@@ -203,6 +249,35 @@ impl PyArm {
     fn friction(&self) -> (f64, f64) {
         let f = self.inner.friction();
         (f[0], f[1])
+    }
+    /// Which joints have a motor, e.g. (False, True) for an acrobot.
+    #[getter]
+    fn actuated(&self) -> (bool, bool) {
+        let a = self.inner.actuated();
+        (a[0], a[1])
+    }
+    /// Coulomb friction sizes c (N·m) of `c (2/π) atan(q̇ / coulomb_speed)`.
+    #[getter]
+    fn coulomb(&self) -> (f64, f64) {
+        let c = self.inner.coulomb();
+        (c[0], c[1])
+    }
+    /// The Coulomb speed scale v (rad/s).
+    #[getter]
+    fn coulomb_speed(&self) -> f64 {
+        self.inner.coulomb_speed()
+    }
+    /// Rotor inertias Ir (kg·m²).
+    #[getter]
+    fn rotor_inertia(&self) -> (f64, f64) {
+        let r = self.inner.rotor_inertia();
+        (r[0], r[1])
+    }
+    /// Gear ratios n of the rotors (signed).
+    #[getter]
+    fn gear_ratio(&self) -> (f64, f64) {
+        let n = self.inner.gear_ratio();
+        (n[0], n[1])
     }
     /// Symmetric joint torque limits (N·m), or None.
     #[getter]
@@ -226,26 +301,36 @@ impl PyArm {
         self.inner.inner_reach()
     }
 
-    /// The arm as an arm file (TOML) that `Arm.from_toml` reads back to an equal arm.
+    /// The arm as an arm file (TOML) that `Arm.from_toml` reads back to an equal arm. Keys
+    /// at their defaults (no Coulomb friction, no rotors, both joints driven) are left out.
     fn to_toml(&self) -> String {
         let a = &self.inner;
+        let pair = |v: [f64; 2]| format!("[{}, {}]", toml_float(v[0]), toml_float(v[1]));
         let mut s = format!("gravity = {}\n", toml_float(a.gravity()));
-        let f = a.friction();
-        s += &format!("friction = [{}, {}]\n", toml_float(f[0]), toml_float(f[1]));
+        s += &format!("friction = {}\n", pair(a.friction()));
         if let Some(t) = a.torque_limit() {
-            s += &format!(
-                "torque_limit = [{}, {}]\n",
-                toml_float(t[0]),
-                toml_float(t[1])
-            );
+            s += &format!("torque_limit = {}\n", pair(t));
+        }
+        if a.actuated() != [true, true] {
+            let [x, y] = a.actuated();
+            s += &format!("actuated = [{x}, {y}]\n");
+        }
+        if a.has_coulomb() || a.coulomb_speed() != Arm::DEFAULT_COULOMB_SPEED {
+            s += &format!("coulomb = {}\n", pair(a.coulomb()));
+            s += &format!("coulomb_speed = {}\n", toml_float(a.coulomb_speed()));
+        }
+        if a.rotor_inertia() != [0.0, 0.0] || a.gear_ratio() != [1.0, 1.0] {
+            s += &format!("rotor_inertia = {}\n", pair(a.rotor_inertia()));
+            s += &format!("gear_ratio = {}\n", pair(a.gear_ratio()));
         }
         for (name, l) in [("link1", a.link1()), ("link2", a.link2())] {
             s += &format!(
-                "\n[{name}]\nmass = {}\nlength = {}\ncom = {}\ninertia = {}\n",
+                "\n[{name}]\nmass = {}\nlength = {}\ncom = {}\n{} = {}\n",
                 toml_float(l.mass),
                 toml_float(l.length),
                 toml_float(l.com),
-                toml_float(l.inertia)
+                l.inertia.key(),
+                toml_float(l.inertia.value())
             );
         }
         s
@@ -255,25 +340,42 @@ impl PyArm {
         let a = &self.inner;
         let link = |l: &Link| {
             format!(
-                "{{'mass': {}, 'length': {}, 'com': {}, 'inertia': {}}}",
+                "{{'mass': {}, 'length': {}, 'com': {}, '{}': {}}}",
                 py_float_repr(l.mass),
                 py_float_repr(l.length),
                 py_float_repr(l.com),
-                py_float_repr(l.inertia)
+                l.inertia.key(),
+                py_float_repr(l.inertia.value())
             )
         };
-        let f = a.friction();
-        let t = match a.torque_limit() {
-            Some(t) => format!("({}, {})", py_float_repr(t[0]), py_float_repr(t[1])),
-            None => "None".into(),
-        };
+        let pair = |v: [f64; 2]| format!("({}, {})", py_float_repr(v[0]), py_float_repr(v[1]));
+        let t = a.torque_limit().map_or("None".into(), pair);
+        let mut extra = String::new();
+        if a.actuated() != [true, true] {
+            let py_bool = |b: bool| if b { "True" } else { "False" };
+            let [x, y] = a.actuated();
+            extra += &format!(", actuated=({}, {})", py_bool(x), py_bool(y));
+        }
+        if a.has_coulomb() || a.coulomb_speed() != Arm::DEFAULT_COULOMB_SPEED {
+            extra += &format!(
+                ", coulomb={}, coulomb_speed={}",
+                pair(a.coulomb()),
+                py_float_repr(a.coulomb_speed())
+            );
+        }
+        if a.rotor_inertia() != [0.0, 0.0] || a.gear_ratio() != [1.0, 1.0] {
+            extra += &format!(
+                ", rotor_inertia={}, gear_ratio={}",
+                pair(a.rotor_inertia()),
+                pair(a.gear_ratio())
+            );
+        }
         format!(
-            "Arm(link1={}, link2={}, gravity={}, friction=({}, {}), torque_limit={t})",
+            "Arm(link1={}, link2={}, gravity={}, friction={}, torque_limit={t}{extra})",
             link(a.link1()),
             link(a.link2()),
             py_float_repr(a.gravity()),
-            py_float_repr(f[0]),
-            py_float_repr(f[1]),
+            pair(a.friction()),
         )
     }
 

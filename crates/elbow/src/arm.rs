@@ -1,5 +1,11 @@
-//! Arm parameters: two links, gravity, joint friction, torque limits and which joints have
-//! motors (an acrobot or a pendubot has one passive joint).
+//! Arm parameters: two links (inertia about the centre of mass or about the joint), gravity,
+//! viscous and Coulomb joint friction, motor rotors behind gearboxes, torque limits and which
+//! joints have motors (an acrobot or a pendubot has one passive joint).
+//!
+//! Validity is what the dynamics need, no more: masses and lengths `> 0`, `g ≥ 0`, and a mass
+//! matrix `M(q)` positive definite at every `q` (a closed-form condition, see
+//! [`Error::NotPositiveDefinite`]). An identified arm may have a centre of mass past the tip or
+//! an implied negative inertia about a centre of mass ([`Link::is_physically_consistent`]).
 //!
 //! The arm is constant data. It is validated once, when built, and caches the handful of
 //! parameter combinations the dynamics use, so that the hot paths only multiply.

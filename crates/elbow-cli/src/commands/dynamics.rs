@@ -1,9 +1,11 @@
 //! `elbow dynamics Q1 Q2 QD1 QD2 [--tau T1 T2]` →
-//! `{"mass_matrix":[[m11,m12],[m21,m22]],"coriolis":[c1,c2],"gravity":[g1,g2],"qdd":[a1,a2],
-//!   "energy":{"kinetic":k,"potential":v,"total":e}}`.
+//! `{"mass_matrix":[[m11,m12],[m21,m22]],"coriolis":[c1,c2],"gravity":[g1,g2],
+//!   "friction":[f1,f2],"qdd":[a1,a2],"energy":{"kinetic":k,"potential":v,"total":e}}`.
 //!
-//! `coriolis` is the vector `C(q, q̇) q̇`; `qdd` uses `τ` (zero without `--tau`) and includes
-//! the arm's friction. With `--absolute` every quantity is the absolute-angle form
+//! `coriolis` is the vector `C(q, q̇) q̇`; `friction` the joint friction torques
+//! `F_i = b_i q̇_i + c_i (2/π) atan(q̇_i / v)` (viscous and Coulomb, N·m); `qdd` uses `τ` (zero
+//! without `--tau`) and includes the friction. `mass_matrix` and the kinetic energy include the
+//! rotors. With `--absolute` every quantity is the absolute-angle form
 //! (`M_abs`, `c_abs`, `g_abs`, `θ̈`) and `--tau` gives the generalised forces `[τ1 − τ2, τ2]`.
 
 use crate::context::{finite, finite_result, matrix_rows, pair, sig, typed, Context, Joints};
@@ -33,13 +35,14 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     // Rates convert like angles: the map between conventions is linear.
     let qd = ctx.q_in([a.qd1, a.qd2]);
     let tau = a.tau.as_ref().map_or([0.0, 0.0], |t| [t[0], t[1]]);
-    let (m, c, g, qdd) = if ctx.absolute {
+    let (m, c, g, f, qdd) = if ctx.absolute {
         let (th, thd) = (to_absolute(q), to_absolute(qd));
         let qdd_abs = absolute::forward_dynamics(arm, th, thd, tau)?;
         (
             absolute::mass_matrix(arm, th),
             absolute::coriolis(arm, th, thd),
             absolute::gravity(arm, th),
+            absolute::friction(arm, thd),
             to_relative(qdd_abs),
         )
     } else {
@@ -47,6 +50,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             dynamics::mass_matrix(arm, q),
             dynamics::coriolis(arm, q, qd),
             dynamics::gravity(arm, q),
+            dynamics::friction(arm, qd),
             dynamics::forward_dynamics(arm, q, qd, tau)?,
         )
     };
@@ -68,6 +72,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             c[1],
             g[0],
             g[1],
+            f[0],
+            f[1],
             qdd[0],
             qdd[1],
             e.kinetic,
@@ -80,6 +86,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             "mass_matrix": m.0,
             "coriolis": c,
             "gravity": g,
+            "friction": f,
             "qdd": qdd,
             "energy": {"kinetic": e.kinetic, "potential": e.potential, "total": e.total},
         }));
@@ -90,6 +97,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         println!("       {r1}");
         println!("C qd = {} N m", pair(c));
         println!("g    = {} N m", pair(g));
+        println!("F    = {} N m (friction)", pair(f));
         println!("qdd  = {} {u}/s^2", pair(qdd));
         println!(
             "energy: kinetic {} J, potential {} J, total {} J",

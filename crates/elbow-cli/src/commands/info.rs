@@ -1,4 +1,8 @@
 //! `elbow info`: the arm's parameters, reach, workspace and DH table.
+//!
+//! An identified link whose inertia about the joint is below `m lc²` (an implied negative
+//! inertia about its centre of mass) is simulated as given: `info` says so on standard error
+//! (`warning: ...`) and in the JSON's `warnings`, and does not refuse it.
 
 use crate::context::{sig, Context};
 use crate::error::CliResult;
@@ -10,12 +14,20 @@ pub fn run(ctx: &Context) -> CliResult<()> {
     let w = Workspace::of(arm);
     let dh = arm.dh_table();
     if ctx.json {
-        let link = |l: &elbow::Link| json!({"mass": l.mass, "length": l.length, "com": l.com, "inertia": l.inertia});
+        let link = |l: &elbow::Link| {
+            json!({"mass": l.mass, "length": l.length, "com": l.com,
+                   "inertia": l.inertia_about_com(), "joint_inertia": l.inertia_about_joint()})
+        };
         ctx.print_json(&json!({
             "link1": link(arm.link1()),
             "link2": link(arm.link2()),
             "gravity": arm.gravity(),
             "friction": arm.friction(),
+            "coulomb": arm.coulomb(),
+            "coulomb_speed": arm.coulomb_speed(),
+            "rotor_inertia": arm.rotor_inertia(),
+            "gear_ratio": arm.gear_ratio(),
+            "warnings": warnings(arm),
             "torque_limit": arm.torque_limit(),
             "actuated": arm.actuated(),
             "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()},
@@ -24,19 +36,42 @@ pub fn run(ctx: &Context) -> CliResult<()> {
         }));
         return Ok(());
     }
-    println!("link   mass(kg)  length(m)  com(m)  inertia(kg m^2, about com)");
+    for w in warnings(arm) {
+        eprintln!("warning: {w}");
+    }
+    println!("link   mass(kg)  length(m)  com(m)  inertia(kg m^2, about com)  (about the joint)");
     for (name, l) in [("1", arm.link1()), ("2", arm.link2())] {
         println!(
-            "{name:<6} {:<9} {:<10} {:<7} {}",
+            "{name:<6} {:<9} {:<10} {:<7} {:<27} {}",
             sig(l.mass),
             sig(l.length),
             sig(l.com),
-            sig(l.inertia)
+            sig(l.inertia_about_com()),
+            sig(l.inertia_about_joint())
         );
     }
     println!("gravity {} m/s^2 along -y", sig(arm.gravity()));
     let f = arm.friction();
     println!("friction [{}, {}] N m s/rad", sig(f[0]), sig(f[1]));
+    if arm.has_coulomb() {
+        let c = arm.coulomb();
+        println!(
+            "coulomb [{}, {}] N m, c (2/pi) atan(qd / {} rad/s)",
+            sig(c[0]),
+            sig(c[1]),
+            sig(arm.coulomb_speed())
+        );
+    }
+    let (ir, n) = (arm.rotor_inertia(), arm.gear_ratio());
+    if ir != [0.0, 0.0] {
+        println!(
+            "rotors: inertia [{}, {}] kg m^2, gear ratio [{}, {}]",
+            sig(ir[0]),
+            sig(ir[1]),
+            sig(n[0]),
+            sig(n[1])
+        );
+    }
     match arm.torque_limit() {
         Some(t) => println!("torque limits [{}, {}] N m", sig(t[0]), sig(t[1])),
         None => println!("torque limits none"),
@@ -74,4 +109,22 @@ pub fn run(ctx: &Context) -> CliResult<()> {
         );
     }
     Ok(())
+}
+
+/// What `info` warns about without refusing: links that are dynamically valid (the arm's mass
+/// matrix is positive definite) but not physically consistent (`I_c = J − m lc² < 0`).
+fn warnings(arm: &elbow::Arm) -> Vec<String> {
+    [("link1", arm.link1()), ("link2", arm.link2())]
+        .into_iter()
+        .filter(|(_, l)| !l.is_physically_consistent())
+        .map(|(name, l)| {
+            format!(
+                "{name}: inertia about the centre of mass {} kg m^2 < 0 (joint inertia {} < m lc^2 = {}): \
+                 dynamically valid, not physically consistent",
+                sig(l.inertia_about_com()),
+                sig(l.inertia_about_joint()),
+                sig(l.mass * l.com * l.com)
+            )
+        })
+        .collect()
 }

@@ -1,17 +1,26 @@
-//! MuJoCo MJCF, with the arm's gravity, joint damping and torque limits, RK4 at 1 ms.
+//! MuJoCo MJCF, with the arm's gravity, joint damping, dry friction, rotor armature and
+//! torque limits, RK4 at 1 ms.
 
-use super::{principal_moments, Exporter};
+use super::{limitation_comments, principal_moments, Exporter, Format};
 use elbow::{Arm, Link};
 use std::fmt::Write;
 
 pub struct Mjcf;
 
-fn body_head(out: &mut String, indent: &str, name: &str, x: f64, l: &Link, joint: &str, b: f64) {
-    let (ixx, iyy, izz) = principal_moments(l.inertia);
+/// A joint's `damping`, `frictionloss` and `armature` (N·m·s/rad, N·m, kg·m²).
+struct JointTerms {
+    damping: f64,
+    frictionloss: f64,
+    armature: f64,
+}
+
+fn body_head(out: &mut String, indent: &str, name: &str, x: f64, l: &Link, joint: &str, j: JointTerms) {
+    let (ixx, iyy, izz) = principal_moments(l.inertia_about_com());
+    let (b, fl, arm) = (j.damping, j.frictionloss, j.armature);
     let _ = write!(
         out,
         r#"{indent}<body name="{name}" pos="{x} 0 0">
-{indent}  <joint name="{joint}" type="hinge" axis="0 -1 0" damping="{b}"/>
+{indent}  <joint name="{joint}" type="hinge" axis="0 -1 0" damping="{b}" frictionloss="{fl}" armature="{arm}"/>
 {indent}  <inertial pos="{lc} 0 0" mass="{m}" diaginertia="{ixx} {iyy} {izz}"/>
 {indent}  <geom type="capsule" fromto="0 0 0 {len} 0 0" size="0.02" contype="0" conaffinity="0"/>
 "#,
@@ -34,8 +43,17 @@ impl Exporter for Mjcf {
 "#,
             g = 0.0 - arm.gravity()
         );
-        let b = arm.friction();
-        body_head(&mut s, "    ", "link1", 0.0, arm.link1(), "joint1", b[0]);
+        s += &limitation_comments(arm, Format::Mjcf);
+        let (b, c) = (arm.friction(), arm.coulomb());
+        let ([ir1, ir2], [n1, n2]) = (arm.rotor_inertia(), arm.gear_ratio());
+        // Rotor 2 rides on link 1 (its Ir2 adds to M11); the rest is each rotor's n² Ir.
+        let armature = [n1 * n1 * ir1 + ir2, n2 * n2 * ir2];
+        let terms = |i: usize| JointTerms {
+            damping: b[i],
+            frictionloss: c[i],
+            armature: armature[i],
+        };
+        body_head(&mut s, "    ", "link1", 0.0, arm.link1(), "joint1", terms(0));
         body_head(
             &mut s,
             "      ",
@@ -43,7 +61,7 @@ impl Exporter for Mjcf {
             arm.link1().length,
             arm.link2(),
             "joint2",
-            b[1],
+            terms(1),
         );
         let _ = write!(
             s,

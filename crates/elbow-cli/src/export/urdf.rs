@@ -1,14 +1,14 @@
 //! URDF (ROS, Pinocchio, Drake). URDF has no gravity element: loaders assume 9.81 m/s²
 //! along −z; the arm's own value is written in a comment, and differs only if `g ≠ 9.81`.
 
-use super::{principal_moments, Exporter};
+use super::{limitation_comments, principal_moments, Exporter, Format};
 use elbow::{Arm, Link};
 use std::fmt::Write;
 
 pub struct Urdf;
 
 fn link(out: &mut String, name: &str, l: &Link) {
-    let (ixx, iyy, izz) = principal_moments(l.inertia);
+    let (ixx, iyy, izz) = principal_moments(l.inertia_about_com());
     let _ = write!(
         out,
         r#"  <link name="{name}">
@@ -36,7 +36,7 @@ fn joint(
     parent: &str,
     child: &str,
     x: f64,
-    b: f64,
+    (b, c): (f64, f64),
     effort: Option<f64>,
 ) {
     let _ = write!(
@@ -46,7 +46,7 @@ fn joint(
     <child link="{child}"/>
     <origin xyz="{x} 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <dynamics damping="{b}" friction="0"/>
+    <dynamics damping="{b}" friction="{c}"/>
 "#
     );
     if let Some(e) = effort {
@@ -58,7 +58,7 @@ fn joint(
 impl Exporter for Urdf {
     fn export(&self, arm: &Arm) -> String {
         let mut s = String::new();
-        let b = arm.friction();
+        let (b, c) = (arm.friction(), arm.coulomb());
         let lim = arm.torque_limit();
         let _ = write!(
             s,
@@ -66,13 +66,14 @@ impl Exporter for Urdf {
              joints turn about -y so +q lifts +x towards +z -->\n<robot name=\"elbow\">\n  <link name=\"base\"/>\n",
             arm.gravity()
         );
+        s += &limitation_comments(arm, Format::Urdf);
         joint(
             &mut s,
             "joint1",
             "base",
             "link1",
             0.0,
-            b[0],
+            (b[0], c[0]),
             lim.map(|l| l[0]),
         );
         link(&mut s, "link1", arm.link1());
@@ -82,7 +83,7 @@ impl Exporter for Urdf {
             "link1",
             "link2",
             arm.link1().length,
-            b[1],
+            (b[1], c[1]),
             lim.map(|l| l[1]),
         );
         link(&mut s, "link2", arm.link2());

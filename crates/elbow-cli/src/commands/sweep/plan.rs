@@ -493,7 +493,7 @@ fn arm_table(arm: &elbow::Arm) -> toml::Table {
             ("mass", l.mass),
             ("length", l.length),
             ("com", l.com),
-            ("inertia", l.inertia),
+            (l.inertia.key(), l.inertia.value()),
         ] {
             t.insert(k.into(), toml::Value::Float(v));
         }

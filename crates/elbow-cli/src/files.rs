@@ -5,19 +5,24 @@
 //! friction = [0.0, 0.0]   # N m s/rad, optional viscous joint friction
 //! torque_limit = [50, 20] # N m, optional symmetric limits
 //! actuated = [true, true] # optional: which joints have a motor ([false, true]: acrobot)
+//! coulomb = [0.0, 0.0]    # N m, optional Coulomb friction c (2/pi) atan(qd / coulomb_speed)
+//! coulomb_speed = 0.01    # rad/s, optional (default 0.01)
+//! rotor_inertia = [0, 0]  # kg m^2, optional motor rotors (default none)
+//! gear_ratio = [1, 1]     # optional, signed (default [1, 1])
 //! [link1]
 //! mass = 1.0              # kg
 //! length = 1.0            # m
-//! com = 0.5               # m from joint 1, optional (default length/2)
+//! com = 0.5               # m from joint 1, optional (default length/2; may exceed length)
 //! inertia = 0.0833        # kg m^2 about the centre of mass, optional (default m l^2/12)
 //! [link2]
 //! mass = 0.8
 //! length = 0.7
+//! joint_inertia = 0.14    # kg m^2 about the joint: instead of inertia (not both)
 //! ```
 //! Unknown keys are errors; every error names the file, line and column.
 
 use crate::error::{CliError, CliResult};
-use elbow::{Arm, Link, Vec2};
+use elbow::{Arm, Inertia, Link, Vec2};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -55,6 +60,8 @@ pub struct LinkSpec {
     pub com: Option<Spanned<f64>>,
     /// About the centre of mass (kg·m²), default `mass · length² / 12`.
     pub inertia: Option<Spanned<f64>>,
+    /// About the link's joint (kg·m²), instead of `inertia`.
+    pub joint_inertia: Option<Spanned<f64>>,
 }
 
 /// An arm file as written, every value with its position.
@@ -69,6 +76,14 @@ pub struct ArmSpec {
     pub torque_limit: Option<Spanned<Pair>>,
     /// Which joints have a motor, default both (`[false, true]`: acrobot).
     pub actuated: Option<Spanned<[bool; 2]>>,
+    /// Coulomb friction sizes `c` (N·m).
+    pub coulomb: Option<Spanned<Pair>>,
+    /// Coulomb speed scale `v` (rad/s), default 0.01.
+    pub coulomb_speed: Option<Spanned<f64>>,
+    /// Rotor inertias (kg·m²).
+    pub rotor_inertia: Option<Spanned<Pair>>,
+    /// Gear ratios of the rotors (signed), default `[1, 1]`.
+    pub gear_ratio: Option<Spanned<Pair>>,
     /// The first link (base to elbow).
     pub link1: Spanned<LinkSpec>,
     /// The second link (elbow to tip).
@@ -104,22 +119,34 @@ impl ArmSpec {
         let link = |s: &LinkSpec| {
             let (m, l) = (z(&s.mass), z(&s.length));
             let rod = Link::uniform_rod(m, l);
+            let inertia = match (&s.inertia, &s.joint_inertia) {
+                (_, Some(j)) => Inertia::AboutJoint(z(j)),
+                (Some(i), None) => Inertia::AboutCom(z(i)),
+                (None, None) => rod.inertia,
+            };
             Link {
                 mass: m,
                 length: l,
                 com: s.com.as_ref().map_or(rod.com, z),
-                inertia: s.inertia.as_ref().map_or(rod.inertia, z),
+                inertia,
             }
         };
         // The default inertia m l^2 / 12 can overflow from finite values: say so at the
         // mass as written, not as "inertia = inf" (a value the user never wrote).
         for (which, s) in [("link1", &self.link1), ("link2", &self.link2)] {
             let s = s.get_ref();
+            if let (Some(_), Some(j)) = (&s.inertia, &s.joint_inertia) {
+                let (line, col) = line_col(text, j.span().start);
+                return Err(CliError::input(format!(
+                    "{name}:{line}:{col}: {which} gives both inertia (about the centre of mass) and joint_inertia (about the joint); keep one"
+                )));
+            }
             let (m, l) = (z(&s.mass), z(&s.length));
             if s.inertia.is_none()
+                && s.joint_inertia.is_none()
                 && m.is_finite()
                 && l.is_finite()
-                && !Link::uniform_rod(m, l).inertia.is_finite()
+                && !Link::uniform_rod(m, l).inertia.value().is_finite()
             {
                 let (line, col) = line_col(text, s.mass.span().start);
                 return Err(CliError::input(format!(
@@ -139,6 +166,20 @@ impl ArmSpec {
             .and_then(|a| match &self.actuated {
                 Some(v) => a.with_actuated(*v.get_ref()),
                 None => Ok(a),
+            })
+            .and_then(|a| match (&self.coulomb, &self.coulomb_speed) {
+                (None, None) => Ok(a),
+                (c, v) => a.with_coulomb(
+                    c.as_ref().map_or([0.0, 0.0], z2),
+                    v.as_ref().map_or(Arm::DEFAULT_COULOMB_SPEED, z),
+                ),
+            })
+            .and_then(|a| match (&self.rotor_inertia, &self.gear_ratio) {
+                (None, None) => Ok(a),
+                (r, n) => a.with_rotors(
+                    r.as_ref().map_or([0.0, 0.0], z2),
+                    n.as_ref().map_or([1.0, 1.0], z2),
+                ),
             });
         let arm = built.map_err(|e| {
             let span = match &e {
@@ -180,6 +221,7 @@ impl ArmSpec {
                 "mass" => l.mass.span(),
                 "length" => l.length.span(),
                 "com" => l.com.as_ref().map_or(l.length.span(), |v| v.span()),
+                "joint_inertia" => l.joint_inertia.as_ref().map_or(l.mass.span(), |v| v.span()),
                 _ => l.inertia.as_ref().map_or(l.mass.span(), |v| v.span()),
             })
         };
@@ -190,6 +232,10 @@ impl ArmSpec {
             _ if field.starts_with("friction") => self.friction.as_ref().map(|g| g.span()),
             _ if field.starts_with("torque_limit") => self.torque_limit.as_ref().map(|g| g.span()),
             _ if field == "actuated" => self.actuated.as_ref().map(|g| g.span()),
+            _ if field == "coulomb_speed" => self.coulomb_speed.as_ref().map(|g| g.span()),
+            _ if field.starts_with("coulomb") => self.coulomb.as_ref().map(|g| g.span()),
+            _ if field.starts_with("rotor_inertia") => self.rotor_inertia.as_ref().map(|g| g.span()),
+            _ if field.starts_with("gear_ratio") => self.gear_ratio.as_ref().map(|g| g.span()),
             _ => None,
         }
     }

@@ -257,7 +257,7 @@ fn bad_arm_files_name_line_and_column() {
     );
     let com = temp(
         "com.toml",
-        "[link1]\nmass = 1\nlength = 1\ncom = 2\n[link2]\nmass = 1\nlength = 1\n",
+        "[link1]\nmass = 1\nlength = 1\ncom = -0.5\n[link2]\nmass = 1\nlength = 1\n",
     );
     let err = fails(&["fk", "0", "0", "--arm", com.to_str().unwrap()], 2);
     assert!(

@@ -399,7 +399,8 @@ struct FdScratch {
     a2: Vec<f64>,
 }
 
-/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − b ⊙ q̇)` (rad/s²), shape `(..., 2)`, from joint
+/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − F(q̇))` (rad/s², `F` the viscous and Coulomb
+/// friction), shape `(..., 2)`, from joint
 /// angles `q` (rad), rates `qd` (rad/s) and joint torques `tau` (N·m), through the batch (SIMD)
 /// code. Torque limits are not applied (saturate first if wanted).
 #[pyfunction]

@@ -15,7 +15,7 @@ import elbow
 BAD_FILES = {
     "unknown_key": "gravity = 9.81\ncolor = 'red'\n[link1]\nmass = 1\nlength = 1\n[link2]\nmass = 1\nlength = 1\n",
     "negative_mass": "[link1]\nmass = -1.0\nlength = 1\n[link2]\nmass = 1\nlength = 1\n",
-    "com_beyond": "[link1]\nmass = 1.0\nlength = 1\n[link2]\nmass = 1\nlength = 1\ncom = 2.5\n",
+    "com_negative": "[link1]\nmass = 1.0\nlength = 1\n[link2]\nmass = 1\nlength = 1\ncom = -2.5\n",
     "missing_link": "[link1]\nmass = 1.0\nlength = 1\n",
     "bad_toml": "[link1\nmass = 1\n",
     "bad_friction": "friction = [0.1, -2]\n[link1]\nmass = 1\nlength = 1\n[link2]\nmass = 1\nlength = 1\n",
@@ -70,7 +70,7 @@ def test_to_toml_repr_and_pickle_round_trip(m, length, frac, inertia, g, b, lim)
 
 
 def test_presets_and_constructor_defaults():
-    assert set(elbow.Arm.presets()) == {"default", "spong", "gymnasium"}
+    assert set(elbow.Arm.presets()) == {"default", "spong", "gymnasium", "dfki-acrobot", "dfki-pendubot"}
     assert elbow.Arm() == elbow.Arm.preset("default")
     g = elbow.Arm.preset("gymnasium")
     assert g.gravity == 9.8 and g.link1 == {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 1.0}

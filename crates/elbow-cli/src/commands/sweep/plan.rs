@@ -512,6 +512,15 @@ fn arm_table(arm: &elbow::Arm) -> toml::Table {
         "actuated".into(),
         toml::Value::Array(act.map(toml::Value::Boolean).to_vec()),
     );
+    // Coulomb friction and rotors only when the arm has them (older files have no such keys).
+    if arm.has_coulomb() || arm.coulomb_speed() != elbow::Arm::DEFAULT_COULOMB_SPEED {
+        t.insert("coulomb".into(), pair(arm.coulomb()));
+        t.insert("coulomb_speed".into(), toml::Value::Float(arm.coulomb_speed()));
+    }
+    if arm.rotor_inertia() != [0.0, 0.0] || arm.gear_ratio() != [1.0, 1.0] {
+        t.insert("rotor_inertia".into(), pair(arm.rotor_inertia()));
+        t.insert("gear_ratio".into(), pair(arm.gear_ratio()));
+    }
     t.insert("link1".into(), link(arm.link1()));
     t.insert("link2".into(), link(arm.link2()));
     t

@@ -234,7 +234,9 @@ impl ArmSpec {
             _ if field == "actuated" => self.actuated.as_ref().map(|g| g.span()),
             _ if field == "coulomb_speed" => self.coulomb_speed.as_ref().map(|g| g.span()),
             _ if field.starts_with("coulomb") => self.coulomb.as_ref().map(|g| g.span()),
-            _ if field.starts_with("rotor_inertia") => self.rotor_inertia.as_ref().map(|g| g.span()),
+            _ if field.starts_with("rotor_inertia") => {
+                self.rotor_inertia.as_ref().map(|g| g.span())
+            }
             _ if field.starts_with("gear_ratio") => self.gear_ratio.as_ref().map(|g| g.span()),
             _ => None,
         }

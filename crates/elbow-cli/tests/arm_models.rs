@@ -36,7 +36,11 @@ fn run(dir: &Path, args: &[&str]) -> Output {
 
 fn json(dir: &Path, args: &[&str]) -> Value {
     let out = run(dir, args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -54,7 +58,19 @@ fn v2(v: &Value) -> [f64; 2] {
 fn dynamics_of_the_hardware_arm_follow_dfki_equations() {
     let dir = fresh_dir("arm-models-dynamics");
     let arm = write(&dir, "c1.toml", HARDWARE);
-    let v = json(&dir, &["dynamics", "0.3", "-1.1", "0.7", "-1.9", "--arm", s(&arm), "--json"]);
+    let v = json(
+        &dir,
+        &[
+            "dynamics",
+            "0.3",
+            "-1.1",
+            "0.7",
+            "-1.9",
+            "--arm",
+            s(&arm),
+            "--json",
+        ],
+    );
     // DFKI's form at q_dfki = (0.3 + π/2, −1.1), from the published parameters.
     let (m2, l1, r2, i1, i2, ir, gr) = (
         0.6255677234174437,
@@ -76,7 +92,10 @@ fn dynamics_of_the_hardware_arm_follow_dfki_equations() {
         }
     }
     let f = v2(&v["friction"]);
-    let want = [0.001 * 0.7 + 0.16 * (70.0f64).atan(), 0.001 * -1.9 + 0.12 * (-190.0f64).atan()];
+    let want = [
+        0.001 * 0.7 + 0.16 * (70.0f64).atan(),
+        0.001 * -1.9 + 0.12 * (-190.0f64).atan(),
+    ];
     for i in 0..2 {
         assert!((f[i] - want[i]).abs() < 1e-14, "{f:?} vs {want:?}");
     }
@@ -91,8 +110,16 @@ fn dynamics_of_the_hardware_arm_follow_dfki_equations() {
 #[test]
 fn the_presets_load_wherever_an_arm_does() {
     let dir = fresh_dir("arm-models-presets");
-    for (preset, actuated) in [("dfki-acrobot", [false, true]), ("dfki-pendubot", [true, false])] {
-        let v = json(&dir, &["dynamics", "-90", "0", "0", "0", "--deg", "--arm", preset, "--json"]);
+    for (preset, actuated) in [
+        ("dfki-acrobot", [false, true]),
+        ("dfki-pendubot", [true, false]),
+    ] {
+        let v = json(
+            &dir,
+            &[
+                "dynamics", "-90", "0", "0", "0", "--deg", "--arm", preset, "--json",
+            ],
+        );
         // Hanging at rest: no gravity torque, no motion.
         for x in v2(&v["gravity"]).into_iter().chain(v2(&v["qdd"])) {
             assert!(x.abs() < 1e-14, "{preset}: {v}");
@@ -100,11 +127,21 @@ fn the_presets_load_wherever_an_arm_does() {
         let scenario = write(
             &dir,
             &format!("{preset}.toml"),
-            &format!("arm = \"{preset}\"\nduration = 0.2\ndt = 0.002\n[initial]\nq = [{}, 0.1]\n", -FRAC_PI_2),
+            &format!(
+                "arm = \"{preset}\"\nduration = 0.2\ndt = 0.002\n[initial]\nq = [{}, 0.1]\n",
+                -FRAC_PI_2
+            ),
         );
         let out = dir.join(format!("{preset}-out"));
-        let r = run(&dir, &["simulate", s(&scenario), "--out", s(&out), "--json"]);
-        assert!(r.status.success(), "{preset}: {}", String::from_utf8_lossy(&r.stderr));
+        let r = run(
+            &dir,
+            &["simulate", s(&scenario), "--out", s(&out), "--json"],
+        );
+        assert!(
+            r.status.success(),
+            "{preset}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         let info = json(&dir, &["info", "--arm", preset, "--json"]);
         assert_eq!(info["actuated"], serde_json::json!(actuated));
         assert_eq!(v2(&info["torque_limit"]), [6.0, 6.0]);
@@ -117,7 +154,10 @@ fn info_warns_about_an_unphysical_link_and_does_not_refuse_it() {
     let out = run(&dir, &["info", "--arm", "dfki-acrobot"]);
     assert!(out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("link2") && err.contains("not physically consistent"), "{err}");
+    assert!(
+        err.contains("link2") && err.contains("not physically consistent"),
+        "{err}"
+    );
     assert!(!err.contains("link1"), "{err}");
     let v = json(&dir, &["info", "--arm", "dfki-acrobot", "--json"]);
     let w = v["warnings"].as_array().unwrap();
@@ -125,7 +165,10 @@ fn info_warns_about_an_unphysical_link_and_does_not_refuse_it() {
     // The implied inertia about the centre of mass: J2 − m2 lc2².
     let implied = 0.053878129629650884 - 0.563935954099688 * 0.3212669909674605f64.powi(2);
     assert!((v["link2"]["inertia"].as_f64().unwrap() - implied).abs() < 1e-15);
-    assert_eq!(v["link2"]["joint_inertia"].as_f64().unwrap(), 0.053878129629650884);
+    assert_eq!(
+        v["link2"]["joint_inertia"].as_f64().unwrap(),
+        0.053878129629650884
+    );
     let pendubot = json(&dir, &["info", "--arm", "dfki-pendubot", "--json"]);
     assert_eq!(pendubot["warnings"], serde_json::json!([]));
 }
@@ -174,18 +217,33 @@ fn export_writes_friction_and_rotors_and_says_what_it_cannot() {
     let dir = fresh_dir("arm-models-export");
     let arm = write(&dir, "c1.toml", HARDWARE);
     let urdf = String::from_utf8(run(&dir, &["export", "urdf", "--arm", s(&arm)]).stdout).unwrap();
-    assert!(urdf.contains(r#"<dynamics damping="0.001" friction="0.25132741228718347"/>"#), "{urdf}");
-    assert!(urdf.contains("not expressible") && urdf.contains("no rotor inertia"), "{urdf}");
+    assert!(
+        urdf.contains(r#"<dynamics damping="0.001" friction="0.25132741228718347"/>"#),
+        "{urdf}"
+    );
+    assert!(
+        urdf.contains("not expressible") && urdf.contains("no rotor inertia"),
+        "{urdf}"
+    );
     let mjcf = String::from_utf8(run(&dir, &["export", "mjcf", "--arm", s(&arm)]).stdout).unwrap();
     let ir = 6.287203962819607e-05f64;
     let a1 = 36.0 * ir + ir;
     let a2 = 36.0 * ir;
-    assert!(mjcf.contains(&format!(r#"frictionloss="0.18849555921538758" armature="{a2}""#)), "{mjcf}");
+    assert!(
+        mjcf.contains(&format!(
+            r#"frictionloss="0.18849555921538758" armature="{a2}""#
+        )),
+        "{mjcf}"
+    );
     assert!(mjcf.contains(&format!(r#"armature="{a1}""#)), "{mjcf}");
     assert!(mjcf.contains("n2 Ir2"), "{mjcf}");
     // The acrobot preset's negative implied inertia is named; a default arm needs no comment.
-    let acro = String::from_utf8(run(&dir, &["export", "mjcf", "--arm", "dfki-acrobot"]).stdout).unwrap();
-    assert!(acro.contains("link2's inertia about its centre of mass is -"), "{acro}");
+    let acro =
+        String::from_utf8(run(&dir, &["export", "mjcf", "--arm", "dfki-acrobot"]).stdout).unwrap();
+    assert!(
+        acro.contains("link2's inertia about its centre of mass is -"),
+        "{acro}"
+    );
     let plain = String::from_utf8(run(&dir, &["export", "urdf"]).stdout).unwrap();
     assert!(!plain.contains("not expressible"), "{plain}");
 }

@@ -297,7 +297,14 @@ fn dynamics_shape_and_values() {
     ]);
     assert_eq!(
         keys(&v),
-        ["mass_matrix", "coriolis", "gravity", "friction", "qdd", "energy"]
+        [
+            "mass_matrix",
+            "coriolis",
+            "gravity",
+            "friction",
+            "qdd",
+            "energy"
+        ]
     );
     assert_eq!(keys(&v["energy"]), ["kinetic", "potential", "total"]);
     let arm = elbow::Arm::default();

@@ -264,7 +264,11 @@ impl Coefficients {
             return Ok(());
         }
         Err(Error::NotPositiveDefinite {
-            q2: if self.r < 0.0 { std::f64::consts::PI } else { 0.0 },
+            q2: if self.r < 0.0 {
+                std::f64::consts::PI
+            } else {
+                0.0
+            },
             det,
             needed: worst * worst,
             have: self.p1 * self.d,
@@ -379,7 +383,8 @@ impl Arm {
                 return Err(Error::InvalidParameter {
                     field: format!("rotor_inertia[{i}]"),
                     value: *v,
-                    rule: "must be a finite number >= 0 (kg m^2, the rotor's inertia about its axis)",
+                    rule:
+                        "must be a finite number >= 0 (kg m^2, the rotor's inertia about its axis)",
                 });
             }
         }

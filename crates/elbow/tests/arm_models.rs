@@ -7,9 +7,7 @@
 mod common;
 
 use common::{assert_close2, close};
-use elbow::dynamics::{
-    energy, forward_dynamics, friction, gravity, inverse_dynamics, mass_matrix,
-};
+use elbow::dynamics::{energy, forward_dynamics, friction, gravity, inverse_dynamics, mass_matrix};
 use elbow::statespace::linearize;
 use elbow::{
     simulate, Arm, Error, Inertia, Integrator, Link, Outcome, RunOptions, Sample, SimConfig,
@@ -71,7 +69,9 @@ impl Dfki {
 
     /// Their gravity vector `G` (it enters as `M q̈ + C q̇ − G = τ`).
     fn gravity(&self, q: Vec2) -> Vec2 {
-        let (m1, m2, l1, r1, r2, g) = (self.m[0], self.m[1], self.l[0], self.r[0], self.r[1], self.g);
+        let (m1, m2, l1, r1, r2, g) = (
+            self.m[0], self.m[1], self.l[0], self.r[0], self.r[1], self.g,
+        );
         [
             -m1 * g * r1 * q[0].sin() - m2 * g * (l1 * q[0].sin() + r2 * (q[0] + q[1]).sin()),
             -m2 * g * r2 * (q[0] + q[1]).sin(),
@@ -108,7 +108,8 @@ fn lagrangian(arm: &Arm, q: Vec2, qd: Vec2) -> f64 {
         + 0.5 * l1.inertia_about_com() * w1 * w1
         + 0.5 * l2.mass * sq(vc2)
         + 0.5 * l2.inertia_about_com() * w12 * w12;
-    let t_rotors = 0.5 * ir[0] * (n[0] * qd[0]).powi(2) + 0.5 * ir[1] * (qd[0] + n[1] * qd[1]).powi(2);
+    let t_rotors =
+        0.5 * ir[0] * (n[0] * qd[0]).powi(2) + 0.5 * ir[1] * (qd[0] + n[1] * qd[1]).powi(2);
     let y1 = l1.com * a1.sin();
     let y2 = l1.length * a1.sin() + l2.com * a12.sin();
     let v = arm.gravity() * (l1.mass * y1 + l2.mass * y2);
@@ -173,12 +174,22 @@ fn inverse_dynamics_is_the_euler_lagrange_equation_of_the_bodies() {
         ([1.2, 0.0], [3.0, 1.0], [0.0, 0.0]),
         ([-FRAC_PI_2, PI], [0.0, 0.0], [4.0, -7.0]),
     ];
-    for arm in [everything(), C1.arm(), Arm::dfki_acrobot(), Arm::dfki_pendubot()] {
+    for arm in [
+        everything(),
+        C1.arm(),
+        Arm::dfki_acrobot(),
+        Arm::dfki_pendubot(),
+    ] {
         for (q, qd, qdd) in states {
             let tau = inverse_dynamics(&arm, q, qd, qdd).unwrap();
             assert_close2(tau, euler_lagrange(&arm, q, qd, qdd), 1e-8, "tau");
             // Forward dynamics inverts it.
-            assert_close2(forward_dynamics(&arm, q, qd, tau).unwrap(), qdd, 1e-10, "qdd");
+            assert_close2(
+                forward_dynamics(&arm, q, qd, tau).unwrap(),
+                qdd,
+                1e-10,
+                "qdd",
+            );
         }
     }
 }
@@ -189,9 +200,17 @@ fn kinetic_energy_holds_the_rotors() {
     let (q, qd) = ([0.4, -0.8], [1.5, -2.5]);
     let e = energy(&arm, q, qd);
     let potential = -lagrangian(&arm, q, [0.0, 0.0]);
-    assert!(close(e.potential, potential, 1e-13), "{} vs {potential}", e.potential);
+    assert!(
+        close(e.potential, potential, 1e-13),
+        "{} vs {potential}",
+        e.potential
+    );
     let kinetic = lagrangian(&arm, q, qd) + potential;
-    assert!(close(e.kinetic, kinetic, 1e-13), "{} vs {kinetic}", e.kinetic);
+    assert!(
+        close(e.kinetic, kinetic, 1e-13),
+        "{} vs {kinetic}",
+        e.kinetic
+    );
 }
 
 #[test]
@@ -201,7 +220,12 @@ fn dfki_form_of_mass_matrix_gravity_and_friction() {
         let m = mass_matrix(&dfki_arm, q).0;
         let theirs = C1.mass_matrix(to_dfki(q));
         for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-            assert!(close(m[i][j], theirs[i][j], 1e-14), "M{i}{j}: {} vs {}", m[i][j], theirs[i][j]);
+            assert!(
+                close(m[i][j], theirs[i][j], 1e-14),
+                "M{i}{j}: {} vs {}",
+                m[i][j],
+                theirs[i][j]
+            );
         }
         let g = gravity(&dfki_arm, q);
         let theirs = C1.gravity(to_dfki(q));
@@ -242,7 +266,12 @@ fn presets_reproduce_the_leaderboard_arms() {
         ),
     ];
     for (arm, theirs, actuated) in arms {
-        for q in [[-FRAC_PI_2, 0.0], [FRAC_PI_2, 0.0], [0.7, -2.2], [-2.9, 1.3]] {
+        for q in [
+            [-FRAC_PI_2, 0.0],
+            [FRAC_PI_2, 0.0],
+            [0.7, -2.2],
+            [-2.9, 1.3],
+        ] {
             let m = mass_matrix(&arm, q).0;
             let tm = theirs.mass_matrix(to_dfki(q));
             for (i, j) in [(0, 0), (0, 1), (1, 1)] {
@@ -289,7 +318,10 @@ fn a_mass_matrix_that_is_not_positive_definite_is_refused_with_its_shortfall() {
         other => panic!("expected NotPositiveDefinite, got {other:?}"),
     }
     let msg = e.to_string();
-    assert!(msg.contains("not positive definite") && msg.contains("short by"), "{msg}");
+    assert!(
+        msg.contains("not positive definite") && msg.contains("short by"),
+        "{msg}"
+    );
     // The same link 2 on a link 1 with some inertia of its own is dynamically valid.
     let arm = Arm::new(
         Link::about_joint(1.0, l1, 0.0, 0.1),
@@ -308,7 +340,10 @@ fn a_mass_matrix_that_is_not_positive_definite_is_refused_with_its_shortfall() {
         9.81,
     )
     .unwrap_err();
-    assert!(matches!(&e, Error::InvalidParameter { field, .. } if field == "link2.joint_inertia"), "{e:?}");
+    assert!(
+        matches!(&e, Error::InvalidParameter { field, .. } if field == "link2.joint_inertia"),
+        "{e:?}"
+    );
 }
 
 #[test]
@@ -318,23 +353,59 @@ fn new_parameters_are_validated() {
         other => panic!("{other:?}"),
     };
     let arm = Arm::default();
-    assert_eq!(field(arm.clone().with_coulomb([-0.1, 0.0], 0.01).unwrap_err()), "coulomb[0]");
-    assert_eq!(field(arm.clone().with_coulomb([0.1, f64::NAN], 0.01).unwrap_err()), "coulomb[1]");
+    assert_eq!(
+        field(arm.clone().with_coulomb([-0.1, 0.0], 0.01).unwrap_err()),
+        "coulomb[0]"
+    );
+    assert_eq!(
+        field(arm.clone().with_coulomb([0.1, f64::NAN], 0.01).unwrap_err()),
+        "coulomb[1]"
+    );
     for v in [0.0, -1.0, f64::INFINITY] {
-        assert_eq!(field(arm.clone().with_coulomb([0.1, 0.1], v).unwrap_err()), "coulomb_speed");
+        assert_eq!(
+            field(arm.clone().with_coulomb([0.1, 0.1], v).unwrap_err()),
+            "coulomb_speed"
+        );
     }
-    assert_eq!(field(arm.clone().with_rotors([1e-4, -1e-4], [1.0, 1.0]).unwrap_err()), "rotor_inertia[1]");
-    assert_eq!(field(arm.clone().with_rotors([1e-4, 1e-4], [f64::NAN, 1.0]).unwrap_err()), "gear_ratio[0]");
+    assert_eq!(
+        field(
+            arm.clone()
+                .with_rotors([1e-4, -1e-4], [1.0, 1.0])
+                .unwrap_err()
+        ),
+        "rotor_inertia[1]"
+    );
+    assert_eq!(
+        field(
+            arm.clone()
+                .with_rotors([1e-4, 1e-4], [f64::NAN, 1.0])
+                .unwrap_err()
+        ),
+        "gear_ratio[0]"
+    );
     let bad_joint = Link::about_joint(1.0, 1.0, 0.5, -0.1);
-    assert_eq!(field(Arm::new(bad_joint, Link::uniform_rod(1.0, 1.0), 9.81).unwrap_err()), "link1.joint_inertia");
+    assert_eq!(
+        field(Arm::new(bad_joint, Link::uniform_rod(1.0, 1.0), 9.81).unwrap_err()),
+        "link1.joint_inertia"
+    );
     // A centre of mass past the tip, and one at the joint, are fine.
-    let past = Link { com: 1.4, ..Link::uniform_rod(1.0, 1.0) };
-    let at_joint = Link { com: 0.0, ..Link::uniform_rod(1.0, 1.0) };
+    let past = Link {
+        com: 1.4,
+        ..Link::uniform_rod(1.0, 1.0)
+    };
+    let at_joint = Link {
+        com: 0.0,
+        ..Link::uniform_rod(1.0, 1.0)
+    };
     assert!(Arm::new(at_joint, past, 9.81).is_ok());
     // The two ways of giving an inertia describe the same arm.
     let com = Link::about_com(0.7, 0.9, 0.3, 0.02);
     let joint = Link::about_joint(0.7, 0.9, 0.3, 0.02 + 0.7 * 0.3 * 0.3);
-    assert!(close(com.inertia_about_joint(), joint.inertia_about_joint(), 1e-15));
+    assert!(close(
+        com.inertia_about_joint(),
+        joint.inertia_about_joint(),
+        1e-15
+    ));
     assert!(close(joint.inertia_about_com(), 0.02, 1e-14));
     assert_eq!(joint.inertia, Inertia::AboutJoint(0.02 + 0.7 * 0.3 * 0.3));
     let (a, b) = (
@@ -368,7 +439,12 @@ fn linearisation_sees_the_coulomb_slope() {
             let col = common::fd(at, h);
             for i in 0..2 {
                 let a = lin.a[2 + i][j];
-                assert!(close(a, col[i], 1e-5), "A[{}][{j}] = {a} vs {}", 2 + i, col[i]);
+                assert!(
+                    close(a, col[i], 1e-5),
+                    "A[{}][{j}] = {a} vs {}",
+                    2 + i,
+                    col[i]
+                );
             }
         }
     }
@@ -388,7 +464,8 @@ fn coulomb_arms_take_the_scalar_path_of_the_batch() {
     let (mut a1, mut a2) = (vec![0.0; n], vec![0.0; n]);
     batch_fd(&arm, &x, &t1, &t2, &mut a1, &mut a2).unwrap();
     for i in 0..n {
-        let a = forward_dynamics(&arm, [x.q1[i], x.q2[i]], [x.qd1[i], x.qd2[i]], [0.2, -0.1]).unwrap();
+        let a =
+            forward_dynamics(&arm, [x.q1[i], x.q2[i]], [x.qd1[i], x.qd2[i]], [0.2, -0.1]).unwrap();
         assert_eq!([a1[i], a2[i]], a);
     }
     let before = x.clone();
@@ -429,7 +506,11 @@ fn coulomb_work_and_rotor_energy_balance_the_account() {
     let x0 = State::new([0.2, -0.5], [0.0, 0.0]);
     for (integrator, dt, tol) in [
         (Integrator::Rk4, 5e-4, 1e-7),
-        (Integrator::dormand_prince(1e-10, 1e-12).unwrap(), 2e-3, 1e-7),
+        (
+            Integrator::dormand_prince(1e-10, 1e-12).unwrap(),
+            2e-3,
+            1e-7,
+        ),
     ] {
         let rec = swing(&arm, integrator, dt, 3.0, x0);
         let e0 = rec[0].energy;
@@ -440,6 +521,10 @@ fn coulomb_work_and_rotor_energy_balance_the_account() {
             .iter()
             .map(|s| (s.energy - e0 - s.work.total()).abs())
             .fold(0.0, f64::max);
-        assert!(worst < tol * last.work.friction.abs(), "{}: {worst:e} J", integrator.name());
+        assert!(
+            worst < tol * last.work.friction.abs(),
+            "{}: {worst:e} J",
+            integrator.name()
+        );
     }
 }

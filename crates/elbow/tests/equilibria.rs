@@ -9,7 +9,7 @@
 
 use elbow::dynamics::{gravity, mass_matrix};
 use elbow::statespace::{gravity_equilibria, linearize};
-use elbow::{Arm, Integrator, Inertia, Link, State, Vec2};
+use elbow::{Arm, Inertia, Integrator, Link, State, Vec2};
 
 fn arms() -> Vec<(&'static str, Arm)> {
     let lumpy = Arm::new(

@@ -15,7 +15,12 @@ fn hardware() -> Arm {
     let ir = 6.287203962819607e-05;
     Arm::new(
         Link::about_joint(0.5234602302310271, 0.2, 0.2, 0.031887199591513114),
-        Link::about_joint(0.6255677234174437, 0.3, 0.25569305436052964, 0.05086984812807257),
+        Link::about_joint(
+            0.6255677234174437,
+            0.3,
+            0.25569305436052964,
+            0.05086984812807257,
+        ),
         9.81,
     )
     .unwrap()
@@ -67,7 +72,11 @@ fn chatter(rec: &[Sample]) -> (f64, f64) {
     let tail = &rec[rec.len() / 2..];
     let jump = tail
         .windows(2)
-        .map(|w| (0..2).map(|i| (w[1].state.qd[i] - w[0].state.qd[i]).abs()).fold(0.0, f64::max))
+        .map(|w| {
+            (0..2)
+                .map(|i| (w[1].state.qd[i] - w[0].state.qd[i]).abs())
+                .fold(0.0, f64::max)
+        })
         .fold(0.0, f64::max);
     let (mut low, mut rise) = (f64::INFINITY, 0.0f64);
     for s in rec {
@@ -88,12 +97,18 @@ fn explicit_steps_are_stable_inside_the_bound_and_chatter_outside() {
         for factor in [0.5, 0.9] {
             let (jump, rise) = chatter(&run(integrator, factor * bound / lambda));
             let name = integrator.name();
-            assert!(jump < 1e-6 && rise < 1e-12, "{name} at {factor} x the bound: {jump:e} rad/s, {rise:e} J");
+            assert!(
+                jump < 1e-6 && rise < 1e-12,
+                "{name} at {factor} x the bound: {jump:e} rad/s, {rise:e} J"
+            );
         }
         for factor in [1.2, 2.0] {
             let (jump, rise) = chatter(&run(integrator, factor * bound / lambda));
             let name = integrator.name();
-            assert!(jump > 1e-3 && rise > 0.0, "{name} at {factor} x the bound: {jump:e} rad/s, {rise:e} J");
+            assert!(
+                jump > 1e-3 && rise > 0.0,
+                "{name} at {factor} x the bound: {jump:e} rad/s, {rise:e} J"
+            );
         }
     }
     // The leaderboard's step: RK4 is inside the bound for this arm, explicit Euler is not.
@@ -111,6 +126,9 @@ fn the_semi_implicit_step_and_the_adaptive_one_stay_stable_at_long_steps() {
         assert!(dt * lambda > 2.0);
         let (jump, rise) = chatter(&run(integrator, dt));
         let name = integrator.name();
-        assert!(jump < 1e-5 && rise < 1e-12, "{name} at dt = {dt}: {jump:e} rad/s, {rise:e} J");
+        assert!(
+            jump < 1e-5 && rise < 1e-12,
+            "{name} at dt = {dt}: {jump:e} rad/s, {rise:e} J"
+        );
     }
 }

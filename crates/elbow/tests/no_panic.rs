@@ -4,7 +4,7 @@
 mod common;
 use elbow::kinematics::*;
 use elbow::statics::*;
-use elbow::{dynamics, statespace, Arm, Integrator, Inertia, Link, State};
+use elbow::{dynamics, statespace, Arm, Inertia, Integrator, Link, State};
 use proptest::prelude::*;
 
 fn wild() -> impl Strategy<Value = f64> {

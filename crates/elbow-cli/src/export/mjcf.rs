@@ -14,7 +14,15 @@ struct JointTerms {
     armature: f64,
 }
 
-fn body_head(out: &mut String, indent: &str, name: &str, x: f64, l: &Link, joint: &str, j: JointTerms) {
+fn body_head(
+    out: &mut String,
+    indent: &str,
+    name: &str,
+    x: f64,
+    l: &Link,
+    joint: &str,
+    j: JointTerms,
+) {
     let (ixx, iyy, izz) = principal_moments(l.inertia_about_com());
     let (b, fl, arm) = (j.damping, j.frictionloss, j.armature);
     let _ = write!(
@@ -53,7 +61,15 @@ impl Exporter for Mjcf {
             frictionloss: c[i],
             armature: armature[i],
         };
-        body_head(&mut s, "    ", "link1", 0.0, arm.link1(), "joint1", terms(0));
+        body_head(
+            &mut s,
+            "    ",
+            "link1",
+            0.0,
+            arm.link1(),
+            "joint1",
+            terms(0),
+        );
         body_head(
             &mut s,
             "      ",

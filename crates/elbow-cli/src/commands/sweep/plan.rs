@@ -515,7 +515,10 @@ fn arm_table(arm: &elbow::Arm) -> toml::Table {
     // Coulomb friction and rotors only when the arm has them (older files have no such keys).
     if arm.has_coulomb() || arm.coulomb_speed() != elbow::Arm::DEFAULT_COULOMB_SPEED {
         t.insert("coulomb".into(), pair(arm.coulomb()));
-        t.insert("coulomb_speed".into(), toml::Value::Float(arm.coulomb_speed()));
+        t.insert(
+            "coulomb_speed".into(),
+            toml::Value::Float(arm.coulomb_speed()),
+        );
     }
     if arm.rotor_inertia() != [0.0, 0.0] || arm.gear_ratio() != [1.0, 1.0] {
         t.insert("rotor_inertia".into(), pair(arm.rotor_inertia()));

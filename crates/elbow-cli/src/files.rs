@@ -138,7 +138,7 @@ impl ArmSpec {
             if let (Some(_), Some(j)) = (&s.inertia, &s.joint_inertia) {
                 let (line, col) = line_col(text, j.span().start);
                 return Err(CliError::input(format!(
-                    "{name}:{line}:{col}: {which} gives both inertia (about the centre of mass) and joint_inertia (about the joint); keep one"
+                    "{name}:{line}:{col}: {which}: give inertia (about the centre of mass) or joint_inertia (about the joint), not both"
                 )));
             }
             let (m, l) = (z(&s.mass), z(&s.length));

@@ -120,9 +120,12 @@ fn the_presets_load_wherever_an_arm_does() {
                 "dynamics", "-90", "0", "0", "0", "--deg", "--arm", preset, "--json",
             ],
         );
-        // Hanging at rest: no gravity torque, no motion.
-        for x in v2(&v["gravity"]).into_iter().chain(v2(&v["qdd"])) {
-            assert!(x.abs() < 1e-14, "{preset}: {v}");
+        // Hanging at rest: no gravity torque, no motion (up to cos(−π/2) ≈ 6e-17 over det M).
+        for x in v2(&v["gravity"]) {
+            assert!(x.abs() < 1e-15, "{preset}: {v}");
+        }
+        for x in v2(&v["qdd"]) {
+            assert!(x.abs() < 1e-12, "{preset}: {v}");
         }
         let scenario = write(
             &dir,

@@ -250,7 +250,7 @@ impl Coefficients {
     /// where `|b c2 + r|` is largest, at `c2 = ±1` with the sign of `r` (`b ≥ 0`):
     /// `p1 d − (b + |r|)² > 0`.
     fn check_positive_definite(&self, link2: &Link) -> Result<()> {
-        if !(self.d > 0.0) {
+        if self.d.is_nan() || self.d <= 0.0 {
             return Err(Error::InvalidParameter {
                 field: format!("link2.{}", link2.inertia.key()),
                 value: link2.inertia.value(),

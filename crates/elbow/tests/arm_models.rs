@@ -437,14 +437,9 @@ fn linearisation_sees_the_coulomb_slope() {
                 forward_dynamics(&arm, y.q, y.qd, tau).unwrap()
             };
             let col = common::fd(at, h);
-            for i in 0..2 {
+            for (i, fd) in col.iter().enumerate() {
                 let a = lin.a[2 + i][j];
-                assert!(
-                    close(a, col[i], 1e-5),
-                    "A[{}][{j}] = {a} vs {}",
-                    2 + i,
-                    col[i]
-                );
+                assert!(close(a, *fd, 1e-5), "A[{}][{j}] = {a} vs {fd}", 2 + i,);
             }
         }
     }

@@ -523,3 +523,44 @@ fn coulomb_work_and_rotor_energy_balance_the_account() {
         );
     }
 }
+
+#[test]
+fn step_derivatives_see_coulomb_friction_and_rotors() {
+    // The exact Jacobian of one step against central differences of the step itself, for
+    // each integrator, near rest (where the Coulomb slope is steep) and in motion.
+    use elbow::derivatives::step;
+    let arm = everything();
+    let (tau, dt, h) = ([0.3, -0.2], 1e-3, 1e-7);
+    for integrator in [
+        Integrator::Rk4,
+        Integrator::Euler,
+        Integrator::SemiImplicitEuler,
+    ] {
+        for x in [
+            State::new([0.3, 0.8], [0.01, -0.03]),
+            State::new([1.0, -2.0], [2.0, 1.0]),
+        ] {
+            let (_, jac) = step(&arm, integrator, &x, tau, dt).unwrap();
+            for j in 0..4 {
+                let at = |s: f64| {
+                    let mut y = x.to_array();
+                    y[j] += s;
+                    step(&arm, integrator, &State::from_array(y), tau, dt)
+                        .unwrap()
+                        .0
+                        .to_array()
+                };
+                let (p, m) = (at(h), at(-h));
+                for i in 0..4 {
+                    let fd = (p[i] - m[i]) / (2.0 * h);
+                    let a = jac.a[i][j];
+                    assert!(
+                        close(a, fd, 1e-6),
+                        "{}: A[{i}][{j}] = {a} vs {fd}",
+                        integrator.name()
+                    );
+                }
+            }
+        }
+    }
+}

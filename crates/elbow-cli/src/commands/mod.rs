@@ -11,6 +11,8 @@ pub mod jacobian;
 #[cfg(feature = "lab")]
 pub mod lab;
 pub mod lqr;
+pub mod plan;
+pub mod score;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;

@@ -307,9 +307,12 @@ export function armToml(prefix) {
   t.push(`friction = ${tomlPair(a.friction)}`);
   if (a.torque_limit !== null) t.push(`torque_limit = ${tomlPair(a.torque_limit)}`);
   t.push(`actuated = [${a.actuated.join(", ")}]`);
+  t.push(`coulomb = ${tomlPair(a.coulomb)}`, `coulomb_speed = ${tomlNum(a.coulomb_speed)}`);
+  t.push(`rotor_inertia = ${tomlPair(a.rotor_inertia)}`, `gear_ratio = ${tomlPair(a.gear_ratio)}`);
   for (const k of ["link1", "link2"]) {
     t.push(`[${prefix ? "arm." : ""}${k}]`);
-    for (const f of ["mass", "length", "com", "inertia"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
+    for (const f of ["mass", "length", "com"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
+    t.push(`${a[k].about} = ${tomlNum(a[k].inertia)}`);
   }
   return t.join("\n") + "\n";
 }
@@ -319,7 +322,8 @@ export function readArmFields() {
     if (!Number.isFinite(x)) throw new Error(`arm: ${id} = "${$(id).value}" is not a number`);
     return x;
   };
-  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia") });
+  // inertia is about the centre of mass or the joint, as the link's "about" selector says.
+  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia"), about: $(p + "-about").value });
   // An empty torque limit is "no limit"; one number limits both joints, two ("50, 2") one
   // each; anything else is named as not a number (the server checks the values).
   const lim = $("torque-limit").value.trim();
@@ -330,6 +334,8 @@ export function readArmFields() {
   return {
     gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
     friction: [v("b1"), v("b2")],
+    coulomb: [v("c1"), v("c2")], coulomb_speed: v("cv"),
+    rotor_inertia: [v("ir1"), v("ir2")], gear_ratio: [v("n1"), v("n2")],
     torque_limit: lim === "" ? null : limit.length === 1 ? [limit[0], limit[0]] : limit,
     actuated: $("actuated").value.split(",").map((x) => x === "true"),
   };
@@ -343,8 +349,17 @@ export function fillArmFields(a) {
   const lim = a.torque_limit;
   $("torque-limit").value = !lim ? "" : lim[0] === lim[1] ? String(lim[0]) : `${lim[0]}, ${lim[1]}`;
   $("actuated").value = (a.actuated || [true, true]).join(",");
-  for (const [p, k] of [["l1", "link1"], ["l2", "link2"]])
-    for (const f of ["mass", "length", "com", "inertia"]) $(`${p}-${f}`).value = String(a[k][f]);
+  const pairOf = (x, d) => x || [d, d];
+  const [c, ir, n] = [pairOf(a.coulomb, 0), pairOf(a.rotor_inertia, 0), pairOf(a.gear_ratio, 1)];
+  $("c1").value = String(c[0]); $("c2").value = String(c[1]); $("cv").value = String(a.coulomb_speed || 0.01);
+  $("ir1").value = String(ir[0]); $("ir2").value = String(ir[1]); $("n1").value = String(n[0]); $("n2").value = String(n[1]);
+  for (const [p, k] of [["l1", "link1"], ["l2", "link2"]]) {
+    for (const f of ["mass", "length", "com"]) $(`${p}-${f}`).value = String(a[k][f]);
+    // Shown as given: about the joint for an identified arm, else about the centre of mass.
+    const about = "joint_inertia" in a[k] ? "joint_inertia" : "inertia";
+    $(`${p}-about`).value = about;
+    $(`${p}-inertia`).value = String(a[k][about]);
+  }
 }
 export function applyArm() {
   let toml;

@@ -467,7 +467,8 @@ impl FdScratch {
     }
 }
 
-/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − b ⊙ q̇)` (rad/s²), shape `(..., 2)`, from joint
+/// Forward dynamics `q̈ = M⁻¹ (τ − C q̇ − g − F(q̇))` (rad/s², `F` the viscous and Coulomb
+/// friction), shape `(..., 2)`, from joint
 /// angles `q` (rad), rates `qd` (rad/s) and joint torques `tau` (N·m), through the batch (SIMD)
 /// code. Torque limits are not applied (saturate first if wanted).
 #[pyfunction]

@@ -25,8 +25,9 @@
 //!
 //! **Seam for friction and rotor models.** Joint friction enters only through
 //! [`friction_rate_derivative`] (`∂τ_f/∂q̇`, diagonal), and the mass matrix only through
-//! [`crate::dynamics::mass_matrix`] (constant rotor terms leave `∂M/∂q` unchanged). A Coulomb
-//! term `c·atan(k q̇)` adds `c k / (1 + (k q̇)²)` to the former and nothing else.
+//! [`crate::dynamics::mass_matrix`] (constant rotor terms leave `∂M/∂q` unchanged). The
+//! smoothed Coulomb term `c (2/π) atan(q̇ / v)` adds `(2/π) c / (v (1 + (q̇/v)²))` to the former
+//! and nothing else.
 
 // Index loops mirror the matrix formulas they compute.
 #![allow(clippy::needless_range_loop)]
@@ -95,11 +96,12 @@ impl AccelerationJacobians {
     }
 }
 
-/// `∂τ_f/∂q̇` (N·m·s/rad), the diagonal of the friction torques' derivative: the viscous
-/// coefficients `b` today. The one place a friction model's derivative lives.
+/// `∂τ_f/∂q̇` (N·m·s/rad), the diagonal of the friction torques' derivative:
+/// `b_i + (2/π) c_i / (v (1 + (q̇_i / v)²))` for viscous plus smoothed Coulomb friction
+/// ([`crate::dynamics::friction_slope`]). The one place a friction model's derivative lives.
 #[inline]
-pub fn friction_rate_derivative(arm: &Arm, _qd: Vec2) -> Vec2 {
-    arm.friction()
+pub fn friction_rate_derivative(arm: &Arm, qd: Vec2) -> Vec2 {
+    crate::dynamics::friction_slope(arm, qd)
 }
 
 /// The acceleration and its exact derivatives at `(x, τ)` (module docs for the formulas).

@@ -622,7 +622,7 @@ fn damped_and_badly_scaled_arms_are_stabilised() {
         let mut l2 = uniform(1.0, 1.0);
         if let Some(c) = lc2 {
             l2.com = c;
-            l2.inertia = 0.1;
+            l2.inertia = elbow::Inertia::AboutCom(0.1);
         }
         Arm::new(uniform(1.0, 1.0), l2, 9.81)
             .unwrap()

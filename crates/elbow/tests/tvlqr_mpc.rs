@@ -62,7 +62,7 @@ fn near_upright(x: &State, tol: f64) -> bool {
 fn heavier(arm: &Arm, factor: f64) -> Arm {
     let scale = |l: &Link| Link {
         mass: l.mass * factor,
-        inertia: l.inertia * factor,
+        inertia: elbow::Inertia::AboutCom(l.inertia_about_com() * factor),
         ..*l
     };
     Arm::new(scale(arm.link1()), scale(arm.link2()), arm.gravity())

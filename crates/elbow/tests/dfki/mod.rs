@@ -128,13 +128,13 @@ pub fn dfki_arm(robot: &str) -> Arm {
         mass: m1,
         length: l1,
         com: r1n,
-        inertia: j1n - m1 * r1n * r1n,
+        inertia: elbow::Inertia::AboutCom(j1n - m1 * r1n * r1n),
     };
     let link2 = Link {
         mass: m2n,
         length: l2,
         com: r2n,
-        inertia: j2 - m2n * r2n * r2n,
+        inertia: elbow::Inertia::AboutCom(j2 - m2n * r2n * r2n),
     };
     let actuated = if robot == "acrobot" {
         [false, true]

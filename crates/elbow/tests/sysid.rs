@@ -57,13 +57,13 @@ fn regressor_equals_inverse_dynamics_of_elbow_arms() {
             mass: 1.0 + rng.next().abs(),
             length: 0.5 + rng.next().abs(),
             com: 0.3,
-            inertia: 0.05,
+            inertia: elbow::Inertia::AboutCom(0.05),
         };
         let l2 = Link {
             mass: 0.5 + rng.next().abs(),
             length: 0.7,
             com: 0.2 + 0.4 * rng.next().abs(),
-            inertia: 0.02,
+            inertia: elbow::Inertia::AboutCom(0.02),
         };
         let b = [0.1 * rng.next().abs(), 0.2 * rng.next().abs()];
         let arm = Arm::new(l1, l2, 9.81).unwrap().with_friction(b).unwrap();

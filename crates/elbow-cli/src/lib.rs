@@ -129,80 +129,20 @@ enum Command {
 
 /// The whole command line: parse the arguments, run the command, report.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                print!("{e}");
-                // Help into a full disk or a closed file is a failed write, not a success.
-                return match out::failure() {
-                    None | Some((true, _)) => ExitCode::SUCCESS,
-                    Some((false, kind)) => {
-                        let e = io::Error::from(kind);
-                        say(&format!("elbow: cannot write to standard output: {e}"));
-                        ExitCode::from(error::EXIT_IO)
-                    }
-                };
-            }
-            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                // clap prints the whole help here; a failure is one line: name the commands.
-                let help = e.render().to_string();
-                let names: Vec<&str> = help
-                    .lines()
-                    .skip_while(|l| !l.starts_with("Commands:"))
-                    .skip(1)
-                    .take_while(|l| !l.trim().is_empty())
-                    .filter_map(|l| l.split_whitespace().next())
-                    .filter(|n| *n != "help")
-                    .collect();
-                say(&format!(
-                    "elbow: give a command: {} (see 'elbow --help')",
-                    names.join(", ")
-                ));
-                return ExitCode::from(error::EXIT_INPUT);
-            }
-            // clap explains over several lines; keep what precedes the usage, on one line.
-            let rendered = e.render().to_string();
-            let said: Vec<&str> = rendered
-                .lines()
-                .map(str::trim)
-                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
-                .filter(|l| !l.is_empty())
-                .collect();
-            let said = said.join(" ");
-            let said = said.strip_prefix("error: ").unwrap_or(&said);
-            // An option that takes two values says which (clap: "2 values required for
-            // '--force <FX> <FY>' but 1 was provided").
-            let said = match (e.kind(), said.split_once("values required for '")) {
-                (ErrorKind::WrongNumberOfValues, Some((_, rest))) => match rest.split_once('\'') {
-                    Some((arg, _)) => {
-                        let mut words = arg.split_whitespace();
-                        let flag = words.next().unwrap_or(arg);
-                        let names: Vec<String> = words
-                            .map(|w| w.trim_matches(['<', '>']).to_string())
-                            .collect();
-                        format!("{flag} takes {}", names.join(" "))
-                    }
-                    None => said.to_string(),
-                },
-                _ => said.to_string(),
-            };
-            // Point to the help of the subcommand the arguments were for.
-            let sub = subcommand_path(&Cli::command());
-            say(&format!("elbow: {said} (see 'elbow {sub}--help')"));
-            return ExitCode::from(error::EXIT_INPUT);
-        }
-    };
-    let result = run(cli);
-    // A closed pipe ends quietly; a full or broken standard output is an I/O error.
+    match Cli::try_parse() {
+        Ok(cli) => report(run(cli)),
+        Err(e) => parse_failure(&e),
+    }
+}
+
+/// What `run` returned, as an exit status: a closed pipe ends quietly; a full or broken
+/// standard output is an I/O error; an error is one line on standard error.
+fn report(result: error::CliResult<()>) -> ExitCode {
     if let Some((closed_pipe, kind)) = out::failure() {
         if closed_pipe {
             return ExitCode::from(result.err().map_or(0, |e| error::exit_code(e.kind)));
         }
-        let e = io::Error::from(kind);
-        say(&format!("elbow: cannot write to standard output: {e}"));
-        return ExitCode::from(error::EXIT_IO);
+        return stdout_failed(kind);
     }
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -212,6 +152,80 @@ pub fn main() -> ExitCode {
             }
             ExitCode::from(error::exit_code(e.kind))
         }
+    }
+}
+
+/// Standard output failed with `kind` (not a closed pipe): say so, exit 1.
+fn stdout_failed(kind: io::ErrorKind) -> ExitCode {
+    let e = io::Error::from(kind);
+    say(&format!("elbow: cannot write to standard output: {e}"));
+    ExitCode::from(error::EXIT_IO)
+}
+
+/// clap's verdict on the arguments: help and version are printed (and fail like any output
+/// into a full disk); a missing command names the commands; anything else is one line that
+/// points to the subcommand's help.
+fn parse_failure(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        print!("{e}");
+        return match out::failure() {
+            None | Some((true, _)) => ExitCode::SUCCESS,
+            Some((false, kind)) => stdout_failed(kind),
+        };
+    }
+    if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        // clap prints the whole help here; a failure is one line: name the commands.
+        let help = e.render().to_string();
+        let names: Vec<&str> = help
+            .lines()
+            .skip_while(|l| !l.starts_with("Commands:"))
+            .skip(1)
+            .take_while(|l| !l.trim().is_empty())
+            .filter_map(|l| l.split_whitespace().next())
+            .filter(|n| *n != "help")
+            .collect();
+        say(&format!(
+            "elbow: give a command: {} (see 'elbow --help')",
+            names.join(", ")
+        ));
+        return ExitCode::from(error::EXIT_INPUT);
+    }
+    let said = one_line(e);
+    // Point to the help of the subcommand the arguments were for.
+    let sub = subcommand_path(&Cli::command());
+    say(&format!("elbow: {said} (see 'elbow {sub}--help')"));
+    ExitCode::from(error::EXIT_INPUT)
+}
+
+/// clap explains over several lines; keep what precedes the usage, on one line, and say
+/// which values an option of two takes (clap: "2 values required for '--force <FX> <FY>'
+/// but 1 was provided").
+fn one_line(e: &clap::Error) -> String {
+    let rendered = e.render().to_string();
+    let said: Vec<&str> = rendered
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let said = said.join(" ");
+    let said = said.strip_prefix("error: ").unwrap_or(&said);
+    match (e.kind(), said.split_once("values required for '")) {
+        (clap::error::ErrorKind::WrongNumberOfValues, Some((_, rest))) => {
+            match rest.split_once('\'') {
+                Some((arg, _)) => {
+                    let mut words = arg.split_whitespace();
+                    let flag = words.next().unwrap_or(arg);
+                    let names: Vec<String> = words
+                        .map(|w| w.trim_matches(['<', '>']).to_string())
+                        .collect();
+                    format!("{flag} takes {}", names.join(" "))
+                }
+                None => said.to_string(),
+            }
+        }
+        _ => said.to_string(),
     }
 }
 

@@ -74,26 +74,16 @@ pub struct ArmSpec {
 impl ArmSpec {
     /// Build the validated arm; a rule broken points at the value's line and column.
     pub fn to_arm(&self, name: &str, text: &str) -> Result<Arm> {
-        // `+ 0.0` turns a written -0 into 0, so no output (info, export) says "-0".
-        let z = |v: &Spanned<f64>| *v.get_ref() + 0.0;
-        let z2 = |v: &Spanned<Pair>| v.get_ref().0.map(|x| x + 0.0);
-        let link = |s: &LinkSpec| {
-            let (m, l) = (z(&s.mass), z(&s.length));
-            let rod = Link::uniform_rod(m, l);
-            let inertia = match (&s.inertia, &s.joint_inertia) {
-                (_, Some(j)) => Inertia::AboutJoint(z(j)),
-                (Some(i), None) => Inertia::AboutCom(z(i)),
-                (None, None) => rod.inertia,
-            };
-            Link {
-                mass: m,
-                length: l,
-                com: s.com.as_ref().map_or(rod.com, z),
-                inertia,
-            }
-        };
-        // The default inertia m l^2 / 12 can overflow from finite values: say so at the
-        // mass as written, not as "inertia = inf" (a value the user never wrote).
+        self.check_links(name, text)?;
+        let arm = self.build().map_err(|e| self.located(name, text, &e))?;
+        check_dynamics_finite(name, &arm)?;
+        Ok(arm)
+    }
+
+    /// What the library cannot say at the value as written: both inertias given, or a
+    /// default inertia `m l^2 / 12` that overflows from finite values (said at the mass, not
+    /// as "inertia = inf", a value the user never wrote).
+    fn check_links(&self, name: &str, text: &str) -> Result<()> {
         for (which, s) in [("link1", &self.link1), ("link2", &self.link2)] {
             let s = s.get_ref();
             if let (Some(_), Some(j)) = (&s.inertia, &s.joint_inertia) {
@@ -102,7 +92,7 @@ impl ArmSpec {
                     "{name}:{line}:{col}: {which}: give inertia (about the centre of mass) or joint_inertia (about the joint), not both"
                 )));
             }
-            let (m, l) = (z(&s.mass), z(&s.length));
+            let (m, l) = (zero_signed(&s.mass), zero_signed(&s.length));
             if s.inertia.is_none()
                 && s.joint_inertia.is_none()
                 && m.is_finite()
@@ -117,8 +107,15 @@ impl ArmSpec {
                 )));
             }
         }
+        Ok(())
+    }
+
+    /// The arm the spec describes, through the library's own checks.
+    fn build(&self) -> elbow::Result<Arm> {
+        let z = zero_signed;
+        let z2 = |v: &Spanned<Pair>| v.get_ref().0.map(|x| x + 0.0);
         let g = self.gravity.as_ref().map_or(9.81, z);
-        let built = Arm::new(link(self.link1.get_ref()), link(self.link2.get_ref()), g)
+        Arm::new(link(self.link1.get_ref()), link(self.link2.get_ref()), g)
             .and_then(|a| match &self.friction {
                 Some(f) => a.with_friction(z2(f)),
                 None => Ok(a),
@@ -141,38 +138,22 @@ impl ArmSpec {
                     r.as_ref().map_or([0.0, 0.0], z2),
                     n.as_ref().map_or([1.0, 1.0], z2),
                 ),
-            });
-        let arm = built.map_err(|e| {
-            let span = match &e {
-                elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
-                _ => None,
-            };
-            match span {
-                Some(s) => {
-                    let (l, c) = line_col(text, s.start);
-                    Error::input(format!("{name}:{l}:{c}: {e}"))
-                }
-                None => Error::input(format!("{name}: {e}")),
+            })
+    }
+
+    /// The library's error, at the line and column of the value it names where it names one.
+    fn located(&self, name: &str, text: &str, e: &elbow::Error) -> Error {
+        let span = match e {
+            elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
+            _ => None,
+        };
+        match span {
+            Some(s) => {
+                let (l, c) = line_col(text, s.start);
+                Error::input(format!("{name}:{l}:{c}: {e}"))
             }
-        })?;
-        // Values the library accepts one by one can still overflow (or underflow) together
-        // in the dynamics: a mass of 1e308, a length of 1e200. Refuse them here, naming the
-        // file, rather than let every result be infinite.
-        let (zero, one) = ([0.0, 0.0], [1.0, 1.0]);
-        let m = elbow::dynamics::mass_matrix(&arm, zero).0;
-        let g = elbow::dynamics::gravity(&arm, zero);
-        let e = elbow::dynamics::energy(&arm, zero, one);
-        let qdd = elbow::dynamics::forward_dynamics(&arm, zero, one, zero);
-        let finite = m.iter().flatten().chain(&g).all(|v| v.is_finite())
-            && e.total.is_finite()
-            && e.kinetic.is_finite()
-            && qdd.is_ok_and(|a| a.iter().all(|v| v.is_finite()));
-        if !finite {
-            return Err(Error::input(format!(
-                "{name}: the arm's masses, lengths, inertias and gravity are too far from a physical size: its dynamics overflow; give values in kg, m, kg m^2 and m/s^2 of a real arm"
-            )));
+            None => Error::input(format!("{name}: {e}")),
         }
-        Ok(arm)
     }
 
     fn span_of(&self, field: &str) -> Option<Range<usize>> {
@@ -252,4 +233,50 @@ pub fn arm_table(arm: &Arm) -> toml::Table {
     t.insert("link1".into(), link(arm.link1()));
     t.insert("link2".into(), link(arm.link2()));
     t
+}
+
+/// A value as written, with a written `-0` turned into 0 (`+ 0.0`), so no output (info,
+/// export) says "-0".
+fn zero_signed(v: &Spanned<f64>) -> f64 {
+    *v.get_ref() + 0.0
+}
+
+/// A link from its spec: a uniform rod's COM and inertia where they are not given.
+fn link(s: &LinkSpec) -> Link {
+    let z = zero_signed;
+    let (m, l) = (z(&s.mass), z(&s.length));
+    let rod = Link::uniform_rod(m, l);
+    let inertia = match (&s.inertia, &s.joint_inertia) {
+        (_, Some(j)) => Inertia::AboutJoint(z(j)),
+        (Some(i), None) => Inertia::AboutCom(z(i)),
+        (None, None) => rod.inertia,
+    };
+    Link {
+        mass: m,
+        length: l,
+        com: s.com.as_ref().map_or(rod.com, z),
+        inertia,
+    }
+}
+
+/// Values the library accepts one by one can still overflow (or underflow) together in the
+/// dynamics: a mass of 1e308, a length of 1e200. Refuse them here, naming the file, rather
+/// than let every result be infinite.
+fn check_dynamics_finite(name: &str, arm: &Arm) -> Result<()> {
+    let (zero, one) = ([0.0, 0.0], [1.0, 1.0]);
+    let m = elbow::dynamics::mass_matrix(arm, zero).0;
+    let g = elbow::dynamics::gravity(arm, zero);
+    let e = elbow::dynamics::energy(arm, zero, one);
+    let qdd = elbow::dynamics::forward_dynamics(arm, zero, one, zero);
+    let finite = m.iter().flatten().chain(&g).all(|v| v.is_finite())
+        && e.total.is_finite()
+        && e.kinetic.is_finite()
+        && qdd.is_ok_and(|a| a.iter().all(|v| v.is_finite()));
+    if finite {
+        Ok(())
+    } else {
+        Err(Error::input(format!(
+            "{name}: the arm's masses, lengths, inertias and gravity are too far from a physical size: its dynamics overflow; give values in kg, m, kg m^2 and m/s^2 of a real arm"
+        )))
+    }
 }

@@ -10,35 +10,47 @@ use elbow::Workspace;
 use serde_json::json;
 
 pub fn run(ctx: &Context) -> CliResult<()> {
-    let arm = &ctx.arm;
-    let w = Workspace::of(arm);
-    let dh = arm.dh_table();
     if ctx.json {
-        let link = |l: &elbow::Link| {
-            json!({"mass": l.mass, "length": l.length, "com": l.com,
-                   "inertia": l.inertia_about_com(), "joint_inertia": l.inertia_about_joint()})
-        };
-        ctx.print_json(&json!({
-            "link1": link(arm.link1()),
-            "link2": link(arm.link2()),
-            "gravity": arm.gravity(),
-            "friction": arm.friction(),
-            "coulomb": arm.coulomb(),
-            "coulomb_speed": arm.coulomb_speed(),
-            "rotor_inertia": arm.rotor_inertia(),
-            "gear_ratio": arm.gear_ratio(),
-            "warnings": warnings(arm),
-            "torque_limit": arm.torque_limit(),
-            "actuated": arm.actuated(),
-            "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()},
-            // alpha in the user's unit (degrees with --deg).
-            "dh": dh.iter().map(|r| json!({"a": r.a, "alpha": if ctx.deg { r.alpha.to_degrees() } else { r.alpha }, "d": r.d, "theta": r.theta})).collect::<Vec<_>>(),
-        }));
+        print_json(ctx);
         return Ok(());
     }
+    let arm = &ctx.arm;
     for w in warnings(arm) {
         eprintln!("warning: {w}");
     }
+    print_parameters(arm);
+    print_geometry(ctx);
+    Ok(())
+}
+
+/// The whole answer as one JSON object (`docs/cli.md`).
+fn print_json(ctx: &Context) {
+    let arm = &ctx.arm;
+    let w = Workspace::of(arm);
+    let link = |l: &elbow::Link| {
+        json!({"mass": l.mass, "length": l.length, "com": l.com,
+               "inertia": l.inertia_about_com(), "joint_inertia": l.inertia_about_joint()})
+    };
+    ctx.print_json(&json!({
+        "link1": link(arm.link1()),
+        "link2": link(arm.link2()),
+        "gravity": arm.gravity(),
+        "friction": arm.friction(),
+        "coulomb": arm.coulomb(),
+        "coulomb_speed": arm.coulomb_speed(),
+        "rotor_inertia": arm.rotor_inertia(),
+        "gear_ratio": arm.gear_ratio(),
+        "warnings": warnings(arm),
+        "torque_limit": arm.torque_limit(),
+        "actuated": arm.actuated(),
+        "reach": {"inner": w.inner, "outer": w.outer, "area": w.area()},
+        // alpha in the user's unit (degrees with --deg).
+        "dh": arm.dh_table().iter().map(|r| json!({"a": r.a, "alpha": if ctx.deg { r.alpha.to_degrees() } else { r.alpha }, "d": r.d, "theta": r.theta})).collect::<Vec<_>>(),
+    }));
+}
+
+/// Text: the links, gravity, friction, rotors, limits and which joints are driven.
+fn print_parameters(arm: &elbow::Arm) {
     println!("link   mass(kg)  length(m)  com(m)  inertia(kg m^2, about com)  (about the joint)");
     for (name, l) in [("1", arm.link1()), ("2", arm.link2())] {
         println!(
@@ -84,6 +96,12 @@ pub fn run(ctx: &Context) -> CliResult<()> {
         _ => "",
     };
     println!("joints: 1 {}, 2 {}{kind}", says(act[0]), says(act[1]));
+}
+
+/// Text: the reach, the workspace's area and the Denavit-Hartenberg table.
+fn print_geometry(ctx: &Context) {
+    let arm = &ctx.arm;
+    let w = Workspace::of(arm);
     println!(
         "reach: {} m (outer), {} m (inner); workspace area {} m^2",
         sig(w.outer),
@@ -93,7 +111,7 @@ pub fn run(ctx: &Context) -> CliResult<()> {
     println!("Denavit-Hartenberg (standard):");
     let unit = ctx.angle_unit();
     println!("joint  a(m)   {:<11} d(m)  theta", format!("alpha({unit})"));
-    for (i, r) in dh.iter().enumerate() {
+    for (i, r) in arm.dh_table().iter().enumerate() {
         let alpha = if ctx.deg {
             r.alpha.to_degrees()
         } else {
@@ -108,7 +126,6 @@ pub fn run(ctx: &Context) -> CliResult<()> {
             r.theta
         );
     }
-    Ok(())
 }
 
 /// What `info` warns about without refusing: links that are dynamically valid (the arm's mass

@@ -17,7 +17,7 @@
 use crate::context::{finite, num, sig, Context};
 use crate::error::{CliError, CliResult};
 use elbow::sysid::arm::BaseArm;
-use elbow::sysid::design::{design, DesignLimits};
+use elbow::sysid::design::{design, DesignLimits, Excitation};
 use elbow::sysid::report::base_parameters;
 use elbow::sysid::{
     choose_arm, preprocess, rms_error, Convention, Fit, FitOptions, IdentifiedArm, Model,
@@ -499,24 +499,42 @@ fn run_design(ctx: &Context, a: &Args) -> CliResult<()> {
     };
     let x = design(&limits, &prior.known(), model, 1).map_err(err)?;
     if let Some(out) = &a.out {
-        let mut csv = String::from("time,pos1,pos2,vel1,vel2,acc1,acc2,tau1,tau2\n");
-        let dfki = a.convention == "dfki";
-        for i in 0..=((1.0 / (a.frequency * 0.002)).round() as usize) {
-            let t = 0.002 * i as f64;
-            let (q, qd, qdd) = x.state(t);
-            let tau = elbow::sysid::torque(&prior.known(), &limits.theta, q, qd, qdd);
-            let q1 = if dfki {
-                q[0] + std::f64::consts::FRAC_PI_2
-            } else {
-                q[0]
-            };
-            csv += &[t, q1, q[1], qd[0], qd[1], qdd[0], qdd[1], tau[0], tau[1]]
-                .map(num)
-                .join(",");
-            csv.push('\n');
-        }
+        let csv = excitation_csv(&x, &prior, &limits, a);
         elbow_scenario::output::write_file(out, csv.as_bytes())?;
     }
+    report_design(ctx, a, &x, model);
+    Ok(())
+}
+
+/// The excitation sampled every 2 ms over one period, with the torques the prior arm needs:
+/// `time,pos1,pos2,vel1,vel2,acc1,acc2,tau1,tau2` (q1 from hanging with `--convention dfki`).
+fn excitation_csv(
+    x: &Excitation,
+    prior: &IdentifiedArm,
+    limits: &DesignLimits,
+    a: &Args,
+) -> String {
+    let mut csv = String::from("time,pos1,pos2,vel1,vel2,acc1,acc2,tau1,tau2\n");
+    let dfki = a.convention == "dfki";
+    for i in 0..=((1.0 / (a.frequency * 0.002)).round() as usize) {
+        let t = 0.002 * i as f64;
+        let (q, qd, qdd) = x.state(t);
+        let tau = elbow::sysid::torque(&prior.known(), &limits.theta, q, qd, qdd);
+        let q1 = if dfki {
+            q[0] + std::f64::consts::FRAC_PI_2
+        } else {
+            q[0]
+        };
+        csv += &[t, q1, q[1], qd[0], qd[1], qdd[0], qdd[1], tau[0], tau[1]]
+            .map(num)
+            .join(",");
+        csv.push('\n');
+    }
+    csv
+}
+
+/// `elbow sysid design`'s answer: the JSON of docs/sysid.md, or its text.
+fn report_design(ctx: &Context, a: &Args, x: &Excitation, model: Model) {
     let report = json!({
         "model": model.name(), "harmonics": x.harmonics, "base_frequency": x.base_frequency,
         "center": x.center, "a": x.a.map(|r| r[..x.harmonics].to_vec()), "b": x.b.map(|r| r[..x.harmonics].to_vec()),
@@ -525,26 +543,25 @@ fn run_design(ctx: &Context, a: &Args) -> CliResult<()> {
     });
     if ctx.json {
         ctx.print_json(&report);
-    } else {
-        println!(
-            "excitation: {} harmonics at {} Hz, model {}",
-            x.harmonics,
-            sig(x.base_frequency),
-            model.name()
-        );
-        println!(
-            "condition number of the base regressor over one period: {}",
-            sig(x.condition)
-        );
-        println!(
-            "peaks |q - centre| {:?} rad, |qd| {:?} rad/s, |tau| {:?} N m",
-            x.peaks[0].map(sig),
-            x.peaks[1].map(sig),
-            x.peaks[2].map(sig)
-        );
-        if let Some(out) = &a.out {
-            println!("wrote {}", out.display());
-        }
+        return;
     }
-    Ok(())
+    println!(
+        "excitation: {} harmonics at {} Hz, model {}",
+        x.harmonics,
+        sig(x.base_frequency),
+        model.name()
+    );
+    println!(
+        "condition number of the base regressor over one period: {}",
+        sig(x.condition)
+    );
+    println!(
+        "peaks |q - centre| {:?} rad, |qd| {:?} rad/s, |tau| {:?} N m",
+        x.peaks[0].map(sig),
+        x.peaks[1].map(sig),
+        x.peaks[2].map(sig)
+    );
+    if let Some(out) = &a.out {
+        println!("wrote {}", out.display());
+    }
 }

@@ -62,7 +62,7 @@ fn log_text(k: usize) -> String {
 fn write_logs(dir: &Path) -> Vec<String> {
     std::fs::write(
         dir.join("base.toml"),
-        "gravity = 9.81\n[link1]\nmass = 0.52\nlength = 0.2\n[link2]\nmass = 0.63\nlength = 0.3\n",
+        "gravity = 9.81\ngear_ratio = [6, -6]\n[link1]\nmass = 0.52\nlength = 0.2\n[link2]\nmass = 0.63\nlength = 0.3\n",
     )
     .unwrap();
     (0..3)
@@ -85,15 +85,7 @@ fn a_synthetic_log_is_fitted_back_to_its_arm() {
     let runs = write_logs(&dir);
     let mut args: Vec<&str> = vec!["sysid"];
     args.extend(runs.iter().map(String::as_str));
-    args.extend([
-        "--arm",
-        "base.toml",
-        "--gear",
-        "6,-6",
-        "--out",
-        "fitted.toml",
-        "--json",
-    ]);
+    args.extend(["--arm", "base.toml", "--out", "fitted.toml", "--json"]);
     let out = elbow_in(&dir, &args);
     assert!(
         out.status.success(),
@@ -132,6 +124,13 @@ fn a_synthetic_log_is_fitted_back_to_its_arm() {
         "{toml}"
     );
     assert!(toml.contains("gear_ratio = [6, -6]"), "{toml}");
+    // The fitted arm loads wherever an arm does.
+    let info = elbow_in(&dir, &["info", "--arm", "fitted.toml", "--json"]);
+    assert!(
+        info.status.success(),
+        "{}",
+        String::from_utf8_lossy(&info.stderr)
+    );
 }
 
 fn refused(dir: &Path, args: &[&str], says: &str) {
@@ -163,14 +162,7 @@ fn bad_input_exits_2_and_writes_nothing() {
         t.lines().take(150).collect::<Vec<_>>().join("\n")
     });
     let r0 = runs[0].as_str();
-    let base = [
-        "--arm",
-        "base.toml",
-        "--gear",
-        "6,-6",
-        "--out",
-        "fitted.toml",
-    ];
+    let base = ["--arm", "base.toml", "--out", "fitted.toml"];
     let with =
         |first: &'static str| -> Vec<&str> { [vec!["sysid", first], base.to_vec()].concat() };
     refused(&dir, &with("nocol.csv"), "no column 'tau_meas2'");

@@ -14,7 +14,6 @@ use elbow::sysid::{
     choose_arm, fit, leave_one_run_out, preprocess, regressor, rms_error, torque, FitOptions,
     IdentifiedArm, Known, Model, Preprocess, Run, Samples, SysidError,
 };
-use elbow::{Arm, Link};
 
 fn reference() -> serde_json::Value {
     let text = include_str!("../../../validation/sysid_reference.json");
@@ -50,49 +49,57 @@ fn lumpy_arm() -> IdentifiedArm {
 
 #[test]
 fn regressor_equals_inverse_dynamics_of_elbow_arms() {
-    // Rigid + viscous: elbow's own dynamics (COM inertias) is the oracle.
+    // elbow's own dynamics (the Arm with joint inertias, Coulomb friction and geared rotors)
+    // is the oracle; centres of mass may lie past the tip.
+    // Joint inertias around m lc² (some implied COM inertias negative, some arms invalid):
+    // sysid's validity check and the Arm's must agree on every one.
     let mut rng = Lcg(7);
-    for _ in 0..200 {
-        let l1 = Link {
-            mass: 1.0 + rng.next().abs(),
-            length: 0.5 + rng.next().abs(),
-            com: 0.3,
-            inertia: 0.05,
-        };
-        let l2 = Link {
-            mass: 0.5 + rng.next().abs(),
-            length: 0.7,
-            com: 0.2 + 0.4 * rng.next().abs(),
-            inertia: 0.02,
-        };
-        let b = [0.1 * rng.next().abs(), 0.2 * rng.next().abs()];
-        let arm = Arm::new(l1, l2, 9.81).unwrap().with_friction(b).unwrap();
+    let mut valid = 0;
+    for _ in 0..400 {
+        let (m, lc2) = (
+            [1.0 + rng.next().abs(), 0.5 + rng.next().abs()],
+            0.2 + 0.8 * rng.next().abs(),
+        );
         let ident = IdentifiedArm {
-            length: [l1.length, l2.length],
+            length: [0.5 + rng.next().abs(), 0.7],
             gravity: 9.81,
-            mass: [l1.mass, l2.mass],
-            com: [l1.com, l2.com],
-            joint_inertia: [l1.inertia_about_joint(), l2.inertia_about_joint()],
-            friction: b,
-            coulomb: [0.0; 2],
-            coulomb_speed: 0.01,
-            rotor_inertia: [0.0; 2],
-            gear_ratio: [1.0, 1.0],
+            mass: m,
+            com: [0.3, lc2],
+            joint_inertia: [
+                (0.3 + 0.2 * rng.next()) * (1.0 + m[1]),
+                m[1] * lc2 * lc2 * (1.0 + 0.3 * rng.next()),
+            ],
+            friction: [0.1 * rng.next().abs(), 0.2 * rng.next().abs()],
+            coulomb: [0.3 * rng.next().abs(), 0.2 * rng.next().abs()],
+            coulomb_speed: 0.01 + 0.1 * rng.next().abs(),
+            rotor_inertia: [1e-4 * rng.next().abs(), 1e-4 * rng.next().abs()],
+            gear_ratio: [6.0 * rng.next(), -6.0 * rng.next()],
         };
+        let built = ident.to_arm();
+        assert_eq!(
+            ident.validate().is_ok(),
+            built.is_ok(),
+            "{ident:?}: {built:?}"
+        );
+        let Ok(arm) = built else { continue };
+        valid += 1;
+        assert_eq!(IdentifiedArm::from_arm(&arm), ident);
         let q = [3.0 * rng.next(), 3.0 * rng.next()];
         let qd = [4.0 * rng.next(), 4.0 * rng.next()];
         let qdd = [9.0 * rng.next(), 9.0 * rng.next()];
         let want = elbow::dynamics::inverse_dynamics(&arm, q, qd, qdd).unwrap();
         let got = torque(&ident.known(), &ident.base_parameters(), q, qd, qdd);
-        assert!(
-            (got[0] - want[0]).abs() < 1e-12 * (1.0 + want[0].abs()),
-            "{got:?} vs {want:?}"
-        );
-        assert!(
-            (got[1] - want[1]).abs() < 1e-12 * (1.0 + want[1].abs()),
-            "{got:?} vs {want:?}"
-        );
+        for j in 0..2 {
+            assert!(
+                (got[j] - want[j]).abs() < 1e-12 * (1.0 + want[j].abs()),
+                "{got:?} vs {want:?}"
+            );
+        }
     }
+    assert!(
+        valid > 100 && valid < 400,
+        "{valid} valid arms of 400: both kinds must occur"
+    );
 }
 
 /// Kinetic energy with the rotors: ½ q̇ᵀ M_links q̇ + ½ Ir1 (n1 q̇1)² + ½ Ir2 (q̇1 + n2 q̇2)²,

@@ -58,7 +58,7 @@ pub struct Args {
     /// (`"leave_one_run_out"` in the JSON).
     #[arg(long)]
     pub leave_one_out: bool,
-    /// Gear ratios n1,n2 of the rotors (signed), when the base arm has none.
+    /// Gear ratios n1,n2 of the rotors (signed), overriding the base arm's `gear_ratio`.
     #[arg(long, value_name = "N1,N2", allow_hyphen_values = true, value_parser = pair)]
     pub gear: Option<[f64; 2]>,
     /// design: harmonics per joint.
@@ -196,7 +196,7 @@ fn base_arm(ctx: &Context, a: &Args) -> CliResult<BaseArm> {
         length: arm.lengths(),
         gravity: arm.gravity(),
         mass: [arm.link1().mass, arm.link2().mass],
-        gear_ratio: a.gear.unwrap_or([1.0, 1.0]),
+        gear_ratio: a.gear.unwrap_or(arm.gear_ratio()),
     })
 }
 
@@ -463,19 +463,10 @@ fn run_design(ctx: &Context, a: &Args) -> CliResult<()> {
         ));
     }
     let base = base_arm(ctx, a)?;
-    let arm = &ctx.arm;
-    let (l1, l2) = (arm.link1(), arm.link2());
+    // The base arm is the prior whose torques must stay within the limits.
     let prior = IdentifiedArm {
-        length: base.length,
-        gravity: base.gravity,
-        mass: base.mass,
-        com: [l1.com, l2.com],
-        joint_inertia: [l1.inertia_about_joint(), l2.inertia_about_joint()],
-        friction: arm.friction(),
-        coulomb: [0.0; 2],
-        coulomb_speed: 0.01,
-        rotor_inertia: [0.0; 2],
         gear_ratio: base.gear_ratio,
+        ..IdentifiedArm::from_arm(&ctx.arm)
     };
     let model =
         a.model

@@ -169,6 +169,40 @@ impl IdentifiedArm {
         Ok(())
     }
 
+    /// The same arm as an [`crate::Arm`] (inertias about the joints, viscous and Coulomb
+    /// friction, rotors), validated by the arm's own rules.
+    pub fn to_arm(&self) -> crate::Result<crate::Arm> {
+        let link = |i: usize| {
+            crate::Link::about_joint(
+                self.mass[i],
+                self.length[i],
+                self.com[i],
+                self.joint_inertia[i],
+            )
+        };
+        crate::Arm::new(link(0), link(1), self.gravity)?
+            .with_friction(self.friction)?
+            .with_coulomb(self.coulomb, self.coulomb_speed)?
+            .with_rotors(self.rotor_inertia, self.gear_ratio)
+    }
+
+    /// An [`crate::Arm`]'s parameters in the identification's terms.
+    pub fn from_arm(arm: &crate::Arm) -> IdentifiedArm {
+        let (l1, l2) = (arm.link1(), arm.link2());
+        IdentifiedArm {
+            length: arm.lengths(),
+            gravity: arm.gravity(),
+            mass: [l1.mass, l2.mass],
+            com: [l1.com, l2.com],
+            joint_inertia: [l1.inertia_about_joint(), l2.inertia_about_joint()],
+            friction: arm.friction(),
+            coulomb: arm.coulomb(),
+            coulomb_speed: arm.coulomb_speed(),
+            rotor_inertia: arm.rotor_inertia(),
+            gear_ratio: arm.gear_ratio(),
+        }
+    }
+
     /// Inertias about the centres of mass `J − m lc²` (kg·m²); a negative one is dynamically
     /// valid but not physically consistent.
     pub fn com_inertia(&self) -> [f64; 2] {

@@ -312,7 +312,8 @@ export function armToml(prefix) {
   for (const k of ["link1", "link2"]) {
     t.push(`[${prefix ? "arm." : ""}${k}]`);
     for (const f of ["mass", "length", "com"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
-    t.push(`${a[k].about} = ${tomlNum(a[k].inertia)}`);
+    const about = "joint_inertia" in a[k] ? "joint_inertia" : "inertia";
+    t.push(`${about} = ${tomlNum(a[k][about])}`);
   }
   return t.join("\n") + "\n";
 }
@@ -322,8 +323,9 @@ export function readArmFields() {
     if (!Number.isFinite(x)) throw new Error(`arm: ${id} = "${$(id).value}" is not a number`);
     return x;
   };
-  // inertia is about the centre of mass or the joint, as the link's "about" selector says.
-  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), inertia: v(p + "-inertia"), about: $(p + "-about").value });
+  // The inertia goes under the key the link's "about" selector names (`inertia` about the
+  // centre of mass, `joint_inertia` about the joint): the server's own shape for an arm.
+  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), [$(p + "-about").value]: v(p + "-inertia") });
   // An empty torque limit is "no limit"; one number limits both joints, two ("50, 2") one
   // each; anything else is named as not a number (the server checks the values).
   const lim = $("torque-limit").value.trim();

@@ -1,4 +1,4 @@
-//! The WebSocket protocol: JSON text messages, one command or reply each (README, "elbow lab").
+//! The WebSocket protocol: JSON text messages, one command or reply each (crates/elbow-lab/README.md, "Protocol"; docs/lab.md).
 //!
 //! Every number a reply carries comes from the `elbow` library; nothing here derives physics.
 

@@ -162,7 +162,7 @@ pub struct BalanceReport {
     pub held_from: Option<f64>,
 }
 
-/// Everything a run reports (the shape of `summary.json`, a contract: README).
+/// Everything a run reports (the shape of `summary.json`, a contract: docs/cli.md).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
     /// The scenario's name.
@@ -503,7 +503,7 @@ impl RunReport {
     }
 }
 
-/// The sweep CSV's columns after `index` and one per varied key (a contract: README).
+/// The sweep CSV's columns after `index` and one per varied key (a contract: docs/sweeps.md).
 pub const SWEEP_COLUMNS: [&str; 21] = [
     "status",
     "reason",

@@ -1,6 +1,6 @@
 //! Scenario files (TOML): everything a simulation needs, validated with line and column.
 //!
-//! See README.md ("Scenario files") for the keys. Parsing builds every library object
+//! See docs/scenarios.md for the keys. Parsing builds every library object
 //! (arm, controller, wall, integrator) before anything runs or is written, so a malformed
 //! scenario costs nothing. The stages: [`spec`] reads the file's shape and its values,
 //! [`controller`] holds the table of controller kinds, [`trajectory`] the reference paths.

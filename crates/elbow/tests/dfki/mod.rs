@@ -103,39 +103,21 @@ pub fn model_parameters(robot: &str) -> impl Fn(&str) -> f64 {
 }
 
 /// DFKI's arm under the leaderboard's protocol (friction, Coulomb friction and rotor
-/// inertia zero; torque limit 6 N·m on the one motor), as an `elbow::Arm`.
-///
-/// The acrobot's identified link 2 has `I2 < m2 r2²` and `r2 > l2`, which `Arm::new`
-/// refuses. The dynamics depend on the parameters only through `d = I2_joint`,
-/// `m2 r2` (in `b` and `G2`), `p1 = I1_joint + m2 l1²` and `m1 r1 + m2 l1` (in `G1`). So this
-/// builds the physically consistent arm with the same five combinations: link 2 gets the
-/// mass `m2' = max(m2, 1.05 (m2 r2)²/d, 1.05 m2 r2/l2)` with `r2' = m2 r2 / m2'`,
-/// `I2' = d − m2' r2'²`, and link 1 gives back the added mass's share,
-/// `m1 r1' = m1 r1 − Δm l1`, `I1_joint' = I1_joint − Δm l1²`. The same equations of
-/// motion (to rounding); the check is `tests/realaigym.rs`, which steps the published runs.
+/// inertia zero; torque limit 6 N·m on the one motor), as an `elbow::Arm`, built from the
+/// shared `*_model_parameters.yml` as DFKI states it: inertias about the joints, the acrobot's
+/// centre of mass past the tip (`r2 > l2`) and its negative implied inertia about the centre
+/// of mass, all of which the arm model holds as given. Read from the data, not from the
+/// `dfki-*` presets, so that `tests/realaigym.rs` (which steps the published runs) checks
+/// the presets' source independently.
 pub fn dfki_arm(robot: &str) -> Arm {
     let p = model_parameters(robot);
-    let (m1, l1, r1, j1) = (p("m1"), p("l1"), p("r1"), p("I1"));
-    let (m2, l2, r2, j2) = (p("m2"), p("l2"), p("r2"), p("I2"));
-    let mr2 = m2 * r2;
-    let m2n = m2.max(1.05 * mr2 * mr2 / j2).max(1.05 * mr2 / l2);
-    let dm = m2n - m2;
-    let r2n = mr2 / m2n;
-    let mr1 = m1 * r1 - dm * l1;
-    let r1n = mr1 / m1;
-    let j1n = j1 - dm * l1 * l1;
-    let link1 = Link {
-        mass: m1,
-        length: l1,
-        com: r1n,
-        inertia: elbow::Inertia::AboutCom(j1n - m1 * r1n * r1n),
+    let link = |m: &str, l: &str, r: &str, j: &str| Link {
+        mass: p(m),
+        length: p(l),
+        com: p(r),
+        inertia: elbow::Inertia::AboutJoint(p(j)),
     };
-    let link2 = Link {
-        mass: m2n,
-        length: l2,
-        com: r2n,
-        inertia: elbow::Inertia::AboutCom(j2 - m2n * r2n * r2n),
-    };
+    let (link1, link2) = (link("m1", "l1", "r1", "I1"), link("m2", "l2", "r2", "I2"));
     let actuated = if robot == "acrobot" {
         [false, true]
     } else {

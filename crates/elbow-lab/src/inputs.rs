@@ -16,15 +16,19 @@ pub fn arm(toml: &str) -> Result<Arm, String> {
 /// A scenario's text → everything a simulation needs. `session_arm` is the arm the page
 /// has set, for a scenario that names none.
 pub fn scenario(text: &str, session_arm: &Arm) -> Result<SimSetup<'static>, String> {
+    parsed_scenario(text, session_arm).map(scenario::Scenario::into_setup)
+}
+
+/// A scenario's text → the parsed scenario (arm, controller, wall, start), as
+/// [`scenario`] runs it.
+pub fn parsed_scenario(text: &str, session_arm: &Arm) -> Result<scenario::Scenario, String> {
     let inputs = Inputs {
         source: &NoFiles,
         base: Path::new(""),
         arm_override: None,
         default_arm: Some(session_arm),
     };
-    scenario::parse("scenario", text, &inputs)
-        .map(scenario::Scenario::into_setup)
-        .map_err(|e| e.to_string())
+    scenario::parse("scenario", text, &inputs).map_err(|e| e.to_string())
 }
 
 /// The lab reads no file on a page's behalf: a name that is not a preset is taken for a

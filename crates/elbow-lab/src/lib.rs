@@ -17,6 +17,7 @@
 
 mod access;
 pub mod assets;
+pub mod describe;
 pub mod inputs;
 pub mod live;
 pub mod protocol;

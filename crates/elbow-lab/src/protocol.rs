@@ -62,6 +62,12 @@ pub enum Command {
         /// The scenario file's text.
         scenario: String,
     },
+    /// Parse a scenario as `run` would and say what it runs (arm, controller, wall, start);
+    /// changes nothing.
+    Describe {
+        /// The scenario file's text.
+        scenario: String,
+    },
     /// Pause the running simulation.
     Pause,
     /// Resume a paused simulation.
@@ -408,7 +414,7 @@ fn all_finite(v: &Value) -> bool {
         // the caller (Option), so a null number here came from a non-finite value.
         Value::Array(a) => a.iter().all(|x| !x.is_null() && all_finite(x)),
         Value::Object(o) => o.iter().all(|(k, x)| {
-            (k == "force_map" || k == "id" || k == "torque_limit" || !x.is_null()) && all_finite(x)
+            (matches!(k.as_str(), "force_map" | "id" | "torque_limit" | "wall") || !x.is_null()) && all_finite(x)
         }),
         _ => true,
     }

@@ -446,6 +446,9 @@ impl Session {
                     Err(e) => vec![error_json(id, format!("cannot start a simulation: {e}"))],
                 }
             }
+            Command::Describe { scenario } => {
+                vec![crate::describe::describe(&scenario, &self.arm, id)]
+            }
             Command::Speed { factor } => {
                 self.speed = factor;
                 match &self.live {

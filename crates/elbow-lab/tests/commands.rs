@@ -9,7 +9,7 @@ use common::{close, statics_tau, v2, Lab};
 use elbow::kinematics::forward_kinematics;
 use elbow::{ik_all, jacobian, Arm};
 use futures_util::SinkExt;
-use serde_json::json;
+use serde_json::{json, Value};
 use tokio_tungstenite::tungstenite::Message;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -314,4 +314,43 @@ async fn arm_replies_with_the_arm_it_holds_exactly() {
         .await;
     let held = c.recv().await;
     assert_eq!(held["arm"]["torque_limit"], serde_json::Value::Null);
+}
+
+/// Issue 20, item 7: `describe` says what a scenario runs, so the page can draw it: the
+/// wall as the simulation holds it, the controller table as written, and the arm, the
+/// scenario's own (exact) or, for a file that names none, the session's, said as such.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn describe_says_which_arm_controller_and_wall_a_scenario_runs() {
+    let s = Lab::start();
+    let mut c = s.client().await;
+    let text = common::shipped("wall-push.toml");
+    let d = c.ask(json!({"cmd":"describe","scenario":text}), 1).await;
+    assert_eq!(d["type"], "scenario", "{d}");
+    assert_eq!(d["arm_source"], "session", "{d}");
+    assert_eq!(d["arm"], elbow_lab::arm_json(&Arm::default()), "{d}");
+    assert_eq!(d["controller"]["kind"], "force", "{d}");
+    assert_eq!(d["controller"]["force"], json!([20.0, 0.0]), "{d}");
+    assert_eq!(d["controller"]["integral_gain"], json!(5.0), "{d}");
+    let want = common::setup_of(&text);
+    assert_eq!(v2(&d["initial"]["q"]), want.initial.q, "{d}");
+    assert_eq!(d["wall"]["point"], json!([1.2, 0.0]), "{d}");
+    assert_eq!(d["wall"]["normal"], json!([-1.0, 0.0]), "{d}");
+    assert_eq!(d["wall"]["stiffness"], json!(1e5), "{d}");
+    assert_eq!(d["wall"]["damping"], json!(200.0), "{d}");
+    assert_eq!(d["duration"], json!(3.0));
+    // The acrobot names its arm: that one, exactly, with its passive shoulder.
+    let text = common::shipped("acrobot-swingup.toml");
+    let d = c.ask(json!({"cmd":"describe","scenario":text}), 2).await;
+    assert_eq!(d["arm_source"], "scenario", "{d}");
+    let arm = common::setup_of(&text).arm;
+    assert_eq!(d["arm"], elbow_lab::arm_json(&arm), "{d}");
+    assert_eq!(d["arm"]["actuated"], json!([false, true]));
+    assert_eq!(d["controller"]["kind"], "swing_up", "{d}");
+    assert_eq!(d["wall"], Value::Null, "{d}");
+    // Describing changes nothing: the session's arm is still the default.
+    let st = c.ask(json!({"cmd":"pose","q":[0.0, 0.0]}), 3).await;
+    assert_eq!(st["actuated"], json!([true, true]), "{st}");
+    // A bad scenario: the error `run` would give.
+    let e = c.ask(json!({"cmd":"describe","scenario":"duration = -1.0\ndt = 0.001\n"}), 4).await;
+    assert_eq!(e["type"], "error", "{e}");
 }

@@ -3,8 +3,9 @@
 // its findings as JSON into <pre id="selftest"> and sets the title.
 import {
   $, lab, errors, send, request, showParams, fillArmFields, readArmFields, applyArm,
-  runFromHere, runText, world, screen, exportText,
+  runFromHere, runText, world, screen, exportText, setTip, CONTROLLERS, setPose,
 } from "/assets/lab.js";
+import { windowed, MAX_POINTS } from "/assets/lab-plots.js";
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 async function until(cond, ms = 5000) {
@@ -51,6 +52,7 @@ export async function selftest() {
       (bars[k] = bars[k] || [0, 0])[+b.dataset.joint] = parseFloat(b.dataset.value);
     });
     out.statics = { q: lab.state.q, force: lab.force, bars, fbd: $("fbd").innerHTML.startsWith("<svg") };
+    out.legible = legibility();
     // 4. A live simulation advances.
     $("controller").value = "stiffness"; showParams();
     lab.x0 = [lab.state.tip[0] - 0.2, lab.state.tip[1]];
@@ -67,6 +69,10 @@ export async function selftest() {
     pointer("pointerup", [0, 0]);
     await until(() => lab.state.push[1] === 0, 3000);
     out.released = lab.state.push;
+    out.liveStatics = await liveStatics();
+    out.x0 = await grabX0();
+    out.plots = await plotsAndKeys();
+    out.controllers = await everyController();
     send({ cmd: "pause" });
     // 6. An acrobot through the arm editor: Spong's links, elbow motor only, Drake's
     // friction and limit; hanging, a little off; the swing-up pumps energy in.
@@ -79,7 +85,9 @@ export async function selftest() {
     await applyArm();
     await request({ cmd: "pose", q: [-Math.PI / 2 + 0.1, -0.1] }, "state");
     await until(() => $("base").dataset.passive === "true", 3000); // drawn on the next frame
+    await until(() => $("t-total-0").textContent.includes("no motor"), 3000);
     const still = { actuated: lab.state.actuated, tau: lab.state.tau,
+      statics: $("t-total-0").textContent, fbdPassive: $("fbd").innerHTML.includes("τ1 (passive)"),
       drawn: [$("base").dataset.passive, $("elbow").dataset.passive],
       cross: [$("base-cross").classList.contains("passive"), $("elbow-cross").classList.contains("passive")] };
     $("controller").value = "swing_up"; showParams();
@@ -99,6 +107,98 @@ export async function selftest() {
     out.exception = String(e && e.stack || e);
   }
   report(out);
+}
+// Issue 20, item 11: what a student reads on the scene and in the statics panel.
+function legibility() {
+  const svg = $("fbd").querySelector("svg");
+  const vb = svg.viewBox.baseVal, scale = svg.getBoundingClientRect().width / (vb && vb.width ? vb.width : svg.width.baseVal.value);
+  const sizes = [...svg.querySelectorAll("text")].map((t) => scale * parseFloat(t.getAttribute("font-size") || getComputedStyle(t).fontSize));
+  const shown = (id) => { const r = $(id).getBoundingClientRect(); return $(id).style.display !== "none" && r.width + r.height > 0; };
+  return {
+    fbdFontPx: Math.min(...sizes), fbdTexts: sizes.length,
+    jac: $("jac").textContent, det: $("det").textContent,
+    forceHead: shown("force-head") && $("force-head").getAttribute("points").split(" ").length === 3,
+    forceLabel: $("force-label").textContent,
+    axes: shown("axis-x") && shown("axis-y"), scale: $("scale-label").textContent, scaleBar: $("scale-bar").getAttribute("d"),
+    q1Label: $("q1-label").textContent, q2Label: $("q2-label").textContent, q: lab.state.q,
+    arcs: shown("arc-q1") && shown("arc-q2"),
+    ellipseScale: $("ellipse-scale").textContent,
+  };
+}
+// Item 10: during a run the statics panel follows the live pose and says so.
+async function liveStatics() {
+  const t0 = lab.state.t;
+  await until(() => lab.staticsFor && lab.staticsFor.sim === "running" && lab.staticsFor.t > t0, 3000);
+  await sleep(100);
+  return { label: $("statics-at").textContent, live: $("statics-at").dataset.live, at: lab.staticsFor.t, t0 };
+}
+// Item 9: a spring run settled on x0 (x0 = the tip, at rest): the tip covers the set point,
+// and x0 is still grabbed by its grip (hit-tested as the browser does), the tip by its middle.
+async function grabX0() {
+  $("controller").value = "stiffness"; showParams();
+  lab.x0 = lab.state.tip.slice();
+  await runFromHere();
+  await until(() => lab.state.t > 0.3, 5000);
+  await sleep(50);
+  const hit = (p) => { const [x, y] = screen(p); const e = document.elementFromPoint(x, y); return e && e.id; };
+  const before = lab.x0.slice(), grip = lab.x0Grip.slice();
+  const tipHit = hit(lab.state.tip), gripHit = hit(grip);
+  const to = [grip[0] + 0.15, grip[1]];
+  pointer("pointerdown", grip);
+  pointer("pointermove", to);
+  pointer("pointerup", to);
+  await until(() => lab.scenarioText.includes(`x0 = [${lab.x0[0]}`) && lab.state.sim === "running", 3000);
+  return { tipHit, gripHit, before, after: lab.x0, push: lab.state.push, pushing: lab.pushing, scenario: lab.scenarioText };
+}
+// Item 12: a long run keeps its start (thinned); the window shows the last 10 s or all;
+// the energy account balances; space, s and r drive the run.
+async function plotsAndKeys() {
+  await request({ cmd: "speed", factor: 20 }, "state");
+  $("controller").value = "stiffness"; showParams();
+  lab.x0 = [lab.state.tip[0] - 0.3, lab.state.tip[1] + 0.2];
+  await runFromHere();
+  await until(() => lab.state.t > 35, 8000);
+  $("plot-window").value = "all";
+  const all = windowed();
+  $("plot-window").value = "10";
+  const last10 = windowed();
+  $("plot-window").value = "all";
+  await sleep(50);
+  const first = lab.whole[0], last = lab.state;
+  const out = { allFrom: all[0].t, allTo: all[all.length - 1].t, tenFrom: last10[0].t, tenTo: last10[last10.length - 1].t,
+    whole: lab.whole.length, max: MAX_POINTS, e0: first.energy.total, e: last.energy.total, work0: first.work, work: last.work, boxes: lab.plotBoxes,
+    widths: Object.fromEntries([...document.querySelectorAll(".plots canvas")].map((c) => [c.id, c.width])) };
+  const key = (k) => document.body.dispatchEvent(new KeyboardEvent("keydown", { key: k, bubbles: true }));
+  key(" ");
+  await until(() => lab.state.sim === "paused", 3000);
+  out.paused = lab.state.sim;
+  const tp = lab.state.t;
+  key("s");
+  await until(() => lab.state.t > tp, 3000);
+  out.stepped = { from: tp, to: lab.state.t, sim: lab.state.sim };
+  key("r");
+  await until(() => lab.state.sim === "running" && lab.state.t < 5, 3000);
+  out.reset = { t: lab.state.t, sim: lab.state.sim };
+  await request({ cmd: "speed", factor: 1 }, "state");
+  return out;
+}
+// Each controller of the menu runs from the page (LQR and the swing-up from near upright;
+// a swing-up on a fully actuated arm is refused with a reason).
+async function everyController() {
+  const runs = [];
+  for (const c of CONTROLLERS) {
+    await request({ cmd: "pause" }, "state");
+    const q = c.kind === "lqr" || c.kind === "swing_up" ? [Math.PI / 2 + 0.05, -0.05] : [0.3, 0.9];
+    await request({ cmd: "pose", q }, "state");
+    $("controller").value = c.kind; showParams();
+    if (c.kind === "stiffness" || c.kind === "impedance") lab.x0 = [lab.state.tip[0] - 0.1, lab.state.tip[1]];
+    $("status").textContent = "";
+    const r = await runFromHere();
+    await until(() => lab.state.t > 0.2 || lab.state.sim === "failed" || $("status").textContent !== "", 4000);
+    runs.push({ kind: c.kind, t: lab.state.t, sim: lab.state.sim, reply: r && r.type, status: $("status").textContent });
+  }
+  $("wall-on").checked = false;
+  return runs;
 }
 function report(out) {
   const pre = $("selftest");

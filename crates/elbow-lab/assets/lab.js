@@ -1,5 +1,10 @@
 // elbow lab: the page. Every number shown comes from the server (the elbow library);
 // this file only draws, reads the controls and speaks the protocol (README, "elbow lab").
+// The scene is drawn by lab-scene.js, the plots by lab-plots.js.
+import { draw, world, forceScale, screen } from "/assets/lab-scene.js";
+import { clearHistory, record, drawPlots } from "/assets/lab-plots.js";
+import { armToml, readArmFields, fillArmFields, applyArm, onArmInput } from "/assets/lab-arm.js";
+export { armToml, readArmFields, fillArmFields, applyArm };
 
 export const $ = (id) => document.getElementById(id);
 export const errors = [];
@@ -18,7 +23,12 @@ export const lab = {
   x0: null,             // spring / impedance set point (m)
   wall: { point: [1.2, 0], normal: [-1, 0] },
   scenarioText: null,   // the last scenario sent with run
-  history: [],          // live frames for the plots
+  history: [],          // live frames of the last 30 s, every one (lab-plots.js)
+  whole: [],            // the whole run, thinned (lab-plots.js)
+  stride: 1, seen: 0,
+  plotBoxes: {},        // where each plot's labels went (for the browser test)
+  loaded: null,         // the last scenario the page loaded: {kind, table, angles} of its controller
+  derived: {},          // arm fields left to their defaults ("l1-com": true, ...)
   pushing: false,
   pointer: null,        // world coordinates of the pointer while dragging
   frames: 0,
@@ -29,6 +39,7 @@ export const lab = {
 // Close codes the server uses (the crate's README, "Limits and close codes").
 const CLOSE_IDLE = 4000;
 const PUSH_STIFFNESS = 200; // N/m: the virtual spring between the pointer and the tip
+const STATICS_PERIOD_MS = 250; // statics and free-body diagrams of a live run, refreshed
 let ws = null;
 let nextId = 1;
 const waiters = new Map(); // id -> {type, resolve}
@@ -42,12 +53,12 @@ export function fmt(v, d = 4) {
   return v.toFixed(d);
 }
 const pair = (p, d) => `(${fmt(p[0], d)}, ${fmt(p[1], d)})`;
-function tomlNum(v) {
+export function tomlNum(v) {
   if (!Number.isFinite(v)) throw new Error(`not a finite number: ${v}`);
   const s = String(v);
   return /[.eE]/.test(s) ? s : s + ".0";
 }
-const tomlPair = (p) => `[${tomlNum(p[0])}, ${tomlNum(p[1])}]`;
+export const tomlPair = (p) => `[${tomlNum(p[0])}, ${tomlNum(p[1])}]`;
 
 // ---------------------------------------------------------------- protocol
 export function send(cmd) {
@@ -160,14 +171,14 @@ function onState(m) {
   lab.frames++;
   const live = m.sim !== "idle";
   if (live) {
-    lab.history.push(m);
-    const t0 = m.t - 10;
-    while (lab.history.length && lab.history[0].t < t0) lab.history.shift();
+    record(m);
     if (lab.pushing && lab.pointer) pushTowards(lab.pointer);
   } else {
     $("ikmsg").textContent = "";
   }
+  // Statics follow the pose: each static pose, and the live one a few times a second.
   if (!live && m.id !== undefined) requestStatics();
+  else if (live && performance.now() - (lab.staticsAt || 0) > STATICS_PERIOD_MS) requestStatics();
   // Draw at most once per animation frame, however fast frames arrive.
   if (!lab.drawPending) {
     lab.drawPending = true;
@@ -220,7 +231,7 @@ function showKinematics() {
 }
 
 export function setPose(q) { lab.ik = null; sendPose({ cmd: "pose", q }); }
-function setTip(target, branch) {
+export function setTip(target, branch) {
   lab.target = target;
   sendTip({ cmd: "tip", target, branch: branch || lab.branch });
 }
@@ -234,7 +245,12 @@ export function flipBranch() {
 // ---------------------------------------------------------------- statics panel
 function requestStatics() {
   if (!lab.state) return;
-  sendStatics({ cmd: "statics", q: lab.state.q, force: lab.force });
+  lab.staticsAt = performance.now();
+  // The diagrams are laid out for the width they are shown at, so their text is its size.
+  const width = Math.round($("fbd").clientWidth || 1100);
+  const m = lab.state;
+  sendStatics({ cmd: "statics", q: m.q, force: lab.force, width });
+  lab.staticsFor = { t: m.t, sim: m.sim, actuated: m.actuated || [true, true] };
 }
 function readForce() {
   const f = [parseFloat($("fx").value), parseFloat($("fy").value)];
@@ -242,12 +258,24 @@ function readForce() {
 }
 function onStatics(m) {
   lab.statics = m;
+  const at = lab.staticsFor || { sim: "idle", actuated: [true, true] };
   for (const k of ["tau", "gravity", "total"])
     for (const i of [0, 1]) $(`t-${k}-${i}`).textContent = fmt(m[k][i], 3);
-  drawBars(m);
+  // A passive joint has no motor: the total is what one would need, and nothing supplies it.
+  for (const i of [0, 1]) {
+    const cell = $(`t-total-${i}`);
+    cell.classList.toggle("passive", !at.actuated[i]);
+    if (!at.actuated[i]) cell.textContent = `no motor (needs ${fmt(m.total[i], 3)})`;
+  }
+  const live = at.sim !== "idle";
+  $("statics-at").textContent = live
+    ? `at the live pose, t = ${at.t.toFixed(2)} s (static balance at that pose; the arm is moving)`
+    : "at the pose shown (static balance)";
+  $("statics-at").dataset.live = live;
+  drawBars(m, at.actuated);
   $("fbd").innerHTML = m.fbd_svg;
 }
-function drawBars(m) {
+function drawBars(m, actuated = [true, true]) {
   const svg = $("bars");
   const rows = [["Jᵀ F", m.tau, "#d0481f"], ["g(q)", m.gravity, "#6b7380"], ["total", m.total, "#1f5fbf"]];
   const vals = rows.flatMap((r) => r[1].map(Math.abs));
@@ -259,32 +287,59 @@ function drawBars(m) {
       const y = 6 + (r * 2 + i) * 20;
       const w = (Math.abs(v[i]) / max) * half;
       const x = v[i] >= 0 ? cx : cx - w;
-      out += `<text x="4" y="${y + 12}" font-size="11">${name} τ${i + 1}</text>`;
-      out += `<rect class="bar" data-row="${name}" data-joint="${i}" data-value="${v[i]}" x="${x}" y="${y}" width="${w}" height="14" fill="${color}" opacity="${i ? 0.65 : 1}"/>`;
-      out += `<text x="${v[i] >= 0 ? cx - 4 : cx + 4}" y="${y + 12}" font-size="10" text-anchor="${v[i] >= 0 ? "end" : "start"}">${fmt(v[i], 2)}</text>`;
+      out += `<text x="4" y="${y + 12}" font-size="12">${name} τ${i + 1}</text>`;
+      const none = name === "total" && !actuated[i];
+      out += `<rect class="bar" data-row="${name}" data-joint="${i}" data-value="${v[i]}" x="${x}" y="${y}" width="${w}" height="14" fill="${none ? "none" : color}" stroke="${color}" stroke-dasharray="${none ? "3 2" : "none"}" opacity="${i ? 0.65 : 1}"/>`;
+      out += `<text x="${v[i] >= 0 ? cx - 4 : cx + 4}" y="${y + 12}" font-size="11" text-anchor="${v[i] >= 0 ? "end" : "start"}">${none ? "no motor: " : ""}${fmt(v[i], 2)}</text>`;
     });
   });
   svg.innerHTML = out;
 }
 
 // ---------------------------------------------------------------- dynamics panel
-const PARAMS = {
-  none: [],
-  gravity_compensation: [],
-  pd: [["kp", 50], ["kd", 10], ["target1", 30, "°"], ["target2", 60, "°"], ["gravity_compensation", true]],
-  stiffness: [["stiffness", 200], ["damping", 10], ["gravity_compensation", true]],
-  impedance: [["stiffness", 200], ["damping", 30], ["inertia", 2]],
-  force: [["force_x", 20], ["force_y", 0], ["damping", 30], ["integral_gain", 0]],
-  // The library's defaults: LQR Q = diag(10, 10, 1, 1), R = 1 about upright; the swing-up's
-  // gains for the arm's actuation (Drake's acrobot gains, or the pendubot's).
-  lqr: [],
-  swing_up: [],
-};
+// The controller menu, built from this list: a kind as a scenario names it, its label, and
+// the form's fields [name, default, unit] with how each is written into [controller]
+// (`write`). A kind the page has no form for (computed_torque, or one a newer scenario crate
+// adds) still runs from a loaded scenario: its table is written back as it was given.
+// The library's defaults fill what a form leaves out: LQR Q = diag(10, 10, 1, 1), R = 1
+// about upright; the swing-up's gains for the arm's actuation.
+const rad = (d) => (d * Math.PI) / 180;
+export const CONTROLLERS = [
+  { kind: "none", label: "none (free swing)", params: [] },
+  { kind: "gravity_compensation", label: "gravity compensation", params: [] },
+  { kind: "pd", label: "joint PD", params: [["kp", 50], ["kd", 10], ["target1", 30, "°"], ["target2", 60, "°"], ["gravity_compensation", true]],
+    write: (n, b) => [`kp = ${tomlNum(n("kp"))}`, `kd = ${tomlNum(n("kd"))}`, `target = ${tomlPair([rad(n("target1")), rad(n("target2"))])}`, `gravity_compensation = ${b("gravity_compensation")}`] },
+  { kind: "stiffness", label: "spring (stiffness K, D, x0)", params: [["stiffness", 200], ["damping", 10], ["gravity_compensation", true]],
+    write: (n, b, x0) => [`stiffness = ${tomlNum(n("stiffness"))}`, `damping = ${tomlNum(n("damping"))}`, `x0 = ${tomlPair(x0)}`, `gravity_compensation = ${b("gravity_compensation")}`] },
+  { kind: "impedance", label: "impedance", params: [["stiffness", 200], ["damping", 30], ["inertia", 2]],
+    write: (n, b, x0) => [`stiffness = ${tomlNum(n("stiffness"))}`, `damping = ${tomlNum(n("damping"))}`, `inertia = ${tomlNum(n("inertia"))}`, `x0 = ${tomlPair(x0)}`] },
+  { kind: "force", label: "force control (wall)", params: [["force_x", 20], ["force_y", 0], ["damping", 30], ["integral_gain", 0]],
+    write: (n) => [`force = ${tomlPair([n("force_x"), n("force_y")])}`, `damping = ${tomlNum(n("damping"))}`, `integral_gain = ${tomlNum(n("integral_gain"))}`] },
+  { kind: "lqr", label: "LQR balance (upright)", params: [] },
+  { kind: "swing_up", label: "swing-up + LQR (acrobot, pendubot)", params: [] },
+];
+const controllerOf = (kind) => CONTROLLERS.find((c) => c.kind === kind);
+// The menu: every listed kind, and a loaded scenario's kind the list lacks.
+function buildControllerMenu(selected) {
+  const sel = $("controller");
+  const kinds = CONTROLLERS.map((c) => [c.kind, c.label]);
+  if (!controllerOf(selected)) kinds.push([selected, `${selected} (as the loaded scenario sets it)`]);
+  sel.innerHTML = "";
+  for (const [kind, text] of kinds) {
+    const o = document.createElement("option");
+    o.value = kind; o.textContent = text;
+    sel.appendChild(o);
+  }
+  sel.value = selected;
+}
 export function showParams() {
   const kind = $("controller").value;
   const box = $("params");
   box.innerHTML = "";
-  for (const [name, def, unit] of PARAMS[kind]) {
+  const loaded = lab.loaded && lab.loaded.kind === kind ? lab.loaded : null;
+  const c = controllerOf(kind);
+  if (!c) box.textContent = "set by the loaded scenario (its [controller] table is kept as written)";
+  for (const [name, def, unit] of c ? c.params : []) {
     const l = document.createElement("label");
     if (typeof def === "boolean") {
       l.innerHTML = `<input type="checkbox" id="p-${name}" ${def ? "checked" : ""}> ${name.replace(/_/g, " ")}`;
@@ -292,87 +347,34 @@ export function showParams() {
       l.innerHTML = `${name.replace(/_/g, " ")} <input id="p-${name}" class="num" type="number" step="any" value="${def}">${unit || ""}`;
     }
     box.appendChild(l);
+    const v = loaded ? fromTable(name, loaded) : undefined;
+    if (typeof v === "boolean") $("p-" + name).checked = v;
+    else if (Number.isFinite(v)) $("p-" + name).value = String(v);
   }
   if (kind === "force") $("wall-on").checked = true;
   if ((kind === "stiffness" || kind === "impedance") && lab.state && !lab.x0) lab.x0 = lab.state.tip.slice();
   draw();
 }
+// A form field's value in a loaded [controller] table (undefined: the table does not set it).
+function fromTable(name, { table, angles }) {
+  const pairAt = (key, i) => (Array.isArray(table[key]) ? table[key][i] : undefined);
+  if (name === "target1" || name === "target2") {
+    const v = pairAt("target", name === "target1" ? 0 : 1);
+    return typeof v === "number" && angles !== "deg" ? (v * 180) / Math.PI : v;
+  }
+  if (name === "force_x" || name === "force_y") return pairAt("force", name === "force_x" ? 0 : 1);
+  return table[name];
+}
+// A JSON value as TOML (numbers, booleans, strings, arrays, inline tables).
+function tomlValue(v) {
+  if (typeof v === "number") return tomlNum(v);
+  if (typeof v === "boolean") return String(v);
+  if (typeof v === "string") return JSON.stringify(v);
+  if (Array.isArray(v)) return `[${v.map(tomlValue).join(", ")}]`;
+  return `{ ${Object.entries(v).map(([k, x]) => `${k} = ${tomlValue(x)}`).join(", ")} }`;
+}
 const pnum = (n) => { const v = parseFloat($("p-" + n).value); if (!Number.isFinite(v)) throw new Error(`${n} is not a number`); return v; };
 const pbool = (n) => $("p-" + n).checked;
-
-export function armToml(prefix) {
-  const a = readArmFields();
-  const t = [];
-  t.push(`${prefix ? "[arm]\n" : ""}gravity = ${tomlNum(a.gravity)}`);
-  t.push(`friction = ${tomlPair(a.friction)}`);
-  if (a.torque_limit !== null) t.push(`torque_limit = ${tomlPair(a.torque_limit)}`);
-  t.push(`actuated = [${a.actuated.join(", ")}]`);
-  t.push(`coulomb = ${tomlPair(a.coulomb)}`, `coulomb_speed = ${tomlNum(a.coulomb_speed)}`);
-  t.push(`rotor_inertia = ${tomlPair(a.rotor_inertia)}`, `gear_ratio = ${tomlPair(a.gear_ratio)}`);
-  for (const k of ["link1", "link2"]) {
-    t.push(`[${prefix ? "arm." : ""}${k}]`);
-    for (const f of ["mass", "length", "com"]) t.push(`${f} = ${tomlNum(a[k][f])}`);
-    const about = "joint_inertia" in a[k] ? "joint_inertia" : "inertia";
-    t.push(`${about} = ${tomlNum(a[k][about])}`);
-  }
-  return t.join("\n") + "\n";
-}
-export function readArmFields() {
-  const v = (id) => {
-    const x = parseFloat($(id).value);
-    if (!Number.isFinite(x)) throw new Error(`arm: ${id} = "${$(id).value}" is not a number`);
-    return x;
-  };
-  // The inertia goes under the key the link's "about" selector names (`inertia` about the
-  // centre of mass, `joint_inertia` about the joint): the server's own shape for an arm.
-  const link = (p) => ({ mass: v(p + "-mass"), length: v(p + "-length"), com: v(p + "-com"), [$(p + "-about").value]: v(p + "-inertia") });
-  // An empty torque limit is "no limit"; one number limits both joints, two ("50, 2") one
-  // each; anything else is named as not a number (the server checks the values).
-  const lim = $("torque-limit").value.trim();
-  const parts = lim.split(",").map((x) => x.trim());
-  const limit = parts.map((x) => Number(x));
-  if (lim !== "" && (parts.length > 2 || parts.some((x) => x === "") || !limit.every(Number.isFinite)))
-    throw new Error(`arm: torque-limit = "${$("torque-limit").value}" is not a number (or two, for the two joints)`);
-  return {
-    gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
-    friction: [v("b1"), v("b2")],
-    coulomb: [v("c1"), v("c2")], coulomb_speed: v("cv"),
-    rotor_inertia: [v("ir1"), v("ir2")], gear_ratio: [v("n1"), v("n2")],
-    torque_limit: lim === "" ? null : limit.length === 1 ? [limit[0], limit[0]] : limit,
-    actuated: $("actuated").value.split(",").map((x) => x === "true"),
-  };
-}
-export function fillArmFields(a) {
-  $("gravity").value = a.gravity;
-  const fr = a.friction || [0, 0];
-  $("b1").value = fr[0]; $("b2").value = fr[1];
-  // Every number as the shortest text that reads back to it: the arm the page sends is the
-  // arm the server holds, to the last bit (a rounded inertia changed runs by 0.1 rad).
-  const lim = a.torque_limit;
-  $("torque-limit").value = !lim ? "" : lim[0] === lim[1] ? String(lim[0]) : `${lim[0]}, ${lim[1]}`;
-  $("actuated").value = (a.actuated || [true, true]).join(",");
-  const pairOf = (x, d) => x || [d, d];
-  const [c, ir, n] = [pairOf(a.coulomb, 0), pairOf(a.rotor_inertia, 0), pairOf(a.gear_ratio, 1)];
-  $("c1").value = String(c[0]); $("c2").value = String(c[1]); $("cv").value = String(a.coulomb_speed || 0.01);
-  $("ir1").value = String(ir[0]); $("ir2").value = String(ir[1]); $("n1").value = String(n[0]); $("n2").value = String(n[1]);
-  for (const [p, k] of [["l1", "link1"], ["l2", "link2"]]) {
-    for (const f of ["mass", "length", "com"]) $(`${p}-${f}`).value = String(a[k][f]);
-    // Shown as given: about the joint for an identified arm, else about the centre of mass.
-    const about = "joint_inertia" in a[k] ? "joint_inertia" : "inertia";
-    $(`${p}-about`).value = about;
-    $(`${p}-inertia`).value = String(a[k][about]);
-  }
-}
-export function applyArm() {
-  let toml;
-  try { toml = armToml(false); }
-  catch (e) { $("status").textContent = e.message; return Promise.resolve(null); }
-  // The server answers with `state`, then `arm` (the arm it now holds).
-  return request({ cmd: "arm", toml }, "arm").then((m) => {
-    if (m && m.type === "arm") lab.armToml = toml;
-    return m;
-  });
-}
 
 // The current set-up as a scenario file `elbow simulate` runs.
 // Live runs from the page last 600 s (they go on until stopped); an exported file says 10 s.
@@ -386,35 +388,78 @@ export function scenarioToml(from, duration = LIVE_DURATION) {
   L.push(`[initial]`, `q = ${tomlPair(q)}`, `qd = ${tomlPair(qd)}`, ``);
   L.push(`[controller]`, `kind = "${kind}"`);
   const x0 = lab.x0 || lab.state.tip;
-  if (kind === "pd") {
-    L.push(`kp = ${tomlNum(pnum("kp"))}`, `kd = ${tomlNum(pnum("kd"))}`);
-    L.push(`target = ${tomlPair([(pnum("target1") * Math.PI) / 180, (pnum("target2") * Math.PI) / 180])}`);
-    L.push(`gravity_compensation = ${pbool("gravity_compensation")}`);
-  } else if (kind === "stiffness") {
-    L.push(`stiffness = ${tomlNum(pnum("stiffness"))}`, `damping = ${tomlNum(pnum("damping"))}`, `x0 = ${tomlPair(x0)}`);
-    L.push(`gravity_compensation = ${pbool("gravity_compensation")}`);
-  } else if (kind === "impedance") {
-    L.push(`stiffness = ${tomlNum(pnum("stiffness"))}`, `damping = ${tomlNum(pnum("damping"))}`, `inertia = ${tomlNum(pnum("inertia"))}`, `x0 = ${tomlPair(x0)}`);
-  } else if (kind === "force") {
-    L.push(`force = ${tomlPair([pnum("force_x"), pnum("force_y")])}`, `damping = ${tomlNum(pnum("damping"))}`, `integral_gain = ${tomlNum(pnum("integral_gain"))}`);
+  const c = controllerOf(kind);
+  const written = c && c.write ? c.write(pnum, pbool, x0) : [];
+  L.push(...written);
+  // What a loaded scenario's table sets beyond the form (an LQR's weights, a kind with no
+  // form), as it was written; a table in degrees is only re-read through the form.
+  const loaded = lab.loaded && lab.loaded.kind === kind ? lab.loaded : null;
+  if (!c && (!loaded || loaded.angles === "deg"))
+    throw new Error(`controller "${kind}": run it with "run this scenario" (the page writes its table only from a scenario in radians)`);
+  if (loaded && loaded.angles !== "deg") {
+    const keys = new Set(written.map((l) => l.split(" = ")[0]));
+    for (const [k, v] of Object.entries(loaded.table))
+      if (k !== "kind" && !keys.has(k)) L.push(`${k} = ${tomlValue(v)}`);
   }
   if ($("wall-on").checked) {
     L.push(``, `[wall]`, `point = ${tomlPair(lab.wall.point)}`, `normal = ${tomlPair(lab.wall.normal)}`);
-    L.push(`stiffness = ${tomlNum(parseFloat($("wall-k").value))}`, `damping = 200.0`);
+    L.push(`stiffness = ${tomlNum(parseFloat($("wall-k").value))}`, `damping = ${tomlNum(lab.wall.damping ?? 200)}`);
+    if (lab.wall.friction) L.push(`friction = ${tomlNum(lab.wall.friction)}`);
   }
   return L.join("\n") + "\n";
 }
 
 export function run(text) {
-  lab.history = [];
+  clearHistory();
   lab.scenarioText = text;
   return request({ cmd: "run", scenario: text }, "state");
 }
-// A scenario from the editor; one that names no arm runs on the page's arm: say so.
-export function runText(text) {
-  const namesArm = /^\s*(arm\s*=|\[arm[\].])/m.test(text);
-  $("status").textContent = namesArm ? "" : "this scenario names no arm: it runs on the page's arm (Arm panel)";
-  return run(text); // (a refusal to send replaces the note)
+// A scenario from the editor: the server says what it runs (describe), the page takes it
+// on (its arm, controller and wall), then runs it. One that names no arm runs on the
+// page's arm: said so.
+export async function runText(text) {
+  const d = await request({ cmd: "describe", scenario: text }, "scenario");
+  if (!d || d.type !== "scenario") return d; // refused here or by the server: the status says why
+  if (!(await adoptScenario(d))) return null;
+  const r = await run(text);
+  if (r && r.type === "state")
+    $("status").textContent = d.arm_source === "session"
+      ? `this scenario names no arm: it runs on the page's arm (Arm panel: ${armSummary(d.arm)})`
+      : "";
+  return r;
+}
+const armSummary = (a) => {
+  const [s, e] = a.actuated || [true, true];
+  const motors = s && e ? "both joints driven" : s ? "shoulder only, a pendubot" : e ? "elbow only, an acrobot" : "no motors";
+  return `links ${a.link1.length} m and ${a.link2.length} m, ${motors}`;
+};
+// Show what a described scenario runs: its arm (held by the server from now on), its
+// controller in the menu with its values, its wall or floor.
+export async function adoptScenario(d) {
+  if (d.arm_source === "scenario") {
+    fillArmFields(d.arm);
+    const held = await applyArm();
+    if (!held || held.type !== "arm") return false;
+  }
+  lab.loaded = { kind: d.controller.kind, table: d.controller, angles: d.angles };
+  if (Array.isArray(d.controller.x0)) lab.x0 = d.controller.x0.slice();
+  buildControllerMenu(d.controller.kind);
+  showParams();
+  $("wall-on").checked = !!d.wall;
+  if (d.wall) {
+    lab.wall = { point: d.wall.point.slice(), normal: d.wall.normal.slice(), damping: d.wall.damping, friction: d.wall.friction };
+    $("wall-k").value = String(d.wall.stiffness);
+    const value = d.wall.normal.join(",");
+    const sel = $("wall-normal");
+    if (![...sel.options].some((o) => o.value === value)) {
+      const o = document.createElement("option");
+      o.value = value; o.textContent = `(${d.wall.normal.map((v) => fmt(v, 3)).join(", ")}) from the scenario`;
+      sel.appendChild(o);
+    }
+    sel.value = value;
+  }
+  draw();
+  return true;
 }
 export function runFromHere() {
   let text;
@@ -435,136 +480,8 @@ function showSim() {
   if (m.sim !== "idle") drawPlots();
 }
 
-// ---------------------------------------------------------------- plots
-function plot(id, series, labels) {
-  const c = $(id), g = c.getContext("2d");
-  const W = c.width, H = c.height;
-  g.clearRect(0, 0, W, H);
-  const h = lab.history;
-  g.fillStyle = "#333"; g.font = "11px sans-serif";
-  if (h.length < 2) { g.fillText(labels.join(", "), 6, 14); return; }
-  const t0 = h[0].t, t1 = h[h.length - 1].t;
-  let lo = Infinity, hi = -Infinity;
-  for (const m of h) for (const s of series) { const v = s.get(m); if (v < lo) lo = v; if (v > hi) hi = v; }
-  if (!(hi > lo)) { hi = lo + 1; lo -= 1; }
-  const pad = (hi - lo) * 0.08; lo -= pad; hi += pad;
-  const X = (t) => 30 + ((t - t0) / Math.max(1e-9, t1 - t0)) * (W - 36);
-  const Y = (v) => H - 14 - ((v - lo) / (hi - lo)) * (H - 22);
-  g.strokeStyle = "#ddd"; g.beginPath(); g.moveTo(30, Y(0)); g.lineTo(W, Y(0)); g.stroke();
-  series.forEach((s, k) => {
-    g.strokeStyle = s.color; g.lineWidth = 1.5; g.beginPath();
-    h.forEach((m, i) => { const x = X(m.t), y = Y(s.get(m)); if (i) g.lineTo(x, y); else g.moveTo(x, y); });
-    g.stroke();
-    g.fillStyle = s.color; g.fillText(labels[k], 34 + k * 70, 12);
-  });
-  g.fillStyle = "#666"; g.fillText(fmt(hi, 2), 2, 12); g.fillText(fmt(lo, 2), 2, H - 16);
-  g.fillText(`t ${t0.toFixed(1)}…${t1.toFixed(1)} s`, W - 90, H - 2);
-}
-function drawPlots() {
-  const c = ["#1f5fbf", "#d0481f", "#138a52"];
-  plot("plot-q", [{ get: (m) => m.q[0], color: c[0] }, { get: (m) => m.q[1], color: c[1] }], ["q1 rad", "q2 rad"]);
-  plot("plot-tau", [{ get: (m) => m.tau[0], color: c[0] }, { get: (m) => m.tau[1], color: c[1] }], ["τ1 N·m", "τ2 N·m"]);
-  plot("plot-energy", [{ get: (m) => m.energy.kinetic, color: c[0] }, { get: (m) => m.energy.potential, color: c[1] }, { get: (m) => m.energy.total, color: c[2] }], ["T J", "V J", "T+V J"]);
-  plot("plot-contact", [{ get: (m) => m.contact_force[0], color: c[0] }, { get: (m) => m.contact_force[1], color: c[1] }, { get: (m) => Math.hypot(m.push[0], m.push[1]), color: "#8a2be2" }], ["Fx N", "Fy N", "|push| N"]);
-}
-
-// ---------------------------------------------------------------- scene
-const set = (el, attrs) => { for (const k in attrs) el.setAttribute(k, attrs[k]); };
-const pts = (list) => list.map((p) => `${p[0]},${p[1]}`).join(" ");
-function ellipse(map, scale) {
-  const out = [];
-  for (let k = 0; k < 48; k++) {
-    const a = (2 * Math.PI * k) / 48, u = [Math.cos(a), Math.sin(a)];
-    out.push([lab.state.tip[0] + scale * (map[0][0] * u[0] + map[0][1] * u[1]), lab.state.tip[1] + scale * (map[1][0] * u[0] + map[1][1] * u[1])]);
-  }
-  return pts(out);
-}
-function forceScale() { return (0.5 * lab.state.workspace[1]) / 50; } // 50 N draws as half the reach
-function draw() {
-  const m = lab.state;
-  if (!m) return;
-  const [rin, rout] = m.workspace;
-  const R = rout * 1.15;
-  set($("scene"), { viewBox: `${-R} ${-R} ${2 * R} ${2 * R}` });
-  const ring = (r) => `M ${r} 0 A ${r} ${r} 0 1 0 ${-r} 0 A ${r} ${r} 0 1 0 ${r} 0 Z`;
-  $("annulus").setAttribute("d", ring(rout) + (rin > 0 ? " " + ring(rin) : ""));
-  const u = rout / 40; // a size unit for markers
-  set($("tip"), { cx: m.tip[0], cy: m.tip[1], r: 1.4 * u });
-  set($("elbow"), { cx: m.elbow[0], cy: m.elbow[1], r: u });
-  set($("base"), { r: 1.2 * u });
-  set($("arm"), { points: pts([[0, 0], m.elbow, m.tip]) });
-  // A passive joint (no motor) is a dashed ring with a cross, as in elbow's pictures.
-  const act = m.actuated || [true, true];
-  [["base", [0, 0], 1.2 * u], ["elbow", m.elbow, u]].forEach(([id, c, r], i) => {
-    const passive = !act[i];
-    $(id).classList.toggle("passive", passive);
-    $(id).dataset.passive = passive;
-    const cross = $(id + "-cross");
-    cross.classList.toggle("passive", passive);
-    const d = 0.7 * r;
-    cross.setAttribute("d", `M ${c[0] - d} ${c[1] - d} L ${c[0] + d} ${c[1] + d} M ${c[0] - d} ${c[1] + d} L ${c[0] + d} ${c[1] - d}`);
-  });
-  $("world").classList.toggle("singular", m.singular);
-  // The other IK branch, ghosted (only for a static pose reached by IK).
-  const other = m.sim === "idle" && lab.ik ? lab.ik.solutions.find((s) => s.branch !== lab.ik.chosen) : null;
-  $("ghost").style.display = other ? "" : "none";
-  $("ghost-elbow").style.display = other ? "" : "none";
-  if (other) {
-    set($("ghost"), { points: pts([[0, 0], other.elbow, lab.ik.target]) });
-    set($("ghost-elbow"), { cx: other.elbow[0], cy: other.elbow[1], r: 1.2 * u });
-  }
-  // Ellipses: images of the unit circle under J (velocity) and J^-T (force), scaled to show.
-  const showV = $("show-vel").checked, showF = $("show-force").checked && m.force_map;
-  $("vel-ellipse").style.display = showV ? "" : "none";
-  $("force-ellipse").style.display = showF ? "" : "none";
-  if (showV) set($("vel-ellipse"), { points: ellipse(m.jacobian, 0.25) });
-  if (showF) set($("force-ellipse"), { points: ellipse(m.force_map, 0.25 * rout * rout / 4) });
-  // Statics force arrow (static poses only).
-  const idle = m.sim === "idle";
-  const s = forceScale();
-  const head = [m.tip[0] + s * lab.force[0], m.tip[1] + s * lab.force[1]];
-  for (const id of ["force-arrow", "force-handle"]) $(id).style.display = idle ? "" : "none";
-  set($("force-arrow"), { x1: m.tip[0], y1: m.tip[1], x2: head[0], y2: head[1] });
-  set($("force-handle"), { cx: head[0], cy: head[1], r: u });
-  // Push spring while simulating.
-  const p = lab.pushing && lab.pointer;
-  $("push-line").style.display = p ? "" : "none";
-  if (p) set($("push-line"), { x1: m.tip[0], y1: m.tip[1], x2: lab.pointer[0], y2: lab.pointer[1] });
-  // Set point and wall.
-  const kind = $("controller").value;
-  const hasX0 = kind === "stiffness" || kind === "impedance";
-  $("x0-g").style.display = hasX0 ? "" : "none";
-  if (hasX0) { if (!lab.x0) lab.x0 = m.tip.slice(); set($("x0"), { cx: lab.x0[0], cy: lab.x0[1], r: 1.3 * u }); }
-  const wallOn = $("wall-on").checked;
-  $("wall-g").style.display = wallOn ? "" : "none";
-  if (wallOn) {
-    const [px, py] = lab.wall.point, [nx, ny] = lab.wall.normal, L = 2 * R;
-    set($("wall"), { x1: px - ny * L, y1: py + nx * L, x2: px + ny * L, y2: py - nx * L });
-    set($("wall-handle"), { cx: px, cy: py, r: 1.2 * u });
-  }
-  const tg = $("target");
-  tg.style.display = lab.target && idle ? "" : "none";
-  if (lab.target) set(tg, { cx: lab.target[0], cy: lab.target[1], r: u });
-  const live = lab.history.filter((h) => h.sim !== "idle").map((h) => h.tip);
-  set($("trail"), { points: pts(live.slice(-300)) });
-}
-
-// Pointer in world coordinates (metres).
-export function world(ev) {
-  const svg = $("scene");
-  const pt = svg.createSVGPoint();
-  pt.x = ev.clientX; pt.y = ev.clientY;
-  const p = pt.matrixTransform($("world").getScreenCTM().inverse());
-  return [p.x, p.y];
-}
-// Screen coordinates of a world point (for the self-test's synthesised events).
-export function screen(p) {
-  const svg = $("scene");
-  const pt = svg.createSVGPoint();
-  pt.x = p[0]; pt.y = p[1];
-  const s = pt.matrixTransform($("world").getScreenCTM());
-  return [s.x, s.y];
-}
+// The scene and the plots: lab-scene.js, lab-plots.js.
+export { world, screen };
 
 function pushTowards(p) {
   const tip = lab.state.tip;
@@ -581,8 +498,12 @@ function onDown(ev) {
   if (id === "tip" && live) drag = "push";
   else if (id === "tip") drag = "tip";
   else if (id === "force-handle") drag = "force";
-  else if (id === "x0") drag = "x0";
-  else if (id === "wall-handle") drag = "wall";
+  else if (id === "x0" || id === "x0-grip" || id === "x0-stem") {
+    // Grabbed by the ring or by its grip: x0 keeps its offset from the pointer.
+    drag = "x0";
+    const p = world(ev);
+    lab.dragOffset = [p[0] - lab.x0[0], p[1] - lab.x0[1]];
+  } else if (id === "wall-handle") drag = "wall";
   else return;
   $("scene").setPointerCapture && ev.pointerId !== undefined && safeCapture(ev);
   ev.preventDefault();
@@ -600,7 +521,7 @@ function onMove(ev) {
     lab.force = [(p[0] - t[0]) / s, (p[1] - t[1]) / s].map((v) => Math.round(v * 10) / 10);
     $("fx").value = lab.force[0]; $("fy").value = lab.force[1];
     requestStatics(); draw();
-  } else if (drag === "x0") { lab.x0 = p; draw(); }
+  } else if (drag === "x0") { const o = lab.dragOffset || [0, 0]; lab.x0 = [p[0] - o[0], p[1] - o[1]]; draw(); }
   else if (drag === "wall") { lab.wall.point = p; draw(); }
 }
 function onUp() {
@@ -616,6 +537,21 @@ export function exportText() {
   const live = lab.state && (lab.state.sim === "running" || lab.state.sim === "paused");
   try { return scenarioToml(live ? lab.state : null, EXPORT_DURATION); }
   catch (e) { $("status").textContent = e.message; return null; }
+}
+
+// Keyboard shortcuts (not while typing in a field): space run/pause, s step, r reset.
+export function onKey(ev) {
+  const t = ev.target;
+  if (t && (t.tagName === "INPUT" || t.tagName === "TEXTAREA" || t.tagName === "SELECT" || t.isContentEditable)) return;
+  if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+  const sim = lab.state ? lab.state.sim : "idle";
+  const live = sim === "running" || sim === "paused";
+  if (ev.key === " ") {
+    ev.preventDefault();
+    if (live) send({ cmd: sim === "paused" ? "resume" : "pause" });
+    else runFromHere();
+  } else if (ev.key === "s" && live) send({ cmd: "step" });
+  else if (ev.key === "r" && lab.scenarioText) run(lab.scenarioText);
 }
 
 // ---------------------------------------------------------------- wiring
@@ -646,9 +582,14 @@ function wire() {
     if (lab.state && (lab.state.sim === "running" || lab.state.sim === "paused")) runFromHere();
   });
   $("run").addEventListener("click", runFromHere);
+  $("plot-window").addEventListener("change", () => lab.state && drawPlots());
+  for (const p of ["l1", "l2"]) for (const f of ["mass", "length", "com", "inertia", "about"])
+    $(`${p}-${f}`).addEventListener(f === "about" ? "change" : "input", onArmInput);
+  document.addEventListener("keydown", onKey);
   $("pause").addEventListener("click", () => send({ cmd: lab.state.sim === "paused" ? "resume" : "pause" }));
   $("step").addEventListener("click", () => send({ cmd: "step" }));
   $("reset").addEventListener("click", () => lab.scenarioText && run(lab.scenarioText));
+  $("wall-k").addEventListener("change", () => { if (lab.state && lab.state.sim !== "idle" && lab.state.sim !== "completed") runFromHere(); });
   $("speed").addEventListener("change", () => send({ cmd: "speed", factor: parseFloat($("speed").value) }));
   $("preset").addEventListener("change", () => fillArmFields(lab.setup.presets[$("preset").value]));
   $("arm-apply").addEventListener("click", () => applyArm().then(() => lab.state && setPose(lab.state.q)));
@@ -683,6 +624,8 @@ async function start() {
   lab.setup.presets.current = lab.setup.arm;
   $("preset").value = "current";
   fillArmFields(lab.setup.arm);
+  lab.serverArm = lab.setup.arm;
+  buildControllerMenu("stiffness");
   if (lab.setup.scenario) $("scenario").value = lab.setup.scenario;
   showParams();
   connect();

@@ -17,6 +17,21 @@ pub const ASSETS: &[(&str, &str, &[u8])] = &[
         include_bytes!("../assets/lab.js"),
     ),
     (
+        "lab-scene.js",
+        "text/javascript; charset=utf-8",
+        include_bytes!("../assets/lab-scene.js"),
+    ),
+    (
+        "lab-plots.js",
+        "text/javascript; charset=utf-8",
+        include_bytes!("../assets/lab-plots.js"),
+    ),
+    (
+        "lab-arm.js",
+        "text/javascript; charset=utf-8",
+        include_bytes!("../assets/lab-arm.js"),
+    ),
+    (
         "lab-test.js",
         "text/javascript; charset=utf-8",
         include_bytes!("../assets/lab-test.js"),

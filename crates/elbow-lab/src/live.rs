@@ -155,6 +155,7 @@ impl Runner {
             self.status(),
             self.speed,
         )
+        .with_work(s.work)
         .with_id(id);
         (msg.to_json(), s.state.q)
     }

@@ -12,6 +12,8 @@ use serde_json::Value;
 pub const MAX_ANGLE: f64 = 1e6;
 /// Largest magnitude accepted for a position (m) or a force (N).
 pub const MAX_MAGNITUDE: f64 = 1e9;
+/// Range of the free-body diagrams' width (px) a `statics` command may ask for.
+pub const FBD_WIDTH: (f64, f64) = (480.0, 1400.0);
 /// Range of the speed factor (simulated seconds per wall second).
 pub const SPEED_RANGE: (f64, f64) = (1e-3, 100.0);
 
@@ -56,6 +58,10 @@ pub enum Command {
         q: Vec2,
         /// Force the tip exerts on its surroundings (N).
         force: Vec2,
+        /// Width (px) to lay the free-body diagrams out for, so their text shows at its own
+        /// size; clamped to [`FBD_WIDTH`]; default 1100.
+        #[serde(default)]
+        width: Option<f64>,
     },
     /// Start a live simulation of a scenario (scenario-file TOML).
     Run {
@@ -140,7 +146,12 @@ fn validate(c: Command) -> Result<Command, String> {
     match &c {
         Command::Pose { q } => check("q", *q, MAX_ANGLE, "rad")?,
         Command::Tip { target, .. } => check("target", *target, MAX_MAGNITUDE, "m")?,
-        Command::Statics { q, force } => {
+        Command::Statics { q, force, width } => {
+            if let Some(w) = width {
+                if !w.is_finite() {
+                    return Err(format!("width must be a finite number of px, got {}", short(*w)));
+                }
+            }
             check("q", *q, MAX_ANGLE, "rad")?;
             check("force", *force, MAX_MAGNITUDE, "N")?;
         }
@@ -235,6 +246,21 @@ pub struct StateMsg {
     pub sim: SimStatus,
     /// Simulated seconds per wall second.
     pub speed: f64,
+    /// Work done on the arm since the run's `t = 0` (J); zeros for a static pose.
+    pub work: WorkMsg,
+}
+
+/// Work done on the arm since `t = 0` (J), by the motors, external tip forces (wall, push)
+/// and joint friction (≤ 0), from `elbow::sim::Sample::work`: `energy.total − E(0)` equals
+/// their sum up to the integrator's error.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct WorkMsg {
+    /// `∫ τ_motor · q̇ dt` (J).
+    pub actuator: f64,
+    /// `∫ (Jᵀ F_ext) · q̇ dt` (J).
+    pub external: f64,
+    /// `−∫ q̇ · F_friction(q̇) dt` (J).
+    pub friction: f64,
 }
 
 impl StateMsg {
@@ -284,7 +310,18 @@ impl StateMsg {
             workspace: [arm.inner_reach(), arm.reach()],
             sim,
             speed,
+            work: WorkMsg::default(),
         }
+    }
+
+    /// With the work done since `t = 0`.
+    pub fn with_work(mut self, w: elbow::integrate::Work) -> StateMsg {
+        self.work = WorkMsg {
+            actuator: w.actuator,
+            external: w.external,
+            friction: w.friction,
+        };
+        self
     }
 
     /// A static pose: at rest, holding torque `τ_g(q)` (0 at a passive joint), no contact,

@@ -430,7 +430,7 @@ impl Session {
                 vec![self.rest(id)]
             }
             Command::Tip { target, branch } => self.tip(target, branch, id),
-            Command::Statics { q, force } => vec![self.statics(q, force, id)],
+            Command::Statics { q, force, width } => vec![self.statics(q, force, width, id)],
             Command::Run { scenario } => {
                 self.stop();
                 let (ftx, frx) = watch::channel(None);
@@ -522,19 +522,22 @@ impl Session {
         vec![to_json(&ikmsg), self.rest(id)]
     }
 
-    fn statics(&self, q: Vec2, force: Vec2, id: Option<Value>) -> String {
+    fn statics(&self, q: Vec2, force: Vec2, width: Option<f64>, id: Option<Value>) -> String {
         let arm = &self.arm;
         let parts = joint_torques(arm, q, force, false).and_then(|tau| {
             let total = joint_torques(arm, q, force, true)?;
             let gravity = elbow::dynamics::gravity(arm, q);
-            let bodies = fbd::free_bodies(arm, q, force)?;
+            let mut bodies = fbd::free_bodies(arm, q, force)?;
+            without_passive_torques(arm, &mut bodies);
             Ok((tau, gravity, total, bodies))
         });
         let (tau, gravity, total, bodies) = match parts {
             Ok(p) => p,
             Err(e) => return error_json(id, e.to_string()),
         };
-        let svg = render(Format::Svg, 1100, 640, &|c| {
+        let (lo, hi) = protocol::FBD_WIDTH;
+        let w = width.unwrap_or(1100.0).clamp(lo, hi);
+        let svg = render(Format::Svg, w as u32, (w * 0.58) as u32, &|c| {
             fbd::draw_fbd(c, arm, q, force, &bodies)
         })
         .map(|b| String::from_utf8_lossy(&b).into_owned())
@@ -547,5 +550,21 @@ impl Session {
             total,
             fbd_svg: svg,
         })
+    }
+}
+
+/// A passive joint has no motor: its free bodies carry no joint torque there (the diagram
+/// then shows the pose is not held, instead of a holding torque nothing supplies).
+fn without_passive_torques(arm: &Arm, bodies: &mut [fbd::LinkBody; 2]) {
+    let [shoulder, elbow] = arm.actuated();
+    for body in bodies.iter_mut() {
+        for t in &mut body.torques {
+            let at_shoulder = t.name == "τ1";
+            let at_elbow = t.name == "τ2" || t.name == "-τ2";
+            if (at_shoulder && !shoulder) || (at_elbow && !elbow) {
+                t.torque = 0.0;
+                t.name = format!("{} (passive)", t.name);
+            }
+        }
     }
 }

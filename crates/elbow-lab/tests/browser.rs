@@ -97,6 +97,8 @@ async fn lab_page_in_headless_chromium() {
     // The virtual spring: 200 N/m times the 0.3 m the pointer was dragged above the tip.
     assert!(r["push"][1].as_f64().unwrap() > 10.0, "{r}");
     assert_eq!(v2(&r["released"]), [0.0, 0.0]);
+    legible(&r["legible"]);
+    student_path(&r);
 
     // The acrobot: the page drew the shoulder as passive, the server holds it with no
     // torque, and the live swing-up never drove it while it pumped energy in within the
@@ -106,6 +108,12 @@ async fn lab_page_in_headless_chromium() {
     assert_eq!(a["still"]["tau"][0].as_f64(), Some(0.0), "{a}");
     assert_eq!(a["still"]["drawn"], json!(["true", "false"]), "{a}");
     assert_eq!(a["still"]["cross"], json!([true, false]), "{a}");
+    // Item 10: no holding torque at the passive shoulder, in the table or the diagrams.
+    assert!(
+        a["still"]["statics"].as_str().unwrap().starts_with("no motor"),
+        "{a}"
+    );
+    assert_eq!(a["still"]["fbdPassive"], json!(true), "{a}");
     assert_eq!(a["sim"], json!("running"), "{a}");
     // A field that is not a number is named on the page, not thrown away silently.
     assert!(
@@ -171,6 +179,106 @@ async fn lab_page_in_headless_chromium() {
         std::fs::write(&doc, &bytes).unwrap();
     }
     drop(chrome);
+}
+
+/// Issue 20, item 11: the statics pose's scene and panel are legible (asserted on the DOM
+/// state the page drew).
+fn legible(l: &Value) {
+    // The free-body diagrams' text is shown at 10 px or more (it was 6 px).
+    assert!(l["fbdFontPx"].as_f64().unwrap() >= 10.0, "{l}");
+    assert!(l["fbdTexts"].as_u64().unwrap() > 5, "{l}");
+    // No round-off printed as 3.003e-16.
+    for k in ["jac", "det"] {
+        assert!(!l[k].as_str().unwrap().contains("e-1"), "{l}");
+    }
+    assert_eq!(l["forceHead"], json!(true), "the force arrow has a head: {l}");
+    assert_eq!(l["forceLabel"], json!("F (12.5, -7.0) N"), "{l}");
+    assert_eq!(l["axes"], json!(true), "{l}");
+    assert!(l["scale"].as_str().unwrap().ends_with(" m"), "{l}");
+    assert!(!l["scaleBar"].as_str().unwrap().is_empty(), "{l}");
+    assert_eq!(l["arcs"], json!(true), "{l}");
+    let q = v2(&l["q"]);
+    let deg = |r: f64| format!("{:.1}°", r.to_degrees());
+    assert_eq!(l["q1Label"], json!(format!("q1 {}", deg(q[0]))), "{l}");
+    assert_eq!(l["q2Label"], json!(format!("q2 {}", deg(q[1]))), "{l}");
+    assert!(
+        l["ellipseScale"].as_str().unwrap().contains("|u| = 1"),
+        "{l}"
+    );
+}
+
+/// Issue 20, items 9, 10 and 12 on the student's path: x0 grabbed on a settled run, the
+/// statics following the live pose, the whole run plotted with an energy account, the
+/// keyboard, and every controller of the menu run.
+fn student_path(r: &Value) {
+    // Item 10: the statics follow the run and say so.
+    let s = &r["liveStatics"];
+    assert_eq!(s["live"], json!("true"), "{s}");
+    assert!(s["label"].as_str().unwrap().contains("live pose"), "{s}");
+    assert!(s["at"].as_f64() > s["t0"].as_f64(), "{s}");
+    // Item 9: the tip covers x0, and both are reachable: x0 by its grip, the tip by its
+    // middle; dragging the grip moved x0 by the drag and pushed nothing.
+    let x = &r["x0"];
+    assert_eq!(x["gripHit"], json!("x0-grip"), "{x}");
+    assert_eq!(x["tipHit"], json!("tip"), "{x}");
+    let (b, a) = (v2(&x["before"]), v2(&x["after"]));
+    assert!(close([a[0] - b[0], a[1] - b[1]], [0.15, 0.0], 0.01), "{x}");
+    assert_eq!(v2(&x["push"]), [0.0, 0.0], "{x}");
+    assert_eq!(x["pushing"], json!(false), "{x}");
+    let sc = x["scenario"].as_str().unwrap();
+    assert!(sc.contains(&format!("x0 = [{:?}, ", a[0])), "{sc}");
+    // Item 12: the whole run is kept (thinned), the window control shows the last 10 s.
+    let p = &r["plots"];
+    let num = |k: &str| p[k].as_f64().unwrap();
+    assert!(num("allFrom") < 0.1 && num("allTo") > 35.0, "{p}");
+    assert!((num("tenTo") - num("tenFrom") - 10.0).abs() < 0.2, "{p}");
+    assert!(p["whole"].as_u64() <= p["max"].as_u64(), "{p}");
+    // The energy account: ΔE equals the work done on the arm (the spring's motors did work).
+    let w = |v: &Value| ["actuator", "external", "friction"].map(|k| v[k].as_f64().unwrap());
+    let (w0, w1) = (w(&p["work0"]), w(&p["work"]));
+    let work: f64 = (0..3).map(|i| w1[i] - w0[i]).sum();
+    assert!(work.abs() > 0.1, "{p}");
+    assert!((num("e") - num("e0") - work).abs() < 1e-6 * (1.0 + work.abs()), "{p}");
+    // No two labels of a plot overlap, and each is inside its canvas.
+    for (id, boxes) in p["boxes"].as_object().unwrap() {
+        let b: Vec<[f64; 4]> = boxes
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| ["x", "y", "w", "h"].map(|k| b[k].as_f64().unwrap()))
+            .collect();
+        let width = p["widths"][id].as_f64().unwrap();
+        for (i, u) in b.iter().enumerate() {
+            assert!(u[0] >= 0.0 && u[0] + u[2] <= width, "{id}: {u:?} outside");
+            for v in &b[i + 1..] {
+                let apart = u[0] + u[2] <= v[0]
+                    || v[0] + v[2] <= u[0]
+                    || u[1] + u[3] <= v[1]
+                    || v[1] + v[3] <= u[1];
+                assert!(apart, "{id}: labels overlap: {u:?} {v:?}");
+            }
+        }
+    }
+    // Space paused, s stepped while paused, r restarted the run.
+    assert_eq!(p["paused"], json!("paused"), "{p}");
+    assert!(p["stepped"]["to"].as_f64() > p["stepped"]["from"].as_f64(), "{p}");
+    assert_eq!(p["stepped"]["sim"], json!("paused"), "{p}");
+    assert_eq!(p["reset"]["sim"], json!("running"), "{p}");
+    assert!(p["reset"]["t"].as_f64().unwrap() < 5.0, "{p}");
+    // Every controller of the menu ran 0.2 s from the page; the swing-up on a fully driven
+    // arm is refused, saying why.
+    let runs = r["controllers"].as_array().unwrap();
+    assert!(runs.len() >= 8, "{runs:?}");
+    for run in runs {
+        if run["kind"] == "swing_up" {
+            assert_eq!(run["reply"], json!("error"), "{run}");
+            assert!(run["status"].as_str().unwrap().contains("passive joint"), "{run}");
+        } else {
+            assert_eq!(run["reply"], json!("state"), "{run}");
+            assert!(run["t"].as_f64().unwrap() > 0.2, "{run}");
+            assert_eq!(run["sim"], json!("running"), "{run}");
+        }
+    }
 }
 
 /// JSON values equal with numbers compared as f64 (JavaScript writes 50 where Rust writes

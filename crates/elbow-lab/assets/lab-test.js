@@ -266,11 +266,85 @@ export async function armtest() {
     const during = $("status").textContent;
     await request({ cmd: "tip", target: [1, 0.5] }, "state");
     out.reach = { during, after: $("status").textContent };
+    out.marker = await targetMarker();
+    out.editor = await armEditor();
+    out.loaded = await loadScenarios();
     out.ok = true;
   } catch (e) {
     out.exception = String(e && e.stack || e);
   }
   report(out);
+}
+
+// Item 14: a target off the scene is drawn inside it, at its edge, with its position.
+async function targetMarker() {
+  setTip([5, 0.5]);
+  await until(() => $("status").textContent.includes("out of reach"), 3000);
+  await sleep(100);
+  const m = $("target").getBoundingClientRect(), sc = $("scene").getBoundingClientRect();
+  return { shown: $("target").style.display !== "none" && m.width > 0,
+    inside: m.left >= sc.left && m.right <= sc.right && m.top >= sc.top && m.bottom <= sc.bottom,
+    label: $("target-label").textContent, status: $("status").textContent };
+}
+// Item 13: a new length recomputes the com and inertia left to their defaults; a rejected
+// value is named next to its field and the field goes back to the arm the server holds.
+async function armEditor() {
+  const typed = (id, v) => { $(id).value = v; $(id).dispatchEvent(new Event("input", { bubbles: true })); };
+  // The default arm: uniform rods, whose com and inertia are the defaults.
+  fillArmFields(lab.setup.presets.default);
+  await applyArm();
+  typed("l2-length", "0.4");
+  const auto = [$("l2-com").value, $("l2-inertia").value, $("l2-com").placeholder];
+  const m = await applyArm();
+  const rod = { reply: m && m.type, server: lab.serverArm.link2, page: readArmFields().link2, auto };
+  // Typed by the user: kept when the length changes.
+  typed("l1-com", "0.3");
+  typed("l1-length", "0.8");
+  await applyArm();
+  const kept = { server: lab.serverArm.link1, page: readArmFields().link1 };
+  const held = lab.serverArm.link1.mass;
+  typed("l1-mass", "-2");
+  const bad = await applyArm();
+  const err = $("arm-error");
+  const rejected = { reply: bad && bad.type, message: err.textContent, hidden: err.hidden,
+    nextTo: err.previousElementSibling && err.previousElementSibling.id, value: $("l1-mass").value,
+    invalid: $("l1-mass").getAttribute("aria-invalid"), held, server: lab.serverArm.link1.mass };
+  typed("l1-mass", "1");
+  await applyArm();
+  return { rod, kept, rejected, cleared: err.hidden };
+}
+// Item 7: a loaded scenario's arm, controller and wall are the page's: the acrobot's arm
+// (its own, from the editor's text) with its controller; then wall-push, which names no
+// arm, runs on it and says so, its wall drawn where the simulation has it.
+async function loadScenarios() {
+  await request({ cmd: "pause" }, "state");
+  const text = lab.setup.scenario; // the server started with the acrobot swing-up
+  await runText(text);
+  await until(() => lab.state.sim === "running" && lab.state.t > 0.1, 5000);
+  const acrobot = { controller: $("controller").value, actuated: $("actuated").value, page: readArmFields(),
+    server: lab.serverArm, status: $("status").textContent, wallOn: $("wall-on").checked };
+  const wallPush = "name = \"wall-push\"\nduration = 3.0\ndt = 1e-3\n[initial]\ntip = [1.1, 0.4]\nbranch = \"up\"\n" +
+    "[controller]\nkind = \"force\"\nforce = [20.0, 0.0]\ndamping = 30.0\nintegral_gain = 5.0\ngravity_compensation = true\n" +
+    "[wall]\npoint = [1.2, 0.0]\nnormal = [-1.0, 0.0]\nstiffness = 1e5\ndamping = 200.0\n";
+  // A fully driven arm first (the acrobot would fall): the default arm.
+  fillArmFields(lab.setup.presets.default || lab.setup.arm);
+  await applyArm();
+  await runText(wallPush);
+  await until(() => lab.state.sim === "running" && Math.hypot(...lab.state.contact_force) > 5, 5000);
+  await sleep(100);
+  const w = $("wall"), a = $("contact-arrow");
+  const wall = { on: $("wall-on").checked, shown: $("wall-g").style.display !== "none", point: lab.wall.point, normal: lab.wall.normal,
+    line: ["x1", "y1", "x2", "y2"].map((k) => parseFloat(w.getAttribute(k))), k: $("wall-k").value,
+    controller: $("controller").value, force: [$("p-force_x").value, $("p-force_y").value], integral: $("p-integral_gain").value,
+    status: $("status").textContent, contact: lab.state.contact_force, tip: lab.state.tip,
+    arrow: ["x1", "y1", "x2", "y2"].map((k) => parseFloat(a.getAttribute(k))), arrowShown: a.style.display !== "none",
+    contactLabel: $("contact-label").textContent };
+  // Run from here on the loaded set-up: the page writes the table the form lacks (gravity
+  // compensation) and the wall's damping as loaded.
+  await runFromHere();
+  wall.rerun = lab.scenarioText;
+  await request({ cmd: "pause" }, "state");
+  return { acrobot, wall };
 }
 
 // Issue 20, items 2 and 5: an oversized scenario is refused on the page (the socket stays

@@ -331,8 +331,11 @@ async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
     let arm = Arm::default()
         .with_torque_limits(Some([50.0, 2.0]))
         .unwrap();
+    // The scenario the server offers is the acrobot swing-up (its own arm), for item 7.
+    let acrobot = common::shipped("acrobot-swingup.toml");
     let lab = Lab::with(elbow_lab::LabOptions {
         arm: arm.clone(),
+        scenario: Some(acrobot.clone()),
         ..common::options()
     });
     let r = self_test(&browser, &lab, "lab-armtest", "armtest").await;
@@ -381,6 +384,91 @@ async fn lab_arm_travels_losslessly_and_export_mid_run_keeps_the_state() {
         "{r}"
     );
     assert_eq!(r["reach"]["after"], json!(""), "{r}");
+    // Item 14: the marker of a target off the scene is inside the scene, with its position.
+    let m = &r["marker"];
+    assert_eq!(m["shown"], json!(true), "{m}");
+    assert_eq!(m["inside"], json!(true), "the marker is not clipped: {m}");
+    assert!(
+        m["label"].as_str().unwrap().contains("(5.00, 0.50) m"),
+        "{m}"
+    );
+    arm_editor(&r["editor"]);
+    loaded_scenarios(&r["loaded"], &common::setup_of(&acrobot).arm);
+}
+
+/// Item 13: a new length gives the uniform rod's com and inertia where they were the
+/// defaults (the library's `Link::uniform_rod`), keeps a typed com, and a rejected value is
+/// named next to its field, which goes back to the held value.
+fn arm_editor(e: &Value) {
+    let rod = &e["rod"];
+    assert_eq!(rod["reply"], json!("arm"), "{e}");
+    // Emptied, to be filled in by the server, as soon as the length changed.
+    assert_eq!(rod["auto"], json!(["", "", "auto"]), "{e}");
+    let mass = rod["server"]["mass"].as_f64().unwrap();
+    let want = elbow::Link::uniform_rod(mass, 0.4);
+    assert!(same(&rod["server"]["com"], &json!(want.com)), "{e}");
+    assert!(
+        same(&rod["server"]["inertia"], &json!(want.inertia.value())),
+        "{e}"
+    );
+    assert!(same(&rod["page"], &rod["server"]), "{e}");
+    let kept = &e["kept"];
+    assert!(same(&kept["server"]["com"], &json!(0.3)), "{e}");
+    assert!(same(&kept["server"]["length"], &json!(0.8)), "{e}");
+    assert!(same(&kept["page"], &kept["server"]), "{e}");
+    let bad = &e["rejected"];
+    assert_eq!(bad["reply"], json!("error"), "{e}");
+    assert_eq!(bad["hidden"], json!(false), "{e}");
+    assert_eq!(bad["nextTo"], json!("l1-mass"), "shown next to the field: {e}");
+    assert_eq!(bad["invalid"], json!("true"), "{e}");
+    let msg = bad["message"].as_str().unwrap();
+    assert!(msg.contains("mass") && !msg.starts_with("arm:"), "{msg}");
+    assert!(same(&bad["value"], &json!(bad["held"].to_string())), "{e}");
+    assert!(same(&bad["server"], &bad["held"]), "{e}");
+    assert_eq!(e["cleared"], json!(true), "{e}");
+}
+
+/// Item 7: the acrobot's own arm and controller became the page's; wall-push (no arm) ran
+/// on the page's arm and said so, with its wall drawn where the simulation has it, its
+/// controller's values in the form and a contact arrow along the contact force.
+fn loaded_scenarios(l: &Value, acrobot: &Arm) {
+    let a = &l["acrobot"];
+    assert_eq!(a["controller"], json!("swing_up"), "{a}");
+    assert_eq!(a["actuated"], json!("false,true"), "{a}");
+    assert!(same(&a["server"], &elbow_lab::arm_json(acrobot)), "{a}");
+    assert!(same(&a["page"], &a["server"]), "{a}");
+    assert_eq!(a["status"], json!(""), "{a}");
+    assert_eq!(a["wallOn"], json!(false), "{a}");
+    let w = &l["wall"];
+    assert_eq!(w["on"], json!(true), "{w}");
+    assert_eq!(w["shown"], json!(true), "{w}");
+    assert_eq!(v2(&w["point"]), [1.2, 0.0], "{w}");
+    assert_eq!(v2(&w["normal"]), [-1.0, 0.0], "{w}");
+    let line = w["line"].as_array().unwrap();
+    assert_eq!(line[0].as_f64(), Some(1.2), "a vertical wall at x = 1.2: {w}");
+    assert_eq!(line[2].as_f64(), Some(1.2), "{w}");
+    assert!(same(&w["k"], &json!("100000")), "{w}");
+    assert_eq!(w["controller"], json!("force"), "{w}");
+    assert_eq!(w["force"], json!(["20", "0"]), "{w}");
+    assert_eq!(w["integral"], json!("5"), "{w}");
+    let status = w["status"].as_str().unwrap();
+    assert!(status.contains("names no arm"), "{status}");
+    // The contact arrow starts at the tip and points along the contact force.
+    let (arrow, f, tip) = (w["arrow"].as_array().unwrap(), v2(&w["contact"]), v2(&w["tip"]));
+    let x: Vec<f64> = arrow.iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(w["arrowShown"], json!(true), "{w}");
+    assert!(close([x[0], x[1]], tip, 1e-3), "{w}");
+    let (dx, dy) = (x[2] - x[0], x[3] - x[1]);
+    let cross = dx * f[1] - dy * f[0];
+    assert!(dx * f[0] + dy * f[1] > 0.0 && cross.abs() < 1e-6 * f[0].hypot(f[1]), "{w}");
+    assert!(w["contactLabel"].as_str().unwrap().starts_with("contact "), "{w}");
+    let rerun = w["rerun"].as_str().unwrap();
+    assert!(
+        rerun.contains("gravity_compensation = true")
+            && rerun.contains("integral_gain = 5.0")
+            && rerun.contains("damping = 200.0"),
+        "{rerun}"
+    );
 }
 
 /// Issue 20, items 2 and 5: a scenario over the message limit is refused on the page and

@@ -44,7 +44,8 @@ export async function selftest() {
     // 3. Statics: type a force; read the bars back.
     $("fx").value = "12.5"; $("fy").value = "-7";
     $("fx").dispatchEvent(new Event("input"));
-    await until(() => lab.statics && lab.force[0] === 12.5 && lab.force[1] === -7 && document.querySelectorAll("#bars .bar").length === 6);
+    // (J^T F is not zero for this force at this pose: wait for the reply to the new force.)
+    await until(() => lab.statics && lab.force[0] === 12.5 && lab.force[1] === -7 && document.querySelectorAll("#bars .bar").length === 6 && lab.statics.tau[0] !== 0);
     await sleep(200);
     const bars = {};
     document.querySelectorAll("#bars .bar").forEach((b) => {

@@ -231,14 +231,18 @@ fn student_path(r: &Value) {
     let p = &r["plots"];
     let num = |k: &str| p[k].as_f64().unwrap();
     assert!(num("allFrom") < 0.1 && num("allTo") > 35.0, "{p}");
-    assert!((num("tenTo") - num("tenFrom") - 10.0).abs() < 0.2, "{p}");
+    // (frames are 0.2 s of simulated time apart at speed 20)
+    let span = num("tenTo") - num("tenFrom");
+    assert!(span <= 10.0 && span > 9.0, "{p}");
     assert!(p["whole"].as_u64() <= p["max"].as_u64(), "{p}");
     // The energy account: ΔE equals the work done on the arm (the spring's motors did work).
     let w = |v: &Value| ["actuator", "external", "friction"].map(|k| v[k].as_f64().unwrap());
     let (w0, w1) = (w(&p["work0"]), w(&p["work"]));
     let work: f64 = (0..3).map(|i| w1[i] - w0[i]).sum();
     assert!(work.abs() > 0.1, "{p}");
-    assert!((num("e") - num("e0") - work).abs() < 1e-6 * (1.0 + work.abs()), "{p}");
+    let gap = num("e") - num("e0") - work;
+    eprintln!("energy account: dE - W = {gap:e} J (W = {work} J)");
+    assert!(gap.abs() < 1e-6 * (1.0 + work.abs()), "dE - W = {gap:e}: {p}");
     // No two labels of a plot overlap, and each is inside its canvas.
     for (id, boxes) in p["boxes"].as_object().unwrap() {
         let b: Vec<[f64; 4]> = boxes

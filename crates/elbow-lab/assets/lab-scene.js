@@ -170,7 +170,9 @@ function drawSetPoint(m, u, px) {
   const x = lab.x0, g = [x[0] + X0_GRIP[0] * u, x[1] + X0_GRIP[1] * u];
   lab.x0Grip = g; lab.x0GripOffset = [X0_GRIP[0] * u, X0_GRIP[1] * u];
   set($("x0"), { cx: x[0], cy: x[1], r: 1.3 * u });
-  set($("x0-stem"), { x1: x[0], y1: x[1], x2: g[0], y2: g[1] });
+  // The stem starts at the ring, so the tip's middle (under x0 when settled) stays free.
+  const k = 1.3 / Math.hypot(X0_GRIP[0], X0_GRIP[1]);
+  set($("x0-stem"), { x1: x[0] + k * X0_GRIP[0] * u, y1: x[1] + k * X0_GRIP[1] * u, x2: g[0], y2: g[1] });
   const h = 0.9 * u;
   set($("x0-grip"), { x: g[0] - h, y: g[1] - h, width: 2 * h, height: 2 * h });
   label("x0-label", g, "x0", px, 8, -4);

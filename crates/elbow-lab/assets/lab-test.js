@@ -217,10 +217,19 @@ export async function demo() {
   await request({ cmd: "statics", q: lab.state.q, force: lab.force }, "statics");
   $("controller").value = "stiffness"; showParams();
   lab.x0 = [1.35, 0.2];
+  // A wall on the right, to show its handle.
+  $("wall-on").checked = true;
+  lab.wall = { point: [1.75, -0.6], normal: [-1, 0] };
   await runFromHere();
   await until(() => lab.state.t > 1.6, 8000);
   await request({ cmd: "pause" }, "state");
-  await sleep(200);
+  await sleep(300);
+  // Where the handles and labels are on the screen (CSS px), for the test's pixel probes.
+  const centre = (id) => { const r = $(id).getBoundingClientRect(); return [r.left + r.width / 2, r.top + r.height / 2]; };
+  const box = (id) => { const r = $(id).getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; };
+  window.probes = { dpr: window.devicePixelRatio, tip: centre("tip"), x0Grip: centre("x0-grip"), wallHandle: centre("wall-handle"),
+    labels: { q1: box("q1-label"), q2: box("q2-label"), scale: box("scale-label"), x0: box("x0-label") },
+    texts: { q1: $("q1-label").textContent, scale: $("scale-label").textContent, x0: $("x0-label").textContent } };
   document.title = "demo ready";
 }
 

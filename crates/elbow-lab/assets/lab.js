@@ -170,7 +170,7 @@ function onState(m) {
   if (m.id !== undefined && lab.reachError) { lab.reachError = false; $("status").textContent = ""; }
   lab.frames++;
   const live = m.sim !== "idle";
-  if (live) {
+  if (live && !(lab.runPending && m.id === undefined)) {
     record(m);
     if (lab.pushing && lab.pointer) pushTowards(lab.pointer);
   } else {
@@ -412,7 +412,10 @@ export function scenarioToml(from, duration = LIVE_DURATION) {
 export function run(text) {
   clearHistory();
   lab.scenarioText = text;
-  return request({ cmd: "run", scenario: text }, "state");
+  // Frames of the run this one replaces may still be on their way: none is plotted before
+  // the new run's first state (the reply, which carries the command's id).
+  lab.runPending = true;
+  return request({ cmd: "run", scenario: text }, "state").then((m) => { lab.runPending = false; return m; });
 }
 // A scenario from the editor: the server says what it runs (describe), the page takes it
 // on (its arm, controller and wall), then runs it. One that names no arm runs on the

@@ -170,6 +170,7 @@ async fn lab_page_in_headless_chromium() {
         .filter(|p| p[2] > 150 && p[0] < 80 && p[1] < 130)
         .count();
     assert!(blue > 500, "no arm in the screenshot ({blue} blue pixels)");
+    probe_handles_and_labels(&pix, &shot.eval("window.probes").await);
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let artifacts = root.join("target/test-artifacts");
     std::fs::create_dir_all(&artifacts).unwrap();
@@ -283,6 +284,40 @@ fn student_path(r: &Value) {
             assert_eq!(run["sim"], json!("running"), "{run}");
         }
     }
+}
+
+/// The screenshot at the handles and labels the page says it drew (issue 20's "Done when"):
+/// the tip is the arm's blue, x0's grip green, the wall handle grey; each label's box holds
+/// dark text pixels.
+fn probe_handles_and_labels(pix: &tiny_skia::Pixmap, probes: &Value) {
+    let dpr = probes["dpr"].as_f64().unwrap_or(1.0);
+    let at = |p: &Value| {
+        let (x, y) = (p[0].as_f64().unwrap() * dpr, p[1].as_f64().unwrap() * dpr);
+        let c = pix.pixel(x.round() as u32, y.round() as u32).unwrap();
+        [c.red(), c.green(), c.blue()]
+    };
+    let near = |c: [u8; 3], want: [u8; 3]| c.iter().zip(want).all(|(a, b)| a.abs_diff(b) <= 40);
+    let tip = at(&probes["tip"]);
+    assert!(near(tip, [0x1f, 0x5f, 0xbf]), "tip is {tip:?}: {probes}");
+    let grip = at(&probes["x0Grip"]);
+    assert!(near(grip, [0x13, 0x8a, 0x52]), "x0 grip is {grip:?}: {probes}");
+    let wall = at(&probes["wallHandle"]);
+    assert!(near(wall, [0x55, 0x55, 0x55]), "wall handle is {wall:?}: {probes}");
+    for (name, b) in probes["labels"].as_object().unwrap() {
+        let b: Vec<f64> = b.as_array().unwrap().iter().map(|v| v.as_f64().unwrap() * dpr).collect();
+        assert!(b[2] > 8.0 && b[3] > 8.0, "label {name} is drawn: {probes}");
+        let mut darkest = 255u8;
+        for y in b[1] as u32..(b[1] + b[3]) as u32 {
+            for x in b[0] as u32..(b[0] + b[2]) as u32 {
+                if let Some(c) = pix.pixel(x, y) {
+                    darkest = darkest.min(c.red().max(c.green()).max(c.blue()));
+                }
+            }
+        }
+        assert!(darkest < 160, "label {name} has no text pixels: {probes}");
+    }
+    assert_eq!(probes["texts"]["x0"], json!("x0"), "{probes}");
+    assert!(probes["texts"]["scale"].as_str().unwrap().ends_with(" m"));
 }
 
 /// JSON values equal with numbers compared as f64 (JavaScript writes 50 where Rust writes

@@ -149,7 +149,10 @@ fn validate(c: Command) -> Result<Command, String> {
         Command::Statics { q, force, width } => {
             if let Some(w) = width {
                 if !w.is_finite() {
-                    return Err(format!("width must be a finite number of px, got {}", short(*w)));
+                    return Err(format!(
+                        "width must be a finite number of px, got {}",
+                        short(*w)
+                    ));
                 }
             }
             check("q", *q, MAX_ANGLE, "rad")?;
@@ -451,7 +454,8 @@ fn all_finite(v: &Value) -> bool {
         // the caller (Option), so a null number here came from a non-finite value.
         Value::Array(a) => a.iter().all(|x| !x.is_null() && all_finite(x)),
         Value::Object(o) => o.iter().all(|(k, x)| {
-            (matches!(k.as_str(), "force_map" | "id" | "torque_limit" | "wall") || !x.is_null()) && all_finite(x)
+            (matches!(k.as_str(), "force_map" | "id" | "torque_limit" | "wall") || !x.is_null())
+                && all_finite(x)
         }),
         _ => true,
     }

@@ -110,7 +110,10 @@ async fn lab_page_in_headless_chromium() {
     assert_eq!(a["still"]["cross"], json!([true, false]), "{a}");
     // Item 10: no holding torque at the passive shoulder, in the table or the diagrams.
     assert!(
-        a["still"]["statics"].as_str().unwrap().starts_with("no motor"),
+        a["still"]["statics"]
+            .as_str()
+            .unwrap()
+            .starts_with("no motor"),
         "{a}"
     );
     assert_eq!(a["still"]["fbdPassive"], json!(true), "{a}");
@@ -192,7 +195,11 @@ fn legible(l: &Value) {
     for k in ["jac", "det"] {
         assert!(!l[k].as_str().unwrap().contains("e-1"), "{l}");
     }
-    assert_eq!(l["forceHead"], json!(true), "the force arrow has a head: {l}");
+    assert_eq!(
+        l["forceHead"],
+        json!(true),
+        "the force arrow has a head: {l}"
+    );
     assert_eq!(l["forceLabel"], json!("F (12.5, -7.0) N"), "{l}");
     assert_eq!(l["axes"], json!(true), "{l}");
     assert!(l["scale"].as_str().unwrap().ends_with(" m"), "{l}");
@@ -243,7 +250,10 @@ fn student_path(r: &Value) {
     assert!(work.abs() > 0.1, "{p}");
     let gap = num("e") - num("e0") - work;
     eprintln!("energy account: dE - W = {gap:e} J (W = {work} J)");
-    assert!(gap.abs() < 1e-6 * (1.0 + work.abs()), "dE - W = {gap:e}: {p}");
+    assert!(
+        gap.abs() < 1e-6 * (1.0 + work.abs()),
+        "dE - W = {gap:e}: {p}"
+    );
     // No two labels of a plot overlap, and each is inside its canvas.
     for (id, boxes) in p["boxes"].as_object().unwrap() {
         let b: Vec<[f64; 4]> = boxes
@@ -266,7 +276,10 @@ fn student_path(r: &Value) {
     }
     // Space paused, s stepped while paused, r restarted the run.
     assert_eq!(p["paused"], json!("paused"), "{p}");
-    assert!(p["stepped"]["to"].as_f64() > p["stepped"]["from"].as_f64(), "{p}");
+    assert!(
+        p["stepped"]["to"].as_f64() > p["stepped"]["from"].as_f64(),
+        "{p}"
+    );
     assert_eq!(p["stepped"]["sim"], json!("paused"), "{p}");
     assert_eq!(p["reset"]["sim"], json!("running"), "{p}");
     assert!(p["reset"]["t"].as_f64().unwrap() < 5.0, "{p}");
@@ -277,7 +290,10 @@ fn student_path(r: &Value) {
     for run in runs {
         if run["kind"] == "swing_up" {
             assert_eq!(run["reply"], json!("error"), "{run}");
-            assert!(run["status"].as_str().unwrap().contains("passive joint"), "{run}");
+            assert!(
+                run["status"].as_str().unwrap().contains("passive joint"),
+                "{run}"
+            );
         } else {
             assert_eq!(run["reply"], json!("state"), "{run}");
             assert!(run["t"].as_f64().unwrap() > 0.2, "{run}");
@@ -300,11 +316,22 @@ fn probe_handles_and_labels(pix: &tiny_skia::Pixmap, probes: &Value) {
     let tip = at(&probes["tip"]);
     assert!(near(tip, [0x1f, 0x5f, 0xbf]), "tip is {tip:?}: {probes}");
     let grip = at(&probes["x0Grip"]);
-    assert!(near(grip, [0x13, 0x8a, 0x52]), "x0 grip is {grip:?}: {probes}");
+    assert!(
+        near(grip, [0x13, 0x8a, 0x52]),
+        "x0 grip is {grip:?}: {probes}"
+    );
     let wall = at(&probes["wallHandle"]);
-    assert!(near(wall, [0x55, 0x55, 0x55]), "wall handle is {wall:?}: {probes}");
+    assert!(
+        near(wall, [0x55, 0x55, 0x55]),
+        "wall handle is {wall:?}: {probes}"
+    );
     for (name, b) in probes["labels"].as_object().unwrap() {
-        let b: Vec<f64> = b.as_array().unwrap().iter().map(|v| v.as_f64().unwrap() * dpr).collect();
+        let b: Vec<f64> = b
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap() * dpr)
+            .collect();
         assert!(b[2] > 8.0 && b[3] > 8.0, "label {name} is drawn: {probes}");
         let mut darkest = 255u8;
         for y in b[1] as u32..(b[1] + b[3]) as u32 {
@@ -458,7 +485,11 @@ fn arm_editor(e: &Value) {
     let bad = &e["rejected"];
     assert_eq!(bad["reply"], json!("error"), "{e}");
     assert_eq!(bad["hidden"], json!(false), "{e}");
-    assert_eq!(bad["nextTo"], json!("l1-mass"), "shown next to the field: {e}");
+    assert_eq!(
+        bad["nextTo"],
+        json!("l1-mass"),
+        "shown next to the field: {e}"
+    );
     assert_eq!(bad["invalid"], json!("true"), "{e}");
     let msg = bad["message"].as_str().unwrap();
     assert!(msg.contains("mass") && !msg.starts_with("arm:"), "{msg}");
@@ -484,7 +515,11 @@ fn loaded_scenarios(l: &Value, acrobot: &Arm) {
     assert_eq!(v2(&w["point"]), [1.2, 0.0], "{w}");
     assert_eq!(v2(&w["normal"]), [-1.0, 0.0], "{w}");
     let line = w["line"].as_array().unwrap();
-    assert_eq!(line[0].as_f64(), Some(1.2), "a vertical wall at x = 1.2: {w}");
+    assert_eq!(
+        line[0].as_f64(),
+        Some(1.2),
+        "a vertical wall at x = 1.2: {w}"
+    );
     assert_eq!(line[2].as_f64(), Some(1.2), "{w}");
     assert!(same(&w["k"], &json!("100000")), "{w}");
     assert_eq!(w["controller"], json!("force"), "{w}");
@@ -493,14 +528,24 @@ fn loaded_scenarios(l: &Value, acrobot: &Arm) {
     let status = w["status"].as_str().unwrap();
     assert!(status.contains("names no arm"), "{status}");
     // The contact arrow starts at the tip and points along the contact force.
-    let (arrow, f, tip) = (w["arrow"].as_array().unwrap(), v2(&w["contact"]), v2(&w["tip"]));
+    let (arrow, f, tip) = (
+        w["arrow"].as_array().unwrap(),
+        v2(&w["contact"]),
+        v2(&w["tip"]),
+    );
     let x: Vec<f64> = arrow.iter().map(|v| v.as_f64().unwrap()).collect();
     assert_eq!(w["arrowShown"], json!(true), "{w}");
     assert!(close([x[0], x[1]], tip, 1e-3), "{w}");
     let (dx, dy) = (x[2] - x[0], x[3] - x[1]);
     let cross = dx * f[1] - dy * f[0];
-    assert!(dx * f[0] + dy * f[1] > 0.0 && cross.abs() < 1e-6 * f[0].hypot(f[1]), "{w}");
-    assert!(w["contactLabel"].as_str().unwrap().starts_with("contact "), "{w}");
+    assert!(
+        dx * f[0] + dy * f[1] > 0.0 && cross.abs() < 1e-6 * f[0].hypot(f[1]),
+        "{w}"
+    );
+    assert!(
+        w["contactLabel"].as_str().unwrap().starts_with("contact "),
+        "{w}"
+    );
     let rerun = w["rerun"].as_str().unwrap();
     assert!(
         rerun.contains("gravity_compensation = true")

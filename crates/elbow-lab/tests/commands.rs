@@ -351,6 +351,11 @@ async fn describe_says_which_arm_controller_and_wall_a_scenario_runs() {
     let st = c.ask(json!({"cmd":"pose","q":[0.0, 0.0]}), 3).await;
     assert_eq!(st["actuated"], json!([true, true]), "{st}");
     // A bad scenario: the error `run` would give.
-    let e = c.ask(json!({"cmd":"describe","scenario":"duration = -1.0\ndt = 0.001\n"}), 4).await;
+    let e = c
+        .ask(
+            json!({"cmd":"describe","scenario":"duration = -1.0\ndt = 0.001\n"}),
+            4,
+        )
+        .await;
     assert_eq!(e["type"], "error", "{e}");
 }

@@ -171,3 +171,63 @@ async fn live_run_streams_pauses_steps_pushes_and_changes_speed() {
     let quiet = tokio::time::timeout(Duration::from_millis(300), c.ws.next()).await;
     assert!(quiet.is_err(), "no frame after the run stopped: {quiet:?}");
 }
+
+/// Issue 20, items 10 and 12 over the protocol: each frame carries the work done on the arm
+/// since t = 0, and `energy.total − E(0)` equals it (the library's energy account, here on a
+/// damped spring that does work); the free-body diagrams of an acrobot carry no torque at
+/// its passive shoulder, and are laid out for the width asked for.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn frames_carry_the_work_done_and_a_passive_joint_holds_nothing() {
+    let s = Lab::start();
+    let mut c = s.client().await;
+    let sc = "duration = 600.0\ndt = 1e-3\n[initial]\nq = [0.3, 1.0]\n[controller]\nkind = \"stiffness\"\nstiffness = 200.0\ndamping = 10.0\nx0 = [1.2, 0.9]\n";
+    let first = c.ask(json!({"cmd":"run","scenario":sc}), 1).await;
+    assert_eq!(first["t"].as_f64(), Some(0.0), "{first}");
+    assert_eq!(first["work"]["actuator"].as_f64(), Some(0.0), "{first}");
+    let e0 = first["energy"]["total"].as_f64().unwrap();
+    let mut last = first.clone();
+    while last["t"].as_f64().unwrap() < 0.5 {
+        last = c.frame().await;
+    }
+    let w = &last["work"];
+    let work: f64 = ["actuator", "external", "friction"]
+        .iter()
+        .map(|k| w[k].as_f64().unwrap())
+        .sum();
+    let de = last["energy"]["total"].as_f64().unwrap() - e0;
+    assert!(work.abs() > 0.01, "{last}");
+    assert!(
+        (de - work).abs() < 1e-6 * (1.0 + work.abs()),
+        "{de} vs {work}"
+    );
+    // At rest: no work.
+    let rest = c.ask(json!({"cmd":"pose","q":[0.3, 0.4]}), 2).await;
+    assert_eq!(
+        rest["work"],
+        json!({"actuator":0.0,"external":0.0,"friction":0.0})
+    );
+
+    let arm = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/arms/drake-acrobot.toml"),
+    )
+    .unwrap();
+    c.ask(json!({"cmd":"arm","toml":arm}), 3).await;
+    let st = c
+        .ask(
+            json!({"cmd":"statics","q":[0.3, 0.4],"force":[5.0, 0.0],"width":600}),
+            4,
+        )
+        .await;
+    let svg = st["fbd_svg"].as_str().unwrap();
+    assert!(
+        svg.contains("τ1 (passive)") && svg.contains("0.00 N·m"),
+        "{svg}"
+    );
+    assert!(!svg.contains("τ2 (passive)"), "the elbow has a motor");
+    assert!(svg.contains("width=\"600\""), "laid out for 600 px");
+    // `total` stays what `elbow statics --with-gravity` prints (what a motor would need).
+    let arm = elbow_scenario::parse_arm("arm", &arm).unwrap();
+    let want = elbow::statics::joint_torques(&arm, [0.3, 0.4], [5.0, 0.0], true).unwrap();
+    assert_eq!(v2(&st["total"]), want);
+}

@@ -145,8 +145,14 @@ function drawForces(m, u, px, R) {
   const head = [t[0] + s * lab.force[0], t[1] + s * lab.force[1]];
   const hasForce = Math.hypot(lab.force[0], lab.force[1]) > 0;
   arrow("force-arrow", "force-head", t, head, 2 * u, idle && hasForce);
+  // The head is the handle; a head under the tip (a small or zero force) is grabbed by a
+  // handle beside the tip instead, so the tip does not cover it.
+  const covered = Math.hypot(head[0] - t[0], head[1] - t[1]) < 2.6 * u;
+  const grip = covered ? [t[0] + 2.6 * u, t[1] - 2.6 * u] : head;
+  lab.forceHead = head; lab.forceHandleAt = grip;
   show("force-handle", idle);
-  set($("force-handle"), { cx: head[0], cy: head[1], r: u });
+  set($("force-handle"), { cx: grip[0], cy: grip[1], r: u });
+  $("force-handle").classList.toggle("beside", covered);
   label("force-label", head, idle && hasForce ? `F (${fmt(lab.force[0], 1)}, ${fmt(lab.force[1], 1)}) N` : "", px, 8, -8);
   // The push spring while simulating, towards the pointer.
   const p = lab.pushing && lab.pointer;

@@ -41,7 +41,16 @@ export async function selftest() {
     ghost.dispatchEvent(new PointerEvent("pointerdown", { bubbles: true, pointerId: 1 }));
     await until(() => lab.ik && lab.ik.chosen !== before && Math.sign(lab.state.q[1]) !== Math.sign(q2));
     out.flip = { before, after: lab.ik.chosen, q: lab.state.q, tip: lab.state.tip };
-    // 3. Statics: type a force; read the bars back.
+    // 3. Statics: with no force its handle sits beside the tip, grabbed where the browser
+    // hit-tests it; dragged 0.2 m to the right it sets Fx; then a force typed in.
+    await sleep(100);
+    const fh = lab.forceHandleAt.slice();
+    const fhHit = (() => { const [x, y] = screen(fh); const e = document.elementFromPoint(x, y); return e && e.id; })();
+    pointer("pointerdown", fh);
+    pointer("pointermove", [fh[0] + 0.2, fh[1]]);
+    pointer("pointerup", [fh[0] + 0.2, fh[1]]);
+    out.forceDrag = { hit: fhHit, force: lab.force.slice(), scale: (0.5 * lab.state.workspace[1]) / 50, fx: $("fx").value };
+    // Then typed in; read the bars back.
     $("fx").value = "12.5"; $("fy").value = "-7";
     $("fx").dispatchEvent(new Event("input"));
     // (J^T F is not zero for this force at this pose: wait for the reply to the new force.)

@@ -500,7 +500,13 @@ function onDown(ev) {
   if (id === "ghost" || id === "ghost-elbow") { flipBranch(); return; }
   if (id === "tip" && live) drag = "push";
   else if (id === "tip") drag = "tip";
-  else if (id === "force-handle") drag = "force";
+  else if (id === "force-handle") {
+    // The head keeps its offset from the pointer (grabbed beside the tip when F = 0).
+    drag = "force";
+    const p = world(ev), h = lab.forceHandleAt;
+    lab.dragOffset = [p[0] - h[0], p[1] - h[1]];
+    lab.forceFrom = lab.forceHead.slice();
+  }
   else if (id === "x0" || id === "x0-grip" || id === "x0-stem") {
     // Grabbed by the ring or by its grip: x0 keeps its offset from the pointer.
     drag = "x0";
@@ -520,8 +526,10 @@ function onMove(ev) {
   if (drag === "tip") setTip(p);
   else if (drag === "push") { lab.pushing = true; pushTowards(p); draw(); }
   else if (drag === "force") {
-    const s = forceScale(), t = lab.state.tip;
-    lab.force = [(p[0] - t[0]) / s, (p[1] - t[1]) / s].map((v) => Math.round(v * 10) / 10);
+    const s = forceScale(), t = lab.state.tip, o = lab.dragOffset, h = lab.forceHandleAt, f = lab.forceFrom;
+    // The head moves with the pointer from where it was when grabbed.
+    const head = [f[0] + p[0] - o[0] - h[0], f[1] + p[1] - o[1] - h[1]];
+    lab.force = [(head[0] - t[0]) / s, (head[1] - t[1]) / s].map((v) => Math.round(v * 10) / 10);
     $("fx").value = lab.force[0]; $("fy").value = lab.force[1];
     requestStatics(); draw();
   } else if (drag === "x0") { const o = lab.dragOffset || [0, 0]; lab.x0 = [p[0] - o[0], p[1] - o[1]]; draw(); }

@@ -536,8 +536,9 @@ impl Session {
             Err(e) => return error_json(id, e.to_string()),
         };
         let (lo, hi) = protocol::FBD_WIDTH;
+        // `elbow draw fbd`'s 1100 × 640 px, or as wide as asked, in the same proportion.
         let w = width.unwrap_or(1100.0).clamp(lo, hi);
-        let svg = render(Format::Svg, w as u32, (w * 0.58) as u32, &|c| {
+        let svg = render(Format::Svg, w as u32, (w * 640.0 / 1100.0) as u32, &|c| {
             fbd::draw_fbd(c, arm, q, force, &bodies)
         })
         .map(|b| String::from_utf8_lossy(&b).into_owned())

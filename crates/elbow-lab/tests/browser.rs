@@ -76,6 +76,13 @@ async fn lab_page_in_headless_chromium() {
     assert_ne!(r["flip"]["before"], r["flip"]["after"]);
     let want = ik(&arm, target, branch(&r["flip"]["after"])).unwrap();
     assert!(close(v2(&r["flip"]["q"]), want, 1e-9), "{r}");
+    // Item 9: the force handle, beside the tip while F = 0, is reachable, and a drag of
+    // 0.2 m sets F = 0.2 m / (the drawing's m per N).
+    let fd = &r["forceDrag"];
+    assert_eq!(fd["hit"], json!("force-handle"), "{fd}");
+    let fx = 0.2 / fd["scale"].as_f64().unwrap();
+    assert!(close(v2(&fd["force"]), [fx, 0.0], 0.2), "{fd}");
+    assert_eq!(fd["fx"], json!(fd["force"][0].to_string()), "{fd}");
     // The statics bars are `elbow statics`.
     let (sq, sf) = (v2(&r["statics"]["q"]), v2(&r["statics"]["force"]));
     assert_eq!(sf, [12.5, -7.0]);

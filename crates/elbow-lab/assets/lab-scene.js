@@ -184,13 +184,20 @@ function drawSetPoint(m, u, px) {
   label("x0-label", g, "x0", px, 8, -4);
 }
 
-function drawWall(R, u) {
+function drawWall(R, u) { // (px, py here: the wall's point, in metres)
   const wallOn = $("wall-on").checked;
   show("wall-g", wallOn);
   if (!wallOn) return;
   const [px, py] = lab.wall.point, [nx, ny] = lab.wall.normal, L = 2 * R;
   set($("wall"), { x1: px - ny * L, y1: py + nx * L, x2: px + ny * L, y2: py - nx * L });
-  set($("wall-handle"), { cx: px, cy: py, r: 1.2 * u });
+  // The handle is a point of the wall; when the tip covers it (a tip pressed on the wall
+  // there), it is drawn further along the wall, the same wall, where it can be grabbed.
+  const t = lab.state.tip, along = [-ny, nx];
+  const covered = Math.hypot(t[0] - px, t[1] - py) < 3 * u;
+  const side = (t[0] - px) * along[0] + (t[1] - py) * along[1] > 0 ? -1 : 1;
+  const h = covered ? [px + side * 4 * u * along[0], py + side * 4 * u * along[1]] : [px, py];
+  lab.wallHandleAt = h;
+  set($("wall-handle"), { cx: h[0], cy: h[1], r: 1.2 * u });
 }
 
 // The IK target; one outside the scene is drawn at its edge, towards it, with its position.

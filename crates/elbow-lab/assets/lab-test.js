@@ -358,6 +358,17 @@ async function loadScenarios() {
     status: $("status").textContent, contact: lab.state.contact_force, tip: lab.state.tip,
     arrow: ["x1", "y1", "x2", "y2"].map((k) => parseFloat(a.getAttribute(k))), arrowShown: a.style.display !== "none",
     contactLabel: $("contact-label").textContent };
+  // Item 9: the wall's handle at the pressed tip is drawn along the wall, grabbed there and
+  // dragged 0.1 m to the left: the run goes on against the moved wall.
+  lab.wall.point = lab.state.tip.slice();
+  await sleep(100);
+  const wh = lab.wallHandleAt.slice(), before = lab.wall.point.slice();
+  const whHit = (() => { const [x, y] = screen(wh); const e = document.elementFromPoint(x, y); return e && e.id; })();
+  pointer("pointerdown", wh);
+  pointer("pointermove", [wh[0] - 0.1, wh[1]]);
+  pointer("pointerup", [wh[0] - 0.1, wh[1]]);
+  await until(() => lab.scenarioText.includes(`point = [${lab.wall.point[0]}`) && lab.state.sim === "running", 3000);
+  wall.handle = { hit: whHit, at: wh, tip: lab.state.tip, before, after: lab.wall.point.slice(), scenario: lab.scenarioText };
   // Run from here on the loaded set-up: the page writes the table the form lacks (gravity
   // compensation) and the wall's damping as loaded.
   await runFromHere();

@@ -512,7 +512,12 @@ function onDown(ev) {
     drag = "x0";
     const p = world(ev);
     lab.dragOffset = [p[0] - lab.x0[0], p[1] - lab.x0[1]];
-  } else if (id === "wall-handle") drag = "wall";
+  } else if (id === "wall-handle") {
+    // The wall moves with the pointer from where it was (its handle may sit beside its point).
+    drag = "wall";
+    lab.grabAt = world(ev);
+    lab.wallFrom = lab.wall.point.slice();
+  }
   else return;
   $("scene").setPointerCapture && ev.pointerId !== undefined && safeCapture(ev);
   ev.preventDefault();
@@ -533,7 +538,11 @@ function onMove(ev) {
     $("fx").value = lab.force[0]; $("fy").value = lab.force[1];
     requestStatics(); draw();
   } else if (drag === "x0") { const o = lab.dragOffset || [0, 0]; lab.x0 = [p[0] - o[0], p[1] - o[1]]; draw(); }
-  else if (drag === "wall") { lab.wall.point = p; draw(); }
+  else if (drag === "wall") {
+    const [g, w] = [lab.grabAt, lab.wallFrom];
+    lab.wall.point = [w[0] + p[0] - g[0], w[1] + p[1] - g[1]];
+    draw();
+  }
 }
 function onUp() {
   if (drag === "push") { lab.pushing = false; sendPush.cancel(); send({ cmd: "release" }); }

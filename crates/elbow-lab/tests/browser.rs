@@ -553,6 +553,18 @@ fn loaded_scenarios(l: &Value, acrobot: &Arm) {
         w["contactLabel"].as_str().unwrap().starts_with("contact "),
         "{w}"
     );
+    // Item 9: the wall handle under the tip was drawn along the wall and grabbed there.
+    let h = &w["handle"];
+    assert_eq!(h["hit"], json!("wall-handle"), "{h}");
+    let (b, a) = (v2(&h["before"]), v2(&h["after"]));
+    assert!(close([a[0] - b[0], a[1] - b[1]], [-0.1, 0.0], 0.01), "{h}");
+    assert!(
+        h["scenario"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("point = [{:?}, ", a[0])),
+        "{h}"
+    );
     let rerun = w["rerun"].as_str().unwrap();
     assert!(
         rerun.contains("gravity_compensation = true")

@@ -51,6 +51,14 @@ fn inputs(arm: &elbow::Arm) -> Vec<Input> {
         .collect()
 }
 
+/// `q1 + q2 + q̇1 + q̇2`: a step's whole result, for the timed closures to return. Returning
+/// `q1` alone let the compiler drop the last RK4 stage's dynamics (nothing reads its `q̈`
+/// when only `q` is kept), so the step was timed without a quarter of its work, and more or
+/// less of it depending on whether the dynamics could be proven free of side effects.
+fn whole_state(s: &State) -> f64 {
+    s.q[0] + s.q[1] + s.qd[0] + s.qd[1]
+}
+
 /// Median ns per call of `f` over the inputs.
 fn time<F: Fn(&Input) -> f64>(rounds: u32, xs: &[Input], f: F) -> f64 {
     let pass = || {
@@ -159,19 +167,19 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             "step_rk4",
             time(r, &xs, |x| {
                 let tau = x.tau;
-                rk4(
+                let next = rk4(
                     &mut |_, s: &State| dynamics::forward_dynamics_unchecked(arm, s.q, s.qd, tau),
                     0.0,
                     &State::new(x.q, x.qd),
                     dt,
-                )
-                .q[0]
+                );
+                whole_state(&next)
             }),
         ),
         (
             "step_semi_implicit_euler",
             time(r, &xs, |x| {
-                semi_implicit_euler(arm, x.tau, &State::new(x.q, x.qd), dt).q[0]
+                whole_state(&semi_implicit_euler(arm, x.tau, &State::new(x.q, x.qd), dt))
             }),
         ),
     ];

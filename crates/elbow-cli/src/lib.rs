@@ -129,6 +129,8 @@ enum Command {
 
 /// The whole command line: parse the arguments, run the command, report.
 pub fn main() -> ExitCode {
+    // No output of a command may replace one of its inputs (`sweep s.toml --out s.toml`).
+    elbow_scenario::output::guard_inputs();
     match Cli::try_parse() {
         Ok(cli) => report(run(cli)),
         Err(e) => parse_failure(&e),

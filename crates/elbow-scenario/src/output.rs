@@ -9,13 +9,93 @@
 //! - An output folder ([`OutputDir`]) is owned by one run at a time (an advisory lock on
 //!   `.elbow.lock` in it), and holds one run's set of files: a manifest (`.elbow-manifest`)
 //!   lists what elbow wrote there, so the next run removes its own old files that it does not
-//!   write again, and never a file it did not write.
+//!   write again, and never a file it did not write. Cleaning never follows a symlink: an
+//!   old entry is removed only where every component of its path is a real folder or file
+//!   inside the output folder, and a manifest that is a symlink is neither trusted nor written
+//!   through (it is replaced by a regular file).
+//! - A replaced file keeps its permission bits (a `0600` file stays `0600`, a `0444` file
+//!   stays read-only). Replacing is a rename: a file with other hard links gets a new inode
+//!   under this name, and its other names keep the old contents.
+//! - An output is never one of the run's inputs (with [`guard_inputs`] on, as the CLI has
+//!   it): every file read through [`crate::source::read_text`] or named to [`note_input`] is
+//!   remembered by device and inode, and writing it is refused.
+//! - Hidden siblings (`.NAME.tmp-PID-N`, `.NAME.lock`) fit the file system's 255-byte name
+//!   limit whatever the length of `NAME`: a long name is cut and a hash of it appended.
 
 use crate::error::{Error, Result};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
+use std::os::unix::fs::MetadataExt;
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// The inputs read so far, `(device, inode, path)`, once [`guard_inputs`] has switched the
+/// guard on (`None`: off, as in the Python package, where a program may well rewrite a file
+/// it read earlier).
+static INPUTS: Mutex<Option<Vec<(u64, u64, PathBuf)>>> = Mutex::new(None);
+
+/// Refuse, from now on in this process, to write any file read as an input (the CLI calls
+/// this first thing: `elbow sweep s.toml --out s.toml` must not replace its own spec).
+pub fn guard_inputs() {
+    let mut inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
+    inputs.get_or_insert_with(Vec::new);
+}
+
+/// Remember `path` as an input (a no-op while the guard is off, or for a path that does
+/// not exist).
+pub fn note_input(path: &Path) {
+    let mut inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
+    if let (Some(list), Ok(m)) = (inputs.as_mut(), fs::metadata(path)) {
+        list.push((m.dev(), m.ino(), path.to_path_buf()));
+    }
+}
+
+/// Refuse to write `real` (what `shown` resolves to) when it is an input.
+fn refuse_input(shown: &Path, real: &Path) -> Result<()> {
+    let Ok(m) = fs::metadata(real) else {
+        return Ok(());
+    };
+    let inputs = INPUTS.lock().unwrap_or_else(|e| e.into_inner());
+    let found = inputs
+        .iter()
+        .flatten()
+        .find(|(dev, ino, _)| *dev == m.dev() && *ino == m.ino());
+    match found {
+        Some((_, _, input)) => Err(Error::input(format!(
+            "cannot write {}: it is the input {}; an output never replaces an input, so choose another output path",
+            shown.display(),
+            input.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// The longest file name most file systems take (bytes).
+const NAME_MAX: usize = 255;
+
+/// `.NAME` + `suffix`, the name of a hidden sibling of `NAME`, within [`NAME_MAX`]: a name
+/// too long for that keeps its first bytes (at a character boundary) and gains `~` and a
+/// hash of the whole name, so two long names that share a prefix still differ.
+fn hidden_sibling(name: &str, suffix: &str) -> String {
+    let full = format!(".{name}{suffix}");
+    if full.len() <= NAME_MAX {
+        return full;
+    }
+    use std::hash::{Hash, Hasher};
+    // `DefaultHasher::new()` has fixed keys: the same name gives the same lock name in every
+    // process, which the lock needs.
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    name.hash(&mut h);
+    let tag = format!("~{:016x}", h.finish());
+    let mut cut = NAME_MAX
+        .saturating_sub(1 + tag.len() + suffix.len())
+        .min(name.len());
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    format!(".{}{tag}{suffix}", &name[..cut])
+}
 
 /// Where the bytes for a path really go.
 enum Target {
@@ -53,7 +133,10 @@ fn target_of(path: &Path) -> Result<Target> {
                     path.display()
                 )))
             }
-            Ok(m) if m.is_file() => return Ok(Target::Atomic(p)),
+            Ok(m) if m.is_file() => {
+                refuse_input(path, &p)?;
+                return Ok(Target::Atomic(p));
+            }
             Ok(_) => return Ok(Target::Direct(p)),
         }
     }
@@ -125,7 +208,8 @@ impl OutFile {
             Target::Atomic(p) => {
                 let (dir, name) = dir_and_name(&p);
                 let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-                let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+                let suffix = format!(".tmp-{}-{n}", std::process::id());
+                let tmp = dir.join(hidden_sibling(&name, &suffix));
                 let f = OpenOptions::new()
                     .write(true)
                     .create_new(true)
@@ -179,6 +263,15 @@ impl OutFile {
                 if let Err(e) = f.sync_all() {
                     let _ = fs::remove_file(&tmp);
                     return Err(io_error(&self.shown, &e));
+                }
+            }
+            // A replaced file keeps its permission bits (the temporary has the umask's).
+            if let Ok(m) = fs::metadata(&dest) {
+                if m.is_file() {
+                    if let Err(e) = fs::set_permissions(&tmp, m.permissions()) {
+                        let _ = fs::remove_file(&tmp);
+                        return Err(io_error(&self.shown, &e));
+                    }
                 }
             }
             if let Err(e) = fs::rename(&tmp, &dest) {
@@ -261,7 +354,7 @@ impl Lock {
         match target_of(path)? {
             Target::Atomic(p) => {
                 let (dir, name) = dir_and_name(&p);
-                Lock::take(&dir.join(format!(".{name}.lock")), path).map(Some)
+                Lock::take(&dir.join(hidden_sibling(&name, ".lock")), path).map(Some)
             }
             _ => Ok(None),
         }
@@ -345,15 +438,18 @@ impl OutputDir {
             written.push(rel);
         }
         let manifest = self.dir.join(MANIFEST);
-        if let Ok(old) = fs::read_to_string(&manifest) {
+        let manifest_is_link = fs::symlink_metadata(&manifest).is_ok_and(|m| m.is_symlink());
+        if manifest_is_link {
+            // Not elbow's: neither read (it could list anyone's files) nor written through.
+            fs::remove_file(&manifest).map_err(|e| io_error(&manifest, &e))?;
+        } else if let Ok(old) = fs::read_to_string(&manifest) {
             for line in old.lines().filter(|l| !l.is_empty()) {
                 let rel = Path::new(line);
-                let inside = rel.components().all(|c| matches!(c, Component::Normal(_)));
-                if inside && !written.iter().any(|w| w == rel) {
-                    let p = self.dir.join(rel);
-                    if fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
-                        let _ = fs::remove_file(&p);
-                    }
+                if written.iter().any(|w| w == rel) {
+                    continue;
+                }
+                if let Some(p) = own_regular_file(&self.dir, rel) {
+                    let _ = fs::remove_file(&p);
                 }
             }
         }
@@ -364,5 +460,45 @@ impl OutputDir {
         }
         write_file(&manifest, list.as_bytes())?;
         Ok(written)
+    }
+}
+
+/// `dir/rel` when it is a regular file reached through real folders only: every component
+/// of `rel` a plain name, none of them a symlink (else cleaning would reach outside the
+/// output folder, into a folder a link points to).
+fn own_regular_file(dir: &Path, rel: &Path) -> Option<PathBuf> {
+    let parts: Vec<_> = rel.components().collect();
+    let mut p = dir.to_path_buf();
+    for (i, c) in parts.iter().enumerate() {
+        let Component::Normal(part) = c else {
+            return None;
+        };
+        p.push(part);
+        let m = fs::symlink_metadata(&p).ok()?;
+        let last = i + 1 == parts.len();
+        if m.is_symlink() || (last && !m.is_file()) || (!last && !m.is_dir()) {
+            return None;
+        }
+    }
+    (!parts.is_empty()).then_some(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::hidden_sibling;
+
+    #[test]
+    fn hidden_siblings_fit_the_name_limit() {
+        let short = hidden_sibling("a.csv", ".lock");
+        assert_eq!(short, ".a.csv.lock");
+        for len in [200, 240, 250, 255] {
+            let name = "é".repeat(len / 2) + &"x".repeat(len % 2);
+            let sib = hidden_sibling(&name, ".tmp-4194304-18446744073709551615");
+            assert!(sib.len() <= 255, "{len}: {}", sib.len());
+            assert!(sib.starts_with(".é"));
+        }
+        let (a, b) = ("x".repeat(250) + "a", "x".repeat(250) + "b");
+        assert_ne!(hidden_sibling(&a, ".lock"), hidden_sibling(&b, ".lock"));
+        assert_eq!(hidden_sibling(&a, ".lock"), hidden_sibling(&a, ".lock"));
     }
 }

@@ -52,7 +52,10 @@ pub fn read_text(path: &Path) -> Result<String> {
             MAX_INPUT_BYTES >> 20
         )));
     }
-    String::from_utf8(bytes).map_err(|e| cannot(&format!("it is not UTF-8 text ({e})")))
+    let text =
+        String::from_utf8(bytes).map_err(|e| cannot(&format!("it is not UTF-8 text ({e})")))?;
+    crate::output::note_input(path);
+    Ok(text)
 }
 
 /// Texts held in memory under their paths (tests, front ends without files).

@@ -180,6 +180,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     // This shard's points: index = k + n·position.
     let count = plan.total.saturating_sub(k).div_ceil(n);
     check_size(plan, s, count)?;
+    check_picture_path(&s.out)?;
     // One writer per output file.
     let _lock = Lock::for_file(&s.out)?;
     let header = plan.header();
@@ -513,6 +514,60 @@ fn picture(plan: &Plan, out: &Path) -> CliResult<Option<PathBuf>> {
     })
     .map_err(|e| CliError::io(format!("cannot draw the sweep: {e}")))?;
     let path = out.with_extension("png");
-    elbow_scenario::output::write_file(&path, &bytes)?;
+    if std::fs::symlink_metadata(&path).is_ok() && !is_sweep_picture(&path) {
+        // Never replace a file elbow did not make: the rows are the result, the picture
+        // can wait for a name that is free.
+        eprintln!(
+            "elbow: the sweep's picture is not drawn: {} exists and is not an elbow sweep picture; remove it or choose another --out",
+            path.display()
+        );
+        return Ok(None);
+    }
+    elbow_scenario::output::write_file(&path, &with_signature(&bytes))?;
     Ok(Some(path))
+}
+
+/// `--out` names the CSV, and the picture goes beside it as `NAME.png`: a CSV named
+/// `*.png` would be replaced by its own picture.
+fn check_picture_path(out: &Path) -> CliResult<()> {
+    let picture = out.with_extension("png");
+    if picture == out {
+        return Err(CliError::input(format!(
+            "--out {}: that is where the sweep's picture goes (beside the CSV, as NAME.png); give the CSV another name, such as {}",
+            out.display(),
+            out.with_extension("csv").display()
+        )));
+    }
+    Ok(())
+}
+
+/// The PNG text chunk that marks a sweep picture as elbow's (`Software`, PNG §11.3.4.2).
+const SIGNATURE: &[u8] = b"Software\0elbow sweep";
+
+/// `png` with a `tEXt` chunk [`SIGNATURE`] after its header chunk (the first 33 bytes: the
+/// 8-byte signature and the 25-byte `IHDR`).
+fn with_signature(png: &[u8]) -> Vec<u8> {
+    const AFTER_IHDR: usize = 33;
+    if png.len() < AFTER_IHDR {
+        return png.to_vec();
+    }
+    let mut chunk = Vec::with_capacity(12 + SIGNATURE.len());
+    chunk.extend_from_slice(&(SIGNATURE.len() as u32).to_be_bytes());
+    chunk.extend_from_slice(b"tEXt");
+    chunk.extend_from_slice(SIGNATURE);
+    let mut crc = flate2::Crc::new();
+    crc.update(&chunk[4..]);
+    chunk.extend_from_slice(&crc.sum().to_be_bytes());
+    [&png[..AFTER_IHDR], &chunk[..], &png[AFTER_IHDR..]].concat()
+}
+
+/// Whether `path` is a picture an elbow sweep drew (it carries [`SIGNATURE`] where
+/// [`with_signature`] puts it).
+fn is_sweep_picture(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 33 + 8 + SIGNATURE.len()];
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return false;
+    };
+    f.read_exact(&mut head).is_ok() && &head[33 + 8..] == SIGNATURE
 }

@@ -100,6 +100,41 @@ fn sigterm_mid_run() {
     interrupted_run_keeps_its_rows("TERM");
 }
 
+/// A closed terminal (SIGHUP) stops a run as SIGTERM does (issue 18, item 3).
+#[test]
+fn sighup_mid_run() {
+    interrupted_run_keeps_its_rows("HUP");
+}
+
+/// A signal while the pictures are drawn (after the last step) ends the run `interrupted`
+/// with 130, its CSV and summary kept (issue 18, item 12): the seam puts the SIGINT exactly
+/// there instead of racing for it.
+#[test]
+fn a_signal_while_drawing_ends_the_run_interrupted() {
+    let dir = fresh_dir("signal-drawing");
+    std::fs::write(dir.join("short.toml"), passive("0.5")).unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .env("ELBOW_TEST_SIGNAL_AT", "pictures")
+        .args(["simulate", "short.toml", "--out", "out", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    let o = dir.join("out");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+    let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count() as u64 - 1,
+        summary["rows"].as_u64().unwrap()
+    );
+    assert!((summary["final_state"]["t"].as_f64().unwrap() - 0.5).abs() < 1e-9);
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+}
+
 /// Rows by index, without the run time (the last column).
 fn rows_by_index(text: &str) -> BTreeMap<u64, String> {
     let mut m = BTreeMap::new();

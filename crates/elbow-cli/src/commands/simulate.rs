@@ -175,7 +175,8 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let mut out = OutputDir::claim(&a.out)?;
     let recorded = record(&mut sim, &mut out, spring, !a.quiet, stop)?;
     drop(sim);
-    let (report, pictures) = write_outputs(ctx, a, &sc, &recorded, out)?;
+    let mut recorded = recorded;
+    let (report, pictures) = write_outputs(ctx, a, &sc, &mut recorded, out, stop)?;
     print_report(ctx, a, &sc, &report, pictures);
     outcome_result(&label, a, &recorded.run)
 }
@@ -319,8 +320,9 @@ fn write_outputs(
     ctx: &Context,
     a: &Args,
     sc: &Scenario,
-    r: &Recorded,
+    r: &mut Recorded,
     mut out: OutputDir,
+    stop: &'static std::sync::atomic::AtomicBool,
 ) -> CliResult<(RunReport, usize)> {
     if out.file(r.csv_index).failed() {
         // Commit reports the first write error (and removes every temporary).
@@ -329,7 +331,15 @@ fn write_outputs(
     }
     let mut pictures = 0;
     if !a.no_plots {
+        crate::signals::test_signal_at("pictures");
         pictures = put_pictures(sc, &r.kept, &mut out)?;
+    }
+    // A signal after the last step (while drawing) still stops the run: it ends
+    // `interrupted` with 130, as one a step earlier would, its rows and summary kept.
+    if stop.load(std::sync::atomic::Ordering::Relaxed) && r.run.outcome == Outcome::Completed {
+        r.run.outcome = Outcome::Interrupted {
+            time: r.run.summary.last.t,
+        };
     }
     let units = elbow_scenario::report::Units {
         deg: ctx.deg,

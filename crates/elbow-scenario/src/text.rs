@@ -34,14 +34,46 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// A TOML error as `FILE:LINE:COL: message`, on one line.
+/// A wrong-length array's message names its key and what the key holds.
 pub fn toml_error(name: &str, text: &str, e: &toml::de::Error) -> Error {
-    let msg = crate::scenario::friendly(e.message());
+    let mut msg = crate::scenario::friendly(e.message());
     match e.span() {
         Some(span) => {
             let (l, c) = line_col(text, span.start);
+            if let Some(key) = wrong_length_key(&msg, text, span.start) {
+                msg = format!("`{key}`: {msg}{}", what_a_key_holds(&key));
+            }
             Error::input(format!("{name}:{l}:{c}: {msg}"))
         }
         None => Error::input(format!("{name}: {msg}")),
+    }
+}
+
+/// The key whose value starts at `offset` (the text before `=` on its line), when `msg`
+/// says an array has the wrong length: serde's message names neither the key nor its
+/// meaning.
+fn wrong_length_key(msg: &str, text: &str, offset: usize) -> Option<String> {
+    if !(msg.contains("invalid length") || msg.contains("expected two numbers")) {
+        return None;
+    }
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    (!key.is_empty() && !key.contains('[')).then(|| key.to_string())
+}
+
+/// What a two-element key holds, for its error message (empty for a key not listed).
+fn what_a_key_holds(key: &str) -> &'static str {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    match last {
+        "actuated" => " (one flag per joint, shoulder then elbow, e.g. [false, true])",
+        "friction" | "coulomb" | "torque_limit" | "rotor_inertia" | "gear_ratio" | "q" | "qd"
+        | "tau" | "kp" | "kd" | "effort" => " (one value per joint, shoulder then elbow)",
+        "target" | "x0" | "force" | "point" | "normal" | "position" => " (x then y)",
+        _ => "",
     }
 }
 
@@ -106,5 +138,36 @@ pub fn no_negative_zero(v: &mut serde_json::Value) {
         serde_json::Value::Array(a) => a.iter_mut().for_each(no_negative_zero),
         serde_json::Value::Object(o) => o.values_mut().for_each(no_negative_zero),
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::toml_error;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Flags {
+        actuated: [bool; 2],
+        #[serde(default)]
+        friction: Option<super::Pair>,
+    }
+
+    fn message(text: &str) -> String {
+        let e = toml::from_str::<Flags>(text).unwrap_err();
+        toml_error("arm.toml", text, &e).message
+    }
+
+    #[test]
+    fn a_wrong_length_array_names_its_key_and_what_it_holds() {
+        let m = message("actuated = [false]\n");
+        assert!(m.starts_with("arm.toml:1:12: `actuated`: "), "{m}");
+        assert!(m.contains("one flag per joint, shoulder then elbow"), "{m}");
+        let m = message("actuated = [true, true]\nfriction = [0.1]\n");
+        assert!(m.contains("`friction`: expected two numbers"), "{m}");
+        assert!(m.contains("one value per joint"), "{m}");
+        // Other errors are left as they are.
+        let m = message("actuated = 3\n");
+        assert!(!m.contains("`actuated`:"), "{m}");
     }
 }

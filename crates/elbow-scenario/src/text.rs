@@ -142,6 +142,7 @@ pub fn no_negative_zero(v: &mut serde_json::Value) {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::toml_error;
 

@@ -235,3 +235,80 @@ fn sigint_mid_sweep_then_resume() {
 fn sigterm_mid_sweep_then_resume() {
     interrupted_sweep_resumes("TERM");
 }
+
+/// After `kill -9` (nothing runs then), `--resume` reads the rows the killed sweep had
+/// pushed to its temporary (at most about a second's are lost), and the temporary is
+/// removed; a simulate folder's leftover temporaries likewise go with the next run
+/// (issue 18, item 3).
+#[test]
+fn after_kill_9_resume_finds_the_rows_and_temporaries_are_cleaned() {
+    let dir = fresh_dir("signal-kill9");
+    std::fs::write(dir.join("passive-swing.toml"), passive("1.0")).unwrap();
+    std::fs::write(
+        dir.join("spec.toml"),
+        "scenario = \"passive-swing.toml\"\nmode = \"random\"\nsamples = 6000\nseed = 3\n\
+         [[vary]]\nkey = \"initial.q[0]\"\nrange = [-3, 3]\n",
+    )
+    .unwrap();
+    let args = ["sweep", "spec.toml", "--out", "rows.csv", "--quiet"];
+    let mut child = spawn(&dir, &args);
+    // Wait until a flush has put rows into the temporary, then a little more.
+    let t0 = std::time::Instant::now();
+    loop {
+        let size: u64 = temporaries(&dir)
+            .iter()
+            .filter_map(|p| std::fs::metadata(dir.join(p)).ok())
+            .map(|m| m.len())
+            .sum();
+        if size > 2000 {
+            break;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended too soon"
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no rows were flushed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    signal(&child, "KILL");
+    let _ = child.wait();
+    assert!(
+        !temporaries(&dir).is_empty(),
+        "kill -9 leaves the temporary"
+    );
+    let r = elbow_in(&dir, &[&args[..], &["--resume", "--json"]].concat());
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let ran = report["ran"].as_u64().unwrap();
+    assert!(ran < 6000, "rows of the killed run are reused: {report}");
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+    let whole = rows_by_index(&std::fs::read_to_string(dir.join("rows.csv")).unwrap());
+    assert_eq!(whole.len(), 6000);
+
+    // simulate: a killed run's temporaries in the folder go with the next run.
+    std::fs::write(dir.join("long.toml"), passive("10000.0")).unwrap();
+    let mut child = spawn(
+        &dir,
+        &["simulate", "long.toml", "--out", "out", "--no-plots"],
+    );
+    wait_writing(&mut child, &dir.join("out"), Duration::from_millis(300));
+    signal(&child, "KILL");
+    let _ = child.wait();
+    assert!(!temporaries(&dir.join("out")).is_empty());
+    let short = elbow_in(
+        &dir,
+        &[
+            "simulate",
+            "passive-swing.toml",
+            "--out",
+            "out",
+            "--no-plots",
+            "--quiet",
+        ],
+    );
+    assert!(short.status.success());
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+}

@@ -19,6 +19,9 @@
 //! - An output is never one of the run's inputs (with [`guard_inputs`] on, as the CLI has
 //!   it): every file read through [`crate::source::read_text`] or named to [`note_input`] is
 //!   remembered by device and inode, and writing it is refused.
+//! - Temporaries a killed run left (`kill -9`: nothing can remove them then) are removed by
+//!   the next run that takes the same lock ([`stale_temporaries`], [`OutputDir::claim`]);
+//!   `sweep --resume` first reads the rows they hold.
 //! - Hidden siblings (`.NAME.tmp-PID-N`, `.NAME.lock`) fit the file system's 255-byte name
 //!   limit whatever the length of `NAME`: a long name is cut and a hash of it appended.
 
@@ -390,6 +393,9 @@ impl OutputDir {
         }
         fs::create_dir_all(dir).map_err(|e| io_error(dir, &e))?;
         let lock = Lock::take(&dir.join(DIR_LOCK), dir)?;
+        // A run killed before its commit left its temporaries; with the lock held, no live
+        // run owns any.
+        remove_stale_temporaries(dir);
         Ok(OutputDir {
             dir: dir.to_path_buf(),
             _lock: lock,
@@ -481,6 +487,65 @@ fn own_regular_file(dir: &Path, rel: &Path) -> Option<PathBuf> {
         }
     }
     (!parts.is_empty()).then_some(p)
+}
+
+/// The temporaries beside `path` (where [`OutFile::create`] puts them) that another process
+/// left: a run killed before its commit. Call it while holding `path`'s [`Lock`]: then no
+/// live elbow is writing them. Newest first.
+pub fn stale_temporaries(path: &Path) -> Vec<PathBuf> {
+    let Ok(Target::Atomic(p)) = target_of(path) else {
+        return Vec::new();
+    };
+    let (dir, name) = dir_and_name(&p);
+    let mut found: Vec<(std::time::SystemTime, PathBuf)> = temporaries_in(dir)
+        .into_iter()
+        .filter(|(entry, suffix)| hidden_sibling(&name, suffix) == *entry)
+        .filter_map(|(entry, _)| {
+            let at = dir.join(&entry);
+            let modified = fs::symlink_metadata(&at).ok()?.modified().ok()?;
+            Some((modified, at))
+        })
+        .collect();
+    found.sort_by_key(|b| std::cmp::Reverse(b.0));
+    found.into_iter().map(|(_, p)| p).collect()
+}
+
+/// Regular files in `dir` named like another process's temporary (`….tmp-PID-N`, PID not
+/// this one): `(name, ".tmp-PID-N")`.
+fn temporaries_in(dir: &Path) -> Vec<(String, String)> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let me = std::process::id().to_string();
+    entries
+        .flatten()
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            let at = name.rfind(".tmp-")?;
+            let (pid, n) = name[at + 5..].split_once('-')?;
+            let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+            let ours = pid == me;
+            (name.starts_with('.') && digits(pid) && digits(n) && !ours)
+                .then(|| (name.clone(), name[at..].to_string()))
+        })
+        .collect()
+}
+
+/// Remove other processes' temporaries in `dir` and its subfolders (not through symlinks):
+/// for an output folder whose lock this process holds.
+fn remove_stale_temporaries(dir: &Path) {
+    for (name, _) in temporaries_in(dir) {
+        let _ = fs::remove_file(dir.join(name));
+    }
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        if e.file_type().is_ok_and(|t| t.is_dir()) {
+            remove_stale_temporaries(&e.path());
+        }
+    }
 }
 
 #[cfg(test)]

@@ -36,6 +36,9 @@ pub struct Settings {
 /// The reorder buffer and the file, behind one lock.
 struct Writer {
     out: OutFile,
+    /// When the rows were last pushed to the file: at most [`FLUSH_EVERY`] of them are
+    /// lost to a `kill -9` (`--resume` reads the rest from the temporary).
+    flushed: std::time::Instant,
     pending: BTreeMap<u64, String>,
     /// Position (in this shard's list of points) of the next row to write.
     next: u64,
@@ -50,8 +53,15 @@ impl Writer {
             self.next += 1;
             self.written += 1;
         }
+        if self.flushed.elapsed() >= FLUSH_EVERY {
+            self.out.flush();
+            self.flushed = std::time::Instant::now();
+        }
     }
 }
+
+/// How often finished rows are pushed to the file.
+const FLUSH_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// The rows already in an earlier output with the same header (for `--resume`), by index.
 /// The rows an earlier output holds (for `--resume`): where each is in that file, sorted
@@ -74,6 +84,29 @@ impl Earlier {
         self.file.as_ref()?.read_exact_at(&mut buf, offset).ok()?;
         String::from_utf8(buf).ok()
     }
+}
+
+/// The rows `--resume` keeps: from the output, or from a temporary a killed run (`kill -9`)
+/// left beside it when that holds more. Every such temporary is removed (the lock is held,
+/// so no live run owns one; the chosen one stays readable through its open handle).
+fn carried_rows(plan: &Plan, s: &Settings, header: &str) -> CliResult<Earlier> {
+    let stale = elbow_scenario::output::stale_temporaries(&s.out);
+    let mut best = Earlier::default();
+    if s.resume {
+        best = earlier_rows(&s.out, header, plan)?;
+        for t in &stale {
+            // A temporary of another study or a cut header is no candidate.
+            if let Ok(e) = earlier_rows(t, header, plan) {
+                if e.rows.len() > best.rows.len() {
+                    best = e;
+                }
+            }
+        }
+    }
+    for t in &stale {
+        let _ = std::fs::remove_file(t);
+    }
+    Ok(best)
 }
 
 /// Rows that are not whole (a cut line, a cell too many or too few, a status or number
@@ -184,11 +217,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     // One writer per output file.
     let _lock = Lock::for_file(&s.out)?;
     let header = plan.header();
-    let carried = if s.resume {
-        earlier_rows(&s.out, &header, plan)?
-    } else {
-        Earlier::default()
-    };
+    let carried = carried_rows(plan, s, &header)?;
     let (out, outside) = open_output(s, &header, &carried, count)?;
     let work = Work {
         plan,
@@ -200,6 +229,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
         stop: crate::signals::stop_flag(),
         writer: Mutex::new(Writer {
             out,
+            flushed: std::time::Instant::now(),
             pending: BTreeMap::new(),
             next: 0,
             written: 0,

@@ -81,7 +81,19 @@ const NAME_MAX: usize = 255;
 /// too long for that keeps its first bytes (at a character boundary) and gains `~` and a
 /// hash of the whole name, so two long names that share a prefix still differ.
 fn hidden_sibling(name: &str, suffix: &str) -> String {
-    let full = format!(".{name}{suffix}");
+    fitted_name(".", name, suffix)
+}
+
+/// `path` with `suffix` appended to its file name (`rows.csv` → `rows.csv.study.json`),
+/// shortened as [`hidden_sibling`] does when that passes the 255-byte limit.
+pub fn sibling(path: &Path, suffix: &str) -> PathBuf {
+    let (_, name) = dir_and_name(path);
+    path.with_file_name(fitted_name("", &name, suffix))
+}
+
+/// `prefix + name + suffix` within [`NAME_MAX`] bytes (see [`hidden_sibling`]).
+fn fitted_name(prefix: &str, name: &str, suffix: &str) -> String {
+    let full = format!("{prefix}{name}{suffix}");
     if full.len() <= NAME_MAX {
         return full;
     }
@@ -92,12 +104,12 @@ fn hidden_sibling(name: &str, suffix: &str) -> String {
     name.hash(&mut h);
     let tag = format!("~{:016x}", h.finish());
     let mut cut = NAME_MAX
-        .saturating_sub(1 + tag.len() + suffix.len())
+        .saturating_sub(prefix.len() + tag.len() + suffix.len())
         .min(name.len());
     while !name.is_char_boundary(cut) {
         cut -= 1;
     }
-    format!(".{}{tag}{suffix}", &name[..cut])
+    format!("{prefix}{}{tag}{suffix}", &name[..cut])
 }
 
 /// Where the bytes for a path really go.

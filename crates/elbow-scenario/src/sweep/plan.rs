@@ -48,6 +48,7 @@ fn lerp(lo: f64, hi: f64, i: f64, n: f64) -> f64 {
 
 /// One axis of a grid: explicit values, or `steps` evenly spaced ones over a range
 /// (computed on demand, never stored).
+#[derive(Debug)]
 enum Axis {
     Values(Vec<toml::Value>),
     Range { lo: f64, hi: f64, steps: u64 },
@@ -229,6 +230,37 @@ impl SpecText<'_> {
 }
 
 impl Plan {
+    /// The study's fingerprint: 16 hex digits (FNV-1a, 64 bits) of everything that decides
+    /// its rows: the varied keys and their values or ranges, the seed, the scenario after the
+    /// spec's overrides, an `--arm` given on the command line, and the text of an arm file
+    /// the scenario names. Two runs with the same fingerprint compute the same rows, so
+    /// `--resume` and `sweep merge` refuse rows of another.
+    pub fn fingerprint(&self) -> String {
+        let mut text = format!(
+            "{:?}\n{}\n{:?}\n{:?}\n{}\n{}\n{}\n{:?}\n",
+            self.keys,
+            self.total,
+            self.axes,
+            self.ranges,
+            self.seed,
+            self.base,
+            self.varies_arm,
+            self.arm_override
+        );
+        if let Some(toml::Value::String(file)) = self.base.get("arm") {
+            let path = self.scenario_dir.join(file);
+            if self.source.is_file(&path) {
+                if let Ok(arm) = self.source.read(&path) {
+                    text.push_str(&arm);
+                }
+            }
+        }
+        let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        });
+        format!("{hash:016x}")
+    }
+
     /// Read and check the spec file `spec_path` from the file system (see
     /// [`Plan::from_text`]). `arm` replaces the scenario's arm, as the command line's
     /// `--arm` does.

@@ -1,11 +1,16 @@
 //! Stage 3 of a sweep: merging shard files.
 
 use crate::error::{CliError, CliResult};
-use elbow_scenario::source::read_text;
 use std::path::{Path, PathBuf};
 
 /// One row of a shard file: its index and its line.
 type Row = (u64, String);
+
+/// A row as read: which file (its position in the list), its index and its line.
+type ShardRow = (usize, u64, String);
+
+/// The statuses a sweep writes.
+const STATUSES: [&str; 4] = ["completed", "diverged", "controller_failed", "invalid"];
 
 /// Combine shard outputs: same header, rows sorted by index, no duplicates.
 pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> CliResult<()> {
@@ -14,15 +19,21 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
             "elbow sweep merge needs the shard files: elbow sweep merge a.csv b.csv --out all.csv",
         ));
     }
-    let (header, mut rows) = read_shards(files)?;
+    // Held from the start: a merge into a file being written is refused before any work.
+    let _lock = elbow_scenario::output::Lock::for_file(out)?;
+    let (header, shard_rows) = read_shards(files)?;
+    let mut rows: Vec<Row> = shard_rows.iter().map(|(_, i, l)| (*i, l.clone())).collect();
     let gaps = check_rows(&mut rows, allow_gaps)?;
+    // Then what the indices cannot show: other studies, a missing last shard, a cut one.
+    let studies = super::study::check_merge(files, allow_gaps)?;
+    check_shard_rows(files, &studies, &shard_rows)?;
+    drop(shard_rows);
     let mut text = header.unwrap_or_default();
     text.push('\n');
     for (_, r) in &rows {
         text.push_str(r);
         text.push('\n');
     }
-    let _lock = elbow_scenario::output::Lock::for_file(out)?;
     elbow_scenario::output::write_file(out, text.as_bytes())?;
     print_merged(files, out, rows.len(), gaps, json);
     Ok(())
@@ -30,11 +41,21 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
 
 /// The shard files' common header and all their rows, `(index, line)`, each row checked
 /// for its width and its index.
-fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<Row>)> {
+fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<ShardRow>)> {
     let mut header: Option<String> = None;
-    let mut rows: Vec<(u64, String)> = Vec::new();
-    for f in files {
-        let text = read_text(f)?;
+    let mut rows: Vec<ShardRow> = Vec::new();
+    for (file_no, f) in files.iter().enumerate() {
+        // Any size: a shard of a real study is easily more than an input file's 8 MiB.
+        elbow_scenario::output::note_input(f);
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| CliError::input(format!("cannot read {}: {e}", f.display())))?;
+        if !text.is_empty() && !text.ends_with('\n') {
+            return Err(CliError::input(format!(
+                "{}:{}:1: the last line is cut (no newline at its end): run its shard again with --resume",
+                f.display(),
+                text.lines().count()
+            )));
+        }
         let mut lines = text.lines();
         let Some(h) = lines
             .next()
@@ -78,7 +99,8 @@ fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<Row>)> {
                         n + 2
                     ))
                 })?;
-            rows.push((idx, line.to_string()));
+            check_cells(f, n + 2, header.as_deref().unwrap_or_default(), line)?;
+            rows.push((file_no, idx, line.to_string()));
         }
     }
     Ok((header, rows))
@@ -134,4 +156,60 @@ fn print_merged(files: &[PathBuf], out: &Path, rows: usize, gaps: usize, json: b
     } else {
         println!("merged {} rows into {}", rows, out.display());
     }
+}
+
+/// A row's status is one a sweep writes, and its numbers are finite (or empty).
+fn check_cells(f: &Path, line_no: usize, header: &str, line: &str) -> CliResult<()> {
+    let names = super::run::split_cells(header);
+    let cells = super::run::split_cells(line);
+    let bad = |what: String| {
+        CliError::input(format!(
+            "{}:{line_no}:1: {what}: the file is damaged or not elbow's; run its shard again",
+            f.display()
+        ))
+    };
+    let Some(status) = names.iter().position(|c| *c == "status") else {
+        return Err(bad("the header has no status column".into()));
+    };
+    if !STATUSES.contains(&cells[status]) {
+        return Err(bad(format!(
+            "status {:?} is none of {STATUSES:?}",
+            cells[status]
+        )));
+    }
+    // After status and reason, every cell is a number or empty.
+    for (name, cell) in names.iter().zip(&cells).skip(status + 2) {
+        if !cell.is_empty() && !cell.parse::<f64>().is_ok_and(f64::is_finite) {
+            return Err(bad(format!("{name} = {cell:?} is not a finite number")));
+        }
+    }
+    Ok(())
+}
+
+/// Each file's rows are its shard's (`index = K − 1 + N·j`) and as many as its record says.
+fn check_shard_rows(
+    files: &[PathBuf],
+    studies: &[super::study::Study],
+    rows: &[ShardRow],
+) -> CliResult<()> {
+    for (file_no, (f, s)) in files.iter().zip(studies).enumerate() {
+        let [k, n] = s.shard;
+        let mine = rows.iter().filter(|r| r.0 == file_no);
+        if let Some(r) = mine.clone().find(|r| r.1 % n != k - 1 || r.1 >= s.points) {
+            return Err(CliError::input(format!(
+                "{}: point {} is not one of shard {k}/{n}'s; the file was edited or mixed",
+                f.display(),
+                r.1
+            )));
+        }
+        let count = mine.count() as u64;
+        if count != s.rows {
+            return Err(CliError::input(format!(
+                "{}: {count} rows, but its study record says {}; the file was cut or edited: run its shard again with --resume",
+                f.display(),
+                s.rows
+            )));
+        }
+    }
+    Ok(())
 }

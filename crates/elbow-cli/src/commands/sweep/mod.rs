@@ -13,6 +13,7 @@
 
 mod merge;
 mod run;
+mod study;
 
 use crate::context::{at_least_one, positive, Context};
 use crate::error::{CliError, CliResult};

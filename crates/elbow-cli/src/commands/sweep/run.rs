@@ -216,6 +216,10 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     check_picture_path(&s.out)?;
     // One writer per output file.
     let _lock = Lock::for_file(&s.out)?;
+    let fingerprint = plan.fingerprint();
+    if s.resume {
+        super::study::check_resume(&s.out, &fingerprint)?;
+    }
     let header = plan.header();
     let carried = carried_rows(plan, s, &header)?;
     let (out, outside) = open_output(s, &header, &carried, count)?;
@@ -251,6 +255,14 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     }
     let tally = work.finish()?;
     let seconds = started.elapsed().as_secs_f64();
+    let record = super::study::Study {
+        study: fingerprint,
+        shard: [k + 1, n],
+        points: plan.total,
+        rows: tally.written + outside,
+        complete: !tally.interrupted,
+    };
+    super::study::write(&s.out, &record)?;
     let picture = if tally.interrupted {
         None
     } else {

@@ -5,10 +5,14 @@
 //! released; each block goes through [`Acrobot::step_rows`].
 
 use crate::value_error;
+use crate::vectorized::busy;
 use elbow::compat::gymnasium::{self, Acrobot, Arithmetic, Params, Rows};
 use elbow::simd::Simd;
-use numpy::{PyArray1, PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2,
+};
 use pyo3::prelude::*;
+use pyo3::types::{PyFloat, PyTuple};
 use rayon::prelude::*;
 
 /// Rows per parallel task of the batched step.
@@ -19,12 +23,12 @@ fn bad_action(action: impl std::fmt::Display) -> PyErr {
     value_error(format!("action must be 0, 1 or 2, got {action}"))
 }
 
-/// `simd=` of [`AcrobotDynamics`]: `"best"`, `"avx2"`, `"baseline"`.
-fn simd_of(name: &str) -> PyResult<Simd> {
+/// `simd=` of [`AcrobotDynamics`]: `"best"`, `"avx2"`, `"baseline"` (and the name kept).
+fn simd_of(name: &str) -> PyResult<(Simd, &'static str)> {
     match name {
-        "best" => Ok(Simd::Best),
-        "avx2" => Ok(Simd::Avx2),
-        "baseline" => Ok(Simd::Portable),
+        "best" => Ok((Simd::Best, "best")),
+        "avx2" => Ok((Simd::Avx2, "avx2")),
+        "baseline" => Ok((Simd::Portable, "baseline")),
         other => Err(value_error(format!(
             "simd must be 'best', 'avx2' or 'baseline', got '{other}'"
         ))),
@@ -39,6 +43,9 @@ fn simd_of(name: &str) -> PyResult<Simd> {
 pub struct AcrobotDynamics {
     acrobot: Acrobot,
     arithmetic: Arithmetic,
+    /// The constructor's settings, for pickling (`__reduce__`).
+    params: Params,
+    simd: &'static str,
 }
 
 /// The numpy arrays of `vec_step`, borrowed as slices.
@@ -128,7 +135,7 @@ impl AcrobotDynamics {
         fast: bool,
         simd: &str,
     ) -> PyResult<AcrobotDynamics> {
-        let simd = simd_of(simd)?;
+        let (simd, simd_name) = simd_of(simd)?;
         let p = Params {
             m1,
             m2,
@@ -153,7 +160,28 @@ impl AcrobotDynamics {
         Ok(AcrobotDynamics {
             acrobot,
             arithmetic,
+            params: p,
+            simd: simd_name,
         })
+    }
+
+    /// Pickling and `copy.deepcopy`: the class and the constructor's arguments.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let me = slf.get();
+        let p = &me.params;
+        let fast = matches!(me.arithmetic, Arithmetic::Fast(_));
+        let mut args: Vec<Bound<'py, PyAny>> = [
+            p.m1, p.m2, p.l1, p.lc1, p.lc2, p.i1, p.i2, p.g, p.max_vel1, p.max_vel2, p.dt,
+        ]
+        .iter()
+        .map(|x| PyFloat::new(py, *x).into_any())
+        .collect();
+        args.push(p.book.into_pyobject(py)?.to_owned().into_any());
+        args.push(p.torques.into_pyobject(py)?.into_any());
+        args.push(fast.into_pyobject(py)?.to_owned().into_any());
+        args.push(me.simd.into_pyobject(py)?.into_any());
+        Ok((slf.get_type().into_any(), PyTuple::new(py, args)?))
     }
 
     /// One step of one acrobot from `state` (θ1, θ2, θ̇1, θ̇2) with discrete `action`:
@@ -180,25 +208,27 @@ impl AcrobotDynamics {
     fn vec_step(
         &self,
         py: Python<'_>,
-        state: PyReadwriteArray2<'_, f64>,
-        actions: PyReadonlyArray1<'_, i64>,
-        skip: PyReadonlyArray1<'_, bool>,
-        obs: PyReadwriteArray2<'_, f32>,
-        reward: PyReadwriteArray1<'_, f64>,
-        terminated: PyReadwriteArray1<'_, bool>,
-        truncated: PyReadwriteArray1<'_, bool>,
-        steps: PyReadwriteArray1<'_, i64>,
+        state: &Bound<'_, PyArray2<f64>>,
+        actions: &Bound<'_, PyArray1<i64>>,
+        skip: &Bound<'_, PyArray1<bool>>,
+        obs: &Bound<'_, PyArray2<f32>>,
+        reward: &Bound<'_, PyArray1<f64>>,
+        terminated: &Bound<'_, PyArray1<bool>>,
+        truncated: &Bound<'_, PyArray1<bool>>,
+        steps: &Bound<'_, PyArray1<i64>>,
         max_steps: i64,
     ) -> PyResult<()> {
+        // Borrowed without panicking: an env stepped from two threads at once finds its
+        // arrays in use by the other step (RuntimeError).
         let mut arrays = Arrays {
-            state,
-            actions,
-            skip,
-            obs,
-            reward,
-            terminated,
-            truncated,
-            steps,
+            state: state.try_readwrite().map_err(|_| busy("state"))?,
+            actions: actions.try_readonly().map_err(|_| busy("actions"))?,
+            skip: skip.try_readonly().map_err(|_| busy("skip"))?,
+            obs: obs.try_readwrite().map_err(|_| busy("obs"))?,
+            reward: reward.try_readwrite().map_err(|_| busy("reward"))?,
+            terminated: terminated.try_readwrite().map_err(|_| busy("terminated"))?,
+            truncated: truncated.try_readwrite().map_err(|_| busy("truncated"))?,
+            steps: steps.try_readwrite().map_err(|_| busy("steps"))?,
         };
         let rows = arrays.rows()?;
         let (acrobot, arithmetic) = (&self.acrobot, self.arithmetic);
@@ -206,9 +236,11 @@ impl AcrobotDynamics {
             if rows.len() < 2 * ROWS {
                 acrobot.step_rows(rows, max_steps, arithmetic)
             } else {
-                blocks(rows)
-                    .map(|r| acrobot.step_rows(r, max_steps, arithmetic))
-                    .collect()
+                crate::parallel::install(|| {
+                    blocks(rows)
+                        .map(|r| acrobot.step_rows(r, max_steps, arithmetic))
+                        .collect()
+                })
             }
         });
         res.map_err(value_error)

@@ -13,7 +13,8 @@ use crate::value_error;
 use elbow::kinematics::tip_position;
 use elbow::sim::{Divergence, Outcome};
 use elbow::{Arm, Controller, Integrator, SimConfig, SimSetup, Simulation, State, Vec2, Wall};
-use numpy::{PyReadonlyArray2, PyReadwriteArray2};
+use crate::vectorized::busy;
+use numpy::{PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
@@ -99,8 +100,11 @@ fn wall_step(arm: &Arm, config: SimConfig, wall: Wall, x: State, tau: Vec2) -> S
 
 /// Advance every env's `state` (N×4) by `dt` (s) under torques `tau` (N×2, N·m), in place;
 /// write the tip position (m) and the force the tip exerts on the wall (N, zero without a
-/// wall) at the new state into `tip` and `force` (N×2 each). Raises ValueError for a bad
-/// setting or a non-finite torque.
+/// wall) at the new state into `tip` and `force` (N×2 each). Returns the rows whose step
+/// failed (the library refused it: a state that is not finite, a collapsing step size):
+/// each keeps its state, with the tip there and zero force; one env's failure never stops
+/// the others. Raises ValueError for a bad setting or a non-finite torque, RuntimeError
+/// when another thread is using the arrays (an env stepped from two threads at once).
 #[pyfunction]
 #[pyo3(signature = (arm, integrator, dt, state, tau, tip, force, wall=None))]
 #[allow(clippy::too_many_arguments)]
@@ -109,12 +113,16 @@ fn arm_env_step(
     arm: PyRef<'_, PyArm>,
     integrator: &str,
     dt: f64,
-    mut state: PyReadwriteArray2<'_, f64>,
-    tau: PyReadonlyArray2<'_, f64>,
-    mut tip: PyReadwriteArray2<'_, f64>,
-    mut force: PyReadwriteArray2<'_, f64>,
+    state: &Bound<'_, PyArray2<f64>>,
+    tau: &Bound<'_, PyArray2<f64>>,
+    tip: &Bound<'_, PyArray2<f64>>,
+    force: &Bound<'_, PyArray2<f64>>,
     wall: Option<PyWall>,
-) -> PyResult<()> {
+) -> PyResult<Vec<usize>> {
+    let mut state = state.try_readwrite().map_err(|_| busy("state"))?;
+    let tau = tau.try_readonly().map_err(|_| busy("tau"))?;
+    let mut tip = tip.try_readwrite().map_err(|_| busy("tip"))?;
+    let mut force = force.try_readwrite().map_err(|_| busy("force"))?;
     let arm = arm.inner.clone();
     let integ = integrator_of(integrator)?;
     let wall = wall.map(wall_of).transpose()?;
@@ -150,32 +158,42 @@ fn arm_env_step(
         None => free_step(&arm, integ, dt, x, t),
         Some(w) => wall_step(&arm, config, w, x, t),
     };
-    let rows = |st: &mut [f64], ta: &[f64], tp: &mut [f64], fo: &mut [f64]| {
+    // Rows `first..` of one block; the indices of the rows that failed.
+    let rows = |first: usize, st: &mut [f64], ta: &[f64], tp: &mut [f64], fo: &mut [f64]| {
+        let mut failed = Vec::new();
         for i in 0..ta.len() / 2 {
             let x = State::new([st[4 * i], st[4 * i + 1]], [st[4 * i + 2], st[4 * i + 3]]);
-            let (nx, p, f) = one(x, [ta[2 * i], ta[2 * i + 1]])?;
+            let (nx, p, f) = match one(x, [ta[2 * i], ta[2 * i + 1]]) {
+                Ok(r) => r,
+                Err(_) => {
+                    failed.push(first + i);
+                    (x, tip_position(&arm, x.q), [0.0, 0.0])
+                }
+            };
             st[4 * i..4 * i + 4].copy_from_slice(&nx.to_array());
             tp[2 * i..2 * i + 2].copy_from_slice(&p);
             fo[2 * i..2 * i + 2].copy_from_slice(&f);
         }
-        Ok::<(), elbow::Error>(())
+        failed
     };
-    let res = py.detach(|| {
+    Ok(py.detach(|| {
         if n < 2 * ROWS {
-            rows(st, ta, tp, fo)
+            rows(0, st, ta, tp, fo)
         } else {
-            (
-                st.par_chunks_mut(4 * ROWS),
-                ta.par_chunks(2 * ROWS),
-                tp.par_chunks_mut(2 * ROWS),
-                fo.par_chunks_mut(2 * ROWS),
-            )
-                .into_par_iter()
-                .map(|(st, ta, tp, fo)| rows(st, ta, tp, fo))
-                .collect::<Result<(), _>>()
+            crate::parallel::install(|| {
+                (
+                    st.par_chunks_mut(4 * ROWS),
+                    ta.par_chunks(2 * ROWS),
+                    tp.par_chunks_mut(2 * ROWS),
+                    fo.par_chunks_mut(2 * ROWS),
+                )
+                    .into_par_iter()
+                    .enumerate()
+                    .flat_map_iter(|(k, (st, ta, tp, fo))| rows(k * ROWS, st, ta, tp, fo))
+                    .collect()
+            })
         }
-    });
-    res.map_err(value_error)
+    }))
 }
 
 /// Check a wall's settings now (ValueError with the library's message) rather than at the

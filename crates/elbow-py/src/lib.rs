@@ -17,6 +17,7 @@ pub mod acrobot;
 pub mod arm;
 pub mod armenv;
 pub mod output;
+pub mod parallel;
 pub mod render;
 pub mod simulation;
 pub mod sweep;

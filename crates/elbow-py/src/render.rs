@@ -14,7 +14,8 @@ use elbow_draw::arm_view::{draw_arm, draw_wall, View};
 use elbow_draw::canvas::{Canvas, Raster, Stroke};
 use elbow_draw::theme;
 use numpy::ndarray::Array4;
-use numpy::{IntoPyArray, PyArray4, PyReadonlyArray2};
+use crate::vectorized::{busy, try_zeroed};
+use numpy::{IntoPyArray, PyArray2, PyArray4, PyArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
@@ -129,10 +130,10 @@ fn render_arms<'py>(
     py: Python<'py>,
     lengths: [f64; 2],
     actuated: [bool; 2],
-    q: PyReadonlyArray2<'py, f64>,
+    q: &Bound<'py, PyArray2<f64>>,
     size: (u32, u32),
     radius: f64,
-    targets: Option<PyReadonlyArray2<'py, f64>>,
+    targets: Option<&Bound<'py, PyArray2<f64>>>,
     wall: Option<([f64; 2], [f64; 2])>,
     wall_half_length: f64,
     goal_y: Option<f64>,
@@ -147,6 +148,11 @@ fn render_arms<'py>(
         wall_half_length,
         goal_y,
     )?;
+    let q = q.try_readonly().map_err(|_| busy("q"))?;
+    let targets = match targets {
+        Some(t) => Some(t.try_readonly().map_err(|_| busy("targets"))?),
+        None => None,
+    };
     let q = q.as_array();
     let n = q.nrows();
     if q.ncols() != 2 {
@@ -170,13 +176,16 @@ fn render_arms<'py>(
         }
     };
     let frame_len = (w as usize) * (h as usize) * 3;
-    let mut buf = vec![0u8; n * frame_len];
+    let count = n
+        .checked_mul(frame_len)
+        .ok_or_else(|| value_error(format!("{n} frames of {w}×{h} px are too many")))?;
+    let mut buf = try_zeroed::<u8>(count, &format!("{n} frames of {w}×{h} px"))?;
     py.detach(|| {
         let one = |(i, out): (usize, &mut [u8])| {
             scene.frame(w, h, qs[i], tg.as_ref().map(|t| t[i]), out);
         };
         if n > 1 {
-            buf.par_chunks_mut(frame_len).enumerate().for_each(one);
+            crate::parallel::install(|| buf.par_chunks_mut(frame_len).enumerate().for_each(one));
         } else {
             buf.chunks_mut(frame_len).enumerate().for_each(one);
         }

@@ -50,6 +50,13 @@ fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
             items.iter().map(to_toml).collect::<PyResult<_>>()?,
         ));
     }
+    // NumPy scalars (np.float32, np.int64, np.bool_) and arrays: their Python values.
+    if v.hasattr("dtype")? && v.hasattr("tolist")? {
+        let plain = v.call_method0("tolist")?;
+        if !plain.is(v) {
+            return to_toml(&plain);
+        }
+    }
     Err(pyo3::exceptions::PyTypeError::new_err(format!(
         "scenario values must be dicts, lists, strings, numbers or booleans, got {}",
         v.get_type().name()?
@@ -58,8 +65,57 @@ fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 
 /// A whole text file read as the CLI reads its inputs ([`elbow_scenario::source::read_text`]:
 /// at most 8 MiB, a directory or an endless device refused), or ValueError with its message.
+///
+/// A file that is not there raises `elbow.MissingFileError` (both `FileNotFoundError` and,
+/// as before, `ValueError`); one that may not be read `PermissionError`.
 pub(crate) fn read_text(path: &Path) -> PyResult<String> {
-    elbow_scenario::source::read_text(path).map_err(py_error)
+    elbow_scenario::source::read_text(path).map_err(|e| {
+        let message = e.to_string();
+        match std::fs::File::open(path).map_err(|io| io.kind()) {
+            Err(std::io::ErrorKind::NotFound) => Python::attach(|py| missing_file(py, message)),
+            Err(std::io::ErrorKind::PermissionDenied) => {
+                pyo3::exceptions::PyPermissionError::new_err(message)
+            }
+            _ => py_error(e),
+        }
+    })
+}
+
+/// `elbow.MissingFileError(FileNotFoundError, ValueError)`: made once, as `io`'s
+/// `UnsupportedOperation(OSError, ValueError)` is.
+static MISSING_FILE: pyo3::sync::PyOnceLock<Py<pyo3::types::PyType>> =
+    pyo3::sync::PyOnceLock::new();
+
+fn missing_file_type(py: Python<'_>) -> PyResult<&Bound<'_, pyo3::types::PyType>> {
+    MISSING_FILE
+        .get_or_try_init(py, || {
+            let builtins = py.import("builtins")?;
+            let bases = (
+                builtins.getattr("FileNotFoundError")?,
+                builtins.getattr("ValueError")?,
+            );
+            let ns = PyDict::new(py);
+            ns.set_item("__module__", "elbow")?;
+            ns.set_item(
+                "__doc__",
+                "A file that is not there: a FileNotFoundError, and a ValueError as elbow's \
+                 other input errors.",
+            )?;
+            builtins
+                .getattr("type")?
+                .call1(("MissingFileError", bases, ns))?
+                .cast_into::<pyo3::types::PyType>()
+                .map(Bound::unbind)
+                .map_err(PyErr::from)
+        })
+        .map(|t| t.bind(py))
+}
+
+fn missing_file(py: Python<'_>, message: String) -> PyErr {
+    match missing_file_type(py) {
+        Ok(t) => PyErr::from_type(t.clone(), message),
+        Err(e) => e,
+    }
 }
 
 /// A scenario from a path, TOML text or a dict, parsed as the CLI parses it.
@@ -275,10 +331,17 @@ fn _simulate<'py>(
 
 /// A controller written in Python: `tau = f(t, q, qd)` with `t` (s), `q` (rad) and `qd`
 /// (rad/s) as float64 arrays of 2; returns two joint torques (N·m). An exception, or a result
-/// that is not two finite numbers, fails the run with [`Error::Controller`].
+/// that is not two finite numbers, fails the run with [`Error::Controller`]. A
+/// `BaseException` that is not an `Exception` (KeyboardInterrupt, SystemExit) is kept in
+/// `raised`, for the caller to raise: it ends the run, but never as a controller failure
+/// alone.
 struct PyController {
     f: Py<PyAny>,
+    raised: Raised,
 }
+
+/// The `BaseException` a Python controller raised, shared with its [`PySimulation`].
+type Raised = std::sync::Arc<std::sync::Mutex<Option<PyErr>>>;
 
 impl Controller for PyController {
     fn torque(&self, _arm: &Arm, t: f64, x: &State, _contact: Vec2) -> elbow::Result<Vec2> {
@@ -294,11 +357,24 @@ impl Controller for PyController {
                 Ok(tau) => Err(Error::Controller {
                     reason: format!("returned non-finite torques [{}, {}]", tau[0], tau[1]),
                 }),
-                Err(e) => Err(Error::Controller {
-                    reason: e.to_string(),
-                }),
+                Err(e) => {
+                    let reason = e.to_string();
+                    if !e.is_instance_of::<pyo3::exceptions::PyException>(py) {
+                        let mut slot = self.raised.lock().unwrap_or_else(|p| p.into_inner());
+                        slot.get_or_insert(e);
+                    }
+                    Err(Error::Controller { reason })
+                }
             }
         })
+    }
+}
+
+/// Raise what a Python controller raised that is not an `Exception`, if it did.
+fn reraise(raised: &Raised) -> PyResult<()> {
+    match raised.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        Some(e) => Err(e),
+        None => Ok(()),
     }
 }
 
@@ -309,11 +385,20 @@ impl Controller for PyController {
 /// `step()` advances one `dt`, `run_until(t)` to time `t` (s); both return None while running
 /// and the outcome's status once it has ended (`"completed"`, `"diverged"`,
 /// `"controller_failed"`, `"interrupted"`).
-#[pyclass(unsendable, module = "elbow", name = "Simulation")]
+///
+/// Any thread may use it (one call at a time: a call while another thread's runs raises
+/// RuntimeError). A KeyboardInterrupt or SystemExit raised by the Python controller is
+/// raised by the call that ran it (`step`, `run_until`, `set_state`, the constructor).
+#[pyclass(module = "elbow", name = "Simulation")]
 pub struct PySimulation {
-    sim: Simulation<'static>,
+    /// Behind a mutex so that the object may move between Python threads (the simulation is
+    /// `Send`; the mutex makes it `Sync`, and is never contended: Python's borrow rules
+    /// come first).
+    sim: std::sync::Mutex<Simulation<'static>>,
     /// What the summary says about the scenario (the simulation holds the rest).
     labels: Labels,
+    /// What the Python controller raised that is not an `Exception`.
+    raised: Raised,
 }
 
 /// The scenario's name, its controller's label, its wall and force command: what a
@@ -328,6 +413,18 @@ struct Labels {
 
 fn status(o: Option<&elbow::sim::Outcome>) -> Option<&'static str> {
     o.map(|o| o.status())
+}
+
+impl PySimulation {
+    /// The simulation, for a method that changes it (no lock needed: `&mut self`).
+    fn sim_mut(&mut self) -> &mut Simulation<'static> {
+        self.sim.get_mut().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The simulation, for a method that reads it.
+    fn sim(&self) -> std::sync::MutexGuard<'_, Simulation<'static>> {
+        self.sim.lock().unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 #[pymethods]
@@ -349,17 +446,29 @@ impl PySimulation {
             has_wall: sc.wall.is_some(),
             force_command: sc.force_command,
         };
+        let raised = Raised::default();
         let mut setup = sc.into_setup();
         if let Some(f) = controller {
-            setup.controller = Box::new(PyController { f });
+            setup.controller = Box::new(PyController {
+                f,
+                raised: raised.clone(),
+            });
         }
-        let sim = Simulation::new(setup).map_err(value_error)?;
-        Ok(PySimulation { sim, labels })
+        let sim = Simulation::new(setup);
+        reraise(&raised)?;
+        let sim = std::sync::Mutex::new(sim.map_err(value_error)?);
+        Ok(PySimulation {
+            sim,
+            labels,
+            raised,
+        })
     }
 
     /// Advance one step `dt` (the last one shortened to land on the duration).
-    fn step(&mut self) -> Option<&'static str> {
-        status(self.sim.step())
+    fn step(&mut self) -> PyResult<Option<&'static str>> {
+        let s = status(self.sim_mut().step());
+        reraise(&self.raised)?;
+        Ok(s)
     }
 
     /// Advance to time `t` (s), or until the run ends. A signal handler that raises (Ctrl-C:
@@ -368,10 +477,13 @@ impl PySimulation {
     /// get the GIL every few thousand steps.
     fn run_until(&mut self, py: Python<'_>, t: f64) -> PyResult<Option<&'static str>> {
         // `Simulation::run_until`, in slices of steps with a look for signals between them.
-        let slack = 1e-6 * self.sim.config().dt;
+        let raised = self.raised.clone();
+        let sim = self.sim_mut();
+        let slack = 1e-6 * sim.config().dt;
         let mut n: u32 = 0;
-        while self.sim.outcome().is_none() && self.sim.time() < t - slack {
-            self.sim.step();
+        while sim.outcome().is_none() && sim.time() < t - slack {
+            sim.step();
+            reraise(&raised)?;
             n = n.wrapping_add(1);
             if n.is_multiple_of(4096) {
                 // Let other Python threads run (a GIL held for a long span would stall
@@ -380,13 +492,13 @@ impl PySimulation {
                 py.check_signals()?;
             }
         }
-        Ok(status(self.sim.outcome()))
+        Ok(status(sim.outcome()))
     }
 
     /// Simulated time (s).
     #[getter]
     fn time(&self) -> f64 {
-        self.sim.time()
+        self.sim().time()
     }
 
     /// `(q, qd)`: joint angles (rad) and rates (rad/s), float64 arrays of 2.
@@ -395,7 +507,7 @@ impl PySimulation {
         &self,
         py: Python<'py>,
     ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let s = self.sim.state();
+        let s = self.sim().state();
         (
             PyArray1::from_slice(py, &s.q),
             PyArray1::from_slice(py, &s.qd),
@@ -404,17 +516,19 @@ impl PySimulation {
 
     /// Set the state `(q, qd)` (rad, rad/s). ValueError for non-finite values.
     fn set_state(&mut self, q: [f64; 2], qd: [f64; 2]) -> PyResult<()> {
-        self.sim.set_state(State::new(q, qd)).map_err(value_error)
+        let r = self.sim_mut().set_state(State::new(q, qd));
+        reraise(&self.raised)?;
+        r.map_err(value_error)
     }
 
     /// Apply an external force (N) on the tip, held until changed; `(0, 0)` releases it.
     fn apply_tip_force(&mut self, force: [f64; 2]) -> PyResult<()> {
-        self.sim.apply_tip_force(force).map_err(value_error)
+        self.sim_mut().apply_tip_force(force).map_err(value_error)
     }
 
     /// The present instant as a dict of the CSV's columns (t, q1, ..., energy).
     fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        sample_dict(py, &self.sim.sample())
+        sample_dict(py, &self.sim().sample())
     }
 
     /// The run's summary so far: `summary.json`'s keys (with `status` `"running"` until
@@ -422,31 +536,32 @@ impl PySimulation {
     /// `initial`, `final` and the error maxima (see `elbow.simulate`).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let l = &self.labels;
+        let sim = self.sim();
         let facts = Facts {
             scenario: &l.scenario,
             controller: &l.controller,
-            arm: self.sim.arm(),
-            config: self.sim.config(),
+            arm: sim.arm(),
+            config: sim.config(),
             has_wall: l.has_wall,
             force_command: l.force_command,
-            switched_at: self.sim.controller().switched_at(),
+            switched_at: sim.controller().switched_at(),
         };
-        let s = self.sim.summary();
-        let report = RunReport::of(&facts, &s, self.sim.outcome(), 0.0, Units::default());
+        let s = sim.summary();
+        let report = RunReport::of(&facts, &s, sim.outcome(), 0.0, Units::default());
         summary_dict(py, &report, &s)
     }
 
     /// How the run ended (the status word and the message), or None while it runs.
     #[getter]
     fn outcome(&self) -> Option<(&'static str, String)> {
-        self.sim.outcome().map(|o| (o.status(), o.to_string()))
+        self.sim().outcome().map(|o| (o.status(), o.to_string()))
     }
 
     /// The arm.
     #[getter]
     fn arm(&self) -> PyArm {
         PyArm {
-            inner: self.sim.arm().clone(),
+            inner: self.sim().arm().clone(),
         }
     }
 }

@@ -10,17 +10,74 @@
 //! followed by ` (at index (i, j))` when the input has leading axes.
 
 use crate::arm::PyArm;
+use crate::parallel;
 use crate::value_error;
 use elbow::batch::Batch;
 use elbow::{Error, Vec2};
 use numpy::ndarray::{ArrayD, ArrayViewD, Axis, IxDyn, Slice};
-use numpy::{AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use std::borrow::Cow;
 
-/// An input: any array-like convertible to float64.
-type In<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// An input as Python passes it: an array-like of real numbers (see [`input`]).
+type In<'py> = Bound<'py, PyAny>;
+
+/// The error for an array that another thread is writing (a vector env being stepped there):
+/// NumPy arrays shared between threads are read here only while nobody writes them.
+pub(crate) fn busy(name: &str) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "{name} is in use by another thread (an env being stepped there?): use an env and \
+         its arrays from one thread at a time"
+    ))
+}
+
+/// Input `name` as a float64 array to read: a float64 array as it is (any strides), any
+/// other array-like through `numpy.asarray` and then float64. Only real numbers are taken
+/// (NumPy dtype kinds float, integer, unsigned, bool): strings, bytes, complex numbers,
+/// dates and objects raise TypeError rather than being converted silently.
+pub(crate) fn input<'py>(name: &str, ob: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let array = match ob.cast::<PyArrayDyn<f64>>() {
+        Ok(a) => a.clone(),
+        Err(_) => {
+            let a = ob.py().import("numpy")?.call_method1("asarray", (ob,))?;
+            let dtype = a.getattr("dtype")?;
+            let kind: String = dtype.getattr("kind")?.extract()?;
+            if !matches!(kind.as_str(), "f" | "i" | "u" | "b") {
+                return Err(PyTypeError::new_err(format!(
+                    "{name} must hold real numbers, got an array of dtype {}",
+                    dtype.str()?
+                )));
+            }
+            a.call_method1("astype", ("float64",))?
+                .cast_into::<PyArrayDyn<f64>>()?
+        }
+    };
+    array.try_readonly().map_err(|_| busy(name))
+}
+
+/// `count` elements of `T` as one zeroed buffer, or MemoryError (as NumPy raises it) when
+/// the memory cannot be had: a failed allocation must not abort the interpreter.
+pub(crate) fn try_zeroed<T: Clone + Default>(count: usize, what: &str) -> PyResult<Vec<T>> {
+    let mut v = Vec::new();
+    if v.try_reserve_exact(count).is_err() {
+        let gib = count as f64 * std::mem::size_of::<T>() as f64 / (1u64 << 30) as f64;
+        return Err(PyMemoryError::new_err(format!(
+            "unable to allocate {gib:.1} GiB for {what}"
+        )));
+    }
+    v.resize(count, T::default());
+    Ok(v)
+}
+
+/// The number of elements of an array of `shape`, or ValueError when it overflows.
+pub(crate) fn checked_size(shape: &[usize]) -> PyResult<usize> {
+    shape
+        .iter()
+        .try_fold(1usize, |a, &d| a.checked_mul(d))
+        .ok_or_else(|| value_error(format!("shape {} is too large", shape_str(shape))))
+}
 /// An output array.
 type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
 
@@ -90,9 +147,12 @@ impl<'a> Prepared<'a> {
             }
             lead = out;
         }
-        let n = lead.iter().product();
         let mut full = lead.clone();
         full.push(2);
+        // Sizes checked before anything is allocated (a broadcasting slip such as (N, 1, 2)
+        // against (N, 2) asks for N² rows): ValueError on overflow, MemoryError if refused.
+        let n = checked_size(&lead)?;
+        checked_size(&full)?;
         let mut data = Vec::with_capacity(inputs.len());
         for (_, v) in inputs {
             let b = v
@@ -100,7 +160,14 @@ impl<'a> Prepared<'a> {
                 .ok_or_else(|| value_error("shapes do not broadcast"))?;
             data.push(match b.to_slice() {
                 Some(s) => Cow::Borrowed(s),
-                None => Cow::Owned(b.iter().copied().collect()),
+                None => {
+                    let what = format!("the broadcast input of shape {}", shape_str(&full));
+                    let mut copy = try_zeroed::<f64>(2 * n, &what)?;
+                    for (c, x) in copy.iter_mut().zip(b.iter()) {
+                        *c = *x;
+                    }
+                    Cow::Owned(copy)
+                }
             });
         }
         Ok(Prepared {
@@ -153,8 +220,8 @@ impl<'a> Prepared<'a> {
         F: Fn(&[Vec2; 3]) -> Result<[f64; W], Error> + Sync,
     {
         let n = self.n;
+        let mut out = self.buffer(W)?;
         let res = py.detach(|| {
-            let mut out = vec![0.0; n * W];
             let chunk = |start: usize, buf: &mut [f64]| -> Option<(usize, Error)> {
                 for (j, o) in buf.chunks_exact_mut(W).enumerate() {
                     let i = start + j;
@@ -168,10 +235,12 @@ impl<'a> Prepared<'a> {
             let err = if n < PARALLEL_MIN {
                 chunk(0, &mut out)
             } else {
-                out.par_chunks_mut(CHUNK * W)
-                    .enumerate()
-                    .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
-                    .min_by_key(|(i, _)| *i)
+                parallel::install(|| {
+                    out.par_chunks_mut(CHUNK * W)
+                        .enumerate()
+                        .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
+                        .min_by_key(|(i, _)| *i)
+                })
             };
             match err {
                 None => Ok(out),
@@ -179,6 +248,14 @@ impl<'a> Prepared<'a> {
             }
         });
         res.map_err(|(i, e)| self.error(i, &e))
+    }
+
+    /// A zeroed `n × width` output buffer (MemoryError/ValueError when it cannot be had).
+    fn buffer(&self, width: usize) -> PyResult<Vec<f64>> {
+        let mut shape = self.lead.clone();
+        shape.push(width);
+        let count = checked_size(&shape)?;
+        try_zeroed(count, &format!("an output of shape {}", shape_str(&shape)))
     }
 
     /// The buffer as an array of shape `lead + dims`.
@@ -205,13 +282,14 @@ impl<'a> Prepared<'a> {
         let mut res = Vec::new();
         for d in parts {
             let k: usize = d.iter().product();
-            let part = a
-                .slice_axis(ax, Slice::from(start..start + k))
-                .as_standard_layout()
-                .into_owned();
+            let view = a.slice_axis(ax, Slice::from(start..start + k));
             let mut s = self.lead.clone();
             s.extend_from_slice(d);
-            let part = part.into_shape_with_order(IxDyn(&s)).map_err(value_error)?;
+            let mut copy = try_zeroed::<f64>(self.n * k, &format!("an output of shape {}", shape_str(&s)))?;
+            for (c, x) in copy.iter_mut().zip(view.iter()) {
+                *c = *x;
+            }
+            let part = ArrayD::from_shape_vec(IxDyn(&s), copy).map_err(value_error)?;
             res.push(part.into_pyarray(py));
             start += k;
         }
@@ -242,6 +320,7 @@ fn forward_kinematics<'py>(
     arm: PyRef<'_, PyArm>,
     q: In<'py>,
 ) -> PyResult<(Out<'py>, Out<'py>)> {
+    let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
     let buf = p.run::<4, _>(py, |x| {
@@ -254,6 +333,7 @@ fn forward_kinematics<'py>(
 /// Tip Jacobian `J = ∂tip/∂q` (m/rad), shape `(..., 2, 2)`, rows x and y.
 #[pyfunction]
 fn jacobian<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
     let buf = p.run::<4, _>(py, |x| Ok(flat2(elbow::jacobian(arm, x[0]))))?;
@@ -306,6 +386,7 @@ fn ik<'py>(
     errors: &str,
 ) -> PyResult<Out<'py>> {
     let (b, nan) = (parse_branch(branch)?, parse_errors(errors)?);
+    let target = input("target", &target)?;
     let (arm, t) = (&arm.inner, target.as_array());
     let p = Prepared::new(&[("target", &t)])?;
     let buf = p.run::<2, _>(py, |x| nan_if_unreachable(elbow::ik(arm, x[0], b), nan))?;
@@ -324,6 +405,7 @@ fn ik_all<'py>(
     errors: &str,
 ) -> PyResult<Out<'py>> {
     let nan = parse_errors(errors)?;
+    let target = input("target", &target)?;
     let (arm, t) = (&arm.inner, target.as_array());
     let p = Prepared::new(&[("target", &t)])?;
     let buf = p.run::<4, _>(py, |x| {
@@ -350,6 +432,8 @@ fn joint_torques<'py>(
     force: In<'py>,
     with_gravity: bool,
 ) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
+    let force = input("force", &force)?;
     let (arm, q, f) = (&arm.inner, q.as_array(), force.as_array());
     let p = Prepared::new(&[("q", &q), ("force", &f)])?;
     let buf = p.run::<2, _>(py, |x| {
@@ -361,6 +445,7 @@ fn joint_torques<'py>(
 /// Joint-space mass matrix `M(q)` (kg·m²), shape `(..., 2, 2)`.
 #[pyfunction]
 fn mass_matrix<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
     let buf = p.run::<4, _>(py, |x| Ok(flat2(elbow::dynamics::mass_matrix(arm, x[0]))))?;
@@ -375,6 +460,8 @@ fn coriolis<'py>(
     q: In<'py>,
     qd: In<'py>,
 ) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
+    let qd = input("qd", &qd)?;
     let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
     let buf = p.run::<2, _>(py, |x| Ok(elbow::dynamics::coriolis(arm, x[0], x[1])))?;
@@ -384,6 +471,7 @@ fn coriolis<'py>(
 /// Gravity torques `g(q)` (N·m), shape `(..., 2)`: what the joints must supply to hold `q`.
 #[pyfunction]
 fn gravity<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
     let buf = p.run::<2, _>(py, |x| Ok(elbow::dynamics::gravity(arm, x[0])))?;
@@ -479,24 +567,29 @@ fn forward_dynamics<'py>(
     qd: In<'py>,
     tau: In<'py>,
 ) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
+    let qd = input("qd", &qd)?;
+    let tau = input("tau", &tau)?;
     let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
     let n = p.n;
+    let mut out = p.buffer(2)?;
     let res = py.detach(|| {
-        let mut out = vec![0.0; 2 * n];
         let err = if n < PARALLEL_MIN {
             let mut s = FdScratch::new();
             out.chunks_mut(2 * FD_CHUNK)
                 .enumerate()
                 .find_map(|(c, buf)| s.forward_dynamics(arm, &p, c * FD_CHUNK, buf))
         } else {
-            out.par_chunks_mut(2 * FD_CHUNK)
-                .enumerate()
-                .map_init(FdScratch::new, |s, (c, buf)| {
-                    s.forward_dynamics(arm, &p, c * FD_CHUNK, buf)
-                })
-                .flatten()
-                .min_by_key(|(i, _)| *i)
+            parallel::install(|| {
+                out.par_chunks_mut(2 * FD_CHUNK)
+                    .enumerate()
+                    .map_init(FdScratch::new, |s, (c, buf)| {
+                        s.forward_dynamics(arm, &p, c * FD_CHUNK, buf)
+                    })
+                    .flatten()
+                    .min_by_key(|(i, _)| *i)
+            })
         };
         match err {
             None => Ok(out),
@@ -517,6 +610,9 @@ fn inverse_dynamics<'py>(
     qd: In<'py>,
     qdd: In<'py>,
 ) -> PyResult<Out<'py>> {
+    let q = input("q", &q)?;
+    let qd = input("qd", &qd)?;
+    let qdd = input("qdd", &qdd)?;
     let (arm, q, qd, qdd) = (&arm.inner, q.as_array(), qd.as_array(), qdd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("qdd", &qdd)])?;
     let buf = p.run::<2, _>(py, |x| {
@@ -534,6 +630,8 @@ fn energy<'py>(
     q: In<'py>,
     qd: In<'py>,
 ) -> PyResult<(Out<'py>, Out<'py>)> {
+    let q = input("q", &q)?;
+    let qd = input("qd", &qd)?;
     let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
     let buf = p.run::<2, _>(py, |x| {
@@ -554,6 +652,9 @@ fn linearize<'py>(
     qd: In<'py>,
     tau: In<'py>,
 ) -> PyResult<(Out<'py>, Out<'py>)> {
+    let q = input("q", &q)?;
+    let qd = input("qd", &qd)?;
+    let tau = input("tau", &tau)?;
     let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
     let buf = p.run::<24, _>(py, |x| {

@@ -569,5 +569,6 @@ impl PySimulation {
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_simulate, m)?)?;
     m.add_class::<PySimulation>()?;
+    m.add("MissingFileError", missing_file_type(m.py())?)?;
     Ok(())
 }

@@ -15,6 +15,7 @@ Importing ``elbow`` registers the Gymnasium environments ``elbow/Acrobot-v1``,
 
 from elbow._elbow import (
     Arm,
+    MissingFileError,
     Simulation,
     SweepPlan,
     __version__,
@@ -37,6 +38,7 @@ from elbow._sweep import run_sweep_points
 
 __all__ = [
     "Arm",
+    "MissingFileError",
     "Simulation",
     "SimulationResult",
     "simulate",

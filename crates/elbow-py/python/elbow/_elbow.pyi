@@ -195,6 +195,9 @@ class OutputFile:
     def __enter__(self) -> OutputFile: ...
     def __exit__(self, *exc: object) -> None: ...
 
+class MissingFileError(FileNotFoundError, ValueError):
+    """A file that is not there (also a ValueError, as elbow's other input errors)."""
+
 class Simulation:
     """A scenario being stepped; ``controller`` is an optional ``tau = f(t, q, qd)``."""
 

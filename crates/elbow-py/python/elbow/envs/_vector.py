@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
@@ -35,8 +36,20 @@ class BatchedVectorEnv(VectorEnv):
     Seeding as Gymnasium's ``SyncVectorEnv``: ``reset(seed=s)`` seeds env i with ``s + i``
     (or a list of seeds); each env keeps its own ``np.random.Generator`` (``np_random``).
     Autoreset: ``NEXT_STEP`` (default), ``SAME_STEP`` (final observation in
-    ``info["final_obs"]``) or ``DISABLED``.
+    ``info["final_obs"]``) or ``DISABLED``. ``step`` before the first ``reset`` raises
+    Gymnasium's ``ResetNeeded``. ``_advance`` may return a dict of per-env infos (arrays of
+    length N, each with its ``_key`` mask), merged into ``step``'s infos.
     """
+
+    def _check_episode_steps(self, max_episode_steps: Any) -> int:
+        """``max_episode_steps`` as a positive int (ValueError otherwise)."""
+        if isinstance(max_episode_steps, (bool, np.bool_)) or not isinstance(
+            max_episode_steps, (int, np.integer)
+        ) or max_episode_steps < 1:
+            raise ValueError(
+                f"max_episode_steps must be a positive integer, got {max_episode_steps!r}"
+            )
+        return int(max_episode_steps)
 
     def _setup(self, num_envs: int, mode: AutoresetMode | str, copy: bool) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -53,6 +66,7 @@ class BatchedVectorEnv(VectorEnv):
         self._no_skip = np.zeros(n, dtype=np.bool_)
         self._steps = np.zeros(n, dtype=np.int64)
         self._rngs: list[np.random.Generator | None] = [None] * n
+        self._needs_reset = True
 
     @property
     def np_randoms(self) -> list[np.random.Generator | None]:
@@ -108,6 +122,7 @@ class BatchedVectorEnv(VectorEnv):
         self._truncations[idx] = False
         self._autoreset_envs[idx] = False
         self._steps[idx] = 0
+        self._needs_reset = False
         return (self._obs.copy() if self.copy else self._obs), {}
 
     def _check_actions(self, actions: Any) -> np.ndarray:
@@ -116,11 +131,13 @@ class BatchedVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self._needs_reset:
+            raise ResetNeeded("Cannot call `step` before calling `reset` on the vector env")
         a = self._check_actions(actions)
         infos: dict[str, Any] = {}
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             skip = self._autoreset_envs
-            self._advance(a, skip)
+            infos.update(self._advance(a, skip) or {})
             idx = np.flatnonzero(skip)
             if idx.size:
                 self._reset_rows(idx, None)
@@ -130,7 +147,7 @@ class BatchedVectorEnv(VectorEnv):
                 self._steps[idx] = 0
             np.logical_or(self._terminations, self._truncations, out=self._autoreset_envs)
         elif self.autoreset_mode == AutoresetMode.SAME_STEP:
-            self._advance(a, self._no_skip)
+            infos.update(self._advance(a, self._no_skip) or {})
             idx = np.flatnonzero(self._terminations | self._truncations)
             if idx.size:
                 final = self._obs[idx].copy()
@@ -144,7 +161,7 @@ class BatchedVectorEnv(VectorEnv):
                     "autoreset is disabled and some envs are done: reset them with "
                     "reset(options={'reset_mask': mask}) first"
                 )
-            self._advance(a, self._no_skip)
+            infos.update(self._advance(a, self._no_skip) or {})
             np.logical_or(self._terminations, self._truncations, out=self._autoreset_envs)
         return (
             self._obs.copy() if self.copy else self._obs,

@@ -204,7 +204,7 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
         self.dt = float(dt)
         self.fast = bool(fast)
         self._dyn = self._dynamics(self.dt, book_or_nips, self.fast)
-        self.max_episode_steps = int(max_episode_steps)
+        self.max_episode_steps = self._check_episode_steps(max_episode_steps)
         self.single_observation_space, self.single_action_space = self._spaces()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -239,7 +239,8 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
             if not np.issubdtype(a.dtype, np.integer):
                 raise ValueError(f"actions must be integers 0, 1 or 2, got dtype {a.dtype}")
             a = a.astype(np.int64)
-        return a
+        # Any strides or byte order: the step reads one C-contiguous native int64 array.
+        return np.ascontiguousarray(a, dtype=np.int64)
 
     def _advance(self, a: np.ndarray, skip: np.ndarray) -> None:
         self._dyn.vec_step(

@@ -17,7 +17,13 @@ commanded normal force ``F*`` (N, drawn in ``force_range``); observation
 tip exerts on the wall; reward ``−|Fx − F*|/F* − gap − effort·Σ(τ/τmax)²`` where ``gap`` (m)
 is the tip's distance from the wall when not touching. Truncation at 300 steps.
 
-A state that stops being finite terminates the episode (reward as computed, then reset).
+No env ever emits a value that is not finite from actions in its action space. An episode
+is terminated with ``info["diverged"] = True`` (vector envs: ``infos["diverged"]`` and its
+mask ``infos["_diverged"]``, one flag per env) when a joint rate exceeds ``max_rate`` (rad/s,
+default 100: beyond it one step of ``dt`` turns a link by radians, and the fixed-step
+integrators no longer follow the motion) or when the step fails or would leave the state
+not finite; in that last case the env keeps the state from before the step (its observation
+and reward are those of that state). One env's failure never raises for the others.
 """
 
 from __future__ import annotations
@@ -56,6 +62,7 @@ class _Task:
         integrator: str,
         max_torque: float | None,
         effort: float,
+        max_rate: float = 100.0,
     ) -> None:
         self.arm = _arm(arm)
         dt = float(dt)
@@ -63,6 +70,11 @@ class _Task:
             raise ValueError(f"invalid setting dt = {dt}: time step must be finite and > 0 (s)")
         check_integrator(integrator)
         self.dt, self.integrator, self.effort = dt, integrator, float(effort)
+        if not (np.isfinite(self.effort) and self.effort >= 0):
+            raise ValueError(f"effort must be finite and >= 0, got {effort}")
+        self.max_rate = float(max_rate)
+        if not (self.max_rate > 0):  # inf allowed: no bound but the backstop
+            raise ValueError(f"max_rate must be > 0 (rad/s), got {max_rate}")
         if max_torque is None:
             # The arm's limit, else twice the largest gravity load (at least 20 N m).
             lim, a = self.arm.torque_limit, self.arm
@@ -165,7 +177,7 @@ class _ArmVector(BatchedVectorEnv):
         self.render_mode = check_render_mode(render_mode)
         self._setup(num_envs, autoreset_mode, copy)
         self.metadata["render_fps"] = 1.0 / self.dt  # real time: one frame per step
-        self.max_episode_steps = int(max_episode_steps)
+        self.max_episode_steps = self._check_episode_steps(max_episode_steps)
         n = self.num_envs
         self.single_observation_space = self._single_obs_space
         self.single_action_space = self._single_act_space
@@ -220,20 +232,38 @@ class _ArmVector(BatchedVectorEnv):
         return np.ascontiguousarray(np.clip(a, -self.max_torque, self.max_torque))
 
     def _advance(self, tau, skip):
-        old = self._state.copy() if skip.any() else None
-        arm_env_step(
+        old = self._state.copy()
+        failed = arm_env_step(
             self.arm, self.integrator, self.dt, self._state, tau, self._tip, self._force, self.wall
         )
-        if old is not None:  # rows being reset keep their state (overwritten by the reset)
-            self._state[skip] = old[skip]
+        # A failed step, or one that left the state not finite, is undone: the env keeps
+        # the state it had (and its tip, with no contact force), and its episode ends.
+        lost = ~np.isfinite(self._state).all(axis=1)
+        lost[failed] = True
+        if lost.any():
+            self._state[lost] = old[lost]
+            self._tip[lost] = self._tips(old[lost])
+            self._force[lost] = 0.0
+        self._state[skip] = old[skip]  # rows being reset keep their state (then reset)
+        with np.errstate(invalid="ignore"):
+            runaway = np.abs(self._state[:, 2:]).max(axis=1) > self.max_rate
         self._task_obs(self._state, self._tip, self._force, self._obs)
         r = self._task_reward(self._tip, self._force, tau)
         live = ~skip
         self._rewards[live] = r[live]
-        bad = ~np.isfinite(self._state).all(axis=1)
-        self._terminations[live] = bad[live]
+        diverged = (lost | runaway) & live
+        self._terminations[live] = diverged[live]
         self._steps[live] += 1
         self._truncations[live] = self._steps[live] >= self.max_episode_steps
+        if diverged.any():
+            return {"diverged": diverged, "_diverged": diverged.copy()}
+        return None
+
+    def _tips(self, states):
+        """Tip positions (m) of rows ``states`` (k, 4)."""
+        l1, l2 = self.arm.lengths
+        q1, q12 = states[:, 0], states[:, 0] + states[:, 1]
+        return np.stack([l1 * np.cos(q1) + l2 * np.cos(q12), l1 * np.sin(q1) + l2 * np.sin(q12)], 1)
 
 
 class _ArmSingle(Env):
@@ -271,8 +301,9 @@ class _ArmSingle(Env):
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(1, 2)
         self._v._autoreset_envs[:] = False
-        obs, r, term, trunc, _ = self._v.step(a)
-        return obs[0], float(r[0]), bool(term[0]), False, {}
+        obs, r, term, trunc, infos = self._v.step(a)
+        info = {"diverged": True} if "diverged" in infos else {}
+        return obs[0], float(r[0]), bool(term[0]), False, info
 
     def render(self) -> np.ndarray | None:
         """The current state as a ``(500, 500, 3)`` uint8 RGB image (``render_mode=
@@ -298,8 +329,9 @@ class ReachVectorEnv(_Reach, _ArmVector):
         effort: float = 1e-3,
         copy: bool = True,
         render_mode: str | None = None,
+        max_rate: float = 100.0,
     ):
-        self._configure(arm, dt, integrator, max_torque, effort)
+        self._configure(arm, dt, integrator, max_torque, effort, max_rate)
         self._init_arrays(num_envs, autoreset_mode, copy, max_episode_steps, render_mode)
 
 
@@ -324,8 +356,9 @@ class WallPushVectorEnv(_WallPush, _ArmVector):
         force_range: tuple[float, float] = (5.0, 20.0),
         copy: bool = True,
         render_mode: str | None = None,
+        max_rate: float = 100.0,
     ):
-        self._configure(arm, dt, integrator, max_torque, effort)
+        self._configure(arm, dt, integrator, max_torque, effort, max_rate)
         self._configure_wall(wall_x, wall_stiffness, wall_damping, force_range)
         self._init_arrays(num_envs, autoreset_mode, copy, max_episode_steps, render_mode)
 

@@ -166,7 +166,9 @@ impl AcrobotDynamics {
     }
 
     /// Pickling and `copy.deepcopy`: the class and the constructor's arguments.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let me = slf.get();
         let p = &me.params;

@@ -10,10 +10,10 @@
 
 use crate::arm::PyArm;
 use crate::value_error;
+use crate::vectorized::busy;
 use elbow::kinematics::tip_position;
 use elbow::sim::{Divergence, Outcome};
 use elbow::{Arm, Controller, Integrator, SimConfig, SimSetup, Simulation, State, Vec2, Wall};
-use crate::vectorized::busy;
 use numpy::{PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;

@@ -9,12 +9,12 @@
 //! with optional extras: a target marker per arm, a wall, a horizontal goal line.
 
 use crate::value_error;
+use crate::vectorized::{busy, try_zeroed};
 use elbow::{Arm, Link, Wall};
 use elbow_draw::arm_view::{draw_arm, draw_wall, View};
 use elbow_draw::canvas::{Canvas, Raster, Stroke};
 use elbow_draw::theme;
 use numpy::ndarray::Array4;
-use crate::vectorized::{busy, try_zeroed};
 use numpy::{IntoPyArray, PyArray2, PyArray4, PyArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;

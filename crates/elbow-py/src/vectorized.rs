@@ -14,7 +14,7 @@ use crate::parallel;
 use crate::value_error;
 use elbow::batch::Batch;
 use elbow::{Error, Vec2};
-use numpy::ndarray::{ArrayD, ArrayViewD, Axis, IxDyn, Slice};
+use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
@@ -37,7 +37,10 @@ pub(crate) fn busy(name: &str) -> PyErr {
 /// other array-like through `numpy.asarray` and then float64. Only real numbers are taken
 /// (NumPy dtype kinds float, integer, unsigned, bool): strings, bytes, complex numbers,
 /// dates and objects raise TypeError rather than being converted silently.
-pub(crate) fn input<'py>(name: &str, ob: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+pub(crate) fn input<'py>(
+    name: &str,
+    ob: &Bound<'py, PyAny>,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     let array = match ob.cast::<PyArrayDyn<f64>>() {
         Ok(a) => a.clone(),
         Err(_) => {
@@ -266,43 +269,53 @@ impl<'a> Prepared<'a> {
         Ok(a.into_pyarray(py))
     }
 
-    /// An `n × W` buffer split along its last axis into arrays of shape `lead + dims_k`.
-    fn outputs<'py>(
+    /// `f(row)` for every row into two buffers, `n × A` and `n × B`: the outputs of a
+    /// two-output function written where they stay (no split copy afterwards), as [`run`].
+    fn run2<const A: usize, const B: usize, F>(
         &self,
-        py: Python<'py>,
-        buf: Vec<f64>,
-        parts: &[&[usize]],
-    ) -> PyResult<Vec<Out<'py>>> {
-        let w: usize = parts.iter().map(|d| d.iter().product::<usize>()).sum();
-        let mut shape = self.lead.clone();
-        shape.push(w);
-        let a = ArrayD::from_shape_vec(IxDyn(&shape), buf).map_err(value_error)?;
-        let ax = Axis(shape.len() - 1);
-        let mut start = 0;
-        let mut res = Vec::new();
-        for d in parts {
-            let k: usize = d.iter().product();
-            let view = a.slice_axis(ax, Slice::from(start..start + k));
-            let mut s = self.lead.clone();
-            s.extend_from_slice(d);
-            let mut copy = try_zeroed::<f64>(self.n * k, &format!("an output of shape {}", shape_str(&s)))?;
-            for (c, x) in copy.iter_mut().zip(view.iter()) {
-                *c = *x;
+        py: Python<'_>,
+        f: F,
+    ) -> PyResult<(Vec<f64>, Vec<f64>)>
+    where
+        F: Fn(&[Vec2; 3]) -> Result<([f64; A], [f64; B]), Error> + Sync,
+    {
+        let n = self.n;
+        let (mut a, mut b) = (self.buffer(A)?, self.buffer(B)?);
+        let (out_a, out_b) = (&mut a, &mut b);
+        let res = py.detach(|| {
+            let chunk = |start: usize, ba: &mut [f64], bb: &mut [f64]| -> Option<(usize, Error)> {
+                let rows = ba.chunks_exact_mut(A).zip(bb.chunks_exact_mut(B));
+                for (j, (oa, ob)) in rows.enumerate() {
+                    let i = start + j;
+                    match self.row(i).and_then(|x| f(&x)) {
+                        Ok((va, vb)) => {
+                            oa.copy_from_slice(&va);
+                            ob.copy_from_slice(&vb);
+                        }
+                        Err(e) => return Some((i, e)),
+                    }
+                }
+                None
+            };
+            if n < PARALLEL_MIN {
+                chunk(0, out_a, out_b)
+            } else {
+                parallel::install(|| {
+                    (
+                        out_a.par_chunks_mut(CHUNK * A),
+                        out_b.par_chunks_mut(CHUNK * B),
+                    )
+                        .into_par_iter()
+                        .enumerate()
+                        .filter_map(|(c, (ba, bb))| chunk(c * CHUNK, ba, bb))
+                        .min_by_key(|(i, _)| *i)
+                })
             }
-            let part = ArrayD::from_shape_vec(IxDyn(&s), copy).map_err(value_error)?;
-            res.push(part.into_pyarray(py));
-            start += k;
+        });
+        match res {
+            None => Ok((a, b)),
+            Some((i, e)) => Err(self.error(i, &e)),
         }
-        Ok(res)
-    }
-}
-
-/// The two arrays of a two-output function.
-fn two(v: Vec<Out<'_>>) -> PyResult<(Out<'_>, Out<'_>)> {
-    let mut o = v.into_iter();
-    match (o.next(), o.next()) {
-        (Some(a), Some(b)) => Ok((a, b)),
-        _ => Err(value_error("internal: missing output")),
     }
 }
 
@@ -323,11 +336,11 @@ fn forward_kinematics<'py>(
     let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
-    let buf = p.run::<4, _>(py, |x| {
+    let (elbows, tips) = p.run2::<2, 2, _>(py, |x| {
         let pose = elbow::forward_kinematics(arm, x[0]);
-        Ok([pose.elbow[0], pose.elbow[1], pose.tip[0], pose.tip[1]])
+        Ok((pose.elbow, pose.tip))
     })?;
-    two(p.outputs(py, buf, &[&[2], &[2]])?)
+    Ok((p.output(py, elbows, &[2])?, p.output(py, tips, &[2])?))
 }
 
 /// Tip Jacobian `J = ∂tip/∂q` (m/rad), shape `(..., 2, 2)`, rows x and y.
@@ -634,11 +647,11 @@ fn energy<'py>(
     let qd = input("qd", &qd)?;
     let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
-    let buf = p.run::<2, _>(py, |x| {
+    let (kinetic, potential) = p.run2::<1, 1, _>(py, |x| {
         let e = elbow::dynamics::energy(arm, x[0], x[1]);
-        Ok([e.kinetic, e.potential])
+        Ok(([e.kinetic], [e.potential]))
     })?;
-    two(p.outputs(py, buf, &[&[], &[]])?)
+    Ok((p.output(py, kinetic, &[])?, p.output(py, potential, &[])?))
 }
 
 /// Linearisation of `ẋ = f(x, τ)`, `x = (q1, q2, q̇1, q̇2)`, about `(q, qd, tau)`:
@@ -657,16 +670,16 @@ fn linearize<'py>(
     let tau = input("tau", &tau)?;
     let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
-    let buf = p.run::<24, _>(py, |x| {
+    let (a, b) = p.run2::<16, 8, _>(py, |x| {
         let l = elbow::statespace::linearize(arm, &elbow::State::new(x[0], x[1]), x[2])?;
-        let mut o = [0.0; 24];
+        let (mut a, mut b) = ([0.0; 16], [0.0; 8]);
         for r in 0..4 {
-            o[4 * r..4 * r + 4].copy_from_slice(&l.a[r]);
-            o[16 + 2 * r..16 + 2 * r + 2].copy_from_slice(&l.b[r]);
+            a[4 * r..4 * r + 4].copy_from_slice(&l.a[r]);
+            b[2 * r..2 * r + 2].copy_from_slice(&l.b[r]);
         }
-        Ok(o)
+        Ok((a, b))
     })?;
-    two(p.outputs(py, buf, &[&[4, 4], &[4, 2]])?)
+    Ok((p.output(py, a, &[4, 4])?, p.output(py, b, &[4, 2])?))
 }
 
 /// Seconds per call of the library's own batch loop, [`elbow::batch::forward_dynamics`], on

@@ -40,6 +40,10 @@ from elbow.envs._render import RENDER_MODES, SCREEN_DIM, check_render_mode, warn
 from elbow.envs._vector import BatchedVectorEnv
 
 
+# States beyond this (rad, rad/s) are lost: float32 observations would overflow.
+_STATE_BOUND = 1e38
+
+
 def _arm(arm: Arm | str | None) -> Arm:
     if arm is None:
         return Arm.preset("default")
@@ -236,9 +240,10 @@ class _ArmVector(BatchedVectorEnv):
         failed = arm_env_step(
             self.arm, self.integrator, self.dt, self._state, tau, self._tip, self._force, self.wall
         )
-        # A failed step, or one that left the state not finite, is undone: the env keeps
-        # the state it had (and its tip, with no contact force), and its episode ends.
-        lost = ~np.isfinite(self._state).all(axis=1)
+        # A failed step, or one that left the state not finite (or beyond float32, the
+        # observation's type), is undone: the env keeps the state it had (and its tip, with
+        # no contact force), and its episode ends.
+        lost = ~(np.abs(self._state) < _STATE_BOUND).all(axis=1)
         lost[failed] = True
         if lost.any():
             self._state[lost] = old[lost]

@@ -7,7 +7,10 @@
 //! [`elbow::batch::forward_dynamics`] (SIMD), everything else through the scalar closed forms.
 //!
 //! Errors: the first bad row (in C order) raises `ValueError` with the library's message,
-//! followed by ` (at index (i, j))` when the input has leading axes.
+//! followed by ` (at index (i, j))` when the input has leading axes. Inputs that are not real
+//! numbers raise `TypeError`; sizes are checked before allocating (`ValueError` when a
+//! size overflows, `MemoryError` when the memory is refused); an input that another thread
+//! is writing raises `RuntimeError`.
 
 use crate::arm::PyArm;
 use crate::parallel;

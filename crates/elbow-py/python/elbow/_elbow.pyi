@@ -1,6 +1,7 @@
 """Type stubs of the compiled module ``elbow._elbow`` (re-exported by ``elbow``).
 
-Arrays: ``ArrayLike`` inputs of shape ``(..., 2)`` are converted to float64 (any layout);
+Arrays: ``ArrayLike`` inputs of real numbers, shape ``(..., 2)``, are converted to float64 (any layout;
+strings, complex numbers and dates raise TypeError);
 outputs are new float64 arrays with the inputs' broadcast leading shape. SI units, radians.
 """
 
@@ -160,7 +161,8 @@ def arm_env_step(
     tip: F64,
     force: F64,
     wall: tuple[tuple[float, float], tuple[float, float], float, float, float] | None = None,
-) -> None: ...
+) -> list[int]:
+    """The rows whose step failed (each kept as it was)."""
 def check_wall(
     wall: tuple[tuple[float, float], tuple[float, float], float, float, float],
 ) -> None: ...
@@ -205,7 +207,8 @@ class Simulation:
     def step(self) -> str | None:
         """One dt; None while running, else the outcome's status."""
     def run_until(self, t: float) -> str | None:
-        """Advance to time t (s); Ctrl-C raises KeyboardInterrupt, the run left where it got to."""
+        """Advance to time t (s); Ctrl-C raises KeyboardInterrupt, the run left where it got to
+        (also when raised inside the controller, which then ends the run)."""
     @property
     def time(self) -> float:
         """Simulated time (s)."""

@@ -189,7 +189,9 @@ fn interruptible<T: Send>(
 /// The run's samples as a `(14, rows)` array, one contiguous row per CSV column.
 fn columns<'py>(py: Python<'py>, samples: &[Sample]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let n = samples.len();
-    let mut a = Array2::<f64>::zeros((Sample::COLUMNS.len(), n));
+    let width = Sample::COLUMNS.len();
+    let buf = crate::vectorized::try_zeroed::<f64>(width * n, "the time series' columns")?;
+    let mut a = Array2::from_shape_vec((width, n), buf).map_err(value_error)?;
     for (j, s) in samples.iter().enumerate() {
         for (i, v) in s.to_row().iter().enumerate() {
             a[[i, j]] = *v;
@@ -295,6 +297,16 @@ fn _simulate<'py>(
             sc.name
         )));
     }
+    // The rows are known (at most): reserved now, with no doubling of a large buffer, and
+    // a MemoryError (not an abort) when the memory is refused.
+    let mut samples: Vec<Sample> = Vec::new();
+    if keep && samples.try_reserve_exact(usize::try_from(rows).unwrap_or(0)).is_err() {
+        return Err(pyo3::exceptions::PyMemoryError::new_err(format!(
+            "{}: unable to allocate the time series' {rows} rows; keep fewer with a larger \
+             record_every ([output] record_every = N), or shorten the duration",
+            sc.name
+        )));
+    }
     let stop = AtomicBool::new(false);
     let (res, raised) = interruptible(py, &stop, || {
         // Timed as `elbow sweep` times a point: from building the simulator to the end.
@@ -305,9 +317,6 @@ fn _simulate<'py>(
             stop: Some(&stop),
         };
         let (samples, run) = if keep {
-            let mut samples: Vec<Sample> = Vec::new();
-            // The rows are known (at most): no doubling of a large buffer.
-            samples.reserve_exact(usize::try_from(rows).unwrap_or(0));
             let run = sim.run(&mut samples, options);
             (samples, run)
         } else {

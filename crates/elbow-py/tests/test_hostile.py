@@ -414,3 +414,27 @@ def test_numpy_scalars_and_arrays_in_scenario_dicts():
     d["initial"]["q"] = np.array([0.0, 1.2])
     d["initial"]["qd"] = [np.float32(0), np.int64(0)]
     np.testing.assert_array_equal(elbow.simulate(d).data, want)
+
+
+def test_memory_refused_under_an_address_space_limit_raises_memory_error():
+    """With the address space capped (as a batch scheduler caps a job), allocations of a
+    few GiB are refused: each call raises MemoryError and the interpreter lives on."""
+    out = _in_child(f"""
+import resource, numpy as np, elbow
+arm = elbow.Arm.preset("default")
+vm = [int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmSize")][0]
+resource.setrlimit(resource.RLIMIT_AS, (vm + 700 * 2**20, resource.RLIM_INFINITY))
+text = open({str(PASSIVE)!r}).read().replace("duration = 10.0", "duration = 12000.0")
+calls = {{
+    "coriolis": lambda: elbow.coriolis(arm, np.zeros((10**4, 1, 2)), np.zeros((10**4, 2))),
+    "simulate": lambda: elbow.simulate(text),
+}}
+for name, call in calls.items():
+    try:
+        call()
+        print(name, "returned")
+    except MemoryError:
+        print(name, "MemoryError")
+print(float(elbow.mass_matrix(arm, [0.0, 0.0])[0, 0]) > 0)
+""")
+    assert out.splitlines() == ["coriolis MemoryError", "simulate MemoryError", "True"], out

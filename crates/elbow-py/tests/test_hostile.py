@@ -19,6 +19,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.error import ResetNeeded
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import elbow
 import elbow.envs  # noqa: F401  (registers the ids)
@@ -424,7 +426,7 @@ import resource, numpy as np, elbow
 arm = elbow.Arm.preset("default")
 vm = [int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmSize")][0]
 resource.setrlimit(resource.RLIMIT_AS, (vm + 700 * 2**20, resource.RLIM_INFINITY))
-text = open({str(PASSIVE)!r}).read().replace("duration = 10.0", "duration = 12000.0")
+text = open({str(PASSIVE)!r}).read().replace("duration = 10.0", "duration = 8000.0")
 calls = {{
     "coriolis": lambda: elbow.coriolis(arm, np.zeros((10**4, 1, 2)), np.zeros((10**4, 2))),
     "simulate": lambda: elbow.simulate(text),
@@ -438,3 +440,31 @@ for name, call in calls.items():
 print(float(elbow.mass_matrix(arm, [0.0, 0.0])[0, 0]) > 0)
 """)
     assert out.splitlines() == ["coriolis MemoryError", "simulate MemoryError", "True"], out
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    preset=st.sampled_from(elbow.Arm.presets()),
+    integrator=st.sampled_from(["rk4", "semi_implicit_euler", "euler", "dopri45"]),
+    dt=st.floats(1e-3, 0.2),
+    task=st.sampled_from([ReachVectorEnv, WallPushVectorEnv]),
+    seed=st.integers(0, 2**16),
+    bang=st.booleans(),
+)
+def test_arm_tasks_never_emit_non_finite_values(preset, integrator, dt, task, seed, bang):
+    """The generator of item 20's class: any arm preset, integrator and step, random or
+    bang-bang actions inside the action space; every observation and reward stays finite and
+    nothing raises."""
+    kwargs = {"arm": preset, "integrator": integrator, "dt": dt}
+    if task is WallPushVectorEnv:
+        arm = elbow.Arm.preset(preset)
+        kwargs["wall_x"] = 0.5 * (arm.inner_reach + arm.reach)
+    env = task(num_envs=16, **kwargs)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    for _ in range(60):
+        a = env.action_space.sample()
+        if bang:
+            a = np.sign(a) * env.max_torque
+        obs, r, term, trunc, info = env.step(a)
+        assert np.isfinite(obs).all() and np.isfinite(r).all()

@@ -244,6 +244,7 @@ class _ArmVector(BatchedVectorEnv):
         # observation's type), is undone: the env keeps the state it had (and its tip, with
         # no contact force), and its episode ends.
         lost = ~(np.abs(self._state) < _STATE_BOUND).all(axis=1)
+        lost |= ~(np.abs(self._force) < _STATE_BOUND).all(axis=1)
         lost[failed] = True
         if lost.any():
             self._state[lost] = old[lost]

@@ -300,7 +300,11 @@ fn _simulate<'py>(
     // The rows are known (at most): reserved now, with no doubling of a large buffer, and
     // a MemoryError (not an abort) when the memory is refused.
     let mut samples: Vec<Sample> = Vec::new();
-    if keep && samples.try_reserve_exact(usize::try_from(rows).unwrap_or(0)).is_err() {
+    if keep
+        && samples
+            .try_reserve_exact(usize::try_from(rows).unwrap_or(0))
+            .is_err()
+    {
         return Err(pyo3::exceptions::PyMemoryError::new_err(format!(
             "{}: unable to allocate the time series' {rows} rows; keep fewer with a larger \
              record_every ([output] record_every = N), or shorten the duration",

@@ -50,7 +50,7 @@ pub(crate) fn input<'py>(
             let a = ob.py().import("numpy")?.call_method1("asarray", (ob,))?;
             let dtype = a.getattr("dtype")?;
             let kind: String = dtype.getattr("kind")?.extract()?;
-            if !matches!(kind.as_str(), "f" | "i" | "u" | "b") {
+            if !matches!(kind.as_str(), "f" | "i" | "u" | "b") && !real_objects(&a)? {
                 return Err(PyTypeError::new_err(format!(
                     "{name} must hold real numbers, got an array of dtype {}",
                     dtype.str()?
@@ -61,6 +61,21 @@ pub(crate) fn input<'py>(
         }
     };
     array.try_readonly().map_err(|_| busy(name))
+}
+
+/// Whether `a` is an object array of real numbers only (Python ints beyond 64 bits,
+/// fractions, decimals): NumPy gives those dtype `object`, and they convert to float64.
+fn real_objects(a: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if a.getattr("dtype")?.getattr("kind")?.extract::<String>()? != "O" {
+        return Ok(false);
+    }
+    let real = a.py().import("numbers")?.getattr("Real")?;
+    for x in a.getattr("flat")?.try_iter()? {
+        if !x?.is_instance(&real)? {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// `count` elements of `T` as one zeroed buffer, or MemoryError (as NumPy raises it) when

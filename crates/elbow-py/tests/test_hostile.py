@@ -351,6 +351,12 @@ def test_real_inputs_of_any_dtype_and_layout_still_convert():
     np.testing.assert_array_equal(
         elbow.mass_matrix(ARM, np.array([1, 2], dtype=np.int8)), elbow.mass_matrix(ARM, [1.0, 2.0])
     )
+    # Real numbers NumPy keeps as objects (ints beyond 64 bits, fractions) convert too.
+    from fractions import Fraction
+    np.testing.assert_array_equal(
+        elbow.coriolis(ARM, [Fraction(1, 2), 1], [10**30, 0.25]),
+        elbow.coriolis(ARM, [0.5, 1.0], [1e30, 0.25]),
+    )
 
 
 def test_non_contiguous_and_foreign_byte_order_actions():

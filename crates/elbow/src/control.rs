@@ -115,23 +115,31 @@ fn gains2(name: &'static str, v: Vec2) -> Result<Vec2> {
 /// A symmetric positive semi-definite gain matrix (checked: symmetric, trace ≥ 0, det ≥ 0).
 fn gain_matrix(name: &'static str, m: Mat2, definite: bool) -> Result<Mat2> {
     let a = m.0;
-    let bad = |value, rule| Err(Error::InvalidSetting { name, value, rule });
+    // The message quotes the matrix the user wrote, and names the quantity that fails.
+    let bad = |rule: String| {
+        Err(Error::InvalidMatrix {
+            name,
+            matrix: a,
+            rule,
+        })
+    };
     if !m.is_finite() {
-        return bad(f64::NAN, "must be finite");
+        return bad("every entry must be finite".into());
     }
     if (a[0][1] - a[1][0]).abs() > 1e-12 * (a[0][1].abs() + a[1][0].abs()) {
-        return bad(a[0][1] - a[1][0], "must be symmetric");
+        return bad("must be symmetric (its two off-diagonal entries equal)".into());
     }
     let (tr, det) = (a[0][0] + a[1][1], m.det());
     if a[0][0] < 0.0 || a[1][1] < 0.0 || det < 0.0 || (definite && (det <= 0.0 || tr <= 0.0)) {
-        return bad(
-            det,
-            if definite {
-                "must be positive definite"
-            } else {
-                "must be positive semi-definite"
-            },
-        );
+        let (kind, op) = if definite {
+            ("definite", ">")
+        } else {
+            ("semi-definite", ">=")
+        };
+        return bad(format!(
+            "must be positive {kind}: its diagonal >= 0 and its determinant {op} 0 (here {})",
+            crate::error::num(det)
+        ));
     }
     Ok(m)
 }

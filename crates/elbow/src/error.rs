@@ -70,6 +70,16 @@ pub enum Error {
         /// The rule it broke.
         rule: &'static str,
     },
+    /// A gain matrix (stiffness, damping, inertia) that is not symmetric or not
+    /// positive (semi-)definite; the message quotes the matrix as given.
+    InvalidMatrix {
+        /// Name of the setting, e.g. `"stiffness"`.
+        name: &'static str,
+        /// The rejected matrix, row by row.
+        matrix: [[f64; 2]; 2],
+        /// The rule it broke, with the quantity that shows it (e.g. its determinant).
+        rule: String,
+    },
     /// The adaptive integrator could not meet its tolerance with a step above the floor.
     StepSizeUnderflow {
         /// Time reached (s).
@@ -117,7 +127,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::InvalidParameter { field, value, rule } => {
-                write!(f, "invalid parameter {field} = {value}: {rule}")
+                write!(f, "invalid parameter {field} = {}: {rule}", num(*value))
             }
             Error::NotPositiveDefinite {
                 q2,
@@ -136,7 +146,12 @@ impl fmt::Display for Error {
                 num(needed - have)
             ),
             Error::NonFinite { what, value } => {
-                write!(f, "{what} must be finite, got [{}, {}]", value[0], value[1])
+                write!(
+                    f,
+                    "{what} must be finite, got [{}, {}]",
+                    num(value[0]),
+                    num(value[1])
+                )
             }
             Error::Unreachable {
                 target,
@@ -151,14 +166,20 @@ impl fmt::Display for Error {
             Error::Singular { what, q, det } => write!(
                 f,
                 "{what} is singular at q = [{}, {}] (det = {det:e}); move away from q2 = 0 or pi",
-                q[0], q[1]
+                num(q[0]),
+                num(q[1])
             ),
             Error::InvalidSetting { name, value, rule } => {
-                write!(f, "invalid setting {name} = {value}: {rule}")
+                write!(f, "invalid setting {name} = {}: {rule}", num(*value))
+            }
+            Error::InvalidMatrix { name, matrix, rule } => {
+                let [[a, b], [c, d]] = matrix.map(|r| r.map(num));
+                write!(f, "invalid setting {name} = [[{a}, {b}], [{c}, {d}]]: {rule}")
             }
             Error::StepSizeUnderflow { time, step } => write!(
                 f,
-                "adaptive integrator needed a step of {step:e} s at t = {time} s to meet its tolerance; loosen rtol/atol"
+                "adaptive integrator needed a step of {step:e} s at t = {} s to meet its tolerance; loosen rtol/atol",
+                num(*time)
             ),
             Error::Controller { reason } => write!(f, "controller failed: {reason}"),
             Error::Trajectory { reason } => write!(f, "trajectory: {reason}"),

@@ -36,18 +36,26 @@ pub(super) fn check_inputs(
             }
         }
     }
-    let det = r[0][0] * r[1][1] - r[0][1] * r[1][0];
-    if !(r[0][0] > 0.0 && det > 0.0) || (r[0][1] - r[1][0]).abs() > 1e-12 * r[0][1].abs() {
-        return Err(Error::InvalidSetting {
+    // Scaled by the power of 2 nearest its largest entry, so that a tiny or huge R
+    // (`--r 1e-300`) is judged and inverted without its determinant under- or overflowing;
+    // a power of 2 scales exactly, so an ordinary R's inverse keeps its bits.
+    let largest = r.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = if largest > 0.0 {
+        2f64.powi(largest.log2().round() as i32)
+    } else {
+        1.0
+    };
+    let u = r.map(|row| row.map(|v| v / scale));
+    let det = u[0][0] * u[1][1] - u[0][1] * u[1][0];
+    if !(u[0][0] > 0.0 && det > 0.0) || (r[0][1] - r[1][0]).abs() > 1e-12 * r[0][1].abs() {
+        return Err(Error::InvalidMatrix {
             name: "R",
-            value: det,
-            rule: "must be symmetric positive definite",
+            matrix: *r,
+            rule: "must be symmetric positive definite".into(),
         });
     }
-    Ok([
-        [r[1][1] / det, -r[0][1] / det],
-        [-r[1][0] / det, r[0][0] / det],
-    ])
+    let d = det * scale;
+    Ok([[u[1][1] / d, -u[0][1] / d], [-u[1][0] / d, u[0][0] / d]])
 }
 
 /// Kalman decomposition: the controllable subspace is the range of `C = [B, AB, A²B, A³B]`

@@ -191,3 +191,150 @@ fn bad_input_exits_2_and_writes_nothing() {
     });
     refused(&dir, &with("nan.csv"), "row 500 holds NaN");
 }
+
+/// The base parameters `elbow sysid --json` reports for `args` (run in `dir`).
+fn fitted_theta(dir: &Path, args: &[&str]) -> Vec<f64> {
+    let out = elbow_in(dir, args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    report["base_parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["value"].as_f64().unwrap())
+        .collect()
+}
+
+/// `log_text(k)` with its header replaced and, for elbow's layout, q1 measured from +x.
+fn relabelled(k: usize, header: &str, elbow_convention: bool) -> String {
+    let text = log_text(k);
+    let mut out = String::from(header);
+    out.push('\n');
+    for line in text.lines().skip(1) {
+        let mut cells: Vec<String> = line.split(',').map(String::from).collect();
+        if elbow_convention {
+            let q1: f64 = cells[1].parse().unwrap();
+            cells[1] = (q1 - std::f64::consts::FRAC_PI_2).to_string();
+        }
+        out += &cells.join(",");
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn other_logs_are_read_through_a_column_map_or_as_elbows_timeseries() {
+    let dir = fresh_dir("sysid-columns");
+    let runs = write_logs(&dir);
+    let fit = |files: &[&str], extra: &[&str]| {
+        let mut args = vec!["sysid"];
+        args.extend(files);
+        args.extend(["--arm", "base.toml", "--json"]);
+        args.extend(extra);
+        fitted_theta(&dir, &args)
+    };
+    let dfki = fit(&runs.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+    // The same samples under other names, in the column order of a different logger.
+    for k in 0..3 {
+        std::fs::write(
+            dir.join(format!("other{k}.csv")),
+            relabelled(k, "stamp,a1,a2,w1,w2,u1,u2", false),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join(format!("ts{k}.csv")),
+            relabelled(k, "t,q1,q2,qd1,qd2,tau1,tau2", true),
+        )
+        .unwrap();
+    }
+    let map = "t=stamp,q1=a1,q2=a2,qd1=w1,qd2=w2,tau1=u1,tau2=u2";
+    let mapped = fit(
+        &["other0.csv", "other1.csv", "other2.csv"],
+        &["--columns", map],
+    );
+    assert_eq!(
+        mapped, dfki,
+        "the same numbers read through a map fit alike"
+    );
+    // elbow's timeseries is recognised by its header and read in elbow's convention: q1 is
+    // shifted by π/2 in the file, so the fit agrees to rounding.
+    let elbow = fit(&["ts0.csv", "ts1.csv", "ts2.csv"], &[]);
+    for (a, b) in elbow.iter().zip(&dfki) {
+        assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-3), "{a} vs {b}");
+    }
+    // A mapped column the header does not have is named, with where it came from.
+    refused(
+        &dir,
+        &[
+            "sysid",
+            "other0.csv",
+            "--arm",
+            "base.toml",
+            "--out",
+            "fitted.toml",
+            "--columns",
+            "t=stamp,q1=angle1",
+        ],
+        "no column 'angle1' (mapped to q1",
+    );
+    refused(
+        &dir,
+        &[
+            "sysid",
+            "other0.csv",
+            "--arm",
+            "base.toml",
+            "--out",
+            "fitted.toml",
+            "--columns",
+            "q9=a1",
+        ],
+        "'q9' is not a quantity",
+    );
+}
+
+#[test]
+fn a_base_arm_that_contradicts_the_data_s_joints_is_refused() {
+    let dir = fresh_dir("sysid-joints");
+    let runs = write_logs(&dir);
+    let base = std::fs::read_to_string(dir.join("base.toml")).unwrap();
+    let with = |name: &str, line: &str| {
+        std::fs::write(dir.join(name), line.to_string() + "\n" + &base).unwrap();
+    };
+    with("acrobot.toml", "actuated = [false, true]");
+    with("limited.toml", "torque_limit = [0.5, 0.5]");
+    with("limit10.toml", "torque_limit = [10, 10]");
+    let r0 = runs[0].as_str();
+    let args = |arm: &'static str| vec!["sysid", r0, "--arm", arm, "--out", "fitted.toml"];
+    refused(
+        &dir,
+        &args("acrobot.toml"),
+        "the base arm's shoulder (joint 1) is passive, but the run measures torque on it",
+    );
+    refused(
+        &dir,
+        &args("limited.toml"),
+        "beyond the base arm's torque_limit 0.5 N m",
+    );
+    refused(
+        &dir,
+        &[args("base.toml"), vec!["--columns", "tau2=0"]].concat(),
+        "gives the elbow (joint 2) no torque (tau2=0), but the base arm drives it",
+    );
+    // A consistent base arm's driven joints and limits are carried into the fitted arm.
+    let mut all = vec!["sysid"];
+    all.extend(runs.iter().map(String::as_str));
+    all.extend(["--arm", "limit10.toml", "--out", "fitted.toml"]);
+    let ok = elbow_in(&dir, &all);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let toml = std::fs::read_to_string(dir.join("fitted.toml")).unwrap();
+    assert!(toml.contains("torque_limit = [10, 10]"), "{toml}");
+}

@@ -11,17 +11,23 @@
 //!   folder's manifest.
 //! - [`source`]: where input files come from ([`Source`]: the file system with its size
 //!   limit, or texts in memory); nothing here reads a file behind the caller's back.
+//! - [`log`]: measured or simulated runs read from CSV logs (DFKI's, elbow's, or through a
+//!   column map), plain or gzipped.
+//! - [`sysid`]: from logs to a fitted arm, its report and arm file (`elbow sysid`,
+//!   `elbow.identify`).
 //! - [`error`]: one [`Error`] with an [`ErrorKind`]; front ends map kinds to exit codes or
 //!   exception classes.
 //! - [`text`]: shared pieces of the formats (`[a, b]` pairs, `NAME:LINE:COL`, numbers).
 
 pub mod arm;
 pub mod error;
+pub mod log;
 pub mod output;
 pub mod report;
 pub mod scenario;
 pub mod source;
 pub mod sweep;
+pub mod sysid;
 pub mod text;
 
 pub use arm::parse_arm;

@@ -14,6 +14,12 @@ pub trait Source: Send + Sync {
     fn is_file(&self, path: &Path) -> bool;
     /// The whole text of `path`; the error names it and says why it cannot be read.
     fn read(&self, path: &Path) -> Result<String>;
+    /// The bytes of `path`, at most `limit` of them (a larger file is an error): for data
+    /// files such as a gzipped log. By default the text of [`Source::read`].
+    fn read_bytes(&self, path: &Path, limit: u64) -> Result<Vec<u8>> {
+        let _ = limit;
+        self.read(path).map(String::into_bytes)
+    }
 }
 
 /// The most bytes an arm, scenario or sweep file may have (8 MiB): such files are a few
@@ -31,6 +37,28 @@ impl Source for FileSystem {
     fn read(&self, path: &Path) -> Result<String> {
         read_text(path)
     }
+    fn read_bytes(&self, path: &Path, limit: u64) -> Result<Vec<u8>> {
+        read_limited(path, limit)
+    }
+}
+
+/// The bytes of a file, at most `limit` (a larger one is refused), with a one-line error.
+fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let cannot =
+        |e: &dyn std::fmt::Display| Error::input(format!("cannot read {}: {e}", path.display()));
+    if path.is_dir() {
+        return Err(cannot(&"it is a directory; give a file"));
+    }
+    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| cannot(&e))?;
+    if bytes.len() as u64 > limit {
+        return Err(cannot(&format!("it is larger than {} MiB", limit >> 20)));
+    }
+    Ok(bytes)
 }
 
 /// Read a whole text file (at most [`MAX_INPUT_BYTES`]), with a one-line error naming it.

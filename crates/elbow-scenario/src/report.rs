@@ -162,6 +162,46 @@ pub struct BalanceReport {
     pub held_from: Option<f64>,
 }
 
+/// `summary.json`'s `replay`: the simulated state against the replayed log
+/// (`elbow::control::replay`), per joint, in radians and rad/s whatever the units.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplayReport {
+    /// Samples in the log.
+    pub log_samples: usize,
+    /// The log's span (s).
+    pub log_duration: f64,
+    /// The time the errors cover (s).
+    pub time: f64,
+    /// Root mean square of `q − q_log` per joint over the run (rad).
+    pub rms_q: Vec2,
+    /// Largest `|q − q_log|` per joint (rad).
+    pub max_q: Vec2,
+    /// `q − q_log` at the end (rad).
+    pub final_q: Vec2,
+    /// Root mean square of `q̇ − q̇_log` per joint (rad/s).
+    pub rms_qd: Vec2,
+    /// Largest `|q̇ − q̇_log|` per joint (rad/s).
+    pub max_qd: Vec2,
+    /// `q̇ − q̇_log` at the end (rad/s).
+    pub final_qd: Vec2,
+}
+
+impl ReplayReport {
+    fn of(e: &elbow::control::replay::ReplayError) -> ReplayReport {
+        ReplayReport {
+            log_samples: e.log_samples,
+            log_duration: e.log_duration,
+            time: e.time,
+            rms_q: e.rms_q(),
+            max_q: e.max_q,
+            final_q: e.final_q,
+            rms_qd: e.rms_qd(),
+            max_qd: e.max_qd,
+            final_qd: e.final_qd,
+        }
+    }
+}
+
 /// Everything a run reports (the shape of `summary.json`, a contract: docs/cli.md).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
@@ -200,6 +240,9 @@ pub struct RunReport {
     pub switched_at: Option<f64>,
     /// For regulators about an equilibrium; `null` otherwise.
     pub balance: Option<BalanceReport>,
+    /// For a replay of a log's torques: the state errors against the log (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay: Option<ReplayReport>,
     /// Wall time of the run (s).
     pub run_time_s: f64,
     /// Peak resident memory of the process (MB), where the system tells it.
@@ -263,13 +306,16 @@ impl Scenario {
 impl RunReport {
     /// The report of `run` of scenario `sc`, which took `run_time` seconds of wall time.
     pub fn new(sc: &Scenario, run: &Run, run_time: f64, units: Units) -> RunReport {
-        RunReport::of(
-            &sc.facts(),
-            &run.summary,
-            Some(&run.outcome),
-            run_time,
-            units,
-        )
+        RunReport {
+            replay: sc.controller.replay_error().map(|e| ReplayReport::of(&e)),
+            ..RunReport::of(
+                &sc.facts(),
+                &run.summary,
+                Some(&run.outcome),
+                run_time,
+                units,
+            )
+        }
     }
 
     /// The report of a run with set-up `f`, summary `s` and `outcome` (`None`: still
@@ -312,6 +358,7 @@ impl RunReport {
                 reached_at: b.reached_at,
                 held_from: b.held_from,
             }),
+            replay: None,
             run_time_s: run_time,
             peak_memory_mb: None,
         }
@@ -337,6 +384,16 @@ impl RunReport {
         self.human_tracking(&mut t);
         self.human_energy(&mut t);
         self.human_contact_and_balance(&mut t);
+        if let Some(r) = &self.replay {
+            let _ = writeln!(
+                t,
+                "  against the replayed log: q error rms [{}, {}] rad, max [{}, {}] rad",
+                sig(r.rms_q[0]),
+                sig(r.rms_q[1]),
+                sig(r.max_q[0]),
+                sig(r.max_q[1])
+            );
+        }
         let _ = write!(t, "  {} steps in {:.3} s", self.steps, self.run_time_s);
         t
     }

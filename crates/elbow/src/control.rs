@@ -13,8 +13,10 @@
 //! | [`CartesianStiffness`] | `τ = Jᵀ (−K (E − E0) − D Ė) [+ τ_g(q)]` (the notes' spring) |
 //! | [`CartesianImpedance`] | closed loop `Λ_d Ë + D Ė + K (E − E0) = −F` |
 //! | [`ForceControl`] | `τ = Jᵀ (F_d + k_i ∫(F_d − F) dt − D Ė) + τ_g(q)` |
+//! | [`replay::Replay`] | `τ = τ_k` for `t_k ≤ t < t_{k+1}`: a log's torques, open loop |
 
 pub mod mpc;
+pub mod replay;
 pub mod tvlqr;
 
 use crate::arm::Arm;
@@ -68,6 +70,12 @@ pub trait Controller {
     fn equilibrium(&self) -> Option<Vec2> {
         None
     }
+
+    /// For a replay of a log's torques ([`replay::Replay`]): the state errors against the
+    /// log so far.
+    fn replay_error(&self) -> Option<replay::ReplayError> {
+        None
+    }
 }
 
 /// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
@@ -93,6 +101,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     }
     fn equilibrium(&self) -> Option<Vec2> {
         (**self).equilibrium()
+    }
+    fn replay_error(&self) -> Option<replay::ReplayError> {
+        (**self).replay_error()
     }
 }
 

@@ -5,6 +5,7 @@
 use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
 use super::trajectory;
 use super::underactuated;
+use super::{replay, Inputs};
 use crate::error::{Error, Result};
 use elbow::control::{
     CartesianImpedance, CartesianStiffness, ComputedTorque, Controller, ForceControl,
@@ -24,6 +25,8 @@ pub struct Built {
     /// The equilibrium an `lqr` or `swing_up` controller balances about (rad): the pictures
     /// mark it and draw its energy.
     pub equilibrium: Option<Vec2>,
+    /// The longest run the controller can drive (s): a replay's log span.
+    pub max_duration: Option<f64>,
 }
 
 impl Built {
@@ -33,6 +36,7 @@ impl Built {
             force_command: None,
             start: None,
             equilibrium: None,
+            max_duration: None,
         })
     }
 }
@@ -58,6 +62,8 @@ pub enum ControllerKind {
     Lqr,
     /// `swing_up`: energy pumping, then an LQR.
     SwingUp,
+    /// `replay`: a log's torques, open loop.
+    Replay,
 }
 
 impl ControllerKind {
@@ -73,6 +79,7 @@ impl ControllerKind {
             ControllerKind::Force => "force",
             ControllerKind::Lqr => "lqr",
             ControllerKind::SwingUp => "swing_up",
+            ControllerKind::Replay => "replay",
         }
     }
 
@@ -152,6 +159,12 @@ pub const KINDS: &[Kind] = &[
         required: &[],
         build: underactuated::swing_up,
     },
+    Kind {
+        kind: ControllerKind::Replay,
+        keys: replay::KEYS,
+        required: &["file"],
+        build: replay::build,
+    },
 ];
 
 /// The `[controller]` table of one scenario, with the arm it drives.
@@ -165,10 +178,12 @@ pub struct Params<'a> {
     pub arm: &'a Arm,
     /// The scenario's control period (s), if the controller is sampled.
     pub control_period: Option<f64>,
+    /// Where files the controller names are read from (a replay's log).
+    pub inputs: &'a Inputs<'a>,
 }
 
 impl Params<'_> {
-    pub(super) fn get(&self, key: &str) -> Option<&Spanned<toml::Value>> {
+    pub(crate) fn get(&self, key: &str) -> Option<&Spanned<toml::Value>> {
         self.table
             .iter()
             .find(|(k, _)| k.get_ref() == key)
@@ -219,6 +234,7 @@ pub fn build(
     trajectory: Option<&Spanned<TrajectorySpec>>,
     arm: &Arm,
     control_period: Option<f64>,
+    inputs: &Inputs<'_>,
 ) -> Result<(Built, ControllerKind)> {
     let kind = kind_of(loc, table)?;
     check_keys(loc, table, kind)?;
@@ -230,6 +246,7 @@ pub fn build(
         trajectory,
         arm,
         control_period,
+        inputs,
     };
     Ok(((kind.build)(&params)?, kind.kind))
 }

@@ -6,6 +6,7 @@
 //! [`controller`] holds the table of controller kinds, [`trajectory`] the reference paths.
 
 mod controller;
+mod replay;
 mod spec;
 mod trajectory;
 mod underactuated;
@@ -184,6 +185,7 @@ pub fn parse(name: &str, text: &str, inputs: &Inputs<'_>) -> Result<Scenario> {
         spec,
         trajectory.as_ref(),
         inputs.arm_override.cloned().unwrap_or(arm),
+        inputs,
     )
 }
 
@@ -262,6 +264,7 @@ fn build(
     s: ScenarioSpec<()>,
     trajectory: Option<&Spanned<TrajectorySpec>>,
     arm: Arm,
+    inputs: &Inputs<'_>,
 ) -> Result<Scenario> {
     let loc = &Locator {
         angle: angle_unit(loc, &s)?,
@@ -273,8 +276,20 @@ fn build(
             controller::Built::of(elbow::control::Passive)?,
             ControllerKind::None,
         ),
-        Some(c) => controller::build(loc, c, trajectory, &arm, config.control_period)?,
+        Some(c) => controller::build(loc, c, trajectory, &arm, config.control_period, inputs)?,
     };
+    if let Some(span) = built
+        .max_duration
+        .filter(|&m| config.duration > m * (1.0 + 1e-9))
+    {
+        return loc.at(
+            s.duration.span(),
+            format!(
+                "duration = {} s is longer than the replayed log ({} s): give at most {span}",
+                config.duration, span
+            ),
+        );
+    }
     let initial = initial_state(loc, &s, &arm, built.start)?;
     let wall = wall(loc, &s)?;
     Ok(Scenario {

@@ -338,3 +338,65 @@ fn a_base_arm_that_contradicts_the_data_s_joints_is_refused() {
     let toml = std::fs::read_to_string(dir.join("fitted.toml")).unwrap();
     assert!(toml.contains("torque_limit = [10, 10]"), "{toml}");
 }
+
+#[test]
+fn plots_show_measured_against_predicted_torque_and_the_residual_per_run_and_joint() {
+    let dir = fresh_dir("sysid-plots");
+    let runs = write_logs(&dir);
+    let out = elbow_in(
+        &dir,
+        &[
+            "sysid",
+            &runs[0],
+            &runs[1],
+            "--holdout",
+            &runs[2],
+            "--arm",
+            "base.toml",
+            "--plots",
+            "plots",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for run in ["run0", "run1", "run2"] {
+        for joint in ["shoulder", "elbow"] {
+            let svg =
+                std::fs::read_to_string(dir.join(format!("plots/{run}-{joint}.svg"))).unwrap();
+            let kind = if run == "run2" {
+                "held-out"
+            } else {
+                "training"
+            };
+            for text in [
+                format!("{run} ({kind} run): {joint} torque"),
+                "measured (filtered)".into(),
+                "predicted Y θ".into(),
+                "residual".into(),
+            ] {
+                assert!(svg.contains(&text), "{run}-{joint}: no '{text}'");
+            }
+            let png = std::fs::read(dir.join(format!("plots/{run}-{joint}.png"))).unwrap();
+            assert_eq!(&png[..4], b"\x89PNG");
+        }
+    }
+    // Bad input draws nothing.
+    let bad = elbow_in(
+        &dir,
+        &[
+            "sysid",
+            &runs[0],
+            "--arm",
+            "base.toml",
+            "--columns",
+            "q1=x",
+            "--plots",
+            "none",
+        ],
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(!dir.join("none").exists());
+}

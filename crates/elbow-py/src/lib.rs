@@ -3,7 +3,7 @@
 //! Everything here is a thin layer over the `elbow` library: an [`arm::PyArm`] wrapping
 //! [`elbow::Arm`], free functions vectorised over leading array axes ([`vectorized`]), the
 //! batched Gymnasium Acrobot dynamics ([`acrobot`]), the batched arm environments
-//! ([`armenv`]), scenario runs ([`simulation`]), the sweep planner ([`sweep`]) and the command's output writer ([`output`]). The pure-Python half (`python/elbow`) adds the Gymnasium classes.
+//! ([`armenv`]), scenario runs ([`simulation`]), the sweep planner ([`sweep`]), system identification ([`sysid`]) and the command's output writer ([`output`]). The pure-Python half (`python/elbow`) adds the Gymnasium classes.
 //!
 //! Rules kept throughout: every error that user input can cause is a Python `ValueError`
 //! (or `TypeError` for a wrong type) carrying the library's one-line message; loops over many
@@ -20,6 +20,7 @@ pub mod output;
 pub mod render;
 pub mod simulation;
 pub mod sweep;
+pub mod sysid;
 pub mod vectorized;
 
 /// A `ValueError` with the message `e` (the library's `Display`).
@@ -51,6 +52,7 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     render::register(m)?;
     simulation::register(m)?;
     sweep::register(m)?;
+    sysid::register(m)?;
     output::register(m)?;
     Ok(())
 }

@@ -20,9 +20,9 @@ use rayon::prelude::*;
 use std::borrow::Cow;
 
 /// An input: any array-like convertible to float64.
-type In<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+pub(crate) type In<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
 /// An output array.
-type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
+pub(crate) type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// Inputs of at least this many states are split over the thread pool.
 pub const PARALLEL_MIN: usize = 1 << 14;
@@ -32,7 +32,7 @@ const CHUNK: usize = 4096;
 const FD_CHUNK: usize = 1024;
 
 /// Inputs brought to one broadcast leading shape, each as `n × 2` contiguous values.
-struct Prepared<'a> {
+pub(crate) struct Prepared<'a> {
     lead: Vec<usize>,
     n: usize,
     names: Vec<&'static str>,
@@ -53,7 +53,9 @@ fn shape_str(s: &[usize]) -> String {
 }
 
 impl<'a> Prepared<'a> {
-    fn new(inputs: &[(&'static str, &'a ArrayViewD<'a, f64>)]) -> PyResult<Prepared<'a>> {
+    pub(crate) fn new(
+        inputs: &[(&'static str, &'a ArrayViewD<'a, f64>)],
+    ) -> PyResult<Prepared<'a>> {
         let mut lead: Vec<usize> = Vec::new();
         for (name, v) in inputs {
             let s = v.shape();
@@ -148,7 +150,7 @@ impl<'a> Prepared<'a> {
     }
 
     /// `f(row)` for every row into an `n × W` buffer, GIL released, threads above the threshold.
-    fn run<const W: usize, F>(&self, py: Python<'_>, f: F) -> PyResult<Vec<f64>>
+    pub(crate) fn run<const W: usize, F>(&self, py: Python<'_>, f: F) -> PyResult<Vec<f64>>
     where
         F: Fn(&[Vec2; 3]) -> Result<[f64; W], Error> + Sync,
     {
@@ -182,7 +184,12 @@ impl<'a> Prepared<'a> {
     }
 
     /// The buffer as an array of shape `lead + dims`.
-    fn output<'py>(&self, py: Python<'py>, buf: Vec<f64>, dims: &[usize]) -> PyResult<Out<'py>> {
+    pub(crate) fn output<'py>(
+        &self,
+        py: Python<'py>,
+        buf: Vec<f64>,
+        dims: &[usize],
+    ) -> PyResult<Out<'py>> {
         let mut shape = self.lead.clone();
         shape.extend_from_slice(dims);
         let a = ArrayD::from_shape_vec(IxDyn(&shape), buf).map_err(value_error)?;

@@ -253,6 +253,7 @@ fn synthetic_runs(arm: &IdentifiedArm, offsets: [[f64; 2]; 3]) -> Vec<Samples> {
         .map(|(r, off)| {
             let mut s = Samples {
                 name: format!("synthetic {r}"),
+                time: vec![],
                 q: vec![],
                 qd: vec![],
                 qdd: vec![],

@@ -32,6 +32,7 @@ from elbow._elbow import (
     mass_matrix,
 )
 
+from elbow._elbow import REGRESSOR_COLUMNS, Identification, identify, regressor
 from elbow._simulation import SimulationResult, simulate
 from elbow._sweep import run_sweep_points
 
@@ -56,6 +57,8 @@ __all__ = [
     "linearize",
     "mass_matrix",
 ]
+
+__all__ += ["Identification", "REGRESSOR_COLUMNS", "identify", "regressor"]
 
 try:
     import gymnasium as _gymnasium  # noqa: F401

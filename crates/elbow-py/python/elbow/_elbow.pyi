@@ -259,3 +259,36 @@ class SweepPlan:
     ) -> str:
         """Point ``index``'s CSV line (no newline) from its ``SimulationResult``, its
         ``sweep_cells``, or the exception ``point``/``simulate`` raised (an invalid row)."""
+
+# System identification (src/sysid.rs; docs/sysid.md, docs/python.md).
+REGRESSOR_COLUMNS: list[str]
+
+class Identification:
+    """The result of identify: the fitted arm, the report, the arm file."""
+
+    @property
+    def arm(self) -> Arm:
+        """The fitted arm, with the base arm's driven joints and torque limits."""
+    @property
+    def report(self) -> dict[str, object]:
+        """The dict of `elbow sysid --json` (docs/sysid.md)."""
+    def to_toml(self) -> str:
+        """The fitted arm file (TOML) with the fit's figures in comments."""
+
+def identify(
+    paths: str | PathLike[str] | Sequence[str | PathLike[str]],
+    *,
+    arm: Arm,
+    convention: Literal["dfki", "elbow"] | None = None,
+    model: Literal["rigid", "viscous", "coulomb", "rotor"] | None = None,
+    holdout: str | PathLike[str] | Sequence[str | PathLike[str]] | None = None,
+    columns: str | None = None,
+    gear: tuple[float, float] | None = None,
+    leave_one_out: bool = False,
+) -> Identification:
+    """Fit arm's parameters to measured runs (CSV logs, plain or gzipped), as `elbow sysid`."""
+
+def regressor(
+    q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *, arm: Arm, coulomb_speed: float | None = None
+) -> F64:
+    """Y (..., 2, 9) of tau = Y theta, columns in the order of REGRESSOR_COLUMNS."""

@@ -65,6 +65,8 @@ impl Default for Preprocess {
 pub struct Samples {
     /// The run's name.
     pub name: String,
+    /// The kept samples' time stamps (s), for plotting (the fit does not use them).
+    pub time: Vec<f64>,
     /// Angles (rad), unfiltered.
     pub q: Vec<[f64; 2]>,
     /// Filtered measured rates (rad/s).
@@ -179,6 +181,7 @@ pub fn preprocess(run: &Run, settings: &Preprocess) -> Result<Samples, SysidErro
     let median_step = steps[steps.len() / 2];
     Ok(Samples {
         name: run.name.clone(),
+        time: t[range.clone()].to_vec(),
         q: pair(0, offset),
         qd: pair(1, 0.0),
         qdd: pair(2, 0.0),

@@ -8,6 +8,7 @@
 //! gives its `--json` shape). Nothing is written unless everything succeeded.
 
 mod design;
+mod plots;
 mod report;
 
 use crate::context::{finite, Context};
@@ -136,8 +137,12 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
         leave_one_out: a.leave_one_out,
     };
     let id = identify(&FileSystem, &a.runs, &a.holdout, &ctx.arm, &options)?;
+    let pictures = a.plots.as_ref().map(|_| plots::pictures(&id)).transpose()?;
     if let Some(out) = &a.out {
         elbow_scenario::output::write_file(out, id.to_toml().as_bytes())?;
+    }
+    if let (Some(dir), Some(files)) = (&a.plots, &pictures) {
+        plots::write(dir, files)?;
     }
     if ctx.json {
         ctx.print_json(&id.report);

@@ -9,13 +9,17 @@ DFKI's real acrobot, design C.1, with the lab's identified `model_parameters.yml
 
 Model (DFKI convention: q1 from the downward vertical, q2 relative to link 1):
 
-    tau = M(q) qdd + C(q, qd) qd - G(q) + b qd + c (2/pi) atan(qd / v)
+    tau = M(q) qdd + C(q, qd) qd - G(q) + b qd + c (2/pi) atan(qd / (v + kappa |qdd|))
 
 M11 = I1 + I2 + m2 l1^2 + 2 m2 l1 r2 cos q2 + n1^2 Ir + Ir,  M12 = I2 + m2 l1 r2 cos q2 + n2 Ir,
 M22 = I2 + n2^2 Ir (rotor 1 on the base turning at n1 qd1, rotor 2 on link 1 turning at
 qd1 + n2 qd2 relative to the base; DFKI's hardware n = [6, -6]);
 G1 = -(m1 r1 + m2 l1) g sin q1 - m2 r2 g sin(q1 + q2),  G2 = -m2 r2 g sin(q1 + q2).
-DFKI's Coulomb term cf atan(100 qd) is elbow's c (2/pi) atan(qd / v) with c = cf pi/2, v = 0.01.
+DFKI's Coulomb term cf atan(100 qd) is elbow's c (2/pi) atan(qd / v) with c = cf pi/2, v = 0.01
+(kappa = 0). The Coulomb switch's width v + kappa |qdd| (kappa in seconds, one v and one kappa for
+both joints) is the README protocol's view of a sharp switch: the zero-phase low-pass spreads the
+friction step over a fixed *time* around a reversal, where qd ~ qdd (t - t0), so over a rate
+width ~ kappa |qdd| (see `--research`).
 
 The torques are linear in the base parameters (l1, g, n known from the base arm)
 
@@ -35,8 +39,8 @@ The fit elbow ships (`elbow_fit`): the same preprocessing, each run's per-joint 
 absorbed by centring the run (a current-sensor offset that differs between runs; it is not part
 of the arm), the runs weighted equally, rotor inertia and frictions bounded below by 0 (a valid arm),
 and the Coulomb rate scale v chosen by an inner
-leave-one-run-out cross-validation over `COULOMB_SPEEDS`. `--research` prints the evidence for
-these choices (delays, filters, weights, friction laws).
+leave-one-run-out cross-validation over `COULOMB_SPEEDS` x `COULOMB_TIMES` (v and kappa).
+`--research` prints the evidence for these choices (delays, filters, weights, friction laws).
 
 Exits non-zero if the regressor disagrees with the closed-form model.
 """
@@ -63,6 +67,9 @@ GEAR = (6.0, -6.0)
 TRIM = 100
 BUTTER_ORDER, BUTTER_CUTOFF = 3, 0.02
 COULOMB_SPEEDS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
+# kappa (s): the Coulomb switch widens by kappa |qdd|; 0 is the rate-only law.
+COULOMB_TIMES = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05)
+COULOMB_LAWS = tuple((v, k) for v in COULOMB_SPEEDS for k in COULOMB_TIMES)
 NAMES = ["I1 + m2 l1^2", "I2", "m2 r2", "m1 r1 + m2 l1", "Ir", "b1", "b2", "c1", "c2"]
 
 
@@ -137,8 +144,19 @@ def to_elbow_basis(theta, gear=GEAR):
     return np.array([z + gear[0] ** 2 * ir, i2, m2r2, first, b1, b2, c1, c2, ir])
 
 
+def coulomb_law(v):
+    """(v, kappa) from a Coulomb speed `v` (kappa = 0) or a pair (v, kappa)."""
+    return (float(v), 0.0) if np.isscalar(v) else (float(v[0]), float(v[1]))
+
+
+def coulomb_column(qd, qdd, v):
+    """(2/pi) atan(qd / (v + kappa |qdd|)): the Coulomb regressor column of one joint."""
+    v0, kappa = coulomb_law(v)
+    return 2 / np.pi * np.arctan(qd / (v0 + kappa * np.abs(qdd)))
+
+
 def regressor(s, l1, g, v=0.01, gear=GEAR):
-    """Y1, Y2 (n x 9): tau_j = Y_j theta."""
+    """Y1, Y2 (n x 9): tau_j = Y_j theta; `v` is the Coulomb speed or a pair (v, kappa)."""
     q1, q2, qd1, qd2, a1, a2 = (s[k] for k in ("q1", "q2", "qd1", "qd2", "qdd1", "qdd2"))
     z = np.zeros_like(q1)
     c2, s2, s12 = np.cos(q2), np.sin(q2), np.sin(q1 + q2)
@@ -146,9 +164,9 @@ def regressor(s, l1, g, v=0.01, gear=GEAR):
     y1 = [a1, a1 + a2,
           l1 * (c2 * (2 * a1 + a2) - s2 * (2 * qd1 * qd2 + qd2**2)) + g * s12,
           g * np.sin(q1), (n1**2 + 1) * a1 + n2 * a2, qd1, z,
-          2 / np.pi * np.arctan(qd1 / v), z]
+          coulomb_column(qd1, a1, v), z]
     y2 = [z, a1 + a2, l1 * (c2 * a1 + s2 * qd1**2) + g * s12, z,
-          n2 * a1 + n2**2 * a2, z, qd2, z, 2 / np.pi * np.arctan(qd2 / v)]
+          n2 * a1 + n2**2 * a2, z, qd2, z, coulomb_column(qd2, a2, v)]
     return np.stack(y1, 1), np.stack(y2, 1)
 
 
@@ -184,7 +202,7 @@ def plain_fit(samples, l1, g):
 def normal_equations(s, l1, g, v):
     """One run's centred, equally weighted contribution (A^T A, A^T y) to the fit, cached:
     the runs' sums are the least-squares problem of any subset of runs."""
-    key = (id(s), v)
+    key = (id(s), coulomb_law(v))
     if key not in _GRAM:
         y1, y2 = regressor(s, l1, g, v)
         a = np.vstack([y1 - y1.mean(0), y2 - y2.mean(0)]) / np.sqrt(len(y1))
@@ -214,24 +232,30 @@ def solve_runs(parts):
                                method="bvls", tol=1e-14).x
 
 
-def elbow_fit(samples, l1, g):
-    """Centred, equal-run least squares with v chosen by inner leave-one-run-out CV (the
-    same as `least_squares(..., centre=True, equal_runs=True)`, through normal equations)."""
+def elbow_fit(samples, l1, g, laws=COULOMB_LAWS):
+    """Centred, equal-run least squares with the Coulomb law (v, kappa) chosen by inner
+    leave-one-run-out CV over `laws` (the same as `least_squares(..., centre=True,
+    equal_runs=True)`, through normal equations). Returns theta and (v, kappa)."""
     def cv_error(v):
         parts = [normal_equations(s, l1, g, v) for s in samples]
         errs = [parts[k][2](solve_runs(parts[:k] + parts[k + 1:])) for k in range(len(parts))]
         e = np.mean(errs, 0)
         return e[0] + e[1]
-    v = min(COULOMB_SPEEDS, key=cv_error)
+    v = coulomb_law(min(laws, key=cv_error))
     return solve_runs([normal_equations(s, l1, g, v) for s in samples]), v
 
 
+def rate_only_fit(samples, l1, g):
+    """The previous shipped fit: kappa = 0, v by inner CV over `COULOMB_SPEEDS`."""
+    return elbow_fit(samples, l1, g, tuple((v, 0.0) for v in COULOMB_SPEEDS))
+
+
 def leave_one_run_out(samples, fit, l1, g):
-    """Per held-out run: (shoulder, elbow) RMS of the fit that never saw it, and its v."""
+    """Per held-out run: (shoulder, elbow) RMS of the fit that never saw it, and its v, kappa."""
     out = []
     for k in range(len(samples)):
         theta, v = fit([s for i, s in enumerate(samples) if i != k], l1, g)
-        out.append((*errors(theta, samples[k], l1, g, v), v))
+        out.append((*errors(theta, samples[k], l1, g, v), *coulomb_law(v)))
     return out
 
 
@@ -251,7 +275,36 @@ def check_regressor(samples, lab, rng):
     return worst
 
 
-def research(runs, samples, l1, g, lab_mean):
+def filtered_domain(runs, l1, g, v):
+    """In-sample centred RMS (mean over runs) of the physically consistent fit
+    L(tau) = L(Y(q, qd, qdd)) theta, the regressor built from lightly filtered signals (cut-off
+    0.1) and then low-passed like the torque: where friction's true switch shows (a diagnostic,
+    not an evaluation)."""
+    b, a = signal.butter(BUTTER_ORDER, 0.1)
+    light = lambda x: signal.filtfilt(b, a, x)
+    parts, cols = [], []
+    for run in runs:
+        t, s = run["time"], {}
+        for j in (1, 2):
+            q = run[f"pos_meas{j}"]
+            s[f"q{j}"], s[f"qd{j}"] = q, light(run[f"vel_meas{j}"])
+            s[f"qdd{j}"] = light(np.gradient(light(np.gradient(q, t)), t))
+        y1, y2 = (lowpass_columns(y)[TRIM:-TRIM] for y in regressor(s, l1, g, v))
+        t1, t2 = (lowpass(run[f"tau_meas{j}"])[TRIM:-TRIM] for j in (1, 2))
+        a_ = np.vstack([y1 - y1.mean(0), y2 - y2.mean(0)]) / np.sqrt(len(t1))
+        y_ = np.concatenate([t1 - t1.mean(), t2 - t2.mean()]) / np.sqrt(len(t1))
+        parts.append((a_.T @ a_, a_.T @ y_))
+        cols.append((y1, y2, t1, t2))
+    theta = solve_runs(parts)
+    return np.mean([(np.std(y1 @ theta - t1), np.std(y2 @ theta - t2)) for y1, y2, t1, t2 in cols], 0)
+
+
+def lowpass_columns(y):
+    b, a = signal.butter(BUTTER_ORDER, BUTTER_CUTOFF)
+    return signal.filtfilt(b, a, y, axis=0)
+
+
+def research(runs, samples, l1, g, lab_mean, lab):
     """Evidence table: held-out (leave-one-run-out) mean RMS relative to the lab's model.
     Rows other than the elbow fit are unbounded least squares (one choice changed at a time)."""
     def row(label, fit, prep=None, rates_from_angles=False):
@@ -279,13 +332,26 @@ def research(runs, samples, l1, g, lab_mean):
         row(f"elbow rows weighted x{w2}", lambda t, w2=w2: (least_squares(t, l1, g, 0.01, w2=w2), 0.01))
     row("per-run torque offsets (centred runs)", lambda t: (least_squares(t, l1, g, 0.01, centre=True), 0.01))
     row("centred, equal runs, v = 0.1", lambda t: (least_squares(t, l1, g, 0.1, True, True), 0.1))
-    row("elbow fit (centred, equal runs, v by inner CV)", lambda t: elbow_fit(t, l1, g))
+    row("previous fit (kappa = 0, v by inner CV)", lambda t: rate_only_fit(t, l1, g))
+    for k in COULOMB_TIMES[1:]:
+        row(f"centred, equal, v = 0.02, kappa = {k}", lambda t, k=k: elbow_fit(t, l1, g, ((0.02, k),)))
+    for k in (0.01, 0.02, 0.03):
+        row(f"lab's own parameters, v = 0.01, kappa = {k}", lambda t, k=k: (lab_theta(lab), (0.01, k)))
+    row("elbow fit (centred, equal, v and kappa by CV)", lambda t: elbow_fit(t, l1, g))
     # Bounds: the in-sample optimum of the model class (the held-out run in the fit).
-    for v in (0.01, 0.1):
+    for v in (0.01, 0.1, (0.02, 0.03)):
         theta = least_squares(samples, l1, g, v)
         m = np.mean([errors(theta, s, l1, g, v) for s in samples], 0)
         print(f"| {'bound: all runs in the fit, v = ' + str(v):<46} | {m[0]:.4f} | {m[1]:.4f} "
               f"| {1 - m[0] / lab_mean[0]:+6.1%} | {1 - m[1] / lab_mean[1]:+6.1%} |")
+    print("\nIn-sample centred RMS (shoulder, elbow), all runs, centred equal-run fit:")
+    for v in (0.01, 0.2, (0.02, 0.03)):
+        theta = elbow_fit(samples, l1, g, (coulomb_law(v),))[0]
+        e = np.mean([[np.std(y @ theta - s[f"tau{j + 1}"]) for j, y in enumerate(regressor(s, l1, g, v))]
+                     for s in samples], 0)
+        f = filtered_domain(runs, l1, g, v)
+        print(f"  (v, kappa) = {coulomb_law(v)}: README protocol {e[0]:.4f} {e[1]:.4f}; "
+              f"filtered regressor L(Y) {f[0]:.4f} {f[1]:.4f}")
 
 
 def main():
@@ -318,18 +384,18 @@ def main():
 
     plain = leave_one_run_out(samples, plain_fit, l1, g)
     ours = leave_one_run_out(samples, elbow_fit, l1, g)
-    print("\n| held-out run | lab shoulder | lab elbow | LS shoulder | LS elbow | fit shoulder | fit elbow | v |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("\n| held-out run | lab shoulder | lab elbow | LS shoulder | LS elbow | fit shoulder | fit elbow | v | kappa |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for p, lr, pl, ou in zip(paths, lab_rms, plain, ours):
         print(f"| {p.name.split('.')[0]} | {lr[0]:.4f} | {lr[1]:.4f} | {pl[0]:.4f} | {pl[1]:.4f} "
-              f"| {ou[0]:.4f} | {ou[1]:.4f} | {ou[2]} |")
+              f"| {ou[0]:.4f} | {ou[1]:.4f} | {ou[2]:g} | {ou[3]:g} |")
     lm, pm, om = (np.mean([r[:2] for r in x], 0) for x in (lab_rms, plain, ours))
-    print(f"| mean | {lm[0]:.4f} | {lm[1]:.4f} | {pm[0]:.4f} | {pm[1]:.4f} | {om[0]:.4f} | {om[1]:.4f} | |")
+    print(f"| mean | {lm[0]:.4f} | {lm[1]:.4f} | {pm[0]:.4f} | {pm[1]:.4f} | {om[0]:.4f} | {om[1]:.4f} | | |")
     print(f"| gain vs lab | | | {1 - pm[0] / lm[0]:.1%} | {1 - pm[1] / lm[1]:.1%} "
-          f"| {1 - om[0] / lm[0]:.1%} | {1 - om[1] / lm[1]:.1%} | |")
+          f"| {1 - om[0] / lm[0]:.1%} | {1 - om[1] / lm[1]:.1%} | | |")
 
     if args.research:
-        research(runs, samples, l1, g, lm)
+        research(runs, samples, l1, g, lm, lab)
 
     theta, v = elbow_fit(samples, l1, g)
     if args.json:
@@ -341,9 +407,10 @@ def main():
             "lab_theta_elbow_basis": to_elbow_basis(lab_theta(lab)).tolist(),
             "lab_rms": lab_rms, "lab_rms_pooled": pooled,
             "plain_holdout": plain, "fit_holdout": ours,
-            "fit_all": {"coulomb_speed": v, "theta_elbow_basis": to_elbow_basis(theta).tolist()},
+            "fit_all": {"coulomb_speed": v[0], "coulomb_time": v[1],
+                        "theta_elbow_basis": to_elbow_basis(theta).tolist()},
         }, indent=1) + "\n")
-    print("\nfit on all runs (v = %g):" % v)
+    print("\nfit on all runs (v = %g rad/s, kappa = %g s):" % v)
     for name, value in zip(NAMES, theta):
         print(f"  {name:<16} {value: .6g}")
 

@@ -38,8 +38,10 @@ whatever preprocessing a fit itself uses.
 The fit elbow ships (`elbow_fit`): the same preprocessing, each run's per-joint torque offset
 absorbed by centring the run (a current-sensor offset that differs between runs; it is not part
 of the arm), the runs weighted equally, rotor inertia and frictions bounded below by 0 (a valid arm),
-and the Coulomb rate scale v chosen by an inner
-leave-one-run-out cross-validation over `COULOMB_SPEEDS` x `COULOMB_TIMES` (v and kappa).
+and the Coulomb law (v, kappa) chosen by an inner leave-one-run-out cross-validation over
+`COULOMB_SPEEDS` x `COULOMB_TIMES`, among the laws whose fitted arm has well-posed forward
+dynamics (`well_posed`: M(q) - diag(c_i kappa / (pi v)) positive definite for every q; the
+best unconstrained laws, v = 0.01-0.02 with kappa = 0.03-0.04, make qdd non-unique near rest).
 `--research` prints the evidence for these choices (delays, filters, weights, friction laws).
 
 Exits non-zero if the regressor disagrees with the closed-form model.
@@ -232,10 +234,34 @@ def solve_runs(parts):
                                method="bvls", tol=1e-14).x
 
 
-def elbow_fit(samples, l1, g, laws=COULOMB_LAWS):
+def well_posed(theta, v, l1, gear=GEAR):
+    """True if the forward dynamics of the fitted arm has one solution qdd for every state:
+    q'' -> M(q) q'' + f(q', q'') is strictly monotone when M(q) - diag(c_i kappa / (pi v)) is
+    positive definite for every q, since |d f_i / d q''_i| <= c_i kappa / (pi v) (the atan's
+    slope x/(1+x^2) <= 1/2 times 2 c kappa / (pi w), w = v + kappa |q''| >= v). M11 - d1 is linear
+    and det is concave in cos q2, so cos q2 = +-1 decide. kappa = 0 is always well posed."""
+    v0, kappa = coulomb_law(v)
+    z, i2, m2r2, _, ir, _, _, c1, c2 = theta
+    n1, n2 = gear
+    d1, d2 = c1 * kappa / (np.pi * v0), c2 * kappa / (np.pi * v0)
+    for c in (-1.0, 1.0):
+        m11 = z + i2 + 2 * m2r2 * l1 * c + (n1**2 + 1) * ir - d1
+        m12 = i2 + m2r2 * l1 * c + n2 * ir
+        m22 = i2 + n2**2 * ir - d2
+        if m11 <= 0 or m22 <= 0 or m11 * m22 - m12**2 <= 0:
+            return False
+    return True
+
+
+def elbow_fit(samples, l1, g, laws=COULOMB_LAWS, require_well_posed=True):
     """Centred, equal-run least squares with the Coulomb law (v, kappa) chosen by inner
     leave-one-run-out CV over `laws` (the same as `least_squares(..., centre=True,
-    equal_runs=True)`, through normal equations). Returns theta and (v, kappa)."""
+    equal_runs=True)`, through normal equations), among the laws whose arm fitted to all of
+    `samples` is `well_posed` (unless `require_well_posed` is False). Returns theta and (v, kappa)."""
+    if require_well_posed:
+        laws = tuple(v for v in laws if well_posed(
+            solve_runs([normal_equations(s, l1, g, v) for s in samples]), v, l1))
+
     def cv_error(v):
         parts = [normal_equations(s, l1, g, v) for s in samples]
         errs = [parts[k][2](solve_runs(parts[:k] + parts[k + 1:])) for k in range(len(parts))]
@@ -333,11 +359,12 @@ def research(runs, samples, l1, g, lab_mean, lab):
     row("per-run torque offsets (centred runs)", lambda t: (least_squares(t, l1, g, 0.01, centre=True), 0.01))
     row("centred, equal runs, v = 0.1", lambda t: (least_squares(t, l1, g, 0.1, True, True), 0.1))
     row("previous fit (kappa = 0, v by inner CV)", lambda t: rate_only_fit(t, l1, g))
-    for k in COULOMB_TIMES[1:]:
-        row(f"centred, equal, v = 0.02, kappa = {k}", lambda t, k=k: elbow_fit(t, l1, g, ((0.02, k),)))
+    for v, k in [(0.02, k) for k in COULOMB_TIMES[1:]] + [(0.2, 0.02)]:
+        row(f"centred, equal, v = {v}, kappa = {k}", lambda t, v=v, k=k: elbow_fit(t, l1, g, ((v, k),), False))
     for k in (0.01, 0.02, 0.03):
         row(f"lab's own parameters, v = 0.01, kappa = {k}", lambda t, k=k: (lab_theta(lab), (0.01, k)))
-    row("elbow fit (centred, equal, v and kappa by CV)", lambda t: elbow_fit(t, l1, g))
+    row("v, kappa by CV, not required well posed", lambda t: elbow_fit(t, l1, g, require_well_posed=False))
+    row("elbow fit (v, kappa by CV among well-posed)", lambda t: elbow_fit(t, l1, g))
     # Bounds: the in-sample optimum of the model class (the held-out run in the fit).
     for v in (0.01, 0.1, (0.02, 0.03)):
         theta = least_squares(samples, l1, g, v)
@@ -346,7 +373,7 @@ def research(runs, samples, l1, g, lab_mean, lab):
               f"| {1 - m[0] / lab_mean[0]:+6.1%} | {1 - m[1] / lab_mean[1]:+6.1%} |")
     print("\nIn-sample centred RMS (shoulder, elbow), all runs, centred equal-run fit:")
     for v in (0.01, 0.2, (0.02, 0.03)):
-        theta = elbow_fit(samples, l1, g, (coulomb_law(v),))[0]
+        theta = elbow_fit(samples, l1, g, (coulomb_law(v),), False)[0]
         e = np.mean([[np.std(y @ theta - s[f"tau{j + 1}"]) for j, y in enumerate(regressor(s, l1, g, v))]
                      for s in samples], 0)
         f = filtered_domain(runs, l1, g, v)

@@ -19,6 +19,7 @@ fn truth() -> IdentifiedArm {
         friction: [0.004, 0.003],
         coulomb: [0.2, 0.15],
         coulomb_speed: 0.2,
+        coulomb_time: 0.0,
         rotor_inertia: [6e-5, 6e-5],
         gear_ratio: [6.0, -6.0],
     }

@@ -46,6 +46,7 @@ struct Extras {
     actuated: [bool; 2],
     coulomb: [f64; 2],
     coulomb_speed: f64,
+    coulomb_time: f64,
     rotor_inertia: [f64; 2],
     gear_ratio: [f64; 2],
 }
@@ -56,7 +57,8 @@ fn build(l1: Link, l2: Link, g: f64, x: &Extras) -> elbow::Result<Arm> {
         .with_torque_limits(x.torque_limit)?
         .with_actuated(x.actuated)?
         .with_coulomb(x.coulomb, x.coulomb_speed)?
-        .with_rotors(x.rotor_inertia, x.gear_ratio)
+        .with_rotors(x.rotor_inertia, x.gear_ratio)?
+        .with_coulomb_time(x.coulomb_time)
 }
 
 /// Parse an arm file's `text` with the CLI's own reader; `name` prefixes every message
@@ -154,7 +156,7 @@ impl PyArm {
     #[new]
     #[pyo3(signature = (link1=None, link2=None, gravity=9.81, friction=(0.0, 0.0), torque_limit=None,
                         actuated=(true, true), coulomb=(0.0, 0.0), coulomb_speed=Arm::DEFAULT_COULOMB_SPEED,
-                        rotor_inertia=(0.0, 0.0), gear_ratio=(1.0, 1.0)))]
+                        rotor_inertia=(0.0, 0.0), gear_ratio=(1.0, 1.0), coulomb_time=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         link1: Option<&Bound<'_, PyAny>>,
@@ -167,6 +169,7 @@ impl PyArm {
         coulomb_speed: f64,
         rotor_inertia: (f64, f64),
         gear_ratio: (f64, f64),
+        coulomb_time: f64,
     ) -> PyResult<PyArm> {
         let l1 = link_from_dict("link1", link1)?;
         let l2 = link_from_dict("link2", link2)?;
@@ -177,6 +180,7 @@ impl PyArm {
             actuated: [actuated.0, actuated.1],
             coulomb: pair(coulomb),
             coulomb_speed,
+            coulomb_time,
             rotor_inertia: pair(rotor_inertia),
             gear_ratio: pair(gear_ratio),
         };
@@ -267,6 +271,11 @@ impl PyArm {
     fn coulomb_speed(&self) -> f64 {
         self.inner.coulomb_speed()
     }
+    /// The Coulomb time κ (s) of `c (2/π) atan(q̇ / (coulomb_speed + κ |q̈|))`.
+    #[getter]
+    fn coulomb_time(&self) -> f64 {
+        self.inner.coulomb_time()
+    }
     /// Rotor inertias Ir (kg·m²).
     #[getter]
     fn rotor_inertia(&self) -> (f64, f64) {
@@ -319,6 +328,9 @@ impl PyArm {
             s += &format!("coulomb = {}\n", pair(a.coulomb()));
             s += &format!("coulomb_speed = {}\n", toml_float(a.coulomb_speed()));
         }
+        if a.coulomb_time() != 0.0 {
+            s += &format!("coulomb_time = {}\n", toml_float(a.coulomb_time()));
+        }
         if a.rotor_inertia() != [0.0, 0.0] || a.gear_ratio() != [1.0, 1.0] {
             s += &format!("rotor_inertia = {}\n", pair(a.rotor_inertia()));
             s += &format!("gear_ratio = {}\n", pair(a.gear_ratio()));
@@ -362,6 +374,9 @@ impl PyArm {
                 pair(a.coulomb()),
                 py_float_repr(a.coulomb_speed())
             );
+        }
+        if a.coulomb_time() != 0.0 {
+            extra += &format!(", coulomb_time={}", py_float_repr(a.coulomb_time()));
         }
         if a.rotor_inertia() != [0.0, 0.0] || a.gear_ratio() != [1.0, 1.0] {
             extra += &format!(

@@ -157,6 +157,7 @@ fn regressor<'py>(
         gravity: a.gravity(),
         gear: a.gear_ratio(),
         coulomb_speed: coulomb_speed.unwrap_or(a.coulomb_speed()),
+        coulomb_time: a.coulomb_time(),
     };
     if !(known.coulomb_speed.is_finite() && known.coulomb_speed > 0.0) {
         return Err(value_error(format!(

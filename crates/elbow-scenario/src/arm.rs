@@ -8,6 +8,7 @@
 //! actuated = [true, true] # optional: which joints have a motor ([false, true]: acrobot)
 //! coulomb = [0.0, 0.0]    # N m, optional Coulomb friction c (2/pi) atan(qd / coulomb_speed)
 //! coulomb_speed = 0.01    # rad/s, optional (default 0.01)
+//! coulomb_time = 0.0      # s, optional: the switch widens, atan(qd / (coulomb_speed + coulomb_time |qdd|))
 //! rotor_inertia = [0, 0]  # kg m^2, optional motor rotors (default none)
 //! gear_ratio = [1, 1]     # optional, signed (default [1, 1])
 //! [link1]
@@ -61,6 +62,8 @@ pub struct ArmSpec {
     pub coulomb: Option<Spanned<Pair>>,
     /// Coulomb speed scale `v` (rad/s), default 0.01.
     pub coulomb_speed: Option<Spanned<f64>>,
+    /// Coulomb time `κ` (s), default 0: `atan(q̇ / (v + κ |q̈|))`.
+    pub coulomb_time: Option<Spanned<f64>>,
     /// Rotor inertias (kg·m²).
     pub rotor_inertia: Option<Spanned<Pair>>,
     /// Gear ratios of the rotors (signed), default `[1, 1]`.
@@ -139,12 +142,17 @@ impl ArmSpec {
                     n.as_ref().map_or([1.0, 1.0], z2),
                 ),
             })
+            .and_then(|a| match &self.coulomb_time {
+                Some(k) => a.with_coulomb_time(z(k)),
+                None => Ok(a),
+            })
     }
 
     /// The library's error, at the line and column of the value it names where it names one.
     fn located(&self, name: &str, text: &str, e: &elbow::Error) -> Error {
         let span = match e {
             elbow::Error::InvalidParameter { field, .. } => self.span_of(field),
+            elbow::Error::IllPosedFriction { .. } => self.span_of("coulomb_time"),
             _ => None,
         };
         match span {
@@ -175,6 +183,7 @@ impl ArmSpec {
             _ if field.starts_with("torque_limit") => self.torque_limit.as_ref().map(|g| g.span()),
             _ if field == "actuated" => self.actuated.as_ref().map(|g| g.span()),
             _ if field == "coulomb_speed" => self.coulomb_speed.as_ref().map(|g| g.span()),
+            _ if field == "coulomb_time" => self.coulomb_time.as_ref().map(|g| g.span()),
             _ if field.starts_with("coulomb") => self.coulomb.as_ref().map(|g| g.span()),
             _ if field.starts_with("rotor_inertia") => {
                 self.rotor_inertia.as_ref().map(|g| g.span())
@@ -224,6 +233,12 @@ pub fn arm_table(arm: &Arm) -> toml::Table {
         t.insert(
             "coulomb_speed".into(),
             toml::Value::Float(arm.coulomb_speed()),
+        );
+    }
+    if arm.coulomb_time() != 0.0 {
+        t.insert(
+            "coulomb_time".into(),
+            toml::Value::Float(arm.coulomb_time()),
         );
     }
     if arm.rotor_inertia() != [0.0, 0.0] || arm.gear_ratio() != [1.0, 1.0] {

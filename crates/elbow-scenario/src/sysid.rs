@@ -224,7 +224,7 @@ fn leave_one_out(train: &[Samples], fit: &Fit) -> Result<Value> {
         .zip(train)
         .map(|((e, f), s)| {
             mean = [mean[0] + e[0] / held.len() as f64, mean[1] + e[1] / held.len() as f64];
-            json!({"run": s.name, "shoulder": e[0], "elbow": e[1], "coulomb_speed": f.known.coulomb_speed})
+            json!({"run": s.name, "shoulder": e[0], "elbow": e[1], "coulomb_speed": f.known.coulomb_speed, "coulomb_time": f.known.coulomb_time})
         })
         .collect();
     Ok(json!({"runs": rows, "mean": {"shoulder": mean[0], "elbow": mean[1]}}))
@@ -265,6 +265,8 @@ fn report_json(
         "fit": {
             "coulomb_speed": fit.known.coulomb_speed,
             "coulomb_speed_candidates": FitOptions::new(fit.model, fit.known).coulomb_speeds,
+            "coulomb_time": fit.known.coulomb_time,
+            "coulomb_time_candidates": FitOptions::new(fit.model, fit.known).coulomb_times,
             "centred_runs": true, "equal_runs": true,
             "condition_number": fit.condition,
             "singular_values": &fit.singular_values[..fit.model.parameters()],
@@ -275,7 +277,7 @@ fn report_json(
             "gravity": arm.gravity,
             "link1": {"mass": arm.mass[0], "length": arm.length[0], "com": arm.com[0], "joint_inertia": arm.joint_inertia[0]},
             "link2": {"mass": arm.mass[1], "length": arm.length[1], "com": arm.com[1], "joint_inertia": arm.joint_inertia[1]},
-            "friction": arm.friction, "coulomb": arm.coulomb, "coulomb_speed": arm.coulomb_speed,
+            "friction": arm.friction, "coulomb": arm.coulomb, "coulomb_speed": arm.coulomb_speed, "coulomb_time": arm.coulomb_time,
             "rotor_inertia": arm.rotor_inertia, "gear_ratio": arm.gear_ratio,
         },
         "choices": choices,
@@ -302,9 +304,10 @@ impl Identified {
         let f = |v: &Value| sig(v.as_f64().unwrap_or(f64::NAN));
         let text = |v: &Value| v.as_str().unwrap_or("").to_string();
         s += &format!(
-            "# model {}, Coulomb speed {} rad/s, condition number {}\n",
+            "# model {}, Coulomb speed {} rad/s, Coulomb time {} s, condition number {}\n",
             text(&report["model"]),
             fit["coulomb_speed"],
+            fit["coulomb_time"],
             f(&fit["condition_number"])
         );
         s += "# base parameters (value ± standard error):\n";
@@ -332,6 +335,9 @@ impl Identified {
         }
         let v2 = |v: [f64; 2]| format!("[{}, {}]", num(v[0]), num(v[1]));
         s += &format!("gravity = {}\nfriction = {}\ncoulomb = {}\ncoulomb_speed = {}\nrotor_inertia = {}\ngear_ratio = {}\n", num(arm.gravity), v2(arm.friction), v2(arm.coulomb), num(arm.coulomb_speed), v2(arm.rotor_inertia), v2(arm.gear_ratio));
+        if arm.coulomb_time != 0.0 {
+            s += &format!("coulomb_time = {}\n", num(arm.coulomb_time));
+        }
         if let Some(limit) = self.torque_limit {
             s += &format!("torque_limit = {}\n", v2(limit));
         }

@@ -29,6 +29,7 @@ const KNOWN: Known = Known {
     gravity: 9.81,
     gear: [6.0, -6.0],
     coulomb_speed: 0.01,
+    coulomb_time: 0.0,
 };
 
 fn main() {

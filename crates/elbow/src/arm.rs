@@ -13,7 +13,10 @@
 use crate::error::{Error, Result};
 use crate::linalg::Vec2;
 
+mod coulomb_time;
 mod presets;
+
+pub use coulomb_time::{check_well_posed, coulomb_time_slopes};
 
 /// How a link's moment of inertia (about the axis normal to the plane) is given.
 ///
@@ -168,6 +171,7 @@ pub struct Arm {
     actuated: [bool; 2],
     coulomb: Vec2,
     coulomb_speed: f64,
+    coulomb_time: f64,
     rotor_inertia: Vec2,
     gear_ratio: Vec2,
     pub(crate) k: Coefficients,
@@ -308,6 +312,7 @@ impl Arm {
             actuated: [true, true],
             coulomb: [0.0, 0.0],
             coulomb_speed: Self::DEFAULT_COULOMB_SPEED,
+            coulomb_time: 0.0,
             rotor_inertia: [0.0, 0.0],
             gear_ratio: [1.0, 1.0],
             k: Coefficients::ZERO,
@@ -367,6 +372,7 @@ impl Arm {
         self.coulomb = coulomb;
         self.coulomb_speed = speed;
         self.k = Coefficients::new(&self);
+        self.check_coulomb_time()?;
         Ok(self)
     }
 
@@ -403,6 +409,7 @@ impl Arm {
         self.gear_ratio = gear_ratio;
         self.k = Coefficients::new(&self);
         self.k.check_positive_definite(&self.link2)?;
+        self.check_coulomb_time()?;
         Ok(self)
     }
 

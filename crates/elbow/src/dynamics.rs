@@ -75,6 +75,32 @@ pub fn friction(arm: &Arm, qd: Vec2) -> Vec2 {
     ]
 }
 
+/// Joint friction torques `f(q̇, q̈)` (N·m) with the Coulomb switch widened by the
+/// acceleration ([`Arm::with_coulomb_time`]): `b_i q̇_i + c_i (2/π) atan(q̇_i / (v + κ |q̈_i|))`.
+/// With `κ = 0` (the default) it is [`friction`], which is also its value at `q̈ = 0`.
+#[inline]
+pub fn friction_at(arm: &Arm, qd: Vec2, qdd: Vec2) -> Vec2 {
+    let kappa = arm.coulomb_time();
+    if kappa == 0.0 {
+        return friction(arm, qd);
+    }
+    let (b, c, v) = (arm.friction(), arm.k.coulomb, arm.coulomb_speed());
+    let f = |i: usize| b[i] * qd[i] + c[i] * (qd[i] / (v + kappa * qdd[i].abs())).atan();
+    [f(0), f(1)]
+}
+
+/// `∂f_i/∂q̈_i = −c_i (2/π) κ sgn(q̈_i) x / ((1 + x²) w)`, `w = v + κ |q̈_i|`, `x = q̇_i / w`
+/// (kg·m²) of [`friction_at`]; 0 without a Coulomb time.
+fn friction_acceleration_slope(arm: &Arm, qd: Vec2, qdd: Vec2) -> Vec2 {
+    let (kappa, c, v) = (arm.coulomb_time(), arm.k.coulomb, arm.coulomb_speed());
+    let slope = |i: usize| {
+        let w = v + kappa * qdd[i].abs();
+        let x = qd[i] / w;
+        -c[i] * kappa * qdd[i].signum() * x / ((1.0 + x * x) * w)
+    };
+    [slope(0), slope(1)]
+}
+
 /// The slopes `∂F_i/∂q̇_i = b_i + c_i (2/π) / (v (1 + (q̇_i / v)²))` (N·m·s/rad) of
 /// [`friction`]; `F` is diagonal (each joint's friction depends on its own rate only).
 #[inline]
@@ -114,8 +140,47 @@ pub fn forward_dynamics(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Result<Vec2>
 /// [`forward_dynamics`] without the input checks, for inner loops that check the state
 /// themselves. Non-finite inputs give non-finite outputs; a validated arm never makes `M`
 /// singular (validation checks `det M > 0` at every `q2`).
+///
+/// With a Coulomb time `κ > 0` the friction depends on `q̈` too: `M q̈ + f(q̇, q̈) = τ − C q̇ − g`
+/// is solved by Newton's method from the `κ = 0` solution (unique: [`Arm::with_coulomb_time`]).
 #[inline]
 pub fn forward_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
+    if arm.coulomb_time() > 0.0 {
+        return forward_dynamics_widened(arm, q, qd, tau);
+    }
+    forward_dynamics_rate_law(arm, q, qd, tau)
+}
+
+/// Newton's method on `r(q̈) = M q̈ + C q̇ + g + f(q̇, q̈) − τ`, Jacobian `M + diag(∂f/∂q̈)`,
+/// from the rate-only solution, to a step below `1e-14 (1 + |q̈|)` (a few iterations: the
+/// friction's `q̈`-dependence is weak against `M`, which well-posedness guarantees).
+#[cold]
+#[inline(never)]
+fn forward_dynamics_widened(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
+    let mut a = forward_dynamics_rate_law(arm, q, qd, tau);
+    let m = mass_matrix(arm, q);
+    for _ in 0..50 {
+        let t = inverse_dynamics_unchecked(arm, q, qd, a);
+        let r = [t[0] - tau[0], t[1] - tau[1]];
+        let s = friction_acceleration_slope(arm, qd, a);
+        let (j11, j12, j22) = (m.0[0][0] + s[0], m.0[0][1], m.0[1][1] + s[1]);
+        let det = j11 * j22 - j12 * j12;
+        let step = [
+            (j22 * r[0] - j12 * r[1]) / det,
+            (j11 * r[1] - j12 * r[0]) / det,
+        ];
+        a = [a[0] - step[0], a[1] - step[1]];
+        let size = step[0].abs() + step[1].abs();
+        if size <= 1e-14 * (1.0 + a[0].abs() + a[1].abs()) || !size.is_finite() {
+            break;
+        }
+    }
+    a
+}
+
+/// [`forward_dynamics_unchecked`] with the rate-only friction `F(q̇)` (`κ = 0`).
+#[inline(always)]
+fn forward_dynamics_rate_law(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
     let k = &arm.k;
     let f = friction(arm, qd);
     let (s1, c1) = sin_cos(q[0]);
@@ -139,7 +204,8 @@ pub fn forward_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Ve
     ]
 }
 
-/// Inverse dynamics `τ = M q̈ + C q̇ + g + F(q̇)` (N·m), inputs checked.
+/// Inverse dynamics `τ = M q̈ + C q̇ + g + f(q̇, q̈)` (N·m), inputs checked ([`friction_at`];
+/// `F(q̇)` without a Coulomb time).
 pub fn inverse_dynamics(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Result<Vec2> {
     check_finite("q", q)?;
     check_finite("qd", qd)?;
@@ -152,6 +218,11 @@ pub fn inverse_dynamics(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Result<Vec2>
 pub fn inverse_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, qdd: Vec2) -> Vec2 {
     let m = mass_matrix(arm, q).mul_vec(qdd);
     let n = bias(arm, q, qd);
+    if arm.coulomb_time() > 0.0 {
+        // The bias holds F(q̇) = f(q̇, 0); the widened law replaces it.
+        let (f0, f) = (friction(arm, qd), friction_at(arm, qd, qdd));
+        return [m[0] + n[0] + f[0] - f0[0], m[1] + n[1] + f[1] - f0[1]];
+    }
     [m[0] + n[0], m[1] + n[1]]
 }
 

@@ -100,6 +100,19 @@ pub enum Error {
         /// Whether the system is the discrete-time one.
         discrete: bool,
     },
+    /// Coulomb friction that widens with the acceleration (`coulomb_time` κ > 0) so strongly
+    /// that `M(q) q̈ + f(q̇, q̈)` may have several `q̈`: `M(q) − diag(d)` must be positive
+    /// definite, `d_i = c_i κ / (π v)` (kg·m²).
+    IllPosedFriction {
+        /// Where it fails: `cos q2 = ±1`.
+        cos_q2: f64,
+        /// The condition that fails.
+        condition: &'static str,
+        /// Its left-hand side there (kg·m² or kg²·m⁴).
+        value: f64,
+        /// The bounds `d` of `|∂f_i/∂q̈_i|` (kg·m²).
+        slopes: Vec2,
+    },
     /// A Riccati solver did not converge, or its answer failed the residual or stability check.
     Riccati {
         /// `"continuous"` or `"discrete"`.
@@ -173,6 +186,18 @@ impl fmt::Display for Error {
                 iterations,
                 residual,
             } => write_riccati(f, equation, reason, *iterations, *residual),
+            Error::IllPosedFriction {
+                cos_q2,
+                condition,
+                value,
+                slopes,
+            } => write!(
+                f,
+                "coulomb_time: {condition} fails at cos q2 = {cos_q2} ({value:.6e}) with d = [{:.6e}, {:.6e}] kg m^2 \
+                 (d_i = coulomb_i coulomb_time / (pi coulomb_speed)): forward dynamics would not have one qdd; \
+                 lower coulomb_time or raise coulomb_speed",
+                slopes[0], slopes[1]
+            ),
         }
     }
 }

@@ -196,6 +196,7 @@ fn sysid_regressor_and_row_folding_allocate_nothing() {
         gravity: 9.81,
         gear: [6.0, -6.0],
         coulomb_speed: 0.01,
+        coulomb_time: 0.0,
     };
     let mut t = Triangle::new(P);
     allocations_in("sysid regressor and Givens folding", || {

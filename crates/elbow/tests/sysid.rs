@@ -42,6 +42,7 @@ fn lumpy_arm() -> IdentifiedArm {
         friction: [0.004, 0.002],
         coulomb: [0.25, 0.19],
         coulomb_speed: 0.05,
+        coulomb_time: 0.0,
         rotor_inertia: [6.3e-5, 6.3e-5],
         gear_ratio: [6.0, -6.0],
     }
@@ -72,6 +73,7 @@ fn regressor_equals_inverse_dynamics_of_elbow_arms() {
             friction: [0.1 * rng.next().abs(), 0.2 * rng.next().abs()],
             coulomb: [0.3 * rng.next().abs(), 0.2 * rng.next().abs()],
             coulomb_speed: 0.01 + 0.1 * rng.next().abs(),
+            coulomb_time: 0.0,
             rotor_inertia: [1e-4 * rng.next().abs(), 1e-4 * rng.next().abs()],
             gear_ratio: [6.0 * rng.next(), -6.0 * rng.next()],
         };
@@ -441,6 +443,7 @@ fn lab_arm() -> IdentifiedArm {
         friction: [p("b1"), p("b2")],
         coulomb: [p("cf1") * half_pi, p("cf2") * half_pi],
         coulomb_speed: 0.01,
+        coulomb_time: 0.0,
         rotor_inertia: [p("Ir"), p("Ir")],
         gear_ratio: [p("gr"), -p("gr")],
     }
@@ -469,6 +472,7 @@ fn dfki_runs_lab_model_and_held_out_fit_match_the_numpy_pipeline() {
     }
     let known = Known {
         coulomb_speed: 0.01,
+        coulomb_time: 0.0,
         ..lab.known()
     };
     let held = leave_one_run_out(&samples, &FitOptions::new(Model::Rotor, known)).unwrap();
@@ -479,6 +483,11 @@ fn dfki_runs_lab_model_and_held_out_fit_match_the_numpy_pipeline() {
             f.known.coulomb_speed,
             want[2].as_f64().unwrap(),
             "run {k}: chosen v"
+        );
+        assert_eq!(
+            f.known.coulomb_time,
+            want[3].as_f64().unwrap(),
+            "run {k}: chosen κ"
         );
         assert!(
             (e[0] - want[0].as_f64().unwrap()).abs() < 1e-7
@@ -491,9 +500,10 @@ fn dfki_runs_lab_model_and_held_out_fit_match_the_numpy_pipeline() {
             labm[j] += l[j] / held.len() as f64;
         }
     }
-    // The shipped fit beats the lab's own model on runs it never saw (docs/sysid.md's table).
+    // The shipped fit beats the lab's own model on runs it never saw by the 15 % at
+    // both joints (docs/sysid.md's table).
     assert!(
-        ours[0] < 0.88 * labm[0] && ours[1] < 0.85 * labm[1],
+        ours[0] < 0.85 * labm[0] && ours[1] < 0.85 * labm[1],
         "held-out {ours:?} vs lab {labm:?}"
     );
     // The regressor is heap-free per sample; one call per sample for the record.
@@ -562,6 +572,7 @@ mod excitation {
         let theta = arm.base_parameters();
         let mut s = Samples {
             name: "designed".into(),
+            time: vec![],
             q: vec![],
             qd: vec![],
             qdd: vec![],

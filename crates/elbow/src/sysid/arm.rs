@@ -34,6 +34,8 @@ pub struct IdentifiedArm {
     pub coulomb: [f64; 2],
     /// Coulomb rate scale `v` (rad/s).
     pub coulomb_speed: f64,
+    /// Coulomb time `κ` (s): the switch widens by `κ |q̈|`.
+    pub coulomb_time: f64,
     /// Rotor inertias `[Ir1, Ir2]` (kg·m²).
     pub rotor_inertia: [f64; 2],
     /// Gear ratios `[n1, n2]`.
@@ -61,6 +63,7 @@ impl BaseArm {
             gravity: self.gravity,
             gear: self.gear_ratio,
             coulomb_speed,
+            coulomb_time: 0.0,
         }
     }
 }
@@ -91,6 +94,7 @@ impl IdentifiedArm {
             gravity: self.gravity,
             gear: self.gear_ratio,
             coulomb_speed: self.coulomb_speed,
+            coulomb_time: self.coulomb_time,
         }
     }
 
@@ -109,7 +113,13 @@ impl IdentifiedArm {
     /// Check validity (module doc); the error names the first failing condition and value.
     pub fn validate(&self) -> Result<(), SysidError> {
         let bad = |reason: String| Err(SysidError::InvalidArm { reason });
-        let checks: [(&str, f64, bool, &str); 12] = [
+        let checks: [(&str, f64, bool, &str); 13] = [
+            (
+                "coulomb_time",
+                self.coulomb_time,
+                self.coulomb_time >= 0.0,
+                ">= 0",
+            ),
             ("link1.length", self.length[0], self.length[0] > 0.0, "> 0"),
             ("link2.length", self.length[1], self.length[1] > 0.0, "> 0"),
             ("gravity", self.gravity, self.gravity >= 0.0, ">= 0"),
@@ -166,7 +176,13 @@ impl IdentifiedArm {
                 ));
             }
         }
-        Ok(())
+        let d =
+            crate::arm::coulomb_time_slopes(self.coulomb, self.coulomb_speed, self.coulomb_time);
+        crate::arm::check_well_posed(&|c| self.mass_matrix(c), d).map_err(|e| {
+            SysidError::InvalidArm {
+                reason: e.to_string(),
+            }
+        })
     }
 
     /// The same arm as an [`crate::Arm`] (inertias about the joints, viscous and Coulomb
@@ -183,7 +199,8 @@ impl IdentifiedArm {
         crate::Arm::new(link(0), link(1), self.gravity)?
             .with_friction(self.friction)?
             .with_coulomb(self.coulomb, self.coulomb_speed)?
-            .with_rotors(self.rotor_inertia, self.gear_ratio)
+            .with_rotors(self.rotor_inertia, self.gear_ratio)?
+            .with_coulomb_time(self.coulomb_time)
     }
 
     /// An [`crate::Arm`]'s parameters in the identification's terms.
@@ -198,6 +215,7 @@ impl IdentifiedArm {
             friction: arm.friction(),
             coulomb: arm.coulomb(),
             coulomb_speed: arm.coulomb_speed(),
+            coulomb_time: arm.coulomb_time(),
             rotor_inertia: arm.rotor_inertia(),
             gear_ratio: arm.gear_ratio(),
         }
@@ -256,6 +274,7 @@ pub fn choose_arm(fit: &Fit, base: &BaseArm) -> Result<(IdentifiedArm, Vec<Strin
         friction: [pick(Model::Viscous, 4), pick(Model::Viscous, 5)],
         coulomb: [pick(Model::Coulomb, 6), pick(Model::Coulomb, 7)],
         coulomb_speed: fit.known.coulomb_speed,
+        coulomb_time: fit.known.coulomb_time,
         rotor_inertia: [ir1, ir2],
         gear_ratio: base.gear_ratio,
     };

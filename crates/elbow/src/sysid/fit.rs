@@ -1,6 +1,6 @@
 //! Least-squares identification of the base parameters from preprocessed runs.
 //!
-//! Each run is reduced once, for each candidate Coulomb rate scale `v`, to a [`Triangle`]
+//! Each run is reduced once, for each candidate Coulomb law `(v, κ)`, to a [`Triangle`]
 //! (its rows folded by Givens rotations); any subset of runs is then fitted by merging
 //! triangles, which makes leave-one-run-out cross-validation cheap. The fit:
 //! - centres each run per joint (a free torque offset per run and joint, by
@@ -8,8 +8,10 @@
 //!   0.1 N·m on DFKI's arm and are not part of the arm, so they must not bias it;
 //! - weights the runs equally (`1/√n` per row), as the held-out errors are averaged per run;
 //! - bounds frictions and rotor inertia below by 0 (a valid arm);
-//! - picks `v` among the candidates by leave-one-run-out cross-validation on the training
-//!   runs (with one candidate or one run, that candidate).
+//! - picks the law `(v, κ)` of `c (2/π) atan(q̇/(v + κ|q̈|))` among the candidates by
+//!   leave-one-run-out cross-validation on the training runs (with one candidate or one run,
+//!   the first), among those whose arm fitted to all training runs has well-posed forward
+//!   dynamics (`M(q) − diag(c_i κ/(π v))` positive definite: one `q̈` for every state).
 //!
 //! Errors are always reported uncentred on the samples as given (no offset is subtracted).
 
@@ -27,6 +29,8 @@ pub struct FitOptions {
     pub known: Known,
     /// Candidate Coulomb rate scales `v` (rad/s), chosen by cross-validation.
     pub coulomb_speeds: Vec<f64>,
+    /// Candidate Coulomb times `κ` (s), chosen with `v` (every pair is a candidate law).
+    pub coulomb_times: Vec<f64>,
     /// Remove each run's per-joint mean before fitting (per-run torque offsets).
     pub centre_runs: bool,
     /// Weight each run equally rather than each sample.
@@ -35,12 +39,14 @@ pub struct FitOptions {
 
 impl FitOptions {
     /// elbow's fit of `model` (centred runs, equal weights, `v` from
-    /// `[0.01, 0.02, 0.05, 0.1, 0.2, 0.5]` rad/s).
+    /// `[0.01, 0.02, 0.05, 0.1, 0.2, 0.5]` rad/s and `κ` from `[0, 0.01, … 0.05]` s, among the
+    /// laws whose fitted arm has well-posed forward dynamics).
     pub fn new(model: Model, known: Known) -> FitOptions {
         FitOptions {
             model,
             known,
             coulomb_speeds: vec![0.01, 0.02, 0.05, 0.1, 0.2, 0.5],
+            coulomb_times: vec![0.0, 0.01, 0.02, 0.03, 0.04, 0.05],
             centre_runs: true,
             equal_runs: true,
         }
@@ -50,6 +56,7 @@ impl FitOptions {
     pub fn plain(model: Model, known: Known) -> FitOptions {
         FitOptions {
             coulomb_speeds: vec![known.coulomb_speed],
+            coulomb_times: vec![known.coulomb_time],
             centre_runs: false,
             equal_runs: false,
             ..FitOptions::new(model, known)
@@ -130,25 +137,31 @@ pub fn run_triangle(samples: &Samples, known: &Known, opts: &FitOptions) -> Tria
     t
 }
 
-/// Runs reduced for every candidate `v`: `triangles[c][r]` is run `r` at candidate `c`.
+/// Runs reduced for every candidate law `(v, κ)`: `triangles[c][r]` is run `r` at candidate
+/// `c`.
 #[derive(Debug, Clone)]
 pub struct Reduced<'a> {
     runs: &'a [Samples],
     opts: FitOptions,
+    /// The candidate laws `(v, κ)`, `v` outermost (the order ties are broken in).
+    laws: Vec<(f64, f64)>,
     triangles: Vec<Vec<Triangle>>,
 }
 
 impl<'a> Reduced<'a> {
-    /// Reduce every run at every candidate `v`.
+    /// Reduce every run at every candidate law `(v, κ)`.
     ///
     /// Errors: [`SysidError::NoRuns`]; [`SysidError::Setting`] for a `v ≤ 0`.
     pub fn new(runs: &'a [Samples], opts: &FitOptions) -> Result<Reduced<'a>, SysidError> {
         if runs.is_empty() || runs.iter().all(|r| r.is_empty()) {
             return Err(SysidError::NoRuns);
         }
-        let mut speeds = opts.coulomb_speeds.clone();
+        let (mut speeds, mut times) = (opts.coulomb_speeds.clone(), opts.coulomb_times.clone());
         if speeds.is_empty() || opts.model < Model::Coulomb {
             speeds = vec![opts.known.coulomb_speed];
+        }
+        if times.is_empty() || opts.model < Model::Coulomb {
+            times = vec![opts.known.coulomb_time];
         }
         if let Some(&v) = speeds.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
             return Err(SysidError::Setting {
@@ -157,35 +170,72 @@ impl<'a> Reduced<'a> {
                 rule: "must be > 0 (rad/s)",
             });
         }
+        if let Some(&k) = times.iter().find(|k| !(**k >= 0.0 && k.is_finite())) {
+            return Err(SysidError::Setting {
+                name: "coulomb_time",
+                value: k,
+                rule: "must be >= 0 (s)",
+            });
+        }
+        let laws: Vec<(f64, f64)> = speeds
+            .iter()
+            .flat_map(|&v| times.iter().map(move |&k| (v, k)))
+            .collect();
         let opts = FitOptions {
             coulomb_speeds: speeds,
+            coulomb_times: times,
             ..opts.clone()
         };
-        let triangles = opts
-            .coulomb_speeds
-            .iter()
-            .map(|&v| {
-                let known = Known {
-                    coulomb_speed: v,
-                    ..opts.known
-                };
+        let mut reduced = Reduced {
+            runs,
+            opts,
+            laws,
+            triangles: Vec::new(),
+        };
+        reduced.triangles = (0..reduced.laws.len())
+            .map(|c| {
+                let known = reduced.known(c);
                 runs.iter()
-                    .map(|s| run_triangle(s, &known, &opts))
+                    .map(|s| run_triangle(s, &known, &reduced.opts))
                     .collect()
             })
             .collect();
-        Ok(Reduced {
-            runs,
-            opts,
-            triangles,
-        })
+        Ok(reduced)
     }
 
     fn known(&self, candidate: usize) -> Known {
+        let (v, kappa) = self.laws[candidate];
         Known {
-            coulomb_speed: self.opts.coulomb_speeds[candidate],
+            coulomb_speed: v,
+            coulomb_time: kappa,
             ..self.opts.known
         }
+    }
+
+    /// Whether the arm that law `candidate` fits to `runs` has well-posed forward dynamics
+    /// (`M(q) − diag(c_i κ/(π v))` positive definite; always for `κ = 0`).
+    fn well_posed(&self, candidate: usize, runs: &[usize]) -> bool {
+        let known = self.known(candidate);
+        if known.coulomb_time == 0.0 {
+            return true;
+        }
+        let Some((th, _, _)) = self.solve(candidate, runs) else {
+            return false;
+        };
+        let (l1, n2) = (known.l1, known.gear[1]);
+        let m = |c: f64| {
+            let m12 = th[1] + l1 * c * th[2] + n2 * th[8];
+            [
+                [th[0] + th[1] + 2.0 * l1 * c * th[2] + th[8], m12],
+                [m12, th[1] + n2 * n2 * th[8]],
+            ]
+        };
+        let d = crate::arm::coulomb_time_slopes(
+            [th[6], th[7]],
+            known.coulomb_speed,
+            known.coulomb_time,
+        );
+        crate::arm::check_well_posed(&m, d).is_ok()
     }
 
     fn merged(&self, candidate: usize, runs: &[usize]) -> Triangle {
@@ -226,9 +276,10 @@ impl<'a> Reduced<'a> {
     ///
     /// Errors: [`SysidError::Unidentifiable`] when the runs leave a parameter undetermined.
     pub fn fit(&self, runs: &[usize]) -> Result<Fit, SysidError> {
-        let candidates = self.opts.coulomb_speeds.len();
+        let candidates = self.laws.len();
         let best = if candidates > 1 && runs.len() > 1 {
             (0..candidates)
+                .filter(|&c| self.well_posed(c, runs))
                 .map(|c| (c, self.cross_validation(c, runs)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .map_or(0, |(c, _)| c)

@@ -2,7 +2,7 @@
 //! Coulomb friction and geared rotors (elbow's convention: q1 from +x, q2 relative).
 //!
 //! ```text
-//! τ = M(q) q̈ + C(q, q̇) q̇ + g(q) + b ∘ q̇ + c ∘ (2/π) atan(q̇ / v)
+//! τ = M(q) q̈ + C(q, q̇) q̇ + g(q) + b ∘ q̇ + c ∘ (2/π) atan(q̇ / (v + κ |q̈|))
 //! M11 = J1 + J2 + m2 l1² + 2 m2 l1 lc2 cos q2 + n1² Ir1 + Ir2
 //! M12 = J2 + m2 l1 lc2 cos q2 + n2 Ir2,      M22 = J2 + n2² Ir2
 //! g   = [(m1 lc1 + m2 l1) g cos q1 + m2 lc2 g cos(q1 + q2),  m2 lc2 g cos(q1 + q2)]
@@ -94,19 +94,22 @@ pub struct Known {
     pub gravity: f64,
     /// Gear ratios `[n1, n2]` (signed; DFKI's hardware `[6, −6]`).
     pub gear: [f64; 2],
-    /// Coulomb rate scale `v` (rad/s) of `c (2/π) atan(q̇ / v)`.
+    /// Coulomb rate scale `v` (rad/s) of `c (2/π) atan(q̇ / (v + κ |q̈|))`.
     pub coulomb_speed: f64,
+    /// Coulomb time `κ` (s, ≥ 0): the switch widens by `κ |q̈|` (0: the rate-only law).
+    pub coulomb_time: f64,
 }
 
 /// The regressor rows `[Y₁; Y₂]` (each of [`P`] columns) at one sample, in elbow's
 /// convention: `τ_j = Σ_k Y[j][k] θ_k`. Allocation-free.
 pub fn regressor(known: &Known, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [[f64; P]; 2] {
-    let (l1, g, [_, n2], v) = (known.l1, known.gravity, known.gear, known.coulomb_speed);
+    let (l1, g, [_, n2]) = (known.l1, known.gravity, known.gear);
+    let (v, kappa) = (known.coulomb_speed, known.coulomb_time);
     let (s2, c2) = q[1].sin_cos();
     let c1 = q[0].cos();
     let c12 = (q[0] + q[1]).cos();
     let [a1, a2] = qdd;
-    let coulomb = |w: f64| std::f64::consts::FRAC_2_PI * (w / v).atan();
+    let coulomb = |w: f64, a: f64| std::f64::consts::FRAC_2_PI * (w / (v + kappa * a.abs())).atan();
     [
         [
             a1,      // J1 + m2 l1² + n1² Ir1
@@ -115,7 +118,7 @@ pub fn regressor(known: &Known, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [[f
             g * c1, // m1 lc1 + m2 l1
             qd[0],  // b1
             0.0,
-            coulomb(qd[0]), // c1
+            coulomb(qd[0], a1), // c1
             0.0,
             a1 + n2 * a2, // Ir2
         ],
@@ -127,7 +130,7 @@ pub fn regressor(known: &Known, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [[f
             0.0,
             qd[1], // b2
             0.0,
-            coulomb(qd[1]), // c2
+            coulomb(qd[1], a2), // c2
             n2 * a1 + n2 * n2 * a2,
         ],
     ]

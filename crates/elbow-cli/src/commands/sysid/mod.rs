@@ -57,8 +57,8 @@ pub struct Args {
     /// Where the quantities are in the logs: `KEY=COLUMN,...` with keys t, q1, q2, qd1, qd2,
     /// tau1, tau2 (unmapped keys keep DFKI's or elbow's names; `tau1=0`: no torque column,
     /// for a passive joint).
-    #[arg(long, value_name = "MAP", value_parser = ColumnMap::parse)]
-    pub columns: Option<ColumnMap>,
+    #[arg(long, value_name = "MAP", value_parser = column_map)]
+    pub columns: Option<Box<ColumnMap>>,
     /// Draw measured against predicted torque and the residuals per run and joint into DIR.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
@@ -83,6 +83,11 @@ pub struct Args {
     /// design: optimiser iterations.
     #[arg(long, default_value_t = 3000)]
     pub iterations: usize,
+}
+
+/// `--columns`, boxed: a map is seven names, too large to sit in the command enum.
+fn column_map(s: &str) -> Result<Box<ColumnMap>, String> {
+    ColumnMap::parse(s).map(Box::new)
 }
 
 fn pair(s: &str) -> Result<[f64; 2], String> {
@@ -132,7 +137,7 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             }
         }),
         model: a.model.as_deref().and_then(Model::parse),
-        columns: a.columns.clone().unwrap_or_default(),
+        columns: a.columns.as_deref().cloned().unwrap_or_default(),
         gear: a.gear,
         leave_one_out: a.leave_one_out,
     };

@@ -84,6 +84,14 @@ impl Problem {
                 "duration / dt must give 1 to 100000 knots",
             );
         }
+        if arm.coulomb_time() > 0.0 {
+            // The exact step derivatives (crate::derivatives) have the rate-only friction.
+            return bad(
+                "coulomb_time",
+                arm.coulomb_time(),
+                "plans need the step's exact derivatives, which do not include coulomb_time: plan on the arm with coulomb_time = 0",
+            );
+        }
         if let Integrator::DormandPrince45(_) = integrator {
             return bad(
                 "integrator",

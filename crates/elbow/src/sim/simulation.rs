@@ -64,6 +64,16 @@ impl<'a> Simulation<'a> {
             initial,
         } = setup;
         config.validate()?;
+        if arm.coulomb_time() > 0.0
+            && matches!(config.integrator, crate::Integrator::SemiImplicitEuler)
+        {
+            // Its implicit friction is the rate-only law F(q̇_new): it would drop κ silently.
+            return Err(Error::InvalidSetting {
+                name: "integrator",
+                value: arm.coulomb_time(),
+                rule: "semi_implicit_euler takes the friction without its qdd-dependence: with coulomb_time > 0 use rk4, euler or dormand_prince",
+            });
+        }
         check_finite("initial q", initial.q)?;
         check_finite("initial qd", initial.qd)?;
         let rate = initial.qd[0].abs().max(initial.qd[1].abs());

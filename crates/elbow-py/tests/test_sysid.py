@@ -147,3 +147,20 @@ def test_identify_refuses_bad_input_as_the_cli_does(logs, cli, tmp_path):
         elbow.identify(logs[0], arm=elbow.Arm.from_file(acrobot))
     assert str(e.value) == cli.fail("sysid", logs[0], arm=acrobot)
     assert "is passive, but the run measures torque" in str(e.value)
+
+
+def test_an_arm_with_a_coulomb_time_round_trips_and_its_regressor_is_its_dynamics():
+    base = elbow.Arm.from_file(LAB_ARM)
+    with pytest.raises(ValueError, match="lower coulomb_time or raise coulomb_speed"):
+        elbow.Arm.from_toml("coulomb_time = 5.0\n" + base.to_toml())
+    arm = elbow.Arm(**{**TRUTH, "coulomb_speed": 0.2}, coulomb_time=0.02)
+    assert arm.coulomb_time == 0.02
+    assert elbow.Arm.from_toml(arm.to_toml()) == arm
+    rng = np.random.default_rng(3)
+    q, qd, qdd = (rng.uniform(-2, 2, (40, 2)) * s for s in (1, 1, 20))
+    tau = elbow.regressor(q, qd, qdd, arm=arm) @ theta_of(arm)
+    np.testing.assert_allclose(tau, elbow.inverse_dynamics(arm, q, qd, qdd), rtol=1e-12, atol=1e-12)
+    # The Coulomb column widens with |qdd|: (2/pi) atan(qd / (v + kappa |qdd|)).
+    y = elbow.regressor(q, qd, qdd, arm=arm)
+    np.testing.assert_allclose(y[:, 1, 7], 2 / np.pi * np.arctan(qd[:, 1] / (0.2 + 0.02 * np.abs(qdd[:, 1]))),
+                               rtol=1e-14)

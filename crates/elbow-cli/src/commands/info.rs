@@ -38,6 +38,7 @@ fn print_json(ctx: &Context) {
         "friction": arm.friction(),
         "coulomb": arm.coulomb(),
         "coulomb_speed": arm.coulomb_speed(),
+        "coulomb_time": arm.coulomb_time(),
         "rotor_inertia": arm.rotor_inertia(),
         "gear_ratio": arm.gear_ratio(),
         "warnings": warnings(arm),
@@ -72,6 +73,14 @@ fn print_parameters(arm: &elbow::Arm) {
             sig(c[0]),
             sig(c[1]),
             sig(arm.coulomb_speed())
+        );
+    }
+    if arm.coulomb_time() > 0.0 {
+        println!(
+            "coulomb switch widened by coulomb_time {} s: atan(qd / ({} + {} |qdd|))",
+            sig(arm.coulomb_time()),
+            sig(arm.coulomb_speed()),
+            sig(arm.coulomb_time())
         );
     }
     let (ir, n) = (arm.rotor_inertia(), arm.gear_ratio());

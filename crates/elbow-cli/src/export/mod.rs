@@ -73,6 +73,14 @@ pub fn limitations(arm: &Arm, format: Format) -> Vec<String> {
             arm.coulomb_speed()
         ));
     }
+    if arm.coulomb_time() > 0.0 {
+        out.push(format!(
+            "the Coulomb switch's widening with the acceleration (coulomb_time = {} s: atan(qd / (v + {} |qdd|))) \
+             cannot be expressed and is left out",
+            arm.coulomb_time(),
+            arm.coulomb_time()
+        ));
+    }
     let (ir, n) = (arm.rotor_inertia(), arm.gear_ratio());
     if ir != [0.0, 0.0] {
         out.push(match format {

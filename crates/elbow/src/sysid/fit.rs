@@ -192,14 +192,12 @@ impl<'a> Reduced<'a> {
             laws,
             triangles: Vec::new(),
         };
-        reduced.triangles = (0..reduced.laws.len())
-            .map(|c| {
-                let known = reduced.known(c);
-                runs.iter()
-                    .map(|s| run_triangle(s, &known, &reduced.opts))
-                    .collect()
-            })
-            .collect();
+        reduced.triangles = par_map(reduced.laws.len(), |c| {
+            let known = reduced.known(c);
+            runs.iter()
+                .map(|s| run_triangle(s, &known, &reduced.opts))
+                .collect()
+        });
         Ok(reduced)
     }
 
@@ -278,9 +276,13 @@ impl<'a> Reduced<'a> {
     pub fn fit(&self, runs: &[usize]) -> Result<Fit, SysidError> {
         let candidates = self.laws.len();
         let best = if candidates > 1 && runs.len() > 1 {
+            let scores = par_map(candidates, |c| {
+                self.well_posed(c, runs)
+                    .then(|| self.cross_validation(c, runs))
+            });
+            // The first law of least score (laws are ordered by v, then κ).
             (0..candidates)
-                .filter(|&c| self.well_posed(c, runs))
-                .map(|c| (c, self.cross_validation(c, runs)))
+                .filter_map(|c| scores[c].map(|e| (c, e)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .map_or(0, |(c, _)| c)
         } else {
@@ -331,6 +333,28 @@ impl<'a> Reduced<'a> {
             rows: t.rows,
         })
     }
+}
+
+/// `f(0), …, f(n − 1)` computed on the machine's cores (each value on its own, so the result
+/// does not depend on the number of threads).
+fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, n.max(1));
+    let chunk = n.div_ceil(threads).max(1);
+    let f = &f;
+    std::thread::scope(|scope| {
+        let parts: Vec<_> = (0..n)
+            .step_by(chunk)
+            .map(|start| {
+                scope.spawn(move || (start..(start + chunk).min(n)).map(f).collect::<Vec<T>>())
+            })
+            .collect();
+        parts
+            .into_iter()
+            .flat_map(|p| p.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
 }
 
 /// Fit every run given.

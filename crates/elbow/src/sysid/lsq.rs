@@ -46,7 +46,15 @@ impl Triangle {
                 continue;
             }
             let (rk, xk) = (self.r[k][k], row[k]);
-            let h = rk.hypot(xk);
+            // √(r² + x²) directly: `hypot`'s scaling costs more than the whole rotation here
+            // (and the fit folds ~3 M rows per law); it is the fallback where the squares
+            // would overflow or underflow.
+            let sq = (rk * rk + xk * xk).sqrt();
+            let h = if sq.is_finite() && sq > 1e-150 {
+                sq
+            } else {
+                rk.hypot(xk)
+            };
             let (c, s) = (rk / h, xk / h);
             for j in k..self.n {
                 let (u, v) = (self.r[k][j], row[j]);

@@ -23,83 +23,26 @@
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
 use elbow::integrate::Integrator;
 use elbow::lqr::{design, Weights};
-use elbow::plan::{solve, CostWeights, Options, Problem, Solution};
+use elbow::plan::{solve, CostWeights, HeightCost, Options, Problem, Solution};
 use elbow::realaigym::{score, state_from_elbow, Robot, Scores};
-use elbow::{Arm, Controller, Link, State};
+use elbow::{Arm, Controller, State};
 use std::f64::consts::FRAC_PI_2;
 
 const DT: f64 = 0.002;
 const STEPS: usize = 5000;
+/// The height term's threshold above the score's "up" height `0.9 (l1 + l2)` (m), and its
+/// Huber width (m).
+const HEIGHT_MARGIN: f64 = 0.01;
+const HEIGHT_WIDTH: f64 = 0.02;
 
-/// DFKI's identified arm in elbow's convention, with the protocol's settings. Until the
-/// `dfki-*` presets land, the equivalent consistent re-parametrisation of
-/// `crates/elbow/tests/dfki/mod.rs` (same equations of motion).
+/// DFKI's identified arm (the `dfki-*` presets: the protocol's motors, limit 6 N·m, no
+/// friction or rotors).
 fn dfki_arm(robot: &str) -> Arm {
-    let name = format!("dfki-{robot}");
-    if let Some(arm) = Arm::preset_named(&name) {
-        let act = if robot == "acrobot" {
-            [false, true]
-        } else {
-            [true, false]
-        };
-        return arm
-            .with_actuated(act)
-            .unwrap()
-            .with_torque_limits(Some([6.0, 6.0]))
-            .unwrap();
-    }
-    // (m, l, r, I_joint) from {robot}_model_parameters.yml.
-    let (p1, p2) = match robot {
-        "acrobot" => (
-            (0.6416937799349799, 0.2, 0.2, 0.02671076499939512),
-            (
-                0.563935954099688,
-                0.3,
-                0.3212669909674605,
-                0.053878129629650884,
-            ),
-        ),
-        _ => (
-            (0.5593806151425046, 0.3, 0.3, 0.053470810264216295),
-            (
-                0.6043459469186889,
-                0.2,
-                0.18377686083653508,
-                0.02392374528789766,
-            ),
-        ),
-    };
-    let (m1, l1, r1, j1): (f64, f64, f64, f64) = p1;
-    let (m2, l2, r2, j2): (f64, f64, f64, f64) = p2;
-    let mr2 = m2 * r2;
-    let m2n = m2.max(1.05 * mr2 * mr2 / j2).max(1.05 * mr2 / l2);
-    let dm = m2n - m2;
-    let r2n = mr2 / m2n;
-    let r1n = (m1 * r1 - dm * l1) / m1;
-    let j1n = j1 - dm * l1 * l1;
-    let link1 = Link {
-        mass: m1,
-        length: l1,
-        com: r1n,
-        inertia: elbow::Inertia::AboutCom(j1n - m1 * r1n * r1n),
-    };
-    let link2 = Link {
-        mass: m2n,
-        length: l2,
-        com: r2n,
-        inertia: elbow::Inertia::AboutCom(j2 - m2n * r2n * r2n),
-    };
-    let act = if robot == "acrobot" {
-        [false, true]
+    if robot == "acrobot" {
+        Arm::dfki_acrobot()
     } else {
-        [true, false]
-    };
-    Arm::new(link1, link2, 9.81)
-        .unwrap()
-        .with_actuated(act)
-        .unwrap()
-        .with_torque_limits(Some([6.0, 6.0]))
-        .unwrap()
+        Arm::dfki_pendubot()
+    }
 }
 
 /// The protocol's run: rows `(t_{k+1}, x_{k+1}, τ_k)` in DFKI's convention.
@@ -138,14 +81,105 @@ fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> Score
     score(Robot::from_name(robot).unwrap(), &t, &x, &u).unwrap()
 }
 
+/// One stage's plan: its problem and its solution (warm-started from `init`).
+fn plan_stage(arm: &Arm, stage: [f64; 6], init: Option<&[[f64; 2]]>) -> (Problem, Solution) {
+    let [horizon, tau_max, v, w, r, h] = stage;
+    let up = State::new([FRAC_PI_2, 0.0], [0.0, 0.0]);
+    let start = State::new([-FRAC_PI_2, 0.0], [0.0, 0.0]);
+    let cost = CostWeights {
+        state: [w, w, v, v],
+        torque: [r, r],
+        terminal: [1e4, 1e4, 1e3, 1e3],
+    };
+    let knots = (horizon / DT).round() as usize;
+    let plan_arm = arm
+        .clone()
+        .with_torque_limits(Some([tau_max, tau_max]))
+        .unwrap();
+    let mut problem = Problem::new(plan_arm, Integrator::Rk4, DT, knots, start, up, cost).unwrap();
+    if h > 0.0 {
+        let height = HeightCost {
+            weight: h,
+            height: 0.9 * arm.reach() + HEIGHT_MARGIN,
+            width: HEIGHT_WIDTH,
+        };
+        problem = problem.with_height_cost(height).unwrap();
+    }
+    // A longer horizon holds the previous plan's last torque (the solver pads it).
+    let stretched = init.map(|u| u[..u.len().min(knots)].to_vec());
+    let options = Options {
+        max_iterations: 500,
+        ..Options::default()
+    };
+    let plan = solve(&problem, stretched.as_deref(), &options).unwrap();
+    (problem, plan)
+}
+
+fn print_scores(s: &Scores) {
+    println!(
+        "  score {:.4}  success {} swingup {:.3} max_tau {:.3} energy {:.3} integ {:.3} tau_cost {:.3} smooth {:.4} vel {:.2}",
+        s.score, s.success, s.swingup_time, s.max_tau, s.energy, s.integ_tau, s.tau_cost, s.tau_smoothness, s.velocity_cost
+    );
+}
+
+/// A random local search over the last stage's `T:TAU_MAX:V:W:R:H`, each candidate planned
+/// warm-started from the best plan so far and scored by the protocol's run; prints each
+/// improvement.
+fn search(robot: &str, arm: &Arm, mut best: [f64; 6], mut plan: Solution, mut score: f64) {
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut normal = move || {
+        // Sum of 4 uniforms (xorshift64*), centred and scaled to unit variance.
+        let mut sum = 0.0;
+        for _ in 0..4 {
+            seed ^= seed >> 12;
+            seed ^= seed << 25;
+            seed ^= seed >> 27;
+            sum += (seed.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        (sum - 2.0) * 3f64.sqrt()
+    };
+    for _ in 0..SEARCH_TRIALS {
+        let mut c = best;
+        let i = ((normal().abs() * 1e6) as usize) % 6;
+        match i {
+            0 => c[0] = (c[0] + 0.05 * normal()).max(0.5),
+            1 => c[1] = (c[1] + 0.03 * normal()).clamp(0.5, 6.0),
+            _ => {
+                c[i] = if c[i] > 0.0 {
+                    c[i] * (0.3 * normal()).exp()
+                } else {
+                    0.01
+                }
+            }
+        }
+        let (problem, candidate) = plan_stage(arm, c, Some(&plan.torques));
+        let s = evaluate(robot, arm, &problem, &candidate);
+        if s.score > score {
+            score = s.score;
+            best = c;
+            plan = candidate;
+            println!("{}", c.map(|v| format!("{v:.4}")).join(":"));
+            print_scores(&s);
+        }
+    }
+}
+
+/// Candidates tried by `search`.
+const SEARCH_TRIALS: usize = 300;
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let searching = args.first().is_some_and(|a| a == "search");
+    if searching {
+        args.remove(0);
+    }
     let robot = args.first().map(String::as_str).unwrap_or("acrobot");
     let r: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(0.1);
-    // Stages `T:TAU_MAX:V[:W[:R]]` (W the running angle weight, default 0; R overrides the
-    // torque weight), each solve warm-started from the last (its torques cut, or
-    // padded with the last one, to the new horizon): continuation in the horizon, the plan's limit and the rate weight.
-    let stages: Vec<[f64; 5]> = args
+    // Stages `T:TAU_MAX:V[:W[:R[:H]]]` (W the running angle weight, default 0; R overrides
+    // the torque weight; H the height term's weight, default 0), each solve warm-started
+    // from the last (its torques cut, or padded with the last one, to the new horizon):
+    // continuation in the horizon, the plan's limit and the weights.
+    let stages: Vec<[f64; 6]> = args
         .get(2..)
         .unwrap_or(&[])
         .iter()
@@ -157,44 +191,28 @@ fn main() {
                 v[2],
                 v.get(3).copied().unwrap_or(0.0),
                 v.get(4).copied().unwrap_or(r),
+                v.get(5).copied().unwrap_or(0.0),
             ]
         })
         .collect();
     let arm = dfki_arm(robot);
-    let up = State::new([FRAC_PI_2, 0.0], [0.0, 0.0]);
-    let start = State::new([-FRAC_PI_2, 0.0], [0.0, 0.0]);
-    let mut init: Option<Vec<[f64; 2]>> = None;
-    for [horizon, tau_max, v, w, r] in stages {
-        let cost = CostWeights {
-            state: [w, w, v, v],
-            torque: [r, r],
-            terminal: [1e4, 1e4, 1e3, 1e3],
-        };
-        let knots = (horizon / DT).round() as usize;
-        let plan_arm = arm
-            .clone()
-            .with_torque_limits(Some([tau_max, tau_max]))
-            .unwrap();
-        let problem = Problem::new(plan_arm, Integrator::Rk4, DT, knots, start, up, cost).unwrap();
-        // A longer horizon holds the previous plan's last torque (the solver pads it).
-        let stretched = init.as_ref().map(|u| u[..u.len().min(knots)].to_vec());
+    let mut last: Option<([f64; 6], Solution, f64)> = None;
+    for stage in stages {
         let t0 = std::time::Instant::now();
-        let options = Options {
-            max_iterations: 500,
-            ..Options::default()
-        };
-        let plan = solve(&problem, stretched.as_deref(), &options).unwrap();
+        let init = last.as_ref().map(|(_, p, _)| p.torques.as_slice());
+        let (problem, plan) = plan_stage(&arm, stage, init);
         let solve_s = t0.elapsed().as_secs_f64();
         let s = evaluate(robot, &arm, &problem, &plan);
+        let [horizon, tau_max, v, w, r, h] = stage;
         println!(
-            "{robot} r={r} T={horizon} tau_max={tau_max} v={v} w={w}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
+            "{robot} r={r} T={horizon} tau_max={tau_max} v={v} w={w} h={h}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
             if plan.converged() { "converged" } else { "NOT converged" },
             plan.iterations, solve_s, plan.cost, plan.final_error
         );
-        println!(
-            "  score {:.4}  success {} swingup {:.3} max_tau {:.3} energy {:.3} integ {:.3} tau_cost {:.3} smooth {:.4} vel {:.2}",
-            s.score, s.success, s.swingup_time, s.max_tau, s.energy, s.integ_tau, s.tau_cost, s.tau_smoothness, s.velocity_cost
-        );
-        init = Some(plan.torques);
+        print_scores(&s);
+        last = Some((stage, plan, s.score));
+    }
+    if let (true, Some((stage, plan, score))) = (searching, last) {
+        search(robot, &arm, stage, plan, score);
     }
 }

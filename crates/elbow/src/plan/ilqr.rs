@@ -303,39 +303,30 @@ impl Solver {
         let n = problem.knots();
         let (lo, hi) = problem.bounds();
         let w = problem.cost();
-        let dt = problem.dt();
         let e = problem.error(&self.xs[n]);
         let mut vx: [f64; 4] = std::array::from_fn(|i| 2.0 * w.terminal[i] * e[i]);
         let mut vxx: Mat4 = diag4(std::array::from_fn(|i| 2.0 * w.terminal[i]));
         let (mut dv1, mut dv2) = (0.0, 0.0);
         for k in (0..n).rev() {
             let (a, b) = (&self.fx[k], &self.fu[k]);
-            let e = problem.error(&self.xs[k]);
             let u = self.us[k];
-            let lx: [f64; 4] = std::array::from_fn(|i| 2.0 * dt * w.state[i] * e[i]);
-            let lu = [2.0 * dt * w.torque[0] * u[0], 2.0 * dt * w.torque[1] * u[1]];
+            let l = problem.running_derivatives(&self.xs[k], u);
             let qx: [f64; 4] =
-                std::array::from_fn(|i| lx[i] + (0..4).map(|r| a[r][i] * vx[r]).sum::<f64>());
+                std::array::from_fn(|i| l.lx[i] + (0..4).map(|r| a[r][i] * vx[r]).sum::<f64>());
             let qu: Vec2 =
-                std::array::from_fn(|i| lu[i] + (0..4).map(|r| b[r][i] * vx[r]).sum::<f64>());
+                std::array::from_fn(|i| l.lu[i] + (0..4).map(|r| b[r][i] * vx[r]).sum::<f64>());
             let va = mat_mul(&vxx, a); // V_xx A (4×4)
             let vb = mat_mul(&vxx, b); // V_xx B (4×2)
             let mut qxx = tr_mul(a, &va);
             for i in 0..4 {
-                qxx[i][i] += 2.0 * dt * w.state[i];
+                for j in 0..4 {
+                    qxx[i][j] += l.lxx[i][j];
+                }
             }
             let qux: Mat2x4 = transpose_4x2(&tr_mul(&va, b)); // Bᵀ V_xx A
             let buu = tr_mul(b, &vb);
-            let quu = Mat2([
-                [
-                    buu[0][0] + 2.0 * dt * w.torque[0],
-                    0.5 * (buu[0][1] + buu[1][0]),
-                ],
-                [
-                    0.5 * (buu[0][1] + buu[1][0]),
-                    buu[1][1] + 2.0 * dt * w.torque[1],
-                ],
-            ]);
+            let off = 0.5 * (buu[0][1] + buu[1][0]);
+            let quu = Mat2([[buu[0][0] + l.luu[0], off], [off, buu[1][1] + l.luu[1]]]);
             let quu_reg = quu.add(&Mat2::diag(mu, mu));
             let box_lo = [lo[0] - u[0], lo[1] - u[1]];
             let box_hi = [hi[0] - u[0], hi[1] - u[1]];

@@ -8,6 +8,11 @@
 //! ```
 //! `Q = diag(state)`, `R = diag(torque)`, `Q_f = diag(final)`. The running cost is weighted by
 //! `dt` so that it approximates `∫ (eᵀ Q e + τᵀ R τ) dt` whatever the knot spacing.
+//!
+//! An optional height term ([`HeightCost`], [`Problem::with_height_cost`]) adds to the running
+//! cost `dt · w · ψ(h* − y(q))`, `y = l1 sin q1 + l2 sin(q1 + q2)` the tip's height (m) and
+//! `ψ` the Huber function of the deficit below `h*` (zero above it): a price per second on the
+//! tip being below `h*`, as a "time to swing up" criterion charges it.
 
 use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
@@ -30,6 +35,43 @@ pub struct CostWeights {
     pub terminal: [f64; 4],
 }
 
+/// A running price on the tip's height deficit below a threshold:
+/// `w · ψ(h* − y)`, `ψ(d) = 0` for `d ≤ 0`, `d²/(2δ)` for `0 < d < δ`, `d − δ/2` beyond.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeightCost {
+    /// The weight `w` (1/(m·s)), `≥ 0`.
+    pub weight: f64,
+    /// The threshold `h*` (m) above which the term is zero.
+    pub height: f64,
+    /// The Huber width `δ` (m), `> 0`: the deficit over which `ψ` turns from quadratic to linear.
+    pub width: f64,
+}
+
+impl HeightCost {
+    /// `(ψ(d), ψ'(d), ψ''(d))` of the deficit `d = h* − y` (m).
+    #[inline]
+    fn huber(&self, deficit: f64) -> (f64, f64, f64) {
+        let d = self.width;
+        if deficit <= 0.0 {
+            (0.0, 0.0, 0.0)
+        } else if deficit < d {
+            (0.5 * deficit * deficit / d, deficit / d, 1.0 / d)
+        } else {
+            (deficit - 0.5 * d, 1.0, 0.0)
+        }
+    }
+}
+
+/// The derivatives of one knot's running cost: `ℓ_x`, `ℓ_xx` (Gauss–Newton for the height
+/// term: its `∇²y` part, which can be indefinite, is left out), `ℓ_u` and the diagonal `ℓ_uu`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RunningDerivatives {
+    pub lx: [f64; 4],
+    pub lxx: [[f64; 4]; 4],
+    pub lu: Vec2,
+    pub luu: Vec2,
+}
+
 /// A validated problem (build it with [`Problem::new`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
@@ -42,6 +84,7 @@ pub struct Problem {
     cost: CostWeights,
     lower: Vec2,
     upper: Vec2,
+    height: Option<HeightCost>,
 }
 
 fn nonnegative(name: &'static str, v: &[f64]) -> Result<()> {
@@ -113,7 +156,31 @@ impl Problem {
             cost,
             lower,
             upper,
+            height: None,
         })
+    }
+
+    /// The problem with the height term `height` added to its running cost (module docs).
+    ///
+    /// Errors: [`Error::InvalidSetting`] for a negative or non-finite weight or threshold, or
+    /// a width not finite and > 0.
+    pub fn with_height_cost(mut self, height: HeightCost) -> Result<Problem> {
+        nonnegative("height.weight", &[height.weight])?;
+        check_finite("height.height", [height.height, 0.0])?;
+        if !(height.width.is_finite() && height.width > 0.0) {
+            return Err(Error::InvalidSetting {
+                name: "height.width",
+                value: height.width,
+                rule: "the Huber width must be finite and > 0 (m)",
+            });
+        }
+        self.height = Some(height);
+        Ok(self)
+    }
+
+    /// The height term, if any.
+    pub fn height_cost(&self) -> Option<&HeightCost> {
+        self.height.as_ref()
     }
 
     /// The arm (its limits and motors set the torque bounds).
@@ -167,7 +234,47 @@ impl Problem {
         let e = self.error(x);
         let (q, r) = (&self.cost.state, &self.cost.torque);
         let state: f64 = (0..4).map(|i| q[i] * e[i] * e[i]).sum();
-        self.dt * (state + r[0] * tau[0] * tau[0] + r[1] * tau[1] * tau[1])
+        let height = self.height.map_or(0.0, |h| {
+            h.weight * h.huber(h.height - self.tip_height(x).0).0
+        });
+        self.dt * (state + r[0] * tau[0] * tau[0] + r[1] * tau[1] * tau[1] + height)
+    }
+
+    /// The tip's height `y = l1 sin q1 + l2 sin(q1 + q2)` (m) and its gradient `∂y/∂q`.
+    #[inline]
+    fn tip_height(&self, x: &State) -> (f64, Vec2) {
+        let [l1, l2] = self.arm.lengths();
+        let (s1, c1) = x.q[0].sin_cos();
+        let (s12, c12) = (x.q[0] + x.q[1]).sin_cos();
+        (l1 * s1 + l2 * s12, [l1 * c1 + l2 * c12, l2 * c12])
+    }
+
+    /// `ℓ_x, ℓ_xx, ℓ_u, ℓ_uu` of [`Problem::running_cost`] at `(x, τ)`.
+    #[inline]
+    pub(crate) fn running_derivatives(&self, x: &State, tau: Vec2) -> RunningDerivatives {
+        let e = self.error(x);
+        let (q, r, dt) = (&self.cost.state, &self.cost.torque, self.dt);
+        let mut lx: [f64; 4] = std::array::from_fn(|i| 2.0 * dt * q[i] * e[i]);
+        let mut lxx = [[0.0; 4]; 4];
+        for i in 0..4 {
+            lxx[i][i] = 2.0 * dt * q[i];
+        }
+        if let Some(h) = self.height {
+            let (y, dy) = self.tip_height(x);
+            let (_, d1, d2) = h.huber(h.height - y);
+            for i in 0..2 {
+                lx[i] -= dt * h.weight * d1 * dy[i];
+                for j in 0..2 {
+                    lxx[i][j] += dt * h.weight * d2 * dy[i] * dy[j];
+                }
+            }
+        }
+        RunningDerivatives {
+            lx,
+            lxx,
+            lu: [2.0 * dt * r[0] * tau[0], 2.0 * dt * r[1] * tau[1]],
+            luu: [2.0 * dt * r[0], 2.0 * dt * r[1]],
+        }
     }
 
     /// The final cost `e_Nᵀ Q_f e_N`.
@@ -196,4 +303,57 @@ fn bounds(arm: &Arm) -> (Vec2, Vec2) {
         if act[1] { limit[1] } else { 0.0 },
     ];
     ([-hi[0], -hi[1]], hi)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// `ℓ_x` and `ℓ_u` against central differences of the running cost, with the height
+    /// term in each of its three pieces (above the threshold, quadratic, linear).
+    #[test]
+    fn running_gradient_matches_central_differences() {
+        let arm = Arm::dfki_pendubot();
+        let cost = CostWeights {
+            state: [0.5, 0.7, 0.01, 0.02],
+            torque: [0.3, 0.3],
+            terminal: [1e3; 4],
+        };
+        let up = State::new([std::f64::consts::FRAC_PI_2, 0.0], [0.0; 2]);
+        let problem = Problem::new(arm, Integrator::Rk4, 0.002, 10, up, up, cost)
+            .unwrap()
+            .with_height_cost(HeightCost {
+                weight: 3.0,
+                height: 0.46,
+                width: 0.02,
+            })
+            .unwrap();
+        // Tip heights about 0.50 (above), 0.445 (quadratic) and -0.17 (linear).
+        for q in [[1.5, 0.1], [1.0, 0.3], [-1.0, 0.4]] {
+            let x = State::new(q, [1.3, -0.8]);
+            let tau = [0.7, 0.0];
+            let d = problem.running_derivatives(&x, tau);
+            let h = 1e-6;
+            let mut xa = x.to_array();
+            for i in 0..4 {
+                let v = xa[i];
+                xa[i] = v + h;
+                let up = problem.running_cost(&State::from_array(xa), tau);
+                xa[i] = v - h;
+                let down = problem.running_cost(&State::from_array(xa), tau);
+                xa[i] = v;
+                let fd = (up - down) / (2.0 * h);
+                assert!(
+                    (d.lx[i] - fd).abs() < 1e-8,
+                    "l_x[{i}] {} vs {fd} at {q:?}",
+                    d.lx[i]
+                );
+            }
+            let fd_u = (problem.running_cost(&x, [tau[0] + h, 0.0])
+                - problem.running_cost(&x, [tau[0] - h, 0.0]))
+                / (2.0 * h);
+            assert!((d.lu[0] - fd_u).abs() < 1e-8);
+        }
+    }
 }

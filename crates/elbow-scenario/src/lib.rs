@@ -9,6 +9,7 @@
 //!   and human summary, Python's `summary`, a sweep row.
 //! - [`output`]: files written whole or not at all (temporary + rename), locks, the output
 //!   folder's manifest.
+//! - [`realaigym`]: a run in the RealAIGym leaderboard's format and its score.
 //! - [`source`]: where input files come from ([`Source`]: the file system with its size
 //!   limit, or texts in memory); nothing here reads a file behind the caller's back.
 //! - [`error`]: one [`Error`] with an [`ErrorKind`]; front ends map kinds to exit codes or
@@ -18,6 +19,7 @@
 pub mod arm;
 pub mod error;
 pub mod output;
+pub mod realaigym;
 pub mod report;
 pub mod scenario;
 pub mod source;

@@ -162,6 +162,37 @@ pub struct BalanceReport {
     pub held_from: Option<f64>,
 }
 
+/// `summary.json`'s `mpc`: the solve times of an on-line optimiser against its period.
+#[derive(Debug, Clone, Serialize)]
+pub struct MpcReport {
+    /// Solves so far (the first, cold one included).
+    pub solves: usize,
+    /// The period each solve has (s): the re-plan period.
+    pub control_period_s: f64,
+    /// The longest solve (s).
+    pub worst_solve_s: f64,
+    /// The mean solve (s).
+    pub mean_solve_s: f64,
+    /// `worst_solve_s / control_period_s`: below 1 is faster than real time.
+    pub worst_real_time_factor: f64,
+    /// `mean_solve_s / control_period_s`.
+    pub mean_real_time_factor: f64,
+}
+
+impl MpcReport {
+    /// The report of solve times `t` against `period` (s).
+    pub fn of(t: &elbow::control::mpc::SolveTiming, period: f64) -> MpcReport {
+        MpcReport {
+            solves: t.solves,
+            control_period_s: period,
+            worst_solve_s: t.worst_s,
+            mean_solve_s: t.mean_s(),
+            worst_real_time_factor: t.worst_s / period,
+            mean_real_time_factor: t.mean_s() / period,
+        }
+    }
+}
+
 /// Everything a run reports (the shape of `summary.json`, a contract: docs/cli.md).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
@@ -200,6 +231,14 @@ pub struct RunReport {
     pub switched_at: Option<f64>,
     /// For regulators about an equilibrium; `null` otherwise.
     pub balance: Option<BalanceReport>,
+    /// For an on-line optimiser (`mpc`): its solve times against the control period;
+    /// absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mpc: Option<MpcReport>,
+    /// For a scenario with `[output] realaigym`: the leaderboard's score of the run and its
+    /// criteria (the shape of `elbow score --json`); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realaigym: Option<crate::realaigym::RealaigymReport>,
     /// Wall time of the run (s).
     pub run_time_s: f64,
     /// Peak resident memory of the process (MB), where the system tells it.
@@ -263,13 +302,16 @@ impl Scenario {
 impl RunReport {
     /// The report of `run` of scenario `sc`, which took `run_time` seconds of wall time.
     pub fn new(sc: &Scenario, run: &Run, run_time: f64, units: Units) -> RunReport {
-        RunReport::of(
+        let mut report = RunReport::of(
             &sc.facts(),
             &run.summary,
             Some(&run.outcome),
             run_time,
             units,
-        )
+        );
+        let timing = sc.controller.solve_timing();
+        report.mpc = timing.map(|(t, period)| MpcReport::of(&t, period));
+        report
     }
 
     /// The report of a run with set-up `f`, summary `s` and `outcome` (`None`: still
@@ -312,6 +354,8 @@ impl RunReport {
                 reached_at: b.reached_at,
                 held_from: b.held_from,
             }),
+            mpc: None,
+            realaigym: None,
             run_time_s: run_time,
             peak_memory_mb: None,
         }

@@ -126,7 +126,7 @@ fn print_scores(s: &Scores) {
 /// warm-started from the best plan so far and scored by the protocol's run; prints each
 /// improvement.
 fn search(robot: &str, arm: &Arm, mut best: [f64; 6], mut plan: Solution, mut score: f64) {
-    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut seed: u64 = std::env::var("SEED").map_or(0x9E37_79B9_7F4A_7C15, |s| s.parse().unwrap());
     let mut normal = move || {
         // Sum of 4 uniforms (xorshift64*), centred and scaled to unit variance.
         let mut sum = 0.0;
@@ -165,7 +165,7 @@ fn search(robot: &str, arm: &Arm, mut best: [f64; 6], mut plan: Solution, mut sc
 }
 
 /// Candidates tried by `search`.
-const SEARCH_TRIALS: usize = 300;
+const SEARCH_TRIALS: usize = 1000;
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
@@ -197,9 +197,25 @@ fn main() {
         .collect();
     let arm = dfki_arm(robot);
     let mut last: Option<([f64; 6], Solution, f64)> = None;
+    // INIT="A,T1": the first stage starts from −A N·m for T1 s, then +A (a back-swing).
+    let back_swing: Option<Vec<[f64; 2]>> = std::env::var("INIT").ok().map(|v| {
+        let p: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
+        let k1 = (p[1] / DT).round() as usize;
+        let act = usize::from(robot == "acrobot");
+        (0..5000)
+            .map(|k| {
+                let mut u = [0.0; 2];
+                u[act] = if k < k1 { -p[0] } else { p[0] };
+                u
+            })
+            .collect()
+    });
     for stage in stages {
         let t0 = std::time::Instant::now();
-        let init = last.as_ref().map(|(_, p, _)| p.torques.as_slice());
+        let init = last
+            .as_ref()
+            .map(|(_, p, _)| p.torques.as_slice())
+            .or(back_swing.as_deref());
         let (problem, plan) = plan_stage(&arm, stage, init);
         let solve_s = t0.elapsed().as_secs_f64();
         let s = evaluate(robot, &arm, &problem, &plan);

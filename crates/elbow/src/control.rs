@@ -68,6 +68,12 @@ pub trait Controller {
     fn equilibrium(&self) -> Option<Vec2> {
         None
     }
+
+    /// For a controller that solves an optimisation on line (MPC): its solve times so far
+    /// and the period (s) it has for each solve; the real-time factor is solve time / period.
+    fn solve_timing(&self) -> Option<(mpc::SolveTiming, f64)> {
+        None
+    }
 }
 
 /// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
@@ -93,6 +99,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     }
     fn equilibrium(&self) -> Option<Vec2> {
         (**self).equilibrium()
+    }
+    fn solve_timing(&self) -> Option<(mpc::SolveTiming, f64)> {
+        (**self).solve_timing()
     }
 }
 

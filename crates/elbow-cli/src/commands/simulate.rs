@@ -11,6 +11,7 @@ use crate::context::Context;
 use crate::error::{CliError, CliResult};
 use elbow::sim::{Outcome, Recorder, RunOptions, Sample, Simulation};
 use elbow_scenario::output::{OutFile, OutputDir};
+use elbow_scenario::realaigym::Rows;
 use elbow_scenario::report::RunReport;
 use elbow_scenario::scenario::{self, Inputs, Scenario};
 use elbow_scenario::source::read_text;
@@ -156,12 +157,17 @@ impl Recorder for CsvRecorder<'_> {
 struct Tee<'a> {
     csv: CsvRecorder<'a>,
     thinned: Thinned,
+    /// Every step in the RealAIGym leaderboard's convention, for `[output] realaigym`.
+    leaderboard: Option<Rows>,
 }
 
 impl Recorder for Tee<'_> {
     fn record(&mut self, s: &Sample) {
         self.csv.record(s);
         self.thinned.record(s);
+        if let Some(rows) = self.leaderboard.as_mut() {
+            rows.record(s);
+        }
     }
 }
 
@@ -169,11 +175,12 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let (label, mut sc) = load(ctx, a.scenario.as_deref())?;
     limit_rows(&label, &mut sc, a)?;
     let spring = sc.controller_kind.is_spring();
+    let leaderboard = sc.realaigym.is_some();
     let stop = crate::signals::stop_flag();
     let mut sim = start(&label, &mut sc)?;
     // Only now, with everything valid, touch the file system.
     let mut out = OutputDir::claim(&a.out)?;
-    let recorded = record(&mut sim, &mut out, spring, !a.quiet, stop)?;
+    let recorded = record(&mut sim, &mut out, spring, leaderboard, !a.quiet, stop)?;
     drop(sim);
     let (report, pictures) = write_outputs(ctx, a, &sc, &recorded, out)?;
     print_report(ctx, a, &sc, &report, pictures);
@@ -235,6 +242,7 @@ struct Recorded {
     csv_index: usize,
     kept: Vec<Sample>,
     run_time: f64,
+    leaderboard: Option<Rows>,
 }
 
 /// Run the simulation, streaming `timeseries.csv` into `out` (with a progress bar on a
@@ -243,6 +251,7 @@ fn record(
     sim: &mut Simulation<'_>,
     out: &mut OutputDir,
     spring: bool,
+    leaderboard: bool,
     progress_bar: bool,
     stop: &'static std::sync::atomic::AtomicBool,
 ) -> CliResult<Recorded> {
@@ -278,6 +287,7 @@ fn record(
             refs,
         },
         thinned: Thinned::new(),
+        leaderboard: leaderboard.then(Rows::default),
     };
     let run = sim.run(
         &mut tee,
@@ -287,6 +297,7 @@ fn record(
         },
     );
     let kept = tee.thinned.into_samples();
+    let leaderboard = tee.leaderboard.take();
     let run_time = started.elapsed().as_secs_f64();
     if show_progress {
         let _ = writeln!(std::io::stderr());
@@ -298,6 +309,7 @@ fn record(
         csv_index,
         kept,
         run_time,
+        leaderboard,
     })
 }
 
@@ -337,6 +349,10 @@ fn write_outputs(
     };
     let mut report = RunReport::new(sc, &r.run, r.run_time, units);
     report.peak_memory_mb = peak_memory_mb();
+    if let (Some(rows), Some(robot)) = (&r.leaderboard, sc.realaigym) {
+        out.put("sim_swingup.csv", rows.csv().as_bytes())?;
+        report.realaigym = rows.score(robot);
+    }
     out.put("summary.json", report.summary_json().as_bytes())?;
     out.commit()?;
     Ok((report, pictures))

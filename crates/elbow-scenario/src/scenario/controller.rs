@@ -4,6 +4,7 @@
 
 use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
 use super::trajectory;
+use super::optimal;
 use super::underactuated;
 use crate::error::{Error, Result};
 use elbow::control::{
@@ -58,6 +59,10 @@ pub enum ControllerKind {
     Lqr,
     /// `swing_up`: energy pumping, then an LQR.
     SwingUp,
+    /// `tvlqr`: a plan followed with time-varying LQR gains, then an LQR.
+    Tvlqr,
+    /// `mpc`: receding-horizon iLQR.
+    Mpc,
 }
 
 impl ControllerKind {
@@ -73,6 +78,8 @@ impl ControllerKind {
             ControllerKind::Force => "force",
             ControllerKind::Lqr => "lqr",
             ControllerKind::SwingUp => "swing_up",
+            ControllerKind::Tvlqr => "tvlqr",
+            ControllerKind::Mpc => "mpc",
         }
     }
 
@@ -152,6 +159,18 @@ pub const KINDS: &[Kind] = &[
         required: &[],
         build: underactuated::swing_up,
     },
+    Kind {
+        kind: ControllerKind::Tvlqr,
+        keys: optimal::TVLQR_KEYS,
+        required: &["plan"],
+        build: optimal::tvlqr,
+    },
+    Kind {
+        kind: ControllerKind::Mpc,
+        keys: optimal::MPC_KEYS,
+        required: &["horizon", "plan_dt"],
+        build: optimal::mpc,
+    },
 ];
 
 /// The `[controller]` table of one scenario, with the arm it drives.
@@ -165,6 +184,8 @@ pub struct Params<'a> {
     pub arm: &'a Arm,
     /// The scenario's control period (s), if the controller is sampled.
     pub control_period: Option<f64>,
+    /// The `[initial]` state, when the file gives one (a plan starts there).
+    pub initial: Option<State>,
 }
 
 impl Params<'_> {
@@ -219,6 +240,7 @@ pub fn build(
     trajectory: Option<&Spanned<TrajectorySpec>>,
     arm: &Arm,
     control_period: Option<f64>,
+    initial: Option<State>,
 ) -> Result<(Built, ControllerKind)> {
     let kind = kind_of(loc, table)?;
     check_keys(loc, table, kind)?;
@@ -230,6 +252,7 @@ pub fn build(
         trajectory,
         arm,
         control_period,
+        initial,
     };
     Ok(((kind.build)(&params)?, kind.kind))
 }

@@ -6,6 +6,7 @@
 //! [`controller`] holds the table of controller kinds, [`trajectory`] the reference paths.
 
 mod controller;
+mod optimal;
 mod spec;
 mod trajectory;
 mod underactuated;
@@ -47,6 +48,9 @@ pub struct Scenario {
     pub force_command: Option<Vec2>,
     /// The equilibrium an `lqr` or `swing_up` controller balances about (rad, relative `q2`).
     pub equilibrium: Option<Vec2>,
+    /// `[output] realaigym`: the run is also written and scored in the RealAIGym
+    /// leaderboard's format ([`crate::realaigym`]).
+    pub realaigym: Option<elbow::realaigym::Robot>,
 }
 
 impl Scenario {
@@ -268,15 +272,24 @@ fn build(
         ..*loc
     };
     let config = settings::config(loc, &s)?;
+    // The [initial] table's state, when there is one (a plan starts there).
+    let given = match &s.initial {
+        Some(_) => Some(initial_state(loc, &s, &arm, None)?),
+        None => None,
+    };
     let (built, kind) = match &s.controller {
         None => (
             controller::Built::of(elbow::control::Passive)?,
             ControllerKind::None,
         ),
-        Some(c) => controller::build(loc, c, trajectory, &arm, config.control_period)?,
+        Some(c) => controller::build(loc, c, trajectory, &arm, config.control_period, given)?,
     };
-    let initial = initial_state(loc, &s, &arm, built.start)?;
+    let initial = match given {
+        Some(x) => x,
+        None => initial_state(loc, &s, &arm, built.start)?,
+    };
     let wall = wall(loc, &s)?;
+    let realaigym = realaigym(loc, &s)?;
     Ok(Scenario {
         name: s.name.unwrap_or_else(|| "scenario".into()),
         description: s.description,
@@ -288,7 +301,35 @@ fn build(
         wall,
         force_command: built.force_command,
         equilibrium: built.equilibrium,
+        realaigym,
     })
+}
+
+/// `[output] realaigym = "acrobot" | "pendubot"`; every step must be recorded (its rows are
+/// the steps).
+fn realaigym(loc: &Locator, s: &ScenarioSpec<()>) -> Result<Option<elbow::realaigym::Robot>> {
+    let Some(o) = &s.output else {
+        return Ok(None);
+    };
+    let Some(name) = &o.realaigym else {
+        return Ok(None);
+    };
+    let Some(robot) = elbow::realaigym::Robot::from_name(name.get_ref()) else {
+        return loc.at(
+            name.span(),
+            format!(
+                "output.realaigym = \"{}\": use \"acrobot\" or \"pendubot\"",
+                name.get_ref()
+            ),
+        );
+    };
+    if let Some(r) = o.record_every.as_ref().filter(|r| *r.get_ref() != 1) {
+        return loc.at(
+            r.span(),
+            "output.realaigym needs every step as a row: remove record_every",
+        );
+    }
+    Ok(Some(robot))
 }
 
 /// Radians per unit of the file's angles: 1 unless `angles = "deg"`.

@@ -49,6 +49,8 @@ pub struct WallSpec {
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
     pub record_every: Option<Spanned<i64>>,
+    /// `"acrobot"` or `"pendubot"`: also write the run in the RealAIGym leaderboard's format.
+    pub realaigym: Option<Spanned<String>>,
 }
 
 /// The `[controller]` table as written: every key with its value and position. Which keys a

@@ -31,7 +31,7 @@ pub const LQR_KEYS: &[&str] = &["q", "r", "at"];
 pub const SWING_UP_KEYS: &[&str] = &["q", "r", "at", "k_e", "k_p", "k_d", "threshold"];
 
 /// One or more finite numbers: `x` or `[x, y, …]`.
-fn numbers(p: &Params, key: &str) -> Result<Option<Vec<f64>>> {
+pub(super) fn numbers(p: &Params, key: &str) -> Result<Option<Vec<f64>>> {
     let Some(v) = p.get(key) else {
         return Ok(None);
     };

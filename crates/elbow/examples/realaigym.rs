@@ -23,7 +23,7 @@
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
 use elbow::integrate::Integrator;
 use elbow::lqr::{design, Weights};
-use elbow::plan::{solve, CostWeights, HeightCost, Options, Problem, Solution};
+use elbow::plan::{solve, CostWeights, HeightCost, HeightShape, Options, Problem, Solution};
 use elbow::realaigym::{score, state_from_elbow, Robot, Scores};
 use elbow::{Arm, Controller, State};
 use std::f64::consts::FRAC_PI_2;
@@ -67,7 +67,9 @@ fn run(arm: &Arm, ctl: &mut dyn Controller) -> (Vec<f64>, Vec<[f64; 4]>, Vec<[f6
 }
 
 /// Plan, follow it with TVLQR and an LQR at the top, run the protocol, score it.
-fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> Scores {
+/// Also returns the run's torques: a warm start that, replayed open-loop from the start,
+/// retraces the closed-loop run (plan, TVLQR, then the LQR holding the top).
+fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> (Scores, Vec<[f64; 2]>) {
     let up = State::new([FRAC_PI_2, 0.0], [0.0, 0.0]);
     let lqr_w = Weights::for_arm(arm, [10.0, 10.0, 1.0, 1.0], &[1.0]).unwrap();
     let lqr = design(arm, up.q, &lqr_w, Some(DT)).unwrap();
@@ -78,7 +80,18 @@ fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> Score
     };
     let mut ctl = Tvlqr::along(problem, plan, &w, Some(lqr)).unwrap();
     let (t, x, u) = run(arm, &mut ctl);
-    score(Robot::from_name(robot).unwrap(), &t, &x, &u).unwrap()
+    let s = score(Robot::from_name(robot).unwrap(), &t, &x, &u).unwrap();
+    (s, u)
+}
+
+/// The next stage's warm start: the closed-loop run's torques with `WARM=run`, else the
+/// plan's own (padded by the solver with its last torque).
+fn warm_start<'a>(plan: &'a Solution, run: &'a [[f64; 2]]) -> &'a [[f64; 2]] {
+    if std::env::var("WARM").is_ok_and(|w| w == "run") {
+        run
+    } else {
+        &plan.torques
+    }
 }
 
 /// One stage's plan: its problem and its solution (warm-started from `init`).
@@ -101,7 +114,12 @@ fn plan_stage(arm: &Arm, stage: [f64; 6], init: Option<&[[f64; 2]]>) -> (Problem
         let height = HeightCost {
             weight: h,
             height: 0.9 * arm.reach() + HEIGHT_MARGIN,
-            width: HEIGHT_WIDTH,
+            width: std::env::var("HWIDTH").map_or(HEIGHT_WIDTH, |w| w.parse().unwrap()),
+            shape: if std::env::var("HSHAPE").is_ok_and(|s| s == "step") {
+                HeightShape::Step
+            } else {
+                HeightShape::Huber
+            },
         };
         problem = problem.with_height_cost(height).unwrap();
     }
@@ -125,7 +143,13 @@ fn print_scores(s: &Scores) {
 /// A random local search over the last stage's `T:TAU_MAX:V:W:R:H`, each candidate planned
 /// warm-started from the best plan so far and scored by the protocol's run; prints each
 /// improvement.
-fn search(robot: &str, arm: &Arm, mut best: [f64; 6], mut plan: Solution, mut score: f64) {
+fn search(
+    robot: &str,
+    arm: &Arm,
+    mut best: [f64; 6],
+    (mut plan, mut run): (Solution, Vec<[f64; 2]>),
+    mut score: f64,
+) {
     let mut seed: u64 = std::env::var("SEED").map_or(0x9E37_79B9_7F4A_7C15, |s| s.parse().unwrap());
     let mut normal = move || {
         // Sum of 4 uniforms (xorshift64*), centred and scaled to unit variance.
@@ -152,12 +176,13 @@ fn search(robot: &str, arm: &Arm, mut best: [f64; 6], mut plan: Solution, mut sc
                 }
             }
         }
-        let (problem, candidate) = plan_stage(arm, c, Some(&plan.torques));
-        let s = evaluate(robot, arm, &problem, &candidate);
+        let (problem, candidate) = plan_stage(arm, c, Some(warm_start(&plan, &run)));
+        let (s, u) = evaluate(robot, arm, &problem, &candidate);
         if s.score > score {
             score = s.score;
             best = c;
             plan = candidate;
+            run = u;
             println!("{}", c.map(|v| format!("{v:.4}")).join(":"));
             print_scores(&s);
         }
@@ -196,7 +221,7 @@ fn main() {
         })
         .collect();
     let arm = dfki_arm(robot);
-    let mut last: Option<([f64; 6], Solution, f64)> = None;
+    let mut last: Option<([f64; 6], (Solution, Vec<[f64; 2]>), f64)> = None;
     // INIT="A,T1": the first stage starts from −A N·m for T1 s, then +A (a back-swing).
     let back_swing: Option<Vec<[f64; 2]>> = std::env::var("INIT").ok().map(|v| {
         let p: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
@@ -214,11 +239,11 @@ fn main() {
         let t0 = std::time::Instant::now();
         let init = last
             .as_ref()
-            .map(|(_, p, _)| p.torques.as_slice())
+            .map(|(_, (p, u), _)| warm_start(p, u))
             .or(back_swing.as_deref());
         let (problem, plan) = plan_stage(&arm, stage, init);
         let solve_s = t0.elapsed().as_secs_f64();
-        let s = evaluate(robot, &arm, &problem, &plan);
+        let (s, u) = evaluate(robot, &arm, &problem, &plan);
         let [horizon, tau_max, v, w, r, h] = stage;
         println!(
             "{robot} r={r} T={horizon} tau_max={tau_max} v={v} w={w} h={h}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
@@ -226,7 +251,7 @@ fn main() {
             plan.iterations, solve_s, plan.cost, plan.final_error
         );
         print_scores(&s);
-        last = Some((stage, plan, s.score));
+        last = Some((stage, (plan, u), s.score));
     }
     if let (true, Some((stage, plan, score))) = (searching, last) {
         search(robot, &arm, stage, plan, score);

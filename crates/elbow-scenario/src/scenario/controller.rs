@@ -2,9 +2,9 @@
 //! takes, its builder). A new controller is one entry; a kind not in the table is an error
 //! that lists the table, so an unknown kind can never silently become another.
 
+use super::optimal;
 use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
 use super::trajectory;
-use super::optimal;
 use super::underactuated;
 use crate::error::{Error, Result};
 use elbow::control::{

@@ -38,7 +38,7 @@ use elbow::control::mpc::{Mpc, MpcSettings, SolveTiming};
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
 use elbow::control::Controller;
 use elbow::lqr::{design, Weights, UPRIGHT};
-use elbow::plan::{solve, CostWeights, HeightCost, Options, Problem, Solution};
+use elbow::plan::{solve, CostWeights, HeightCost, HeightShape, Options, Problem, Solution};
 use elbow::{Arm, Integrator, State, Vec2};
 use std::f64::consts::FRAC_PI_2;
 
@@ -164,16 +164,10 @@ fn plan_numbers(v: &toml::Value) -> Option<Vec<f64>> {
     }
 }
 
-fn read_stage(
-    p: &Params,
-    plan: &toml::Table,
-    stage: Option<&toml::Table>,
-) -> Result<PlanStage> {
+fn read_stage(p: &Params, plan: &toml::Table, stage: Option<&toml::Table>) -> Result<PlanStage> {
     let bad = |key: &str, what: &str| {
-        p.loc.at::<PlanStage>(
-            p.span_of("plan"),
-            format!("controller.plan.{key}: {what}"),
-        )
+        p.loc
+            .at::<PlanStage>(p.span_of("plan"), format!("controller.plan.{key}: {what}"))
     };
     for (k, _) in plan.iter().chain(stage.into_iter().flatten()) {
         if !PLAN_KEYS.contains(&k.as_str()) {
@@ -197,17 +191,28 @@ fn read_stage(
         return bad("dt", "must be a number (s)");
     };
     let Some(dt) = dt.or(p.control_period) else {
-        return bad("dt", "give the knot spacing (s), or a control_rate for the scenario");
+        return bad(
+            "dt",
+            "give the knot spacing (s), or a control_rate for the scenario",
+        );
     };
     let integrator = match lookup(stage, plan, "integrator") {
         None => Integrator::Rk4,
         Some(v) => match v.as_str().and_then(Integrator::from_name) {
             Some(i) => i,
-            None => return bad("integrator", "use \"rk4\", \"euler\" or \"semi_implicit_euler\""),
+            None => {
+                return bad(
+                    "integrator",
+                    "use \"rk4\", \"euler\" or \"semi_implicit_euler\"",
+                )
+            }
         },
     };
     let Ok(state) = four("state") else {
-        return bad("state", "give the 4 running state weights [q1, q2, qd1, qd2]");
+        return bad(
+            "state",
+            "give the 4 running state weights [q1, q2, qd1, qd2]",
+        );
     };
     let Ok(terminal) = four("final") else {
         return bad("final", "give the 4 final state weights [q1, q2, qd1, qd2]");
@@ -215,7 +220,12 @@ fn read_stage(
     let torque = match get("torque") {
         Some(Some(v)) if v.len() == 1 => [v[0], v[0]],
         Some(Some(v)) if v.len() == 2 => [v[0], v[1]],
-        _ => return bad("torque", "give the running torque weight, a number or [a, b]"),
+        _ => {
+            return bad(
+                "torque",
+                "give the running torque weight, a number or [a, b]",
+            )
+        }
     };
     let (Ok(limit), Ok(hw), Ok(h), Ok(width), Ok(iters)) = (
         one("torque_limit"),
@@ -224,12 +234,16 @@ fn read_stage(
         one("height_width"),
         one("max_iterations"),
     ) else {
-        return bad("torque_limit", "torque_limit, height_weight, height, height_width and max_iterations are numbers");
+        return bad(
+            "torque_limit",
+            "torque_limit, height_weight, height, height_width and max_iterations are numbers",
+        );
     };
     let height = hw.filter(|w| *w > 0.0).map(|weight| HeightCost {
         weight,
         height: h.unwrap_or(0.9 * p.arm.reach() + 0.01),
         width: width.unwrap_or(0.02),
+        shape: HeightShape::Huber,
     });
     Ok(PlanStage {
         duration,
@@ -255,18 +269,26 @@ fn plan_from_table(
     goal: State,
 ) -> Result<(Problem, Solution)> {
     let Some(plan) = table.as_table() else {
-        return p.loc.at(p.span_of("plan"), "controller.plan must be a table");
+        return p
+            .loc
+            .at(p.span_of("plan"), "controller.plan must be a table");
     };
     let stages: Vec<Option<&toml::Table>> = match plan.get("stage") {
         None => vec![None],
         Some(toml::Value::Array(a)) if !a.is_empty() => {
             let tables: Option<Vec<&toml::Table>> = a.iter().map(toml::Value::as_table).collect();
             let Some(tables) = tables else {
-                return p.loc.at(p.span_of("plan"), "controller.plan.stage: a list of tables");
+                return p
+                    .loc
+                    .at(p.span_of("plan"), "controller.plan.stage: a list of tables");
             };
             tables.into_iter().map(Some).collect()
         }
-        Some(_) => return p.loc.at(p.span_of("plan"), "controller.plan.stage: a list of tables"),
+        Some(_) => {
+            return p
+                .loc
+                .at(p.span_of("plan"), "controller.plan.stage: a list of tables")
+        }
     };
     let mut last: Option<(Problem, Solution)> = None;
     for stage in stages {
@@ -274,7 +296,10 @@ fn plan_from_table(
         let warm = last.as_ref().map(|(_, plan)| plan.torques.as_slice());
         last = Some(solve_stage(p, &s, start, goal, warm)?);
     }
-    last.map_or_else(|| p.loc.at(p.span_of("plan"), "controller.plan has no stage"), Ok)
+    last.map_or_else(
+        || p.loc.at(p.span_of("plan"), "controller.plan has no stage"),
+        Ok,
+    )
 }
 
 fn solve_stage(
@@ -290,11 +315,16 @@ fn solve_stage(
         Some(l) => {
             let own = p.arm.torque_limit().unwrap_or([f64::INFINITY; 2]);
             let limit = [l.min(own[0]), l.min(own[1])];
-            p.loc.lib(span.clone(), p.arm.clone().with_torque_limits(Some(limit)))?
+            p.loc
+                .lib(span.clone(), p.arm.clone().with_torque_limits(Some(limit)))?
         }
     };
     let knots = (s.duration / s.dt).round();
-    let knots = if knots.is_finite() && knots >= 1.0 { knots as usize } else { 0 };
+    let knots = if knots.is_finite() && knots >= 1.0 {
+        knots as usize
+    } else {
+        0
+    };
     let problem = Problem::new(arm, s.integrator, s.dt, knots, start, goal, s.cost);
     let mut problem = p.loc.lib(span.clone(), problem)?;
     if let Some(h) = s.height {
@@ -340,7 +370,11 @@ pub fn mpc(p: &Params) -> Result<Built> {
     let knots = (horizon / plan_dt).round();
     let settings = MpcSettings {
         plan_dt,
-        knots: if knots.is_finite() && knots >= 1.0 { knots as usize } else { 0 },
+        knots: if knots.is_finite() && knots >= 1.0 {
+            knots as usize
+        } else {
+            0
+        },
         integrator: Integrator::Rk4,
         goal,
         cost: CostWeights {
@@ -352,7 +386,10 @@ pub fn mpc(p: &Params) -> Result<Built> {
         first_iterations: 300,
     };
     let start = p.initial.unwrap_or(State::new(HANGING, [0.0; 2]));
-    let mpc = Mpc::new(p.arm.clone(), settings, start, None);
+    // The first, cold solve starts from the LQR's rollout: from zero torques a long horizon
+    // lets the arm fall first, and iLQR then settles on swinging it round.
+    let warm = lqr_rollout(p.arm, &w, &settings, start);
+    let mpc = Mpc::new(p.arm.clone(), settings, start, warm.as_deref());
     let mpc = mpc.or_else(|e| p.loc.at(p.span_of("horizon"), e))?;
     Ok(Built {
         start: Some(start),
@@ -361,12 +398,33 @@ pub fn mpc(p: &Params) -> Result<Built> {
     })
 }
 
+/// The torques of the goal's discrete LQR (period `plan_dt`) rolled out on the model from
+/// `start` over the horizon; `None` when the LQR cannot be designed there (then the first
+/// solve starts from zero torques).
+fn lqr_rollout(arm: &Arm, w: &Weights, s: &MpcSettings, start: State) -> Option<Vec<Vec2>> {
+    let lqr = design(arm, s.goal.q, w, Some(s.plan_dt)).ok()?;
+    let mut x = start;
+    let mut torques = Vec::with_capacity(s.knots);
+    for _ in 0..s.knots {
+        let tau = arm.saturate(lqr.torque(&x));
+        let mut hint = s.plan_dt;
+        x = s
+            .integrator
+            .advance(arm, |_, _| Ok(tau), 0.0, &x, s.plan_dt, &mut hint)
+            .ok()?;
+        torques.push(tau);
+    }
+    Some(torques)
+}
+
 /// An [`Mpc`] re-planned at its own rate: the simulator's updates between re-plans only
 /// follow the current plan with its gains.
 struct Replanned {
     mpc: Mpc,
     period: f64,
     next: f64,
+    /// The on-line re-plans' times (the cold solve at the start is not one of them).
+    timing: SolveTiming,
 }
 
 impl Replanned {
@@ -375,6 +433,7 @@ impl Replanned {
             mpc,
             period,
             next: period,
+            timing: SolveTiming::default(),
         }
     }
 }
@@ -387,7 +446,12 @@ impl Controller for Replanned {
         // Re-plan when due (within a millionth of a period of rounding in t).
         if t >= self.next - 1e-6 * self.period {
             self.next += self.period;
+            let started = std::time::Instant::now();
             self.mpc.update(arm, t, x, f, dt)?;
+            let took = started.elapsed().as_secs_f64();
+            self.timing.solves += 1;
+            self.timing.total_s += took;
+            self.timing.worst_s = self.timing.worst_s.max(took);
         }
         Ok(())
     }
@@ -398,6 +462,6 @@ impl Controller for Replanned {
         self.mpc.equilibrium()
     }
     fn solve_timing(&self) -> Option<(SolveTiming, f64)> {
-        Some((self.mpc.timing(), self.period))
+        Some((self.timing, self.period))
     }
 }

@@ -5,7 +5,8 @@
 //!   solve  min Σ_{k<H} dt_p (e_kᵀ Q e_k + τ_kᵀ R τ_k) + e_Hᵀ Q_f e_H   from x_0 = x
 //!          (iLQR / box-DDP, crate::plan), warm-started with the last plan shifted by the
 //!          knots elapsed (its last torque repeated)
-//! between updates:  τ = τ_k − K_k (x − x_k),  k the plan's knot at t   (iLQR's own gains)
+//! between updates:  τ = τ_k − K_k (x − x_r(t)),  k the plan's knot at t   (iLQR's own gains)
+//!                   x_r(t) = x_k + (t − t_k)/dt_p (x_{k+1} − x_k)
 //! ```
 //! Each solve is capped at [`MpcSettings::iterations`] iterations, so that its time is
 //! bounded; [`Mpc::timing`] reports the solve times (worst and mean) to compare with the
@@ -165,12 +166,16 @@ impl Controller for Mpc {
             return Ok([0.0; 2]);
         }
         let k = self.knot(t);
-        Ok(follow(
-            &self.plan.states[k],
-            self.plan.torques[k],
-            &self.plan.gains[k],
-            x,
-        ))
+        // Between knots the reference state is interpolated linearly (exact at the knots):
+        // a controller sampled faster than the plan's spacing must not fight the plan's own
+        // motion over the interval.
+        let s = ((t - self.plan_start) / self.settings.plan_dt - k as f64).clamp(0.0, 1.0);
+        let (a, b) = (
+            self.plan.states[k].to_array(),
+            self.plan.states[k + 1].to_array(),
+        );
+        let xr = State::from_array(std::array::from_fn(|i| a[i] + s * (b[i] - a[i])));
+        Ok(follow(&xr, self.plan.torques[k], &self.plan.gains[k], x))
     }
 
     fn update(&mut self, _: &Arm, t: f64, x: &State, _: Vec2, _: f64) -> Result<()> {

@@ -35,16 +35,30 @@ pub struct CostWeights {
     pub terminal: [f64; 4],
 }
 
-/// A running price on the tip's height deficit below a threshold:
-/// `w · ψ(h* − y)`, `ψ(d) = 0` for `d ≤ 0`, `d²/(2δ)` for `0 < d < δ`, `d − δ/2` beyond.
+/// How the height term prices a deficit `d = h* − y` (m).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeightShape {
+    /// `ψ(d) = 0` for `d ≤ 0`, `d²/(2δ)` for `0 < d < δ`, `d − δ/2` beyond (m).
+    #[default]
+    Huber,
+    /// A smoothed indicator: `ψ(d) = 0` for `d ≤ 0`, `3s² − 2s³` with `s = d/δ` for
+    /// `0 < d < δ`, 1 beyond (dimensionless): a price per second of not being up.
+    Step,
+}
+
+/// A running price on the tip's height deficit below a threshold: `w · ψ(h* − y)`, `ψ` of
+/// [`HeightShape`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeightCost {
     /// The weight `w` (1/(m·s)), `≥ 0`.
     pub weight: f64,
     /// The threshold `h*` (m) above which the term is zero.
     pub height: f64,
-    /// The Huber width `δ` (m), `> 0`: the deficit over which `ψ` turns from quadratic to linear.
+    /// The width `δ` (m), `> 0`: the deficit over which `ψ` turns from quadratic to linear
+    /// (Huber) or rises from 0 to 1 (step).
     pub width: f64,
+    /// The shape of `ψ`.
+    pub shape: HeightShape,
 }
 
 impl HeightCost {
@@ -52,12 +66,23 @@ impl HeightCost {
     #[inline]
     fn huber(&self, deficit: f64) -> (f64, f64, f64) {
         let d = self.width;
-        if deficit <= 0.0 {
-            (0.0, 0.0, 0.0)
-        } else if deficit < d {
-            (0.5 * deficit * deficit / d, deficit / d, 1.0 / d)
-        } else {
-            (deficit - 0.5 * d, 1.0, 0.0)
+        match self.shape {
+            _ if deficit <= 0.0 => (0.0, 0.0, 0.0),
+            HeightShape::Huber if deficit < d => {
+                (0.5 * deficit * deficit / d, deficit / d, 1.0 / d)
+            }
+            HeightShape::Huber => (deficit - 0.5 * d, 1.0, 0.0),
+            HeightShape::Step if deficit < d => {
+                let s = deficit / d;
+                // ψ'' can be negative: the Gauss–Newton Hessian keeps only its positive part.
+                let curvature = (6.0 - 12.0 * s) / (d * d);
+                (
+                    s * s * (3.0 - 2.0 * s),
+                    6.0 * s * (1.0 - s) / d,
+                    curvature.max(0.0),
+                )
+            }
+            HeightShape::Step => (1.0, 0.0, 0.0),
         }
     }
 }
@@ -314,6 +339,12 @@ mod tests {
     /// term in each of its three pieces (above the threshold, quadratic, linear).
     #[test]
     fn running_gradient_matches_central_differences() {
+        for shape in [HeightShape::Huber, HeightShape::Step] {
+            gradient_matches(shape);
+        }
+    }
+
+    fn gradient_matches(shape: HeightShape) {
         let arm = Arm::dfki_pendubot();
         let cost = CostWeights {
             state: [0.5, 0.7, 0.01, 0.02],
@@ -327,9 +358,10 @@ mod tests {
                 weight: 3.0,
                 height: 0.46,
                 width: 0.02,
+                shape,
             })
             .unwrap();
-        // Tip heights about 0.50 (above), 0.445 (quadratic) and -0.17 (linear).
+        // Tip heights about 0.50 (above), 0.445 (within the width) and -0.17 (beyond).
         for q in [[1.5, 0.1], [1.0, 0.3], [-1.0, 0.4]] {
             let x = State::new(q, [1.3, -0.8]);
             let tau = [0.7, 0.0];

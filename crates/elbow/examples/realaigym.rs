@@ -189,6 +189,10 @@ fn search(
     }
 }
 
+/// A solved stage: its `T:TAU_MAX:V:W:R:H`, its plan with the closed-loop run's torques, and
+/// the run's score.
+type Stage = ([f64; 6], (Solution, Vec<[f64; 2]>), f64);
+
 /// Candidates tried by `search`.
 const SEARCH_TRIALS: usize = 1000;
 
@@ -221,7 +225,7 @@ fn main() {
         })
         .collect();
     let arm = dfki_arm(robot);
-    let mut last: Option<([f64; 6], (Solution, Vec<[f64; 2]>), f64)> = None;
+    let mut last: Option<Stage> = None;
     // INIT="A,T1": the first stage starts from −A N·m for T1 s, then +A (a back-swing).
     let back_swing: Option<Vec<[f64; 2]>> = std::env::var("INIT").ok().map(|v| {
         let p: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();

@@ -58,3 +58,25 @@ fn swing_up_300_knots(b: divan::Bencher, robot: &str) {
     assert!(plan.converged(), "{robot}: {}", plan.stop.reason());
     b.bench(|| solve(black_box(&problem), None, &Options::default()).unwrap());
 }
+
+/// The same swing-ups with [`Options::extend_steps`] (full steps that beat the model's
+/// prediction extended to α = 2, 4, 8, 16).
+#[divan::bench(args = ["acrobot", "pendubot"], sample_count = 5, sample_size = 1)]
+fn swing_up_300_knots_extended_steps(b: divan::Bencher, robot: &str) {
+    let arm = dfki::dfki_arm(robot);
+    let cost = CostWeights {
+        state: [1.0, 1.0, 0.1, 0.1],
+        torque: [0.1, 0.1],
+        terminal: [1e3, 1e3, 1e2, 1e2],
+    };
+    let down = State::new([-FRAC_PI_2, 0.0], [0.0; 2]);
+    let up = State::new([FRAC_PI_2, 0.0], [0.0; 2]);
+    let problem = Problem::new(arm, Integrator::Rk4, 0.01, 300, down, up, cost).unwrap();
+    let options = Options {
+        extend_steps: true,
+        ..Options::default()
+    };
+    let plan = solve(&problem, None, &options).unwrap();
+    assert!(plan.converged(), "{robot}: {}", plan.stop.reason());
+    b.bench(|| solve(black_box(&problem), None, &options).unwrap());
+}

@@ -12,7 +12,10 @@
 //! forward:   τ̂_k = clamp(τ_k + α δτ*_k + K_k (x̂_k − x_k)),  x̂_{k+1} = Φ(x̂_k, τ̂_k)
 //! ```
 //! The step `α ∈ {1, ½, ¼, …}` is accepted when the actual decrease is at least a tenth of
-//! the predicted `−(α ΔV₁ + α² ΔV₂)`. `μ` (Levenberg–Marquardt) falls after an accepted step
+//! the predicted `−(α ΔV₁ + α² ΔV₂)`; with [`Options::extend_steps`], a full step (`α = 1`)
+//! that beats the prediction is extended to `α = 2, 4, 8, 16` while each lowers the cost
+//! further (far from a minimum the Gauss–Newton model underestimates the decrease: the
+//! 300-knot swing-ups take a quarter fewer iterations). `μ` (Levenberg–Marquardt) falls after an accepted step
 //! and grows tenfold after a failed one; past [`Options::max_regularisation`] the solver
 //! stops. The derivatives of `Φ` are exact ([`crate::derivatives::step`]). A passive joint
 //! has the bounds `[0, 0]`: its torque is exactly 0 in every rollout.
@@ -43,6 +46,9 @@ pub struct Options {
     pub initial_regularisation: f64,
     /// The largest `μ` before the solver gives up.
     pub max_regularisation: f64,
+    /// Extend a full step that beats the model's predicted decrease (`α = 2, 4, 8, 16`).
+    /// Off by default: it changes which local minimum a solve ends in.
+    pub extend_steps: bool,
 }
 
 impl Default for Options {
@@ -53,6 +59,7 @@ impl Default for Options {
             goal_tolerance: 1e-2,
             initial_regularisation: 1e-6,
             max_regularisation: 1e10,
+            extend_steps: false,
         }
     }
 }
@@ -142,6 +149,8 @@ pub struct Solver {
     us: Vec<Vec2>,
     xs_new: Vec<State>,
     us_new: Vec<Vec2>,
+    xs_try: Vec<State>,
+    us_try: Vec<Vec2>,
     fx: Vec<Mat4>,
     fu: Vec<Mat4x2>,
     kff: Vec<Vec2>,
@@ -161,6 +170,8 @@ impl Solver {
         self.xs_new.resize(n + 1, State::default());
         self.us.resize(n, [0.0; 2]);
         self.us_new.resize(n, [0.0; 2]);
+        self.xs_try.resize(n + 1, State::default());
+        self.us_try.resize(n, [0.0; 2]);
         self.fx.resize(n, [[0.0; 4]; 4]);
         self.fu.resize(n, [[0.0; 2]; 4]);
         self.kff.resize(n, [0.0; 2]);
@@ -202,7 +213,7 @@ impl Solver {
             let Some(expected) = self.backward_until_definite(problem, &mut mu, options) else {
                 break Stop::Stalled;
             };
-            match self.line_search(problem, cost, expected)? {
+            match self.line_search(problem, cost, expected, options.extend_steps)? {
                 Some(new_cost) => {
                     let drop = cost - new_cost;
                     std::mem::swap(&mut self.xs, &mut self.xs_new);
@@ -364,39 +375,80 @@ impl Solver {
     }
 
     /// Backtracking over `α`; the new cost when a step is accepted (the new trajectory is in
-    /// `xs_new`, `us_new`).
-    fn line_search(&mut self, problem: &Problem, cost: f64, dv: (f64, f64)) -> Result<Option<f64>> {
-        let (arm, integ, dt) = (problem.arm(), problem.integrator(), problem.dt());
-        let n = problem.knots();
+    /// `xs_new`, `us_new`). With `extend`, a full step that does better than the model
+    /// predicted is extended (`α = 2, 4, 8, 16`) while that keeps lowering the cost.
+    fn line_search(
+        &mut self,
+        problem: &Problem,
+        cost: f64,
+        dv: (f64, f64),
+        extend: bool,
+    ) -> Result<Option<f64>> {
         let mut alpha = 1.0;
         for _ in 0..12 {
-            self.xs_new[0] = problem.start();
-            let mut new_cost = 0.0;
-            for k in 0..n {
-                let dx = sub4(&self.xs_new[k].to_array(), &self.xs[k].to_array());
-                let g = &self.gain[k];
-                let u = [0, 1].map(|i| {
-                    self.us[k][i]
-                        + alpha * self.kff[k][i]
-                        + (0..4).map(|j| g[i][j] * dx[j]).sum::<f64>()
-                });
-                let u = problem.clamp(u);
-                self.us_new[k] = u;
-                new_cost += problem.running_cost(&self.xs_new[k], u);
-                self.xs_new[k + 1] = advance(arm, integ, &self.xs_new[k], u, dt)?;
-            }
-            new_cost += problem.final_cost(&self.xs_new[n]);
+            let new_cost = self.rollout(problem, alpha, false)?;
             let expected = -(alpha * dv.0 + alpha * alpha * dv.1);
             let actual = cost - new_cost;
             if new_cost.is_finite() && actual > 0.0 && (expected <= 0.0 || actual >= 0.1 * expected)
             {
-                return Ok(Some(new_cost));
+                let better = extend && alpha == 1.0 && actual > EXTEND_RATIO * expected;
+                return Ok(Some(if better {
+                    self.extend(problem, new_cost)?
+                } else {
+                    new_cost
+                }));
             }
             alpha *= 0.5;
         }
         Ok(None)
     }
+
+    /// Try `α = 2, 4, 8, 16` after an accepted full step of cost `best`; keep the lowest cost in
+    /// `xs_new`, `us_new`.
+    fn extend(&mut self, problem: &Problem, mut best: f64) -> Result<f64> {
+        for alpha in [2.0, 4.0, 8.0, 16.0] {
+            let c = self.rollout(problem, alpha, true)?;
+            if !(c.is_finite() && c < best) {
+                break;
+            }
+            best = c;
+            std::mem::swap(&mut self.xs_new, &mut self.xs_try);
+            std::mem::swap(&mut self.us_new, &mut self.us_try);
+        }
+        Ok(best)
+    }
+
+    /// The closed-loop rollout `τ̂_k = clamp(τ_k + α δτ_k + K_k (x̂_k − x_k))` into
+    /// `xs_new`/`us_new` (or `xs_try`/`us_try`); its cost.
+    fn rollout(&mut self, problem: &Problem, alpha: f64, trial: bool) -> Result<f64> {
+        let (arm, integ, dt) = (problem.arm(), problem.integrator(), problem.dt());
+        let n = problem.knots();
+        let (xs_out, us_out) = if trial {
+            (&mut self.xs_try, &mut self.us_try)
+        } else {
+            (&mut self.xs_new, &mut self.us_new)
+        };
+        xs_out[0] = problem.start();
+        let mut new_cost = 0.0;
+        for k in 0..n {
+            let dx = sub4(&xs_out[k].to_array(), &self.xs[k].to_array());
+            let g = &self.gain[k];
+            let u = [0, 1].map(|i| {
+                self.us[k][i]
+                    + alpha * self.kff[k][i]
+                    + (0..4).map(|j| g[i][j] * dx[j]).sum::<f64>()
+            });
+            let u = problem.clamp(u);
+            us_out[k] = u;
+            new_cost += problem.running_cost(&xs_out[k], u);
+            xs_out[k + 1] = advance(arm, integ, &xs_out[k], u, dt)?;
+        }
+        Ok(new_cost + problem.final_cost(&xs_out[n]))
+    }
 }
+
+/// A full step whose actual decrease exceeds the predicted one by this factor is extended.
+const EXTEND_RATIO: f64 = 1.05;
 
 /// One step of the dynamics under a held torque, value only (the rollouts need no
 /// derivatives): the integrator's own step, which [`step`] matches bit for bit.

@@ -76,6 +76,11 @@ pub trait Controller {
     fn replay_error(&self) -> Option<replay::ReplayError> {
         None
     }
+    /// For a controller that solves an optimisation on line (MPC): its solve times so far
+    /// and the period (s) it has for each solve; the real-time factor is solve time / period.
+    fn solve_timing(&self) -> Option<(mpc::SolveTiming, f64)> {
+        None
+    }
 }
 
 /// A controller borrowed mutably is a controller: lets a caller hand `&mut ctl` to a
@@ -104,6 +109,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     }
     fn replay_error(&self) -> Option<replay::ReplayError> {
         (**self).replay_error()
+    }
+    fn solve_timing(&self) -> Option<(mpc::SolveTiming, f64)> {
+        (**self).solve_timing()
     }
 }
 

@@ -2,6 +2,7 @@
 //! takes, its builder). A new controller is one entry; a kind not in the table is an error
 //! that lists the table, so an unknown kind can never silently become another.
 
+use super::optimal;
 use super::spec::{nearest, ControllerTable, Locator, TrajectorySpec};
 use super::trajectory;
 use super::underactuated;
@@ -64,6 +65,10 @@ pub enum ControllerKind {
     SwingUp,
     /// `replay`: a log's torques, open loop.
     Replay,
+    /// `tvlqr`: a plan followed with time-varying LQR gains, then an LQR.
+    Tvlqr,
+    /// `mpc`: receding-horizon iLQR.
+    Mpc,
 }
 
 impl ControllerKind {
@@ -80,6 +85,8 @@ impl ControllerKind {
             ControllerKind::Lqr => "lqr",
             ControllerKind::SwingUp => "swing_up",
             ControllerKind::Replay => "replay",
+            ControllerKind::Tvlqr => "tvlqr",
+            ControllerKind::Mpc => "mpc",
         }
     }
 
@@ -165,6 +172,18 @@ pub const KINDS: &[Kind] = &[
         required: &["file"],
         build: replay::build,
     },
+    Kind {
+        kind: ControllerKind::Tvlqr,
+        keys: optimal::TVLQR_KEYS,
+        required: &["plan"],
+        build: optimal::tvlqr,
+    },
+    Kind {
+        kind: ControllerKind::Mpc,
+        keys: optimal::MPC_KEYS,
+        required: &["horizon", "plan_dt"],
+        build: optimal::mpc,
+    },
 ];
 
 /// The `[controller]` table of one scenario, with the arm it drives.
@@ -180,6 +199,8 @@ pub struct Params<'a> {
     pub control_period: Option<f64>,
     /// Where files the controller names are read from (a replay's log).
     pub inputs: &'a Inputs<'a>,
+    /// The `[initial]` state, when the file gives one (a plan starts there).
+    pub initial: Option<State>,
 }
 
 impl Params<'_> {
@@ -235,6 +256,7 @@ pub fn build(
     arm: &Arm,
     control_period: Option<f64>,
     inputs: &Inputs<'_>,
+    initial: Option<State>,
 ) -> Result<(Built, ControllerKind)> {
     let kind = kind_of(loc, table)?;
     check_keys(loc, table, kind)?;
@@ -247,6 +269,7 @@ pub fn build(
         arm,
         control_period,
         inputs,
+        initial,
     };
     Ok(((kind.build)(&params)?, kind.kind))
 }

@@ -20,6 +20,7 @@ pub mod output;
 pub mod render;
 pub mod simulation;
 pub mod sweep;
+pub mod trajopt;
 pub mod vectorized;
 
 /// A `ValueError` with the message `e` (the library's `Display`).
@@ -51,6 +52,7 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     render::register(m)?;
     simulation::register(m)?;
     sweep::register(m)?;
+    trajopt::register(m)?;
     output::register(m)?;
     Ok(())
 }

@@ -24,7 +24,7 @@ use std::time::Duration;
 use crate::arm::PyArm;
 
 /// A Python dict/list/scalar as a TOML value.
-fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+pub(crate) fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -151,7 +151,10 @@ fn sample_dict<'py>(py: Python<'py>, s: &Sample) -> PyResult<Bound<'py, PyDict>>
 }
 
 /// A JSON value as the Python object `json.loads` would give.
-fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn json_to_py<'py>(
+    py: Python<'py>,
+    v: &serde_json::Value,
+) -> PyResult<Bound<'py, PyAny>> {
     use serde_json::Value;
     Ok(match v {
         Value::Null => py.None().into_bound(py),

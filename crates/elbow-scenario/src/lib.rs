@@ -7,6 +7,7 @@
 //! - [`sweep`]: the sweep spec, its numbered points ([`sweep::Plan`]) and its CSV rows.
 //! - [`report`]: one [`RunReport`] with one serde shape: `summary.json`, the CLI's `--json`
 //!   and human summary, Python's `summary`, a sweep row.
+//! - [`plan_problem`]: the trajectory-optimisation problem file and the files of a plan.
 //! - [`output`]: files written whole or not at all (temporary + rename), locks, the output
 //!   folder's manifest.
 //! - [`source`]: where input files come from ([`Source`]: the file system with its size
@@ -18,6 +19,7 @@
 pub mod arm;
 pub mod error;
 pub mod output;
+pub mod plan_problem;
 pub mod report;
 pub mod scenario;
 pub mod source;

@@ -30,10 +30,13 @@ from elbow._elbow import (
     joint_torques,
     linearize,
     mass_matrix,
+    step,
+    step_derivatives,
 )
 
 from elbow._simulation import SimulationResult, simulate
 from elbow._sweep import run_sweep_points
+from elbow._plan import PlanResult, plan
 
 __all__ = [
     "Arm",
@@ -55,6 +58,10 @@ __all__ = [
     "joint_torques",
     "linearize",
     "mass_matrix",
+    "step",
+    "step_derivatives",
+    "plan",
+    "PlanResult",
 ]
 
 try:

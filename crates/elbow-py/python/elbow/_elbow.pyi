@@ -114,6 +114,22 @@ def energy(arm: Arm, q: ArrayLike, qd: ArrayLike) -> tuple[F64, F64]:
 def linearize(arm: Arm, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> tuple[F64, F64]:
     """(A (..., 4, 4), B (..., 4, 2)) of x' = f(x, tau), x = (q1, q2, qd1, qd2)."""
 
+Integrator = Literal["rk4", "euler", "semi_implicit_euler", "dopri45"]
+
+def step(arm: Arm, x: ArrayLike, u: ArrayLike, dt: float, integrator: Integrator = "rk4") -> F64:
+    """One integrator step x+ (..., 4) from x (..., 4) under u (..., 2) N·m held over dt s."""
+
+def step_derivatives(
+    arm: Arm, x: ArrayLike, u: ArrayLike, dt: float,
+    integrator: Literal["rk4", "euler", "semi_implicit_euler"] = "rk4",
+) -> tuple[F64, F64]:
+    """(A = dx+/dx (..., 4, 4), B = dx+/du (..., 4, 2)) of one step, exact."""
+
+def _plan(
+    problem: str | PathLike[str] | dict, init: ArrayLike | None = None, arm: Arm | None = None
+) -> tuple[F64, F64, F64, F64, dict]:
+    """(t, x, u, gains, report) of `elbow plan` on `problem` (elbow.plan wraps it)."""
+
 class AcrobotDynamics:
     """Gymnasium's Acrobot-v1 dynamics with fixed settings (used by elbow.envs)."""
 

@@ -572,7 +572,8 @@ def run_checks(verbose=False):
         if verbose:
             print("  ok", section)
     import derive_arm_model  # §12 lives in its own file (it imports this one)
-    return done + derive_arm_model.run_checks(verbose)
+    import derive_optimal  # §13 too
+    return done + derive_arm_model.run_checks(verbose) + derive_optimal.run_checks(verbose)
 
 
 # ------------------------------------------------------------------------------------------

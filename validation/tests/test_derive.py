@@ -10,7 +10,7 @@ import derive  # noqa: E402
 
 def test_every_section_of_the_document_is_checked():
     done = derive.run_checks()
-    for n in range(1, 13):
+    for n in range(1, 14):
         assert any(s.startswith(f"§{n} ") for s in done), f"no check for section {n}"
     assert any(s.startswith("errata") for s in done)
 

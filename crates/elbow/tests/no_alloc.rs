@@ -208,3 +208,25 @@ fn sysid_regressor_and_row_folding_allocate_nothing() {
     });
     assert_eq!(t.rows, 200);
 }
+
+#[test]
+fn step_derivatives_allocate_nothing() {
+    // The exact Jacobians of one step (docs/derivation.md §13), for every fixed-step method,
+    // on an arm with friction.
+    let arm = Arm::spong_acrobot().with_friction([0.1, 0.1]).unwrap();
+    let x = State::new([0.4, 0.9], [0.3, -0.2]);
+    let mut sink = 0.0;
+    allocations_in("derivatives::step", || {
+        for integ in [
+            Integrator::Rk4,
+            Integrator::Euler,
+            Integrator::SemiImplicitEuler,
+        ] {
+            let (next, j) = elbow::derivatives::step(&arm, integ, &x, [0.0, 0.5], 0.002).unwrap();
+            sink += next.q[0] + j.a[3][1] + j.b[2][1];
+        }
+        let (xdot, j) = elbow::derivatives::dynamics(&arm, &x, [0.0, 0.5]);
+        sink += xdot[3] + j.a[2][0];
+    });
+    assert!(sink.is_finite());
+}

@@ -1006,6 +1006,8 @@ fn bench_reports_every_operation() {
             "forward_dynamics",
             "step_rk4",
             "step_semi_implicit_euler",
+            "dynamics_derivatives",
+            "step_derivatives_rk4",
             "lqr_solve",
             "controller_swing_up"
         ]

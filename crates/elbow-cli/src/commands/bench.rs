@@ -4,12 +4,13 @@
 //! predictors cannot learn one answer), every result is folded into a sink the optimiser
 //! cannot remove, and the median over rounds of about 20 ms each is reported. JSON:
 //! `{"results":[{"op":"forward_dynamics","ns_per_call":18.7}, ...]}`. The ops `lqr_solve` and
-//! `controller_swing_up` use Drake's acrobot whatever `--arm` says.
+//! `controller_swing_up` use Drake's acrobot whatever `--arm` says. `dynamics_derivatives` is
+//! `ẋ` with `∂ẋ/∂x`, `∂ẋ/∂τ`; `step_derivatives_rk4` one RK4 step (1 ms) with its Jacobians.
 
 use crate::context::Context;
 use crate::error::{CliError, CliResult};
-use elbow::integrate::{rk4, semi_implicit_euler};
-use elbow::{dynamics, kinematics, Controller, ElbowBranch, State};
+use elbow::integrate::{rk4, semi_implicit_euler, Integrator};
+use elbow::{derivatives, dynamics, kinematics, Controller, ElbowBranch, State};
 use serde_json::json;
 use std::hint::black_box;
 use std::time::Instant;
@@ -172,6 +173,20 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
             "step_semi_implicit_euler",
             time(r, &xs, |x| {
                 semi_implicit_euler(arm, x.tau, &State::new(x.q, x.qd), dt).q[0]
+            }),
+        ),
+        (
+            "dynamics_derivatives",
+            time(r, &xs, |x| {
+                let (_, j) = derivatives::dynamics(arm, &State::new(x.q, x.qd), x.tau);
+                j.a[2][0] + j.a[3][3] + j.b[2][1]
+            }),
+        ),
+        (
+            "step_derivatives_rk4",
+            time(r, &xs, |x| {
+                derivatives::step(arm, Integrator::Rk4, &State::new(x.q, x.qd), x.tau, dt)
+                    .map_or(0.0, |(_, j)| j.a[2][0] + j.b[3][1])
             }),
         ),
     ];

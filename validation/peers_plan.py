@@ -167,6 +167,8 @@ def main():
     ap.add_argument("--elbow", default="target/release/elbow")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--skip-drake", action="store_true",
+                    help="leave Drake out (its solve took over 10 minutes on the loaded 2-core VM)")
     opts = ap.parse_args()
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="elbow-peers-plan-"))
     arm_file = dfki_as_exported(opts.elbow, tmp)
@@ -176,8 +178,9 @@ def main():
     gravity = json.loads(run(opts.elbow, "info", "--arm", str(arm_file), "--json"))["gravity"]
     arm = elbow.Arm.from_file(arm_file)
     results = {"elbow": solve_elbow(opts.elbow, tmp, opts.repeats),
-               "crocoddyl_box_fddp": solve_crocoddyl(urdf, gravity, opts.repeats),
-               "drake_direct_collocation": solve_drake(urdf, gravity, max(1, opts.repeats // 5))}
+               "crocoddyl_box_fddp": solve_crocoddyl(urdf, gravity, opts.repeats)}
+    if not opts.skip_drake:
+        results["drake_direct_collocation"] = solve_drake(urdf, gravity, max(1, opts.repeats // 5))
     for r in results.values():
         r["cost_replayed"], r["final_error_replayed"] = elbow_cost(arm, r.pop("torques"))
     base = results["elbow"]

@@ -2,7 +2,7 @@
 # elbow's derivatives and plans against Pinocchio, crocoddyl and Drake, in one run on one
 # machine (docs/performance.md quotes it). Run by hand (not by CI), from anywhere:
 #   apt-get install libeigen3-dev liburdfdom-headers-dev g++
-#   bash benches/peers/run_optim.sh
+#   bash benches/peers/run_optim.sh [--skip-drake]
 # It makes the peers' own environment (.venv-peers at the repository root, from
 # requirements-peers.txt, with the `elbow` package built into it), then:
 #   1. validation/peers_derivatives.py: ∂q̈/∂q, ∂q̈/∂q̇, M⁻¹ against Pinocchio's
@@ -66,4 +66,4 @@ print(f"{'step_derivatives_rk4':<24}{a:>9.1f}{'-':>11}{'-':>11}")
 PY
 
 echo "== 3. one swing-up: elbow plan vs crocoddyl box-FDDP vs Drake DirectCollocation"
-"$py" validation/peers_plan.py --elbow "$elbow"
+"$py" validation/peers_plan.py --elbow "$elbow" "$@"     # e.g. --skip-drake

@@ -22,6 +22,7 @@ pub mod render;
 pub mod simulation;
 pub mod sweep;
 pub mod sysid;
+pub mod trajopt;
 pub mod vectorized;
 
 /// A `ValueError` with the message `e` (the library's `Display`).
@@ -54,6 +55,7 @@ fn _elbow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     simulation::register(m)?;
     sweep::register(m)?;
     sysid::register(m)?;
+    trajopt::register(m)?;
     output::register(m)?;
     Ok(())
 }

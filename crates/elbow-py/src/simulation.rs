@@ -24,7 +24,7 @@ use std::time::Duration;
 use crate::arm::PyArm;
 
 /// A Python dict/list/scalar as a TOML value.
-fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+pub(crate) fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }

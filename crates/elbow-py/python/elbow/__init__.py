@@ -31,11 +31,14 @@ from elbow._elbow import (
     joint_torques,
     linearize,
     mass_matrix,
+    step,
+    step_derivatives,
 )
 
 from elbow._elbow import REGRESSOR_COLUMNS, Identification, identify, regressor
 from elbow._simulation import SimulationResult, simulate
 from elbow._sweep import run_sweep_points
+from elbow._plan import PlanResult, plan
 
 __all__ = [
     "Arm",
@@ -58,6 +61,10 @@ __all__ = [
     "joint_torques",
     "linearize",
     "mass_matrix",
+    "step",
+    "step_derivatives",
+    "plan",
+    "PlanResult",
 ]
 
 __all__ += ["Identification", "REGRESSOR_COLUMNS", "identify", "regressor"]

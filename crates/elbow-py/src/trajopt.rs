@@ -149,19 +149,26 @@ impl<'a> Rows<'a> {
             }
             None
         };
+        // Sized and allocated before the work, so a huge batch is a MemoryError, not an abort.
+        let count = n
+            .checked_mul(W)
+            .ok_or_else(|| value_error(format!("{n} states are too many")))?;
+        let mut out = crate::vectorized::try_zeroed::<f64>(count, "the output")?;
         let res = py.detach(|| {
-            let mut out = vec![0.0; n * W];
             let err = if n < PARALLEL_MIN {
                 chunk(0, &mut out)
             } else {
-                out.par_chunks_mut(CHUNK * W)
-                    .enumerate()
-                    .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
-                    .min_by_key(|(i, _)| *i)
+                // Through the package's pool, which a forked child rebuilds (parallel.rs).
+                crate::parallel::install(|| {
+                    out.par_chunks_mut(CHUNK * W)
+                        .enumerate()
+                        .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
+                        .min_by_key(|(i, _)| *i)
+                })
             };
-            err.map_or(Ok(out), Err)
+            err.map_or(Ok(()), Err)
         });
-        res.map_err(|(i, e)| self.error(i, &e))
+        res.map(|()| out).map_err(|(i, e)| self.error(i, &e))
     }
 
     /// Values `buf` (row-major) as an array of shape `lead + dims`.

@@ -410,7 +410,10 @@ fn solve_momentum_step(
     let safeguarded = arm.has_coulomb();
     let mut v = start;
     let mut r = residual(v);
-    for _ in 0..if safeguarded { 60 } else { 8 } {
+    // Until the step is below rounding: a cap of 8 for arms without Coulomb friction let
+    // some steps (large rates times dt on a light link) end unconverged, a smooth but wrong
+    // rate that the step's exact derivatives (at the root) disagreed with.
+    for _ in 0..60 {
         let fs = friction_slope(arm, v);
         let jac = Mat2([
             [m.0[0][0] + dt * fs[0], m.0[0][1]],

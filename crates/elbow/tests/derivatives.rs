@@ -37,9 +37,19 @@ fn central(
     x: [f64; 4],
     tau: [f64; 2],
 ) -> [[f64; 6]; 4] {
+    central_with(f, x, tau, 1e-6)
+}
+
+/// [`central`] with the relative step `rel`.
+fn central_with(
+    f: impl Fn([f64; 4], [f64; 2]) -> [f64; 4],
+    x: [f64; 4],
+    tau: [f64; 2],
+    rel: f64,
+) -> [[f64; 6]; 4] {
     let mut out = [[0.0; 6]; 4];
     for j in 0..6 {
-        let h = 1e-6 * (1.0 + if j < 4 { x[j].abs() } else { tau[j - 4].abs() });
+        let h = rel * (1.0 + if j < 4 { x[j].abs() } else { tau[j - 4].abs() });
         let (mut xp, mut xm, mut tp, mut tm) = (x, x, tau, tau);
         if j < 4 {
             xp[j] += h;
@@ -108,6 +118,18 @@ proptest! {
             // The value is the integrator's own, bit for bit.
             prop_assert_eq!(next.to_array(), advance(&arm, integ, x, tau, dt), "{:?}", integ);
             let fd = central(|x, t| advance(&arm, integ, x, t, dt), x, tau);
+            // The semi-implicit step solves an equation quadratic in the rates; at large
+            // rates times dt on a nearly singular M it has more than one root, and a nudge
+            // of the state can move Newton to another (central differences of -534 against
+            // an exact -0.118, 2 runs in 5 failed). The comparison holds where the step is
+            // smooth: where differences at a quarter of the step agree with these.
+            let fine = central_with(|x, t| advance(&arm, integ, x, t, dt), x, tau, 2.5e-7);
+            let scale = fd.iter().flatten().fold(1.0f64, |m, v| m.max(v.abs()));
+            let smooth = fd.iter().flatten().zip(fine.iter().flatten())
+                .all(|(a, b)| (a - b).abs() <= 1e-5 * scale);
+            if integ == Integrator::SemiImplicitEuler && !smooth {
+                continue;
+            }
             assert_jacobians(integ.name(), &j.a, &j.b, &fd, 1e-6);
         }
     }

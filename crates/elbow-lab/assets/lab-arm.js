@@ -17,6 +17,7 @@ export function armToml(prefix) {
   if (a.torque_limit !== null) put(`torque_limit = ${tomlPair(a.torque_limit)}`, "torque-limit");
   put(`actuated = [${a.actuated.join(", ")}]`, "actuated");
   put(`coulomb = ${tomlPair(a.coulomb)}`, "c1"); put(`coulomb_speed = ${tomlNum(a.coulomb_speed)}`, "cv");
+  put(`coulomb_time = ${tomlNum(a.coulomb_time)}`, "ct");
   put(`rotor_inertia = ${tomlPair(a.rotor_inertia)}`, "ir1"); put(`gear_ratio = ${tomlPair(a.gear_ratio)}`, "n1");
   for (const [p, k] of [["l1", "link1"], ["l2", "link2"]]) {
     put(`[${prefix ? "arm." : ""}${k}]`, `${p}-mass`);
@@ -53,7 +54,7 @@ export function readArmFields() {
   return {
     gravity: v("gravity"), link1: link("l1"), link2: link("l2"),
     friction: [v("b1"), v("b2")],
-    coulomb: [v("c1"), v("c2")], coulomb_speed: v("cv"),
+    coulomb: [v("c1"), v("c2")], coulomb_speed: v("cv"), coulomb_time: v("ct"),
     rotor_inertia: [v("ir1"), v("ir2")], gear_ratio: [v("n1"), v("n2")],
     torque_limit: lim === "" ? null : limit.length === 1 ? [limit[0], limit[0]] : limit,
     actuated: $("actuated").value.split(",").map((x) => x === "true"),
@@ -71,6 +72,7 @@ export function fillArmFields(a) {
   const pairOf = (x, d) => x || [d, d];
   const [c, ir, n] = [pairOf(a.coulomb, 0), pairOf(a.rotor_inertia, 0), pairOf(a.gear_ratio, 1)];
   $("c1").value = String(c[0]); $("c2").value = String(c[1]); $("cv").value = String(a.coulomb_speed || 0.01);
+  $("ct").value = String(a.coulomb_time || 0);
   $("ir1").value = String(ir[0]); $("ir2").value = String(ir[1]); $("n1").value = String(n[0]); $("n2").value = String(n[1]);
   for (const [p, k] of [["l1", "link1"], ["l2", "link2"]]) {
     for (const f of ["mass", "length", "com"]) $(`${p}-${f}`).value = String(a[k][f]);

@@ -175,6 +175,7 @@ pub fn arm_json(a: &Arm) -> serde_json::Value {
         "friction": a.friction(),
         "coulomb": a.coulomb(),
         "coulomb_speed": a.coulomb_speed(),
+        "coulomb_time": a.coulomb_time(),
         "rotor_inertia": a.rotor_inertia(),
         "gear_ratio": a.gear_ratio(),
         "torque_limit": a.torque_limit(),

@@ -359,3 +359,27 @@ async fn describe_says_which_arm_controller_and_wall_a_scenario_runs() {
         .await;
     assert_eq!(e["type"], "error", "{e}");
 }
+
+/// A fitted arm's `coulomb_time` (κ, `elbow sysid`) travels with the arm: the page's form
+/// writes it back, so the arm it sends is the arm the server holds (issue 20, item 6, for
+/// the key the sysid work added).
+#[test]
+fn an_arm_with_coulomb_time_carries_it() {
+    let arm = Arm::default()
+        .with_coulomb([0.1, 0.05], 0.2)
+        .unwrap()
+        .with_coulomb_time(0.02)
+        .unwrap();
+    let j = elbow_lab::arm_json(&arm);
+    assert_eq!(j["coulomb_time"], json!(0.02), "{j}");
+    assert_eq!(
+        elbow_lab::arm_json(&Arm::default())["coulomb_time"],
+        json!(0.0)
+    );
+    let page = include_str!("../assets/lab-arm.js");
+    assert!(
+        page.contains("coulomb_time = ${tomlNum(a.coulomb_time)}")
+            && page.contains("coulomb_time: v(\"ct\")"),
+        "the form reads and writes coulomb_time"
+    );
+}

@@ -317,6 +317,12 @@ export const CONTROLLERS = [
     write: (n) => [`force = ${tomlPair([n("force_x"), n("force_y")])}`, `damping = ${tomlNum(n("damping"))}`, `integral_gain = ${tomlNum(n("integral_gain"))}`] },
   { kind: "lqr", label: "LQR balance (upright)", params: [] },
   { kind: "swing_up", label: "swing-up + LQR (acrobot, pendubot)", params: [] },
+  // Optimal motions (docs/scenarios.md): a plan to upright at rest solved when the run
+  // starts, followed with time-varying LQR gains; and receding-horizon iLQR.
+  { kind: "tvlqr", label: "plan + TVLQR (to upright)", params: [["plan_duration", 2], ["plan_dt", 0.01]],
+    write: (n) => [`plan = { duration = ${tomlNum(n("plan_duration"))}, dt = ${tomlNum(n("plan_dt"))}, state = [1.0, 1.0, 0.1, 0.1], torque = 0.1, final = [1000.0, 1000.0, 100.0, 100.0] }`] },
+  { kind: "mpc", label: "MPC (receding-horizon iLQR, upright)", params: [["horizon", 0.5], ["plan_dt", 0.01], ["control_rate", 100]],
+    write: (n) => [`horizon = ${tomlNum(n("horizon"))}`, `plan_dt = ${tomlNum(n("plan_dt"))}`, `control_rate = ${tomlNum(n("control_rate"))}`] },
 ];
 const controllerOf = (kind) => CONTROLLERS.find((c) => c.kind === kind);
 // The menu: every listed kind, and a loaded scenario's kind the list lacks.

@@ -312,3 +312,29 @@ fn after_kill_9_resume_finds_the_rows_and_temporaries_are_cleaned() {
     assert!(short.status.success());
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
 }
+
+/// The sweep's picture is drawn after its last row: a signal then still ends it 130, with
+/// every row kept (issue 18, item 12, for sweeps).
+#[test]
+fn a_signal_while_a_sweep_draws_ends_it_interrupted() {
+    let dir = fresh_dir("signal-sweep-drawing");
+    std::fs::write(dir.join("passive-swing.toml"), passive("0.2")).unwrap();
+    std::fs::write(
+        dir.join("spec.toml"),
+        "scenario = \"passive-swing.toml\"\nmode = \"grid\"\n\
+         [[vary]]\nkey = \"initial.q[0]\"\nvalues = [0.1, 0.2, 0.3]\n",
+    )
+    .unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .env("ELBOW_TEST_SIGNAL_AT", "pictures")
+        .args(["sweep", "spec.toml", "--out", "rows.csv", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    let rows = std::fs::read_to_string(dir.join("rows.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 4, "every row kept");
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+}

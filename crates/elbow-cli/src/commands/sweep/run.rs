@@ -266,9 +266,22 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     let picture = if tally.interrupted {
         None
     } else {
+        crate::signals::test_signal_at("pictures");
         picture(plan, &s.out)?
     };
     print_tally(plan, s, &tally, outside, seconds, picture.as_deref());
+    // A signal while the picture was drawn still ends the run 130, as one a row earlier
+    // would (every row is kept; the picture is whole or absent).
+    let stopped = crate::signals::stop_flag().load(Ordering::Relaxed);
+    if !tally.interrupted && stopped {
+        return Err(CliError::new(
+            ErrorKind::Interrupted,
+            format!(
+                "interrupted while drawing the picture; every row is in {}",
+                s.out.display()
+            ),
+        ));
+    }
     if tally.interrupted {
         return Err(CliError::new(
             ErrorKind::Interrupted,

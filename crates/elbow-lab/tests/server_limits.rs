@@ -24,14 +24,15 @@ fn with_limits(limits: Limits) -> LabOptions {
     }
 }
 
-/// A TCP connection that sent half a request head and nothing more.
+/// A TCP connection that sent half a request head and nothing more. Past the server's
+/// connection limit the server may reset it before the write: that connection then holds
+/// nothing, which is what the limit is for, so the write's error is not the test's.
 fn half_sent(port: u16) -> std::net::TcpStream {
     let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
-    write!(
+    let _ = write!(
         s,
         "GET /api/health HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nX-Slow: "
-    )
-    .unwrap();
+    );
     s
 }
 

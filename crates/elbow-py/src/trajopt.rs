@@ -14,33 +14,23 @@
 
 use crate::arm::PyArm;
 use crate::simulation::{json_to_py, read_text, to_toml};
-use crate::vectorized::PARALLEL_MIN;
+use crate::vectorized::{
+    checked_size, input, row_error, shape_str, try_zeroed, In, CHUNK, PARALLEL_MIN,
+};
 use crate::{py_error, value_error};
 use elbow::integrate::Integrator;
 use elbow::plan::Solver;
 use elbow::{Error, State, Vec2};
 use elbow_scenario::plan_problem;
 use numpy::ndarray::{Array1, Array2, Array3, ArrayD, ArrayViewD, IxDyn};
-use numpy::{AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn};
+use numpy::{IntoPyArray, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
-type In<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
 type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
-
-/// States per parallel task.
-const CHUNK: usize = 2048;
-
-fn shape_str(s: &[usize]) -> String {
-    let parts: Vec<String> = s.iter().map(|d| d.to_string()).collect();
-    match s.len() {
-        1 => format!("({},)", s[0]),
-        _ => format!("({})", parts.join(", ")),
-    }
-}
 
 /// The NumPy broadcast of two leading shapes (aligned on the right), if they broadcast.
 fn broadcast(a: &[usize], b: &[usize]) -> Option<Vec<usize>> {
@@ -72,7 +62,14 @@ fn flat<'a>(v: &'a ArrayViewD<'a, f64>, lead: &[usize], width: usize) -> PyResul
         .ok_or_else(|| value_error("shapes do not broadcast"))?;
     Ok(match b.to_slice() {
         Some(s) => Cow::Borrowed(s),
-        None => Cow::Owned(b.iter().copied().collect()),
+        None => {
+            // A broadcast copy can be far larger than its input: allocated fallibly.
+            let mut owned = try_zeroed::<f64>(b.len(), "a broadcast copy of the input")?;
+            for (o, v) in owned.iter_mut().zip(b.iter()) {
+                *o = *v;
+            }
+            Cow::Owned(owned)
+        }
     })
 }
 
@@ -94,7 +91,8 @@ impl<'a> Rows<'a> {
                 shape_str(us)
             ))
         })?;
-        let n = lead.iter().product();
+        // Sized before anything is copied (a broadcasting slip is a ValueError, not an abort).
+        let n = checked_size(&lead)?;
         Ok(Rows {
             x: flat(x, &lead, 4)?,
             u: flat(u, &lead, 2)?,
@@ -117,20 +115,6 @@ impl<'a> Rows<'a> {
             }
         }
         Ok((State::new([x[0], x[1]], [x[2], x[3]]), u))
-    }
-
-    /// The message for row `i`'s error, with the row's index when batched.
-    fn error(&self, i: usize, e: &Error) -> PyErr {
-        if self.lead.is_empty() {
-            return value_error(e);
-        }
-        let mut idx = vec![0; self.lead.len()];
-        let mut r = i;
-        for (d, slot) in self.lead.iter().zip(idx.iter_mut()).rev() {
-            *slot = r % d;
-            r /= d;
-        }
-        value_error(format!("{e} (at index {})", shape_str(&idx)))
     }
 
     /// `f(x, u)` for every row into an `n × W` buffer, GIL released, threads above the
@@ -168,7 +152,8 @@ impl<'a> Rows<'a> {
             };
             err.map_or(Ok(()), Err)
         });
-        res.map(|()| out).map_err(|(i, e)| self.error(i, &e))
+        res.map(|()| out)
+            .map_err(|(i, e)| row_error(&self.lead, i, &e))
     }
 
     /// Values `buf` (row-major) as an array of shape `lead + dims`.
@@ -205,6 +190,7 @@ fn step<'py>(
     integrator: &str,
 ) -> PyResult<Out<'py>> {
     let integ = integrator_named(integrator)?;
+    let (x, u) = (input("x", &x)?, input("u", &u)?);
     let (arm, x, u) = (&arm.inner, x.as_array(), u.as_array());
     let rows = Rows::new(&x, &u)?;
     let buf = rows.run::<4, _>(py, |s, tau| {
@@ -232,6 +218,7 @@ fn step_derivatives<'py>(
     integrator: &str,
 ) -> PyResult<(Out<'py>, Out<'py>)> {
     let integ = integrator_named(integrator)?;
+    let (x, u) = (input("x", &x)?, input("u", &u)?);
     let (arm, x, u) = (&arm.inner, x.as_array(), u.as_array());
     let rows = Rows::new(&x, &u)?;
     let buf = rows.run::<24, _>(py, |s, tau| {
@@ -275,6 +262,7 @@ fn problem_text(problem: &Bound<'_, PyAny>) -> PyResult<(String, String, PathBuf
 /// The warm start: an array-like of shape `(M, 2)` of finite torques (N·m).
 fn init_torques(init: Option<In<'_>>) -> PyResult<Option<Vec<Vec2>>> {
     let Some(init) = init else { return Ok(None) };
+    let init = input("init", &init)?;
     let a = init.as_array();
     if a.ndim() != 2 || a.shape()[1] != 2 {
         return Err(value_error(format!(

@@ -99,13 +99,28 @@ pub(crate) fn checked_size(shape: &[usize]) -> PyResult<usize> {
         .try_fold(1usize, |a, &d| a.checked_mul(d))
         .ok_or_else(|| value_error(format!("shape {} is too large", shape_str(shape))))
 }
+/// The error of flat row `i` of a batch of leading shape `lead`: the library's message,
+/// with the row's index when batched.
+pub(crate) fn row_error(lead: &[usize], i: usize, e: &Error) -> PyErr {
+    if lead.is_empty() {
+        return value_error(e);
+    }
+    let mut idx = vec![0; lead.len()];
+    let mut r = i;
+    for (d, slot) in lead.iter().zip(idx.iter_mut()).rev() {
+        *slot = r % d;
+        r /= d;
+    }
+    value_error(format!("{e} (at index {})", shape_str(&idx)))
+}
+
 /// An output array.
 pub(crate) type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// Inputs of at least this many states are split over the thread pool.
 pub const PARALLEL_MIN: usize = 1 << 14;
 /// States per parallel task.
-const CHUNK: usize = 4096;
+pub(crate) const CHUNK: usize = 4096;
 /// States per batch call of forward dynamics: its eight arrays (64 KiB) stay in L1/L2.
 const FD_CHUNK: usize = 1024;
 
@@ -117,7 +132,7 @@ pub(crate) struct Prepared<'a> {
     data: Vec<Cow<'a, [f64]>>,
 }
 
-fn shape_str(s: &[usize]) -> String {
+pub(crate) fn shape_str(s: &[usize]) -> String {
     match s.len() {
         1 => format!("({},)", s[0]),
         _ => format!(
@@ -225,16 +240,7 @@ impl<'a> Prepared<'a> {
 
     /// The error message for row `i`: the library's, with the row's index when batched.
     fn error(&self, i: usize, e: &Error) -> PyErr {
-        if self.lead.is_empty() {
-            return value_error(e);
-        }
-        let mut idx = vec![0; self.lead.len()];
-        let mut r = i;
-        for (d, slot) in self.lead.iter().zip(idx.iter_mut()).rev() {
-            *slot = r % d;
-            r /= d;
-        }
-        value_error(format!("{e} (at index {})", shape_str(&idx)))
+        row_error(&self.lead, i, e)
     }
 
     /// `f(row)` for every row into an `n × W` buffer, GIL released, threads above the threshold.

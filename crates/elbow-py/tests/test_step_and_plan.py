@@ -298,3 +298,18 @@ def test_plan_reports_problems_it_cannot_solve_and_bad_input():
         elbow.plan(3)
     with pytest.raises(ValueError, match="cannot read no/such/problem.toml"):
         elbow.plan("no/such/problem.toml")
+
+
+def test_step_inputs_go_through_the_checked_conversion():
+    """step, step_derivatives and plan's init take real numbers only, as the other NumPy
+    functions do (strings and complex numbers were converted silently), and a broadcast
+    whose size overflows is a ValueError, not an abort."""
+    arm = elbow.Arm()
+    for bad in (np.array(["1", "2", "3", "4"]), np.zeros(4, dtype=complex)):
+        with pytest.raises(TypeError):
+            elbow.step(arm, bad, [0.0, 0.0], 0.01)
+        with pytest.raises(TypeError):
+            elbow.step_derivatives(arm, [0.0] * 4, bad[:2], 0.01)
+    huge = np.broadcast_to(np.zeros(4), (2**20, 2**20, 4))
+    with pytest.raises((ValueError, MemoryError)):
+        elbow.step(arm, huge, [0.0, 0.0], 0.01)

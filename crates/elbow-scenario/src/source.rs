@@ -44,6 +44,11 @@ impl Source for FileSystem {
 
 /// The bytes of a file, at most `limit` (a larger one is refused), with a one-line error.
 fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    read_capped(path, limit, "")
+}
+
+/// [`read_limited`], with `why` appended to the message for a file over `limit`.
+fn read_capped(path: &Path, limit: u64, why: &str) -> Result<Vec<u8>> {
     use std::io::Read;
     let cannot =
         |e: &dyn std::fmt::Display| Error::input(format!("cannot read {}: {e}", path.display()));
@@ -56,30 +61,23 @@ fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
         .read_to_end(&mut bytes)
         .map_err(|e| cannot(&e))?;
     if bytes.len() as u64 > limit {
-        return Err(cannot(&format!("it is larger than {} MiB", limit >> 20)));
+        return Err(cannot(&format!(
+            "it is larger than {} MiB{why}",
+            limit >> 20
+        )));
     }
     Ok(bytes)
 }
 
 /// Read a whole text file (at most [`MAX_INPUT_BYTES`]), with a one-line error naming it.
 pub fn read_text(path: &Path) -> Result<String> {
-    use std::io::Read;
     let cannot =
         |e: &dyn std::fmt::Display| Error::input(format!("cannot read {}: {e}", path.display()));
-    if path.is_dir() {
-        return Err(cannot(&"it is a directory; give a file"));
-    }
-    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| cannot(&e))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
-        return Err(cannot(&format!(
-            "it is larger than {} MiB; an arm or scenario file is a few kB",
-            MAX_INPUT_BYTES >> 20
-        )));
-    }
+    let bytes = read_capped(
+        path,
+        MAX_INPUT_BYTES,
+        "; an arm or scenario file is a few kB",
+    )?;
     let text =
         String::from_utf8(bytes).map_err(|e| cannot(&format!("it is not UTF-8 text ({e})")))?;
     crate::output::note_input(path);

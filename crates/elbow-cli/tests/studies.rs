@@ -194,6 +194,12 @@ fn merge_refuses_what_the_indices_cannot_show() {
     )
     .unwrap();
     run(&["p1.csv", "open.csv", "p3.csv"], "unfinished");
+    // A record whose shard is not one of 1..=N (edited by hand).
+    edited(&dir, 2, "zero.csv", str::to_string);
+    let record = dir.join("zero.csv.study.json");
+    let text = std::fs::read_to_string(&record).unwrap();
+    std::fs::write(&record, text.replace("\"shard\":[2,3]", "\"shard\":[0,3]")).unwrap();
+    run(&["p1.csv", "zero.csv", "p3.csv"], "not a study record");
     // The whole study merges.
     ok(
         &dir,

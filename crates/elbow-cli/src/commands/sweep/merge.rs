@@ -186,23 +186,25 @@ fn check_cells(f: &Path, line_no: usize, header: &str, line: &str) -> CliResult<
     Ok(())
 }
 
-/// Each file's rows are its shard's (`index = K − 1 + N·j`) and as many as its record says.
+/// Each file's rows are its shard's (`index = K − 1 + N·j`) and as many as its record says
+/// (one pass over the rows, whatever the number of shards).
 fn check_shard_rows(
     files: &[PathBuf],
     studies: &[super::study::Study],
     rows: &[ShardRow],
 ) -> CliResult<()> {
-    for (file_no, (f, s)) in files.iter().zip(studies).enumerate() {
-        let [k, n] = s.shard;
-        let mine = rows.iter().filter(|r| r.0 == file_no);
-        if let Some(r) = mine.clone().find(|r| r.1 % n != k - 1 || r.1 >= s.points) {
+    let mut counts = vec![0u64; files.len()];
+    for &(file_no, idx, _) in rows {
+        let [k, n] = studies[file_no].shard;
+        if idx % n != k - 1 || idx >= studies[file_no].points {
             return Err(CliError::input(format!(
-                "{}: point {} is not one of shard {k}/{n}'s; the file was edited or mixed",
-                f.display(),
-                r.1
+                "{}: point {idx} is not one of shard {k}/{n}'s; the file was edited or mixed",
+                files[file_no].display()
             )));
         }
-        let count = mine.count() as u64;
+        counts[file_no] += 1;
+    }
+    for ((f, s), count) in files.iter().zip(studies).zip(counts) {
         if count != s.rows {
             return Err(CliError::input(format!(
                 "{}: {count} rows, but its study record says {}; the file was cut or edited: run its shard again with --resume",

@@ -59,12 +59,18 @@ pub fn read(csv: &Path) -> CliResult<Option<Study>> {
             )))
         }
     };
-    serde_json::from_str(&text).map(Some).map_err(|e| {
+    let bad = |why: String| {
         CliError::input(format!(
-            "{}: not a study record ({e}); it is written by elbow sweep beside its CSV",
+            "{}: not a study record ({why}); it is written by elbow sweep beside its CSV",
             path.display()
         ))
-    })
+    };
+    let s: Study = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let [k, n] = s.shard;
+    if !(1..=n).contains(&k) {
+        return Err(bad(format!("shard {k}/{n} is not one of 1/{n} to {n}/{n}")));
+    }
+    Ok(Some(s))
 }
 
 /// For `--resume`: refuse an output whose record names another study.

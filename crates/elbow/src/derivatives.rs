@@ -33,7 +33,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::arm::Arm;
-use crate::dynamics::{forward_dynamics_unchecked, mass_matrix};
+use crate::dynamics::{forward_dynamics_unchecked, friction, mass_matrix};
 use crate::error::{Error, Result};
 use crate::integrate::{semi_implicit_euler, Integrator};
 use crate::linalg::{Mat2, Vec2};
@@ -106,13 +106,59 @@ pub fn friction_rate_derivative(arm: &Arm, qd: Vec2) -> Vec2 {
 
 /// The acceleration and its exact derivatives at `(x, τ)` (module docs for the formulas).
 /// Non-finite inputs give non-finite outputs; nothing is checked, nothing allocates.
+///
+/// With the rate-only friction (`coulomb_time = 0`, every arm a plan accepts) one set of
+/// sines and one mass matrix serve both `q̈` and its derivatives ([`fused`]); `q̈` is bit for
+/// bit [`forward_dynamics_unchecked`] either way.
 #[inline]
 pub fn acceleration(arm: &Arm, x: &State, tau: Vec2) -> AccelerationJacobians {
+    if arm.coulomb_time() > 0.0 {
+        let qdd = forward_dynamics_unchecked(arm, x.q, x.qd, tau);
+        return derivatives_at(arm, x, qdd, sin_cos(x.q[0]), sin_cos(x.q[1]));
+    }
+    fused(arm, x, tau)
+}
+
+/// [`acceleration`] for the rate-only friction law: `q̈ = M⁻¹ (τ − C q̇ − g − F(q̇))` with the
+/// operations of `dynamics::forward_dynamics_unchecked` in its order (so the value is the
+/// same to the bit: `fused_acceleration_is_the_forward_dynamics_bit_for_bit`), then the
+/// derivatives from the same `sin`/`cos`.
+#[inline(always)]
+fn fused(arm: &Arm, x: &State, tau: Vec2) -> AccelerationJacobians {
     let k = &arm.k;
-    let qdd = forward_dynamics_unchecked(arm, x.q, x.qd, tau);
-    let [w1, w2] = x.qd;
+    let qd = x.qd;
+    let f = friction(arm, qd);
     let (s1, c1) = sin_cos(x.q[0]);
     let (s2, c2) = sin_cos(x.q[1]);
+    let c12 = c1 * c2 - s1 * s2;
+    let h = k.b * s2;
+    let bc = k.b * c2;
+    // Right-hand side τ − C q̇ − g − F(q̇), then M⁻¹ by Cramer with det M = p1 d − (b c2 + r)².
+    let t2g = k.g2 * c12;
+    let r1 = tau[0] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) - k.g1 * c1 - t2g - f[0];
+    let r2 = tau[1] - h * qd[0] * qd[0] - t2g - f[1];
+    let m11 = k.a + 2.0 * bc;
+    let m12 = k.e + bc;
+    let m12_abs = bc + k.r;
+    let inv_det = 1.0 / (k.p1 * k.d - m12_abs * m12_abs);
+    let qdd = [
+        (k.d * r1 - m12 * r2) * inv_det,
+        (m11 * r2 - m12 * r1) * inv_det,
+    ];
+    derivatives_at(arm, x, qdd, (s1, c1), (s2, c2))
+}
+
+/// `P`, `V`, `M⁻¹` at `x` given `q̈` and the sines and cosines of `q1`, `q2`.
+#[inline(always)]
+fn derivatives_at(
+    arm: &Arm,
+    x: &State,
+    qdd: Vec2,
+    (s1, c1): (f64, f64),
+    (s2, c2): (f64, f64),
+) -> AccelerationJacobians {
+    let k = &arm.k;
+    let [w1, w2] = x.qd;
     let s12 = s1 * c2 + c1 * s2;
     let h = k.b * s2;
     let fr = friction_rate_derivative(arm, x.qd);
@@ -125,7 +171,7 @@ pub fn acceleration(arm: &Arm, x: &State, tau: Vec2) -> AccelerationJacobians {
     ];
     let dw1 = [2.0 * h * w2 - fr[0], -2.0 * h * w1];
     let dw2 = [2.0 * h * (w1 + w2), -fr[1]];
-    let minv = mass_inverse(arm, x.q);
+    let minv = mass_inverse_at(arm, c2);
     let col = |r: Vec2| minv.mul_vec(r);
     let (p1, p2, v1, v2) = (col(dq1), col(dq2), col(dw1), col(dw2));
     AccelerationJacobians {
@@ -139,7 +185,17 @@ pub fn acceleration(arm: &Arm, x: &State, tau: Vec2) -> AccelerationJacobians {
 /// `M(q)⁻¹` by the adjugate. A validated arm's `M` is positive definite, so `det M > 0`.
 #[inline]
 fn mass_inverse(arm: &Arm, q: Vec2) -> Mat2 {
-    let m = mass_matrix(arm, q).0;
+    mass_inverse_at(arm, sin_cos(q[1]).1)
+}
+
+/// [`mass_inverse`] from `cos q2`: `M = [[a + 2 b c2, e + b c2], [e + b c2, d]]`, the entries
+/// of [`mass_matrix`] in its operation order.
+#[inline(always)]
+fn mass_inverse_at(arm: &Arm, c2: f64) -> Mat2 {
+    let k = &arm.k;
+    let bc = k.b * c2;
+    let m12 = k.e + bc;
+    let m = [[k.a + 2.0 * bc, m12], [m12, k.d]];
     let inv_det = 1.0 / (m[0][0] * m[1][1] - m[0][1] * m[1][0]);
     Mat2([
         [m[1][1] * inv_det, -m[0][1] * inv_det],
@@ -259,7 +315,10 @@ fn stage_state(h: f64, kx: &Mat4, ku: &Mat4x2) -> (Mat4, Mat4x2) {
 fn rk4_step(arm: &Arm, x: &State, tau: Vec2, dt: f64) -> (State, Jacobians) {
     let y = x.to_array();
     let h2 = 0.5 * dt;
-    let (k1, k1x, k1u) = rk4_stage(arm, &y, tau, &I4, &[[0.0; 2]; 4]);
+    // The first stage's derivatives are A and B themselves (its state is x).
+    let d1 = acceleration(arm, x, tau);
+    let k1 = [y[2], y[3], d1.qdd[0], d1.qdd[1]];
+    let Jacobians { a: k1x, b: k1u } = d1.state_space();
     let (sx, su) = stage_state(h2, &k1x, &k1u);
     let (k2, k2x, k2u) = rk4_stage(arm, &axpy(&y, h2, &k1), tau, &sx, &su);
     let (sx, su) = stage_state(h2, &k2x, &k2u);
@@ -279,6 +338,46 @@ fn rk4_step(arm: &Arm, x: &State, tau: Vec2, dt: f64) -> (State, Jacobians) {
         std::array::from_fn(|c| w * (k1u[r][c] + 2.0 * (k2u[r][c] + k3u[r][c]) + k4u[r][c]))
     });
     (State::from_array(next), Jacobians { a, b })
+}
+
+/// `x⁺ = Φ(x, τ)` alone, bit for bit [`Integrator::advance`] under the held torque `tau`
+/// (N·m) over `dt` (s), for callers that step many times and need no derivatives (the
+/// planner's rollouts): RK4 without the integrator's dispatch and checks, the others through
+/// [`Integrator::advance`]. `dt` must be finite and > 0 (the caller has checked it).
+#[inline]
+pub(crate) fn advance_held(
+    arm: &Arm,
+    integrator: Integrator,
+    x: &State,
+    tau: Vec2,
+    dt: f64,
+) -> Result<State> {
+    if let Integrator::Rk4 = integrator {
+        if arm.coulomb_time() == 0.0 {
+            return Ok(rk4_value(arm, x, tau, dt));
+        }
+    }
+    let mut hint = dt;
+    integrator.advance(arm, |_, _| Ok(tau), 0.0, x, dt, &mut hint)
+}
+
+/// The RK4 step's value: `integrate::rk4`'s stages and weights in its operation order.
+#[inline(always)]
+fn rk4_value(arm: &Arm, x: &State, tau: Vec2, dt: f64) -> State {
+    let f = |y: &[f64; 4]| {
+        let a = forward_dynamics_unchecked(arm, [y[0], y[1]], [y[2], y[3]], tau);
+        [y[2], y[3], a[0], a[1]]
+    };
+    let y = x.to_array();
+    let h2 = 0.5 * dt;
+    let k1 = f(&y);
+    let k2 = f(&axpy(&y, h2, &k1));
+    let k3 = f(&axpy(&y, h2, &k2));
+    let k4 = f(&axpy(&y, dt, &k3));
+    let w = dt / 6.0;
+    State::from_array(std::array::from_fn(|i| {
+        y[i] + w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    }))
 }
 
 /// `(∂M/∂q2) v = −b s2 [2 v1 + v2, v1]`.
@@ -356,4 +455,75 @@ fn semi_implicit_step(arm: &Arm, x: &State, tau: Vec2, dt: f64) -> (State, Jacob
         }
     }
     (next, Jacobians { a, b })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Arms with no friction, viscous friction, and viscous plus smoothed Coulomb friction.
+    fn arms() -> Vec<Arm> {
+        let base = [Arm::default(), Arm::spong_acrobot(), Arm::dfki_pendubot()];
+        let mut out = Vec::new();
+        for arm in base {
+            let viscous = arm.clone().with_friction([0.1, 0.05]).unwrap();
+            let coulomb = viscous.clone().with_coulomb([0.2, 0.1], 0.05).unwrap();
+            out.extend([arm, viscous, coulomb]);
+        }
+        out
+    }
+
+    /// Pseudo-random states (a fixed linear congruential sequence), rates up to ±8 rad/s.
+    fn states() -> impl Iterator<Item = (State, Vec2)> {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        (0..200).map(move |_| {
+            let x = State::new([4.0 * next(), 4.0 * next()], [8.0 * next(), 8.0 * next()]);
+            (x, [3.0 * next(), 3.0 * next()])
+        })
+    }
+
+    /// The fused `q̈` is the forward dynamics' to the bit, friction of every kind included.
+    #[test]
+    fn fused_acceleration_is_the_forward_dynamics_bit_for_bit() {
+        for arm in arms() {
+            for (x, tau) in states() {
+                let d = acceleration(&arm, &x, tau);
+                let f = forward_dynamics_unchecked(&arm, x.q, x.qd, tau);
+                assert_eq!(d.qdd.map(f64::to_bits), f.map(f64::to_bits), "{x:?}");
+                let m = mass_matrix(&arm, x.q).inverse().unwrap();
+                for (r, row) in d.minv.0.iter().enumerate() {
+                    for (c, v) in row.iter().enumerate() {
+                        assert!((v - m.0[r][c]).abs() <= 1e-12 * m.0[r][c].abs().max(1.0));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The rollouts' value-only step is `Integrator::advance` to the bit, for every
+    /// fixed-step integrator.
+    #[test]
+    fn held_step_is_the_integrators_step_bit_for_bit() {
+        let integrators = [
+            Integrator::Rk4,
+            Integrator::Euler,
+            Integrator::SemiImplicitEuler,
+        ];
+        for arm in arms() {
+            for (x, tau) in states() {
+                for integ in integrators {
+                    let mut hint = 0.01;
+                    let own = integ.advance(&arm, |_, _| Ok(tau), 0.0, &x, 0.01, &mut hint);
+                    let held = advance_held(&arm, integ, &x, tau, 0.01).unwrap();
+                    let bits = |s: State| s.to_array().map(f64::to_bits);
+                    assert_eq!(bits(held), bits(own.unwrap()), "{integ:?} {x:?}");
+                }
+            }
+        }
+    }
 }

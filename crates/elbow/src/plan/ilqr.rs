@@ -454,8 +454,7 @@ const EXTEND_RATIO: f64 = 1.05;
 /// derivatives): the integrator's own step, which [`step`] matches bit for bit.
 #[inline]
 fn advance(arm: &Arm, integ: Integrator, x: &State, u: Vec2, dt: f64) -> Result<State> {
-    let mut hint = dt;
-    integ.advance(arm, |_, _| Ok(u), 0.0, x, dt, &mut hint)
+    crate::derivatives::advance_held(arm, integ, x, u, dt)
 }
 
 /// `K = −Q_uu,ff⁻¹ Q_ux,f` on the free torques (rows of clamped torques zero), in the

@@ -222,6 +222,41 @@ r = 1.0
     assert!((rtf - worst / 0.01).abs() <= 1e-12 * rtf);
 }
 
+/// The issue's setting, a 1 s horizon of 0.01 s knots re-planned at 100 Hz, balances the
+/// acrobot from 0.1 rad off upright (the balance block's own criterion, as for `lqr`): each
+/// re-plan starts from the last plan followed with its gains (an open-loop warm start over
+/// 1 s of the unstable arm diverged, and the arm swung round).
+#[test]
+fn mpc_with_a_one_second_horizon_balances() {
+    let dir = fresh_dir("mpc-balance-1s");
+    let scenario = dir.join("mpc.toml");
+    std::fs::write(
+        &scenario,
+        r#"
+name = "mpc-balance-1s"
+arm = "dfki-acrobot"
+dt = 0.002
+duration = 3.0
+control_rate = 500.0
+[initial]
+q = [1.4707963267948966, 0.1]
+[controller]
+kind = "mpc"
+horizon = 1.0
+plan_dt = 0.01
+control_rate = 100.0
+q = [10.0, 10.0, 1.0, 1.0]
+r = 1.0
+"#,
+    )
+    .unwrap();
+    let (_, summary) = simulate(&scenario, "mpc-balance-1s-run");
+    assert_eq!(summary["controller"], "mpc");
+    let held = summary["balance"]["held_from"].as_f64();
+    assert!(held.is_some_and(|t| t < 3.0), "{summary}");
+    assert_eq!(summary["mpc"]["solves"].as_u64(), Some(300), "{summary}");
+}
+
 /// Other scenarios' summaries have no mpc or realaigym block (their shape is unchanged).
 #[test]
 fn other_summaries_have_no_new_blocks() {

@@ -227,3 +227,51 @@ fn bad_settings_are_refused() {
     );
     assert!(bad_start.is_err());
 }
+
+/// A tracking warm start from a converged plan, at the plan's own start, rolls the plan out
+/// again to the bit (each state on its knot, so the feedback term is zero); from a start
+/// 2 mrad off (a re-plan's start is that near the old plan), followed with the plan's gains
+/// it stays near the plan, where the same torques open-loop drift away over the 1 s horizon
+/// of the unstable arm (costs compared on the new problem).
+#[test]
+fn tracking_warm_starts_follow_the_old_plan() {
+    use elbow::plan::{Solver, Tracking};
+    let arm = dfki::dfki_arm("acrobot");
+    let near = State::new([FRAC_PI_2 - 0.1, 0.1], [0.0, 0.0]);
+    let knots = 100;
+    let problem =
+        Problem::new(arm.clone(), Integrator::Rk4, 0.01, knots, near, UP, cost()).unwrap();
+    let plan = solve(&problem, None, &Options::default()).unwrap();
+    assert!(plan.final_error < 0.05, "{}", plan.stop.reason());
+    let tracking = Tracking {
+        states: &plan.states,
+        torques: &plan.torques,
+        gains: &plan.gains,
+    };
+    let mut solver = Solver::new(knots);
+    let none = Options {
+        max_iterations: 0,
+        ..Options::default()
+    };
+    let again = solver.solve_tracking(&problem, &tracking, &none).unwrap();
+    assert_eq!(again.torques, plan.torques);
+    assert_eq!(again.states, plan.states);
+    assert_eq!(again.cost, plan.cost);
+    let off = State::new([FRAC_PI_2 - 0.1 + 2e-3, 0.1], [0.0, 0.0]);
+    let moved = Problem::new(arm, Integrator::Rk4, 0.01, knots, off, UP, cost()).unwrap();
+    let followed = solver.solve_tracking(&moved, &tracking, &none).unwrap();
+    let open = solver.solve(&moved, Some(&plan.torques), &none).unwrap();
+    replays_exactly(&moved, &followed);
+    assert!(
+        followed.cost < open.cost,
+        "followed {} vs open-loop {}",
+        followed.cost,
+        open.cost
+    );
+    assert!(
+        followed.cost < 1.5 * plan.cost,
+        "{} vs {}",
+        followed.cost,
+        plan.cost
+    );
+}

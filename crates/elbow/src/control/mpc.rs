@@ -4,13 +4,19 @@
 //! every control update at time t with state x:
 //!   solve  min Σ_{k<H} dt_p (e_kᵀ Q e_k + τ_kᵀ R τ_k) + e_Hᵀ Q_f e_H   from x_0 = x
 //!          (iLQR / box-DDP, crate::plan), warm-started with the last plan shifted by the
-//!          knots elapsed (its last torque repeated)
+//!          knots elapsed and followed with its gains from x (its last knot repeated):
+//!          τ̂_k = clamp(τ_{s+k} − K_{s+k} (x̂_k − x_{s+k}))
 //! between updates:  τ = τ_k − K_k (x − x_r(t)),  k the plan's knot at t   (iLQR's own gains)
 //!                   x_r(t) = x_k + (t − t_k)/dt_p (x_{k+1} − x_k)
 //! ```
 //! Each solve is capped at [`MpcSettings::iterations`] iterations, so that its time is
 //! bounded; [`Mpc::timing`] reports the solve times (worst and mean) to compare with the
 //! control period. An update allocates (the new plan); the torque between updates does not.
+//!
+//! Why the closed-loop warm start: the arm is unstable at the goal, and an open-loop guess
+//! from a start a little off the old plan drifts away from it exponentially over the
+//! horizon (over 1 s of the DFKI acrobot, to a cost a thousand times the plan's), more than a
+//! few iterations repair; followed with the old gains it stays near the old plan.
 
 use crate::arm::Arm;
 use crate::control::tvlqr::follow;
@@ -18,7 +24,7 @@ use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::integrate::Integrator;
 use crate::linalg::Vec2;
-use crate::plan::{CostWeights, Options, Problem, Solution, Solver};
+use crate::plan::{CostWeights, Options, Problem, Solution, Solver, Tracking};
 use crate::statespace::State;
 
 /// What the controller optimises, and how hard.
@@ -62,6 +68,14 @@ impl SolveTiming {
     }
 }
 
+/// The first guess of a solve.
+enum Warm<'a> {
+    /// Torques, rolled out open-loop (the first solve).
+    Torques(Option<&'a [Vec2]>),
+    /// The current plan from its knot `k` on, followed with its gains.
+    Shifted(usize),
+}
+
 /// The receding-horizon controller (module docs).
 #[derive(Debug, Clone)]
 pub struct Mpc {
@@ -103,8 +117,7 @@ impl Mpc {
             plan_start: 0.0,
             timing: SolveTiming::default(),
         };
-        let init = init.map(<[Vec2]>::to_vec);
-        mpc.replan(0.0, x0, init, settings.first_iterations)?;
+        mpc.replan(0.0, x0, Warm::Torques(init), settings.first_iterations)?;
         Ok(mpc)
     }
 
@@ -118,13 +131,7 @@ impl Mpc {
         self.timing
     }
 
-    fn replan(
-        &mut self,
-        t: f64,
-        x: State,
-        init: Option<Vec<Vec2>>,
-        iterations: usize,
-    ) -> Result<()> {
+    fn replan(&mut self, t: f64, x: State, warm: Warm<'_>, iterations: usize) -> Result<()> {
         let s = &self.settings;
         let problem = Problem::new(
             self.model.clone(),
@@ -140,7 +147,18 @@ impl Mpc {
             ..Options::default()
         };
         let started = std::time::Instant::now();
-        let plan = self.solver.solve(&problem, init.as_deref(), &options)?;
+        let plan = match warm {
+            Warm::Torques(init) => self.solver.solve(&problem, init, &options)?,
+            Warm::Shifted(k) => {
+                let old = &self.plan;
+                let tracking = Tracking {
+                    states: old.states.get(k..).unwrap_or(&[]),
+                    torques: old.torques.get(k..).unwrap_or(&[]),
+                    gains: old.gains.get(k..).unwrap_or(&[]),
+                };
+                self.solver.solve_tracking(&problem, &tracking, &options)?
+            }
+        };
         let took = started.elapsed().as_secs_f64();
         self.timing.solves += 1;
         self.timing.total_s += took;
@@ -180,11 +198,7 @@ impl Controller for Mpc {
 
     fn update(&mut self, _: &Arm, t: f64, x: &State, _: Vec2, _: f64) -> Result<()> {
         let shift = self.knot(t);
-        let mut warm: Vec<Vec2> = self.plan.torques.get(shift..).unwrap_or(&[]).to_vec();
-        if let Some(&last) = self.plan.torques.last() {
-            warm.resize(self.settings.knots, last);
-        }
-        self.replan(t, *x, Some(warm), self.settings.iterations)
+        self.replan(t, *x, Warm::Shifted(shift), self.settings.iterations)
     }
 
     fn joint_reference(&self, _: &Arm, _: f64) -> Option<Vec2> {

@@ -142,6 +142,30 @@ pub fn solve(problem: &Problem, init: Option<&[Vec2]>, options: &Options) -> Res
     solver.solve(problem, init, options)
 }
 
+/// A plan to warm-start from, followed with its gains ([`Solver::solve_tracking`]):
+/// states `x_k`, torques `τ_k` (N·m) and gains `K_k` (the sign of [`Solution::gains`],
+/// `τ = τ_k − K_k (x − x_k)`), knot by knot. The three may differ in length; knot `k` uses
+/// entry `min(k, len − 1)` of each, and an empty one makes the guess zero torques.
+#[derive(Debug, Clone, Copy)]
+pub struct Tracking<'a> {
+    /// `x_k`.
+    pub states: &'a [State],
+    /// `τ_k` (N·m).
+    pub torques: &'a [Vec2],
+    /// `K_k` (N·m per rad, per rad/s).
+    pub gains: &'a [Mat2x4],
+}
+
+impl Tracking<'_> {
+    fn knot(&self, k: usize) -> Option<(&State, Vec2, &Mat2x4)> {
+        let at = |len: usize| len.checked_sub(1).map(|last| k.min(last));
+        let x = self.states.get(at(self.states.len())?)?;
+        let u = *self.torques.get(at(self.torques.len())?)?;
+        let g = self.gains.get(at(self.gains.len())?)?;
+        Some((x, u, g))
+    }
+}
+
 /// Scratch memory of the solver, reusable across solves of the same size (receding horizon).
 #[derive(Debug, Clone, Default)]
 pub struct Solver {
@@ -193,7 +217,31 @@ impl Solver {
             let guess = init.and_then(|u| u.get(k).or(u.last())).copied();
             self.us[k] = problem.clamp(guess.unwrap_or([0.0; 2]));
         }
-        let mut cost = self.rollout_initial(problem)?;
+        let cost = self.rollout_initial(problem)?;
+        self.iterate(problem, cost, options)
+    }
+
+    /// [`Solver::solve`] warm-started from a plan followed with its feedback gains: the
+    /// first rollout is `τ̂_k = clamp(τ_k − K_k (x̂_k − x_k))` from the problem's start
+    /// (angle errors wrapped), where `(x_k, τ_k, K_k)` is knot `k` of `warm` (its last knot
+    /// repeated past its end). On an unstable arm an open-loop warm start diverges from a
+    /// start a little off the old plan's, the more the longer the horizon; the closed loop
+    /// keeps the guess near the old plan (receding-horizon control, [`crate::control::mpc`]).
+    ///
+    /// Errors: as [`solve`].
+    pub fn solve_tracking(
+        &mut self,
+        problem: &Problem,
+        warm: &Tracking<'_>,
+        options: &Options,
+    ) -> Result<Solution> {
+        self.resize(problem.knots());
+        let cost = self.rollout_tracking(problem, warm)?;
+        self.iterate(problem, cost, options)
+    }
+
+    /// The iterations from the rolled-out initial guess of cost `cost` (module docs).
+    fn iterate(&mut self, problem: &Problem, mut cost: f64, options: &Options) -> Result<Solution> {
         if !cost.is_finite() {
             return Ok(self.report(problem, cost, 0, Stop::NonFinite));
         }
@@ -274,6 +322,23 @@ impl Solver {
         self.xs[0] = problem.start();
         let mut cost = 0.0;
         for k in 0..problem.knots() {
+            cost += problem.running_cost(&self.xs[k], self.us[k]);
+            self.xs[k + 1] = advance(arm, integ, &self.xs[k], self.us[k], dt)?;
+        }
+        Ok(cost + problem.final_cost(&self.xs[problem.knots()]))
+    }
+
+    /// The closed-loop initial rollout of [`Solver::solve_tracking`]; its cost.
+    fn rollout_tracking(&mut self, problem: &Problem, warm: &Tracking<'_>) -> Result<f64> {
+        let (arm, integ, dt) = (problem.arm(), problem.integrator(), problem.dt());
+        self.xs[0] = problem.start();
+        let mut cost = 0.0;
+        for k in 0..problem.knots() {
+            let u = match warm.knot(k) {
+                Some((xr, ur, kr)) => crate::control::tvlqr::follow(xr, ur, kr, &self.xs[k]),
+                None => [0.0; 2],
+            };
+            self.us[k] = problem.clamp(u);
             cost += problem.running_cost(&self.xs[k], self.us[k]);
             self.xs[k + 1] = advance(arm, integ, &self.xs[k], self.us[k], dt)?;
         }

@@ -20,5 +20,5 @@ mod boxqp;
 mod ilqr;
 mod problem;
 
-pub use ilqr::{solve, Options, Solution, Solver, Stop};
+pub use ilqr::{solve, Options, Solution, Solver, Stop, Tracking};
 pub use problem::{CostWeights, HeightCost, HeightShape, Problem, MAX_KNOTS};

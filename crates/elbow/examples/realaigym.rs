@@ -23,7 +23,7 @@
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
 use elbow::integrate::Integrator;
 use elbow::lqr::{design, Weights};
-use elbow::plan::{solve, CostWeights, HeightCost, HeightShape, Options, Problem, Solution};
+use elbow::plan::{solve, AbsCost, CostWeights, HeightCost, HeightShape, Options, Problem, Solution};
 use elbow::realaigym::{score, state_from_elbow, Robot, Scores};
 use elbow::{Arm, Controller, State};
 use std::f64::consts::FRAC_PI_2;
@@ -80,6 +80,16 @@ fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> (Scor
     };
     let mut ctl = Tvlqr::along(problem, plan, &w, Some(lqr)).unwrap();
     let (t, x, u) = run(arm, &mut ctl);
+    if let Ok(path) = std::env::var("DUMP") {
+        // The run in the leaderboard's format (DUMP=FILE), for looking at.
+        let rows: String = (0..t.len())
+            .map(|k| {
+                let (x, u) = (x[k], u[k]);
+                format!("{},{},{},{},{},{},{}\n", t[k], x[0], x[1], x[2], x[3], u[0], u[1])
+            })
+            .collect();
+        std::fs::write(path, rows).unwrap();
+    }
     let s = score(Robot::from_name(robot).unwrap(), &t, &x, &u).unwrap();
     (s, u)
 }
@@ -95,8 +105,8 @@ fn warm_start<'a>(plan: &'a Solution, run: &'a [[f64; 2]]) -> &'a [[f64; 2]] {
 }
 
 /// One stage's plan: its problem and its solution (warm-started from `init`).
-fn plan_stage(arm: &Arm, stage: [f64; 6], init: Option<&[[f64; 2]]>) -> (Problem, Solution) {
-    let [horizon, tau_max, v, w, r, h] = stage;
+fn plan_stage(arm: &Arm, stage: [f64; 7], init: Option<&[[f64; 2]]>) -> (Problem, Solution) {
+    let [horizon, tau_max, v, w, r, h, a] = stage;
     let up = State::new([FRAC_PI_2, 0.0], [0.0, 0.0]);
     let start = State::new([-FRAC_PI_2, 0.0], [0.0, 0.0]);
     let cost = CostWeights {
@@ -123,6 +133,17 @@ fn plan_stage(arm: &Arm, stage: [f64; 6], init: Option<&[[f64; 2]]>) -> (Problem
         };
         problem = problem.with_height_cost(height).unwrap();
     }
+    if a > 0.0 {
+        // The score's own prices: integ_tau 0.1/60 per N·m·s, energy 0.1/100 per J.
+        let width = |key: &str| std::env::var(key).map_or(0.05, |w| w.parse().unwrap());
+        let abs = AbsCost {
+            torque: a * 0.1 / 60.0,
+            power: a * 0.1 / 100.0,
+            torque_width: width("TWIDTH"),
+            power_width: width("PWIDTH"),
+        };
+        problem = problem.with_abs_cost(abs).unwrap();
+    }
     // A longer horizon holds the previous plan's last torque (the solver pads it).
     let stretched = init.map(|u| u[..u.len().min(knots)].to_vec());
     let options = Options {
@@ -146,7 +167,7 @@ fn print_scores(s: &Scores) {
 fn search(
     robot: &str,
     arm: &Arm,
-    mut best: [f64; 6],
+    mut best: [f64; 7],
     (mut plan, mut run): (Solution, Vec<[f64; 2]>),
     mut score: f64,
 ) {
@@ -162,9 +183,10 @@ fn search(
         }
         (sum - 2.0) * 3f64.sqrt()
     };
-    for _ in 0..SEARCH_TRIALS {
+    let trials = std::env::var("TRIALS").map_or(SEARCH_TRIALS, |n| n.parse().unwrap());
+    for _ in 0..trials {
         let mut c = best;
-        let i = ((normal().abs() * 1e6) as usize) % 6;
+        let i = ((normal().abs() * 1e6) as usize) % 7;
         match i {
             0 => c[0] = (c[0] + 0.05 * normal()).max(0.5),
             1 => c[1] = (c[1] + 0.03 * normal()).clamp(0.5, 6.0),
@@ -191,7 +213,7 @@ fn search(
 
 /// A solved stage: its `T:TAU_MAX:V:W:R:H`, its plan with the closed-loop run's torques, and
 /// the run's score.
-type Stage = ([f64; 6], (Solution, Vec<[f64; 2]>), f64);
+type Stage = ([f64; 7], (Solution, Vec<[f64; 2]>), f64);
 
 /// Candidates tried by `search`.
 const SEARCH_TRIALS: usize = 1000;
@@ -208,7 +230,7 @@ fn main() {
     // the torque weight; H the height term's weight, default 0), each solve warm-started
     // from the last (its torques cut, or padded with the last one, to the new horizon):
     // continuation in the horizon, the plan's limit and the weights.
-    let stages: Vec<[f64; 6]> = args
+    let stages: Vec<[f64; 7]> = args
         .get(2..)
         .unwrap_or(&[])
         .iter()
@@ -221,6 +243,7 @@ fn main() {
                 v.get(3).copied().unwrap_or(0.0),
                 v.get(4).copied().unwrap_or(r),
                 v.get(5).copied().unwrap_or(0.0),
+                v.get(6).copied().unwrap_or(0.0),
             ]
         })
         .collect();
@@ -248,9 +271,9 @@ fn main() {
         let (problem, plan) = plan_stage(&arm, stage, init);
         let solve_s = t0.elapsed().as_secs_f64();
         let (s, u) = evaluate(robot, &arm, &problem, &plan);
-        let [horizon, tau_max, v, w, r, h] = stage;
+        let [horizon, tau_max, v, w, r, h, a] = stage;
         println!(
-            "{robot} r={r} T={horizon} tau_max={tau_max} v={v} w={w} h={h}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
+            "{robot} r={r} T={horizon} tau_max={tau_max} v={v} w={w} h={h} a={a}: plan {} ({} it, {:.2} s, cost {:.4}, err {:.2e})",
             if plan.converged() { "converged" } else { "NOT converged" },
             plan.iterations, solve_s, plan.cost, plan.final_error
         );

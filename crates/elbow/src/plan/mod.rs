@@ -21,4 +21,4 @@ mod ilqr;
 mod problem;
 
 pub use ilqr::{solve, Options, Solution, Solver, Stop};
-pub use problem::{CostWeights, HeightCost, HeightShape, Problem, MAX_KNOTS};
+pub use problem::{AbsCost, CostWeights, HeightCost, HeightShape, Problem, MAX_KNOTS};

@@ -13,6 +13,11 @@
 //! cost `dt · w · ψ(h* − y(q))`, `y = l1 sin q1 + l2 sin(q1 + q2)` the tip's height (m) and
 //! `ψ` the Huber function of the deficit below `h*` (zero above it): a price per second on the
 //! tip being below `h*`, as a "time to swing up" criterion charges it.
+//!
+//! An optional absolute-value term ([`AbsCost`], [`Problem::with_abs_cost`]) adds
+//! `dt · Σ_i (a · σ_ε(τ_i) + p · σ_η(q̇_i τ_i))`, `σ_ε(s) = √(s² + ε²) − ε` a smoothed `|s|`:
+//! prices on `∫ |τ| dt` (N·m·s) and on the mechanical work `∫ |q̇ τ| dt` (J), as the
+//! RealAIGym score's `integ_tau` and `energy` charge them.
 
 use crate::arm::Arm;
 use crate::error::{check_finite, Error, Result};
@@ -87,6 +92,28 @@ impl HeightCost {
     }
 }
 
+/// Running prices on the torques' and the joint powers' absolute values, smoothed:
+/// `a · Σ_i σ_ε(τ_i) + p · Σ_i σ_η(q̇_i τ_i)` per second, `σ_ε(s) = √(s² + ε²) − ε`
+/// (`σ_ε(s) → |s|` as `ε → 0`; zero at `s = 0`; convex).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AbsCost {
+    /// `a`, the price of `|τ|` (1/(N·m·s)), `≥ 0`.
+    pub torque: f64,
+    /// `p`, the price of the power `|q̇ τ|` (1/J), `≥ 0`.
+    pub power: f64,
+    /// `ε` (N·m), `> 0`: below it `σ_ε` is quadratic.
+    pub torque_width: f64,
+    /// `η` (W), `> 0`: below it `σ_η` is quadratic.
+    pub power_width: f64,
+}
+
+/// `(σ_ε(s), σ_ε'(s), σ_ε''(s))` with `σ_ε(s) = √(s² + ε²) − ε`.
+#[inline]
+fn smooth_abs(s: f64, eps: f64) -> (f64, f64, f64) {
+    let r = (s * s + eps * eps).sqrt();
+    (r - eps, s / r, eps * eps / (r * r * r))
+}
+
 /// The derivatives of one knot's running cost: `ℓ_x`, `ℓ_xx` (Gauss–Newton for the height
 /// term: its `∇²y` part, which can be indefinite, is left out), `ℓ_u` and the diagonal `ℓ_uu`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,6 +137,7 @@ pub struct Problem {
     lower: Vec2,
     upper: Vec2,
     height: Option<HeightCost>,
+    abs: Option<AbsCost>,
 }
 
 fn nonnegative(name: &'static str, v: &[f64]) -> Result<()> {
@@ -190,6 +218,7 @@ impl Problem {
             lower,
             upper,
             height: None,
+            abs: None,
         })
     }
 
@@ -209,6 +238,34 @@ impl Problem {
         }
         self.height = Some(height);
         Ok(self)
+    }
+
+    /// The problem with the absolute-value term `abs` added to its running cost (module docs).
+    ///
+    /// Errors: [`Error::InvalidSetting`] for a negative or non-finite price, or a width not
+    /// finite and > 0.
+    pub fn with_abs_cost(mut self, abs: AbsCost) -> Result<Problem> {
+        nonnegative("abs.torque", &[abs.torque])?;
+        nonnegative("abs.power", &[abs.power])?;
+        for (name, w) in [
+            ("abs.torque_width", abs.torque_width),
+            ("abs.power_width", abs.power_width),
+        ] {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(Error::InvalidSetting {
+                    name,
+                    value: w,
+                    rule: "the smoothing width must be finite and > 0",
+                });
+            }
+        }
+        self.abs = Some(abs);
+        Ok(self)
+    }
+
+    /// The absolute-value term, if any.
+    pub fn abs_cost(&self) -> Option<&AbsCost> {
+        self.abs.as_ref()
     }
 
     /// The height term, if any.
@@ -270,7 +327,15 @@ impl Problem {
         let height = self.height.map_or(0.0, |h| {
             h.weight * h.huber(h.height - self.tip_height(x).0).0
         });
-        self.dt * (state + r[0] * tau[0] * tau[0] + r[1] * tau[1] * tau[1] + height)
+        let abs = self.abs.map_or(0.0, |a| {
+            (0..2)
+                .map(|i| {
+                    a.torque * smooth_abs(tau[i], a.torque_width).0
+                        + a.power * smooth_abs(x.qd[i] * tau[i], a.power_width).0
+                })
+                .sum()
+        });
+        self.dt * (state + r[0] * tau[0] * tau[0] + r[1] * tau[1] * tau[1] + height + abs)
     }
 
     /// The tip's height `y = l1 sin q1 + l2 sin(q1 + q2)` (m) and its gradient `∂y/∂q`.
@@ -302,12 +367,22 @@ impl Problem {
                 }
             }
         }
-        RunningDerivatives {
-            lx,
-            lxx,
-            lu: [2.0 * dt * r[0] * tau[0], 2.0 * dt * r[1] * tau[1]],
-            luu: [2.0 * dt * r[0], 2.0 * dt * r[1]],
+        let mut lu = [2.0 * dt * r[0] * tau[0], 2.0 * dt * r[1] * tau[1]];
+        let mut luu = [2.0 * dt * r[0], 2.0 * dt * r[1]];
+        if let Some(a) = self.abs {
+            // The power term's mixed ∂²/∂q̇∂τ is left out (ℓ_ux is not modelled): the
+            // gradients stay exact, the quadratic model Gauss–Newton-like.
+            for i in 0..2 {
+                let (_, t1, t2) = smooth_abs(tau[i], a.torque_width);
+                let (qd, u) = (x.qd[i], tau[i]);
+                let (_, p1, p2) = smooth_abs(qd * u, a.power_width);
+                lu[i] += dt * (a.torque * t1 + a.power * p1 * qd);
+                luu[i] += dt * (a.torque * t2 + a.power * p2 * qd * qd);
+                lx[2 + i] += dt * a.power * p1 * u;
+                lxx[2 + i][2 + i] += dt * a.power * p2 * u * u;
+            }
         }
+        RunningDerivatives { lx, lxx, lu, luu }
     }
 
     /// The final cost `e_Nᵀ Q_f e_N`.
@@ -350,6 +425,71 @@ mod tests {
         for shape in [HeightShape::Huber, HeightShape::Step] {
             gradient_matches(shape);
         }
+    }
+
+    /// The absolute-value term's `ℓ_u`, `ℓ_uu`, `ℓ_x` and `ℓ_xx` diagonal (rates) against
+    /// central first and second differences of the running cost, on both sides of zero
+    /// torque and power; and its value against `|s|` far outside the smoothing widths.
+    #[test]
+    fn abs_term_matches_central_differences() {
+        let up = State::new([std::f64::consts::FRAC_PI_2, 0.0], [0.0; 2]);
+        let cost = CostWeights {
+            state: [0.0, 0.0, 0.01, 0.02],
+            torque: [0.3, 0.2],
+            terminal: [1e3; 4],
+        };
+        let abs = AbsCost {
+            torque: 0.7,
+            power: 0.4,
+            torque_width: 0.05,
+            power_width: 0.1,
+        };
+        let problem = Problem::new(Arm::default(), Integrator::Rk4, 0.01, 10, up, up, cost)
+            .unwrap()
+            .with_abs_cost(abs)
+            .unwrap();
+        // h1 for first differences, h for second ones (their rounding is ~ ulp/h²).
+        let (h1, h, dt) = (1e-6, 1e-4, 0.01);
+        for (qd, tau) in [([1.3, -0.8], [0.7, -0.02]), ([-0.03, 2.0], [-1.5, 0.04])] {
+            let x = State::new([0.4, -0.2], qd);
+            let d = problem.running_derivatives(&x, tau);
+            let c = |x: &State, u: Vec2| problem.running_cost(x, u);
+            for i in 0..2 {
+                let (mut up_u, mut dn_u) = (tau, tau);
+                up_u[i] += h;
+                dn_u[i] -= h;
+                let (cu, cd, c0) = (c(&x, up_u), c(&x, dn_u), c(&x, tau));
+                let (mut up1, mut dn1) = (tau, tau);
+                up1[i] += h1;
+                dn1[i] -= h1;
+                let fd1 = (c(&x, up1) - c(&x, dn1)) / (2.0 * h1);
+                assert!((d.lu[i] - fd1).abs() < 1e-9, "l_u[{i}] {} vs {fd1}", d.lu[i]);
+                let fd2 = (cu - 2.0 * c0 + cd) / (h * h);
+                assert!((d.luu[i] - fd2).abs() < 1e-5 * d.luu[i].abs().max(dt), "l_uu[{i}]");
+                let (mut xu, mut xd) = (x.to_array(), x.to_array());
+                xu[2 + i] += h;
+                xd[2 + i] -= h;
+                let (su, sd) = (State::from_array(xu), State::from_array(xd));
+                let (cu, cd) = (c(&su, tau), c(&sd, tau));
+                let (mut xu1, mut xd1) = (x.to_array(), x.to_array());
+                xu1[2 + i] += h1;
+                xd1[2 + i] -= h1;
+                let fd1 = (c(&State::from_array(xu1), tau) - c(&State::from_array(xd1), tau))
+                    / (2.0 * h1);
+                assert!((d.lx[2 + i] - fd1).abs() < 1e-9, "l_x[{i}] {} vs {fd1}", d.lx[2 + i]);
+                let fd2 = (cu - 2.0 * c0 + cd) / (h * h);
+                let lxx = d.lxx[2 + i][2 + i];
+                assert!((lxx - fd2).abs() < 1e-5 * lxx.abs().max(dt), "l_xx[{i}]");
+            }
+        }
+        // Far outside the widths σ(s) = |s| − ε to O(ε²/|s|): the term prices |τ| and |q̇ τ|.
+        let x = State::new([0.4, -0.2], [3.0, -2.0]);
+        let tau = [40.0, -30.0];
+        let quadratic = cost.state[2] * 9.0 + cost.state[3] * 4.0 + 0.3 * 1600.0 + 0.2 * 900.0;
+        let exact_abs = 0.7 * (40.0 - 0.05 + 30.0 - 0.05) + 0.4 * (120.0 - 0.1 + 60.0 - 0.1);
+        let got = problem.running_cost(&x, tau) / dt - quadratic;
+        // The terms ε²/(2|s|) add up to 1.0e-4 here.
+        assert!((got - exact_abs).abs() < 2e-4, "{got} vs {exact_abs}");
     }
 
     fn gradient_matches(shape: HeightShape) {

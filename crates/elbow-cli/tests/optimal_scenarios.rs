@@ -228,3 +228,171 @@ fn other_summaries_have_no_new_blocks() {
     let (_, summary) = simulate(&scenarios_dir().join("lqr-balance.toml"), "lqr-no-blocks");
     assert!(summary.get("mpc").is_none() && summary.get("realaigym").is_none());
 }
+
+/// DFKI's pendubot (the `dfki-pendubot` preset's numbers, its joint inertias turned into
+/// inertias about the centres of mass) as an `[arm]` table, with link 1's mass and length
+/// scaled by `s1 = (mass, length)` and link 2's by `s2` (a centre of mass moves with its
+/// length), the shoulder driven with the limit `limit` (N·m), the elbow passive.
+fn pendubot_table(s1: (f64, f64), s2: (f64, f64), limit: f64) -> String {
+    let (m, l, r, j) = (
+        [0.5593806151425046, 0.6043459469186889],
+        [0.3, 0.2],
+        [0.3, 0.18377686083653508],
+        [0.053470810264216295, 0.02392374528789766],
+    );
+    let link = |i: usize, (sm, sl): (f64, f64)| {
+        let ic = j[i] - m[i] * r[i] * r[i];
+        format!(
+            "[arm.link{}]\nmass = {:?}\nlength = {:?}\ncom = {:?}\ninertia = {ic:?}\n",
+            i + 1,
+            m[i] * sm,
+            l[i] * sl,
+            r[i] * sl
+        )
+    };
+    format!(
+        "[arm]\ngravity = 9.81\ntorque_limit = [{limit:?}, {limit:?}]\nactuated = [true, false]\n{}{}",
+        link(0, s1),
+        link(1, s2)
+    )
+}
+
+/// `elbow plan` of the pendubot's swing-up (2 s at 10 ms, limit 4 N·m) into `dir/plan`.
+fn plan_pendubot_swingup(dir: &Path) {
+    let problem = format!(
+        r#"dt = 0.01
+duration = 2.0
+integrator = "rk4"
+[start]
+q = [-1.5707963267948966, 0.0]
+[goal]
+q = [1.5707963267948966, 0.0]
+[cost]
+state = [1.0, 1.0, 0.01, 0.01]
+torque = [0.1, 0.1]
+final = [1e4, 1e4, 1e3, 1e3]
+{}"#,
+        pendubot_table((1.0, 1.0), (1.0, 1.0), 4.0)
+    );
+    std::fs::write(dir.join("problem.toml"), problem).unwrap();
+    let out = elbow_in(dir, &["plan", "problem.toml", "--out", "plan"]);
+    assert!(
+        out.status.success(),
+        "elbow plan: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A tvlqr scenario `scen/NAME.toml` (4 s at 2 ms, control at `rate` Hz) on `arm` following
+/// `trajectory` (relative to `scen/`); run from `dir`: the command's output.
+fn tvlqr_on(
+    dir: &Path,
+    name: &str,
+    arm: &str,
+    trajectory: &str,
+    rate: f64,
+) -> std::process::Output {
+    std::fs::create_dir_all(dir.join("scen")).unwrap();
+    let scenario = format!(
+        "name = \"{name}\"\nintegrator = \"rk4\"\ndt = 0.002\nduration = 4.0\ncontrol_rate = {rate:?}\n\
+         [controller]\nkind = \"tvlqr\"\ntrajectory = \"{trajectory}\"\nq = [10.0, 10.0, 1.0, 1.0]\nr = 1.0\n{arm}"
+    );
+    let file = format!("scen/{name}.toml");
+    std::fs::write(dir.join(&file), scenario).unwrap();
+    elbow_in(
+        dir,
+        &["simulate", &file, "--out", name, "--no-plots", "--quiet"],
+    )
+}
+
+fn summary_of(dir: &Path, name: &str, out: &std::process::Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join(name).join("summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// `kind = "tvlqr"` with `trajectory = "…/trajectory.csv"` follows a plan written by
+/// `elbow plan` (the path relative to the scenario's folder, not the working directory) and
+/// balances at the goal; it starts where the plan does.
+#[test]
+fn tvlqr_follows_a_plan_written_by_elbow_plan() {
+    let dir = fresh_dir("tvlqr-trajectory");
+    plan_pendubot_swingup(&dir);
+    let arm = pendubot_table((1.0, 1.0), (1.0, 1.0), 6.0);
+    let out = tvlqr_on(&dir, "nominal", &arm, "../plan/trajectory.csv", 100.0);
+    let summary = summary_of(&dir, "nominal", &out);
+    assert_eq!(summary["controller"], "tvlqr");
+    let held = summary["balance"]["held_from"].as_f64();
+    assert!(held.is_some_and(|t| t < 3.0), "{}", summary["balance"]);
+}
+
+/// The plan made for the nominal pendubot, followed on arms whose masses and lengths differ
+/// from it by 5 %, still swings up and balances at the goal: TVLQR's feedback absorbs the
+/// model error.
+#[test]
+fn tvlqr_balances_an_arm_that_differs_from_the_plans_model() {
+    let dir = fresh_dir("tvlqr-model-error");
+    plan_pendubot_swingup(&dir);
+    let arms = [
+        ((1.05, 0.95), (0.95, 1.05)),
+        ((0.95, 1.05), (1.05, 0.95)),
+        ((1.05, 1.05), (1.05, 1.05)),
+        ((0.95, 0.95), (0.95, 0.95)),
+    ];
+    for (i, (s1, s2)) in arms.into_iter().enumerate() {
+        let name = format!("perturbed{i}");
+        let arm = pendubot_table(s1, s2, 6.0);
+        let out = tvlqr_on(&dir, &name, &arm, "../plan/trajectory.csv", 100.0);
+        let summary = summary_of(&dir, &name, &out);
+        let held = summary["balance"]["held_from"].as_f64();
+        assert!(
+            held.is_some_and(|t| t < 3.5),
+            "{name} {s1:?} {s2:?}: {}",
+            summary["balance"]
+        );
+    }
+}
+
+/// A plan file that does not fit is refused with one line saying why: a malformed CSV (its
+/// line and column), knots that are not a whole number of control periods, a plan for
+/// another arm (torque at this arm's passive joint), a missing file.
+#[test]
+fn tvlqr_refuses_a_plan_file_that_does_not_fit() {
+    let dir = fresh_dir("tvlqr-bad-trajectory");
+    plan_pendubot_swingup(&dir);
+    let text = std::fs::read_to_string(dir.join("plan/trajectory.csv")).unwrap();
+    let arm = pendubot_table((1.0, 1.0), (1.0, 1.0), 6.0);
+    let refused = |name: &str, file: &str, rate: f64, arm: &str| {
+        let out = tvlqr_on(&dir, name, arm, file, rate);
+        assert!(!out.status.success(), "{name} was accepted");
+        let err = String::from_utf8_lossy(&out.stderr).trim().to_string();
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        err
+    };
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let fields: Vec<&str> = lines[3].split(',').collect();
+    lines[3] = [&fields[..2], &["oops"], &fields[3..]].concat().join(",");
+    std::fs::create_dir_all(dir.join("scen")).unwrap();
+    std::fs::write(dir.join("scen/malformed.csv"), lines.join("\n")).unwrap();
+    let err = refused("malformed", "malformed.csv", 100.0, &arm);
+    assert!(
+        err.contains("line 4, column 3 (q2)") && err.contains("\"oops\""),
+        "{err}"
+    );
+    let err = refused("rate", "../plan/trajectory.csv", 250.0, &arm);
+    assert!(
+        err.contains("0.01 s apart") && err.contains("0.004"),
+        "{err}"
+    );
+    let acrobot = pendubot_table((1.0, 1.0), (1.0, 1.0), 6.0)
+        .replace("actuated = [true, false]", "actuated = [false, true]");
+    let err = refused("acrobot", "../plan/trajectory.csv", 100.0, &acrobot);
+    assert!(err.contains("joint 1 of this arm has no motor"), "{err}");
+    let err = refused("missing", "nowhere.csv", 100.0, &arm);
+    assert!(err.contains("nowhere.csv"), "{err}");
+}

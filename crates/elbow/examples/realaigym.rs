@@ -23,7 +23,9 @@
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
 use elbow::integrate::Integrator;
 use elbow::lqr::{design, Weights};
-use elbow::plan::{solve, AbsCost, CostWeights, HeightCost, HeightShape, Options, Problem, Solution};
+use elbow::plan::{
+    solve, AbsCost, CostWeights, HeightCost, HeightShape, Options, Problem, Solution,
+};
 use elbow::realaigym::{score, state_from_elbow, Robot, Scores};
 use elbow::{Arm, Controller, State};
 use std::f64::consts::FRAC_PI_2;
@@ -85,7 +87,10 @@ fn evaluate(robot: &str, arm: &Arm, problem: &Problem, plan: &Solution) -> (Scor
         let rows: String = (0..t.len())
             .map(|k| {
                 let (x, u) = (x[k], u[k]);
-                format!("{},{},{},{},{},{},{}\n", t[k], x[0], x[1], x[2], x[3], u[0], u[1])
+                format!(
+                    "{},{},{},{},{},{},{}\n",
+                    t[k], x[0], x[1], x[2], x[3], u[0], u[1]
+                )
             })
             .collect();
         std::fs::write(path, rows).unwrap();

@@ -175,7 +175,8 @@ pub const KINDS: &[Kind] = &[
     Kind {
         kind: ControllerKind::Tvlqr,
         keys: optimal::TVLQR_KEYS,
-        required: &["plan"],
+        // `plan` or `trajectory`: optimal::tvlqr says which is missing.
+        required: &[],
         build: optimal::tvlqr,
     },
     Kind {
@@ -370,6 +371,13 @@ fn pd(p: &Params) -> Result<Built> {
 
 fn computed_torque(p: &Params) -> Result<Built> {
     let (kp, kd) = (p.gain2("kp")?, p.gain2("kd")?);
+    if let (None, Some(v)) = (p.trajectory, p.get("trajectory")) {
+        // Only tvlqr's trajectory is a file name; here it is a path table.
+        return p.loc.at(
+            v.span(),
+            "controller.trajectory must be a [controller.trajectory] table (the reference path)",
+        );
+    }
     let reference = match (p.trajectory, p.get("target")) {
         (Some(t), None) => trajectory::build(p.loc, t, p.arm)?,
         (None, Some(_)) => Reference::Setpoint(p.angles("target")?),

@@ -7,6 +7,7 @@
 
 mod controller;
 mod optimal;
+mod plan_file;
 mod replay;
 mod spec;
 mod trajectory;
@@ -182,8 +183,19 @@ pub fn parse(name: &str, text: &str, inputs: &Inputs<'_>) -> Result<Scenario> {
         angle: 1.0,
     };
     let (spec, arm) = read_spec(&loc, inputs)?;
-    let pass: TrajectoryPass = toml::from_str(text).map_err(|e| located(name, text, &e))?;
-    let trajectory = pass.controller.and_then(|c| c.trajectory);
+    // `[controller.trajectory]`, a reference path, gets a typed second look; `tvlqr`'s
+    // `trajectory = "FILE"` is a string, read by that kind.
+    let path_table = spec.controller.as_ref().is_some_and(|c| {
+        c.get_ref()
+            .iter()
+            .any(|(k, v)| k.get_ref() == "trajectory" && v.get_ref().is_table())
+    });
+    let trajectory = if path_table {
+        let pass: TrajectoryPass = toml::from_str(text).map_err(|e| located(name, text, &e))?;
+        pass.controller.and_then(|c| c.trajectory)
+    } else {
+        None
+    };
     build(
         &loc,
         spec,

@@ -9,6 +9,8 @@
 //! r = 1.0                   # optional: torque weight(s), one for all or one per actuated joint
 //! final = [100, 100, 10, 10] # optional: the Riccati recursion's final weight (default: the LQR's S)
 //! goal = [90, 0]            # optional: the goal q in the file's angle unit (default upright)
+//! trajectory = "plan/trajectory.csv" # the plan to follow, made by `elbow plan` (beside the
+//!                           #   scenario; its gains columns unused) — or, instead:
 //! [controller.plan]         # the plan, solved when the scenario is read
 //! duration = 2.0            # horizon (s); dt = the control period unless given
 //! state = [0, 0, 0.01, 0.01] # running weights on (q1, q2, q̇1, q̇2) (angle errors wrapped)
@@ -16,6 +18,10 @@
 //! final = [1e4, 1e4, 1e3, 1e3]
 //! torque_limit = 6.0        # optional: the plan's own limit (N·m), at most the arm's
 //! height_weight = 0.0       # optional: the price per second of the tip below `height`
+//! height_shape = "huber"    # optional: "huber" (deficit, m) or "step" (a smoothed indicator)
+//! torque_abs = 0.0          # optional: running price of |τ| (smoothed), per N·m·s
+//! power_abs = 0.0           # optional: running price of |q̇ τ| (smoothed), per J
+//! abs_width = 0.05          # optional: their smoothing width ε (N·m and W)
 //! [[controller.plan.stage]] # optional: solved in turn, each warm-started from the last,
 //! torque_limit = 3.5        #   each overriding the keys above
 //!
@@ -32,18 +38,21 @@
 //! The plan starts where the scenario does (`[initial]`, default hanging at rest).
 
 use super::controller::{Built, Params};
+use super::plan_file;
 use super::underactuated::numbers;
 use crate::error::Result;
 use elbow::control::mpc::{Mpc, MpcSettings, SolveTiming};
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};
 use elbow::control::Controller;
 use elbow::lqr::{design, Weights, UPRIGHT};
-use elbow::plan::{solve, CostWeights, HeightCost, HeightShape, Options, Problem, Solution};
+use elbow::plan::{
+    solve, AbsCost, CostWeights, HeightCost, HeightShape, Options, Problem, Solution, Stop,
+};
 use elbow::{Arm, Integrator, State, Vec2};
 use std::f64::consts::FRAC_PI_2;
 
 /// The keys `kind = "tvlqr"` takes.
-pub const TVLQR_KEYS: &[&str] = &["q", "r", "final", "goal", "plan"];
+pub const TVLQR_KEYS: &[&str] = &["q", "r", "final", "goal", "plan", "trajectory"];
 /// The keys `kind = "mpc"` takes.
 pub const MPC_KEYS: &[&str] = &[
     "horizon",
@@ -67,6 +76,10 @@ const PLAN_KEYS: &[&str] = &[
     "height_weight",
     "height",
     "height_width",
+    "height_shape",
+    "torque_abs",
+    "power_abs",
+    "abs_width",
     "max_iterations",
     "stage",
 ];
@@ -110,14 +123,26 @@ pub fn tvlqr(p: &Params) -> Result<Built> {
     };
     let lqr = design(p.arm, goal, &w, p.control_period);
     let lqr = lqr.or_else(|e| p.loc.at(p.span_of("q"), e))?;
-    let start = p.initial.unwrap_or(State::new(HANGING, [0.0; 2]));
-    let Some(table) = p.get("plan") else {
-        return p.loc.at(
+    let goal_state = State::new(goal, [0.0; 2]);
+    let (problem, plan) = match (p.get("plan"), p.get("trajectory")) {
+        (Some(table), None) => {
+            let start = p.initial.unwrap_or(State::new(HANGING, [0.0; 2]));
+            plan_from_table(p, table.get_ref(), start, goal_state)?
+        }
+        (None, Some(file)) => plan_from_file(p, file, goal_state)?,
+        (Some(_), Some(_)) => {
+            return p.loc.at(
+                p.span_of("trajectory"),
+                "controller: give either trajectory or a [controller.plan] table, not both",
+            )
+        }
+        (None, None) => return p.loc.at(
             p.span.clone(),
-            "controller kind = \"tvlqr\" needs a [controller.plan] table (the plan to follow)",
-        );
+            "controller kind = \"tvlqr\" needs the plan to follow: trajectory = \"DIR/trajectory.csv\" (from `elbow plan`) or a [controller.plan] table",
+        ),
     };
-    let (problem, plan) = plan_from_table(p, table.get_ref(), start, State::new(goal, [0.0; 2]))?;
+    // Without an [initial] table the run starts where the plan does.
+    let start = p.initial.unwrap_or(plan.states[0]);
     let weights = TvlqrWeights {
         q: w.q,
         r: w.r,
@@ -132,6 +157,109 @@ pub fn tvlqr(p: &Params) -> Result<Built> {
     })
 }
 
+/// `trajectory = "FILE"`: the plan of an `elbow plan` run (`super::plan_file`), read through
+/// the scenario's source (relative to the scenario's folder), checked against the scenario:
+/// its knot spacing a whole multiple of the control period, no torque at a joint the arm
+/// does not drive nor beyond its limits. The problem around it (for the Riccati recursion)
+/// has the scenario's arm and RK4 at the plan's spacing. Its dynamics are not checked
+/// against the arm: following a plan made for a slightly different model is the point.
+fn plan_from_file(
+    p: &Params,
+    file: &toml::Spanned<toml::Value>,
+    goal: State,
+) -> Result<(Problem, Solution)> {
+    let span = file.span();
+    let Some(name) = file.get_ref().as_str() else {
+        return p.loc.at(
+            span,
+            "controller.trajectory must be a string: the path of a trajectory.csv",
+        );
+    };
+    let path = p.inputs.base.join(name);
+    let text = p
+        .inputs
+        .source
+        .read(&path)
+        .or_else(|e| p.loc.at(span.clone(), e))?;
+    let at = |msg: String| {
+        p.loc.at(
+            span.clone(),
+            format!("controller.trajectory = {name:?}: {msg}"),
+        )
+    };
+    let f = match plan_file::parse(&text) {
+        Ok(f) => f,
+        Err(e) => return at(e),
+    };
+    if let Some(period) = p.control_period {
+        let ratio = f.dt / period;
+        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {
+            return at(format!(
+                "its knots are {} s apart, but the controller runs every {period} s: plan with a dt that is a whole multiple of the control period",
+                f.dt
+            ));
+        }
+    }
+    if let Some(msg) = torque_mismatch(p.arm, &f.torques) {
+        return at(msg);
+    }
+    let problem = Problem::new(
+        p.arm.clone(),
+        Integrator::Rk4,
+        f.dt,
+        f.torques.len(),
+        f.states[0],
+        goal,
+        CostWeights {
+            state: [0.0; 4],
+            torque: [0.0; 2],
+            terminal: [0.0; 4],
+        },
+    );
+    let problem = p.loc.lib(span, problem)?;
+    let n = f.torques.len();
+    let plan = Solution {
+        states: f.states,
+        torques: f.torques,
+        gains: vec![[[0.0; 4]; 2]; n],
+        cost: f64::NAN,
+        iterations: 0,
+        stop: Stop::Converged,
+        final_error: f64::NAN,
+    };
+    Ok((problem, plan))
+}
+
+/// Why a plan's torques cannot be this arm's: a torque at a joint without a motor, or one
+/// beyond the limit (a plan made for another arm).
+fn torque_mismatch(arm: &Arm, torques: &[Vec2]) -> Option<String> {
+    let limit = arm.torque_limit().unwrap_or([f64::INFINITY; 2]);
+    let act = arm.actuated();
+    for (k, u) in torques.iter().enumerate() {
+        for i in 0..2 {
+            if !act[i] && u[i] != 0.0 {
+                return Some(format!(
+                    "row {} gives tau{} = {} but joint {} of this arm has no motor: the plan was made for another arm",
+                    k + 1,
+                    i + 1,
+                    u[i],
+                    i + 1
+                ));
+            }
+            if u[i].abs() > limit[i] * (1.0 + 1e-12) {
+                return Some(format!(
+                    "row {} gives |tau{}| = {} above this arm's limit {} N·m: the plan was made for another arm",
+                    k + 1,
+                    i + 1,
+                    u[i].abs(),
+                    limit[i]
+                ));
+            }
+        }
+    }
+    None
+}
+
 /// One stage of `[controller.plan]`: the table's keys with the stage's on top.
 struct PlanStage {
     duration: f64,
@@ -140,6 +268,7 @@ struct PlanStage {
     cost: CostWeights,
     torque_limit: Option<f64>,
     height: Option<HeightCost>,
+    abs: Option<AbsCost>,
     max_iterations: usize,
 }
 
@@ -239,11 +368,12 @@ fn read_stage(p: &Params, plan: &toml::Table, stage: Option<&toml::Table>) -> Re
             "torque_limit, height_weight, height, height_width and max_iterations are numbers",
         );
     };
+    let (shape, abs) = read_shape_and_abs(p, plan, stage)?;
     let height = hw.filter(|w| *w > 0.0).map(|weight| HeightCost {
         weight,
         height: h.unwrap_or(0.9 * p.arm.reach() + 0.01),
         width: width.unwrap_or(0.02),
-        shape: HeightShape::Huber,
+        shape,
     });
     Ok(PlanStage {
         duration,
@@ -256,8 +386,43 @@ fn read_stage(p: &Params, plan: &toml::Table, stage: Option<&toml::Table>) -> Re
         },
         torque_limit: limit,
         height,
+        abs,
         max_iterations: iters.map_or(500, |n| n.max(1.0) as usize),
     })
+}
+
+/// A stage's `height_shape` (default Huber) and its absolute-value prices `torque_abs`,
+/// `power_abs` with their width `abs_width` (none when both prices are 0 or absent).
+fn read_shape_and_abs(
+    p: &Params,
+    plan: &toml::Table,
+    stage: Option<&toml::Table>,
+) -> Result<(HeightShape, Option<AbsCost>)> {
+    let bad = |key: &str, what: &str| {
+        p.loc
+            .at(p.span_of("plan"), format!("controller.plan.{key}: {what}"))
+    };
+    let shape = match lookup(stage, plan, "height_shape").map(|v| v.as_str()) {
+        None | Some(Some("huber")) => HeightShape::Huber,
+        Some(Some("step")) => HeightShape::Step,
+        Some(_) => return bad("height_shape", "use \"huber\" or \"step\""),
+    };
+    let mut v = [0.0, 0.0, 0.05];
+    for (slot, key) in v.iter_mut().zip(["torque_abs", "power_abs", "abs_width"]) {
+        match lookup(stage, plan, key).map(plan_numbers) {
+            None => {}
+            Some(Some(x)) if x.len() == 1 => *slot = x[0],
+            Some(_) => return bad(key, "must be a number"),
+        }
+    }
+    let [torque, power, width] = v;
+    let abs = (torque > 0.0 || power > 0.0).then_some(AbsCost {
+        torque,
+        power,
+        torque_width: width,
+        power_width: width,
+    });
+    Ok((shape, abs))
 }
 
 /// Solve `[controller.plan]` (its stages in turn, each warm-started from the last) from
@@ -329,6 +494,9 @@ fn solve_stage(
     let mut problem = p.loc.lib(span.clone(), problem)?;
     if let Some(h) = s.height {
         problem = p.loc.lib(span.clone(), problem.with_height_cost(h))?;
+    }
+    if let Some(a) = s.abs {
+        problem = p.loc.lib(span.clone(), problem.with_abs_cost(a))?;
     }
     // A longer stage holds the previous plan's last torque (the solver pads it).
     let warm = warm.map(|u| &u[..u.len().min(knots)]);

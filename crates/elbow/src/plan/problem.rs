@@ -463,9 +463,16 @@ mod tests {
                 up1[i] += h1;
                 dn1[i] -= h1;
                 let fd1 = (c(&x, up1) - c(&x, dn1)) / (2.0 * h1);
-                assert!((d.lu[i] - fd1).abs() < 1e-9, "l_u[{i}] {} vs {fd1}", d.lu[i]);
+                assert!(
+                    (d.lu[i] - fd1).abs() < 1e-9,
+                    "l_u[{i}] {} vs {fd1}",
+                    d.lu[i]
+                );
                 let fd2 = (cu - 2.0 * c0 + cd) / (h * h);
-                assert!((d.luu[i] - fd2).abs() < 1e-5 * d.luu[i].abs().max(dt), "l_uu[{i}]");
+                assert!(
+                    (d.luu[i] - fd2).abs() < 1e-5 * d.luu[i].abs().max(dt),
+                    "l_uu[{i}]"
+                );
                 let (mut xu, mut xd) = (x.to_array(), x.to_array());
                 xu[2 + i] += h;
                 xd[2 + i] -= h;
@@ -476,7 +483,11 @@ mod tests {
                 xd1[2 + i] -= h1;
                 let fd1 = (c(&State::from_array(xu1), tau) - c(&State::from_array(xd1), tau))
                     / (2.0 * h1);
-                assert!((d.lx[2 + i] - fd1).abs() < 1e-9, "l_x[{i}] {} vs {fd1}", d.lx[2 + i]);
+                assert!(
+                    (d.lx[2 + i] - fd1).abs() < 1e-9,
+                    "l_x[{i}] {} vs {fd1}",
+                    d.lx[2 + i]
+                );
                 let fd2 = (cu - 2.0 * c0 + cd) / (h * h);
                 let lxx = d.lxx[2 + i][2 + i];
                 assert!((lxx - fd2).abs() < 1e-5 * lxx.abs().max(dt), "l_xx[{i}]");

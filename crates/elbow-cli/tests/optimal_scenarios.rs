@@ -163,7 +163,7 @@ fn realaigym_acrobot_scores_above_088() {
     assert!(summary["balance"]["held_from"].as_f64().unwrap() < 3.0);
 }
 
-/// The target is 0.90; elbow's plan reaches 0.8989 (docs/realaigym.md), above every
+/// The target is 0.90; elbow's plan reaches 0.89946 (docs/realaigym.md), above every
 /// published entry (the best, MC-PILCO, 0.891).
 #[test]
 fn realaigym_pendubot_beats_every_published_entry() {
@@ -176,7 +176,7 @@ fn realaigym_pendubot_beats_every_published_entry() {
 }
 
 /// The pendubot's bar: above the best published entry (0.891) by the margin elbow reaches.
-const PENDUBOT_TARGET: f64 = 0.898;
+const PENDUBOT_TARGET: f64 = 0.8994;
 
 /// An `mpc` scenario balances the acrobot from 0.1 rad off upright; its summary reports
 /// the solve times against the re-plan period (one solve at the start, then one per period).

@@ -17,7 +17,14 @@
 //! acrobot 1 2:6:0.01                                        # 0.8961
 //! pendubot 0.1 1.6:6:0.01:1 1.6:4:0.01:1 1.6:3.7:0.01:1 1.6:3.6:0.01:1 \
 //!     1.6:3.5:0.01:1 1.6:3.5:0.01:0.5:0.3 1.7:3.5:0.01:0.5:0.3  # 0.8989
+//! HSHAPE=step pendubot 0.1 (the seven above) 1.7:3.5:0.2:0:0.2778:20:1000 \
+//!     1.7:3.5:0.145:0.0003:1.07:25.5:768 1.8:3.5:0.145:0.0003:1.07:25.5:768 \
+//!     1.9:3.5:0.145:0.0003:1.07:25.5:768 1.95:3.5:0.145:0.0003:1.07:25.5:768  # 0.8995
 //! ```
+//! A stage's optional 6th and 7th values: `H` the height price's weight (`HSHAPE=step` for
+//! the smoothed indicator, `HWIDTH` its width) and `A` the scale of the score's own `|τ|` and
+//! `|q̇ τ|` prices (`A · 0.1/60`, `A · 0.1/100`; `TWIDTH`, `PWIDTH` their smoothing widths).
+//! `DUMP=FILE` writes each run's rows; `TRIALS=N` sets the search's candidates.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::tvlqr::{Tvlqr, TvlqrWeights};

@@ -396,3 +396,53 @@ fn tvlqr_refuses_a_plan_file_that_does_not_fit() {
     let err = refused("missing", "nowhere.csv", 100.0, &arm);
     assert!(err.contains("nowhere.csv"), "{err}");
 }
+
+/// The shipped pair `realaigym/pendubot-plan.toml` (an `elbow plan` problem) and
+/// `pendubot-follow.toml` (a tvlqr scenario following its trajectory.csv, relative to the
+/// scenario's folder) run the leaderboard's protocol: DFKI's dynamics step by step, the
+/// summary's score that of the written file, balanced at the top.
+#[test]
+fn shipped_plan_and_follow_scenario_obey_the_protocol() {
+    let dir = fresh_dir("realaigym-follow");
+    let scen = dir.join("realaigym");
+    std::fs::create_dir_all(&scen).unwrap();
+    for f in ["pendubot-plan.toml", "pendubot-follow.toml"] {
+        std::fs::copy(scenarios_dir().join("realaigym").join(f), scen.join(f)).unwrap();
+    }
+    let out = elbow_in(
+        &dir,
+        &[
+            "plan",
+            "realaigym/pendubot-plan.toml",
+            "--out",
+            "realaigym/pendubot-plan",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (run, summary) = simulate(&scen.join("pendubot-follow.toml"), "realaigym-follow-run");
+    check_protocol("pendubot", &run);
+    let score = check_block(&run, &summary, "pendubot");
+    assert!(score > 0.8, "{score}");
+    assert!(summary["balance"]["held_from"].as_f64().unwrap() < 3.0);
+}
+
+/// The plan keys of the score's prices are checked: an unknown `height_shape` is refused.
+#[test]
+fn a_plan_with_an_unknown_height_shape_is_refused() {
+    let dir = fresh_dir("tvlqr-height-shape");
+    let text = std::fs::read_to_string(scenarios_dir().join("realaigym/pendubot.toml"))
+        .unwrap()
+        .replacen("height_shape = \"step\"", "height_shape = \"cliff\"", 1);
+    std::fs::write(dir.join("bad.toml"), text).unwrap();
+    let out = elbow_in(&dir, &["simulate", "bad.toml", "--out", "bad", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("height_shape") && err.contains("\"step\""),
+        "{err}"
+    );
+}

@@ -6,8 +6,9 @@
 mod common;
 
 use common::*;
+use std::collections::BTreeMap;
 use std::os::unix::fs::{symlink, MetadataExt, PermissionsExt};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn ok(dir: &Path, args: &[&str]) {
     let out = elbow_in(dir, args);
@@ -185,4 +186,151 @@ fn file_names_up_to_the_limit_are_written() {
     ok(&dir, &["sweep", "spec.toml", "--out", &csv, "--quiet"]);
     assert!(dir.join(&csv).is_file());
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+}
+
+/// An output folder's files with their bytes, its lock aside, and `summary.json` without
+/// what changes from run to run (the wall time, the memory).
+fn folder_set(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut set = snapshot(dir);
+    set.remove(Path::new(".elbow.lock"));
+    if let Some(bytes) = set.get_mut(Path::new("summary.json")) {
+        let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("run_time_s");
+        o.remove("peak_memory_mb");
+        *bytes = serde_json::to_vec(&v).unwrap();
+    }
+    set
+}
+
+/// Put the folder back as `set` had it.
+fn restore(dir: &Path, set: &BTreeMap<PathBuf, Vec<u8>>) {
+    std::fs::remove_dir_all(dir).unwrap();
+    for (rel, bytes) in set {
+        let p = dir.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+}
+
+/// Which set the folder holds: `Some(false)` the old, `Some(true)` the new, `None` a mix.
+fn which_set(
+    dir: &Path,
+    old: &BTreeMap<PathBuf, Vec<u8>>,
+    new: &BTreeMap<PathBuf, Vec<u8>>,
+) -> Option<bool> {
+    let now = folder_set(dir);
+    (now == *old || now == *new).then_some(now == *new)
+}
+
+/// The out folder is replaced as a set (issue 18, item 2): the fault injector stops the
+/// commit after each of its steps, as a kill would (nothing cleaned up) and as a full disk
+/// would (the step fails). After the next run's recovery the folder holds exactly the old
+/// set or exactly the new one (after a full disk at once), the old set until the commit
+/// point and the new one from there on; never a mix, never a temporary, the user's own file
+/// kept.
+#[test]
+fn the_out_folder_is_replaced_as_a_set_whatever_step_the_commit_stops_at() {
+    let dir = fresh_dir("safety-commit");
+    let out = dir.join("out");
+    std::fs::write(dir.join("old.toml"), short_swing()).unwrap();
+    let longer = short_swing().replace("duration = 0.05", "duration = 0.07");
+    std::fs::write(dir.join("new.toml"), longer).unwrap();
+    // The old set has pictures, the new one none: the commit renames and removes.
+    ok(&dir, &["simulate", "old.toml", "--out", "out", "--quiet"]);
+    std::fs::write(out.join("notes.txt"), b"the user's own").unwrap();
+    let old = folder_set(&out);
+    let new_run = [
+        "simulate",
+        "new.toml",
+        "--out",
+        "out",
+        "--quiet",
+        "--no-plots",
+    ];
+    ok(&dir, &new_run);
+    let new = folder_set(&out);
+    assert!(old.keys().any(|p| p.starts_with("plots")));
+    assert!(!new.keys().any(|p| p.starts_with("plots")));
+    assert_ne!(
+        old.get(Path::new("summary.json")),
+        new.get(Path::new("summary.json"))
+    );
+    let faulted = |fault: &str| {
+        restore(&out, &old);
+        bin()
+            .current_dir(&dir)
+            .env("ELBOW_TEST_COMMIT_FAULT", fault)
+            .args(new_run)
+            .output()
+            .unwrap()
+    };
+    let recover_and_check = |what: &str| -> bool {
+        let r = bin()
+            .current_dir(&dir)
+            .env("ELBOW_TEST_COMMIT_FAULT", "claim")
+            .args(new_run)
+            .output()
+            .unwrap();
+        assert_eq!(
+            r.status.code(),
+            Some(99),
+            "{what}: the recovery run stops after its claim"
+        );
+        assert!(
+            temporaries(&out).is_empty(),
+            "{what}: {:?}",
+            temporaries(&out)
+        );
+        assert!(
+            !out.join(".elbow-commit").exists(),
+            "{what}: the journal is gone"
+        );
+        which_set(&out, &old, &new)
+            .unwrap_or_else(|| panic!("{what}: a mix after recovery: {:?}", snapshot(&out).keys()))
+    };
+    // A kill after step k, for every k until the commit has no step k.
+    let mut steps = 0;
+    let mut first_new = None;
+    for k in 1.. {
+        let r = faulted(&k.to_string());
+        if r.status.code() != Some(99) {
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+            assert_eq!(which_set(&out, &old, &new), Some(true));
+            break;
+        }
+        steps = k;
+        let is_new = recover_and_check(&format!("killed after step {k}"));
+        match first_new {
+            None if is_new => first_new = Some(k),
+            Some(_) => assert!(is_new, "killed after step {k}: back to the old set"),
+            None => {}
+        }
+    }
+    assert!(steps >= 10, "the commit has its steps: {steps}");
+    let commit_point = first_new.expect("a commit killed late completes");
+    eprintln!("{steps} steps, the commit point at step {commit_point}");
+    // A full disk at step k: the run itself leaves one whole set.
+    for k in 1..=steps {
+        let r = faulted(&format!("{k}:enospc"));
+        let err = String::from_utf8_lossy(&r.stderr);
+        let now = which_set(&out, &old, &new);
+        assert!(now.is_some(), "no space at step {k}: a mix: {err}");
+        assert!(
+            temporaries(&out).is_empty(),
+            "no space at step {k}: {:?}",
+            temporaries(&out)
+        );
+        if now == Some(false) {
+            assert!(k < commit_point, "step {k}: {err}");
+            assert!(err.contains("No space left"), "step {k}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+        } else {
+            assert!(k >= commit_point && r.status.success(), "step {k}: {err}");
+        }
+        assert_eq!(
+            recover_and_check(&format!("no space at step {k}")),
+            now == Some(true)
+        );
+    }
 }

@@ -25,6 +25,10 @@
 //! - Hidden siblings (`.NAME.tmp-PID-N`, `.NAME.lock`) fit the file system's 255-byte name
 //!   limit whatever the length of `NAME`: a long name is cut and a hash of it appended.
 
+mod commit;
+
+pub use commit::{exit_when_idle, on_commit_step, Busy};
+
 use crate::error::{Error, Result};
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
@@ -176,6 +180,12 @@ fn dir_and_name(p: &Path) -> (&Path, String) {
 
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// `.tmp-PID-N`, unique in this process: a temporary's name is `.NAME` + this.
+fn temp_suffix() -> String {
+    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    format!(".tmp-{}-{n}", std::process::id())
+}
+
 enum Sink {
     Stdout(io::Stdout),
     File(File),
@@ -222,9 +232,7 @@ impl OutFile {
             }
             Target::Atomic(p) => {
                 let (dir, name) = dir_and_name(&p);
-                let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-                let suffix = format!(".tmp-{}-{n}", std::process::id());
-                let tmp = dir.join(hidden_sibling(&name, &suffix));
+                let tmp = dir.join(hidden_sibling(&name, &temp_suffix()));
                 let f = OpenOptions::new()
                     .write(true)
                     .create_new(true)
@@ -250,6 +258,12 @@ impl OutFile {
         }
     }
 
+    /// Whether the bytes go to a temporary that [`OutFile::commit`] renames into place (a
+    /// regular file), rather than straight to standard output or a device.
+    pub fn is_atomic(&self) -> bool {
+        self.rename.is_some()
+    }
+
     /// Whether a write has failed (so a caller can stop early).
     pub fn failed(&self) -> bool {
         self.error.is_some()
@@ -266,32 +280,39 @@ impl OutFile {
     }
 
     /// Finish: flush, and for a regular file rename the temporary onto the target.
-    /// On any error the temporary is removed and the first error is returned.
+    /// On any error the temporary is removed and the first error is returned. A second
+    /// signal waits for this to end ([`exit_when_idle`]).
     pub fn commit(mut self) -> Result<()> {
+        let _busy = commit::Busy::enter();
+        self.finish()?;
+        if let Some((tmp, dest)) = self.rename.take() {
+            if let Err(e) = fs::rename(&tmp, &dest) {
+                let _ = fs::remove_file(&tmp);
+                return Err(io_error(&self.shown, &e));
+            }
+        }
+        Ok(())
+    }
+
+    /// Everything of [`OutFile::commit`] but the rename: flush, report the first write
+    /// error, put the data on disk and give the temporary the replaced file's permission
+    /// bits. The temporary stays (and is still removed on drop).
+    fn finish(&mut self) -> Result<()> {
         self.flush();
         if let Some(e) = self.error.take() {
             return Err(io_error(&self.shown, &e));
         }
-        if let Some((tmp, dest)) = self.rename.take() {
-            if let Sink::File(f) = self.w.get_ref() {
-                // Data on disk before the name points at it.
-                if let Err(e) = f.sync_all() {
-                    let _ = fs::remove_file(&tmp);
-                    return Err(io_error(&self.shown, &e));
-                }
-            }
-            // A replaced file keeps its permission bits (the temporary has the umask's).
-            if let Ok(m) = fs::metadata(&dest) {
-                if m.is_file() {
-                    if let Err(e) = fs::set_permissions(&tmp, m.permissions()) {
-                        let _ = fs::remove_file(&tmp);
-                        return Err(io_error(&self.shown, &e));
-                    }
-                }
-            }
-            if let Err(e) = fs::rename(&tmp, &dest) {
-                let _ = fs::remove_file(&tmp);
-                return Err(io_error(&self.shown, &e));
+        let Some((tmp, dest)) = &self.rename else {
+            return Ok(());
+        };
+        if let Sink::File(f) = self.w.get_ref() {
+            // Data on disk before the name points at it.
+            f.sync_all().map_err(|e| io_error(&self.shown, &e))?;
+        }
+        // A replaced file keeps its permission bits (the temporary has the umask's).
+        if let Ok(m) = fs::metadata(dest) {
+            if m.is_file() {
+                fs::set_permissions(tmp, m.permissions()).map_err(|e| io_error(&self.shown, &e))?;
             }
         }
         Ok(())
@@ -376,6 +397,7 @@ impl Lock {
     }
 }
 
+/// The list of the files of the folder's current set (one relative path a line).
 const MANIFEST: &str = ".elbow-manifest";
 const DIR_LOCK: &str = ".elbow.lock";
 
@@ -405,9 +427,12 @@ impl OutputDir {
         }
         fs::create_dir_all(dir).map_err(|e| io_error(dir, &e))?;
         let lock = Lock::take(&dir.join(DIR_LOCK), dir)?;
-        // A run killed before its commit left its temporaries; with the lock held, no live
-        // run owns any.
+        // With the lock held no live run is committing here: a commit a killed run left
+        // half done is completed first (it needs the temporaries it names), then the
+        // temporaries of runs killed before their commit are removed.
+        commit::recover(dir)?;
         remove_stale_temporaries(dir);
+        commit::fault_at_claim();
         Ok(OutputDir {
             dir: dir.to_path_buf(),
             _lock: lock,
@@ -444,40 +469,13 @@ impl OutputDir {
         Ok(())
     }
 
-    /// Make this run's files visible, then remove the files the previous run wrote that this
-    /// one did not, and record this run's set. On the first error every temporary left is
-    /// removed and that error is returned.
+    /// Make this run's files visible and the previous run's files that this one does not
+    /// write go, as one step: after an interruption at any point the folder holds the old
+    /// set or (once the next run has rolled the commit forward) the new one, never a mix.
+    /// See [`commit`] for the protocol. Returns the files written (relative paths).
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let files = std::mem::take(&mut self.files);
-        let mut written = Vec::with_capacity(files.len());
-        for (rel, f) in files {
-            // The remaining OutFiles drop (and clean up) if this returns early.
-            f.commit()?;
-            written.push(rel);
-        }
-        let manifest = self.dir.join(MANIFEST);
-        let manifest_is_link = fs::symlink_metadata(&manifest).is_ok_and(|m| m.is_symlink());
-        if manifest_is_link {
-            // Not elbow's: neither read (it could list anyone's files) nor written through.
-            fs::remove_file(&manifest).map_err(|e| io_error(&manifest, &e))?;
-        } else if let Ok(old) = fs::read_to_string(&manifest) {
-            for line in old.lines().filter(|l| !l.is_empty()) {
-                let rel = Path::new(line);
-                if written.iter().any(|w| w == rel) {
-                    continue;
-                }
-                if let Some(p) = own_regular_file(&self.dir, rel) {
-                    let _ = fs::remove_file(&p);
-                }
-            }
-        }
-        let mut list = String::new();
-        for w in &written {
-            list.push_str(&w.to_string_lossy());
-            list.push('\n');
-        }
-        write_file(&manifest, list.as_bytes())?;
-        Ok(written)
+        commit::commit(&self.dir, files)
     }
 }
 

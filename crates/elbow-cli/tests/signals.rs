@@ -338,3 +338,100 @@ fn a_signal_while_a_sweep_draws_ends_it_interrupted() {
     assert_eq!(rows.lines().count(), 4, "every row kept");
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
 }
+
+/// The files of the folder `o` are one whole run's: the run of `duration` seconds, with no
+/// pictures, no temporaries and no commit journal left.
+fn whole_run_without_pictures(o: &Path, duration: f64) -> serde_json::Value {
+    assert!(
+        folder_problems(o, &BTreeMap::new(), &[]).is_empty(),
+        "{:?}",
+        folder_problems(o, &BTreeMap::new(), &[])
+    );
+    assert!(!o.join(".elbow-commit").exists(), "the commit finished");
+    assert!(
+        !o.join("plots").join("energy.png").exists(),
+        "the old run's pictures are gone"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(o.join("timeseries.csv")).unwrap();
+    assert!(csv_problems(&csv).is_empty(), "{:?}", csv_problems(&csv));
+    assert_eq!(
+        csv.lines().count() as u64 - 1,
+        summary["rows"].as_u64().unwrap()
+    );
+    let last: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let t_end = summary["final_state"]["t"].as_f64().unwrap();
+    assert!(
+        (last - t_end).abs() < 1e-9,
+        "the CSV and the summary are one run's"
+    );
+    assert!(t_end <= duration + 1e-9, "{t_end}");
+    summary
+}
+
+/// A second signal in the middle of the folder's commit finishes the commit, then ends
+/// the run with 130 (issue 18, item 3): the seam sends two SIGINTs right after the
+/// commit's first rename, when the folder would otherwise be left half replaced. An
+/// interrupted run keeps its summary and its rows through a second signal too.
+#[test]
+fn a_second_signal_finishes_the_commit() {
+    let dir = fresh_dir("signal-commit");
+    std::fs::write(dir.join("old.toml"), passive("0.1")).unwrap();
+    std::fs::write(dir.join("new.toml"), passive("0.3")).unwrap();
+    let o = dir.join("out");
+    let old = ["simulate", "old.toml", "--out", "out", "--quiet"];
+    let out = elbow_in(&dir, &old);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(o.join("plots").join("energy.png").exists());
+    let out = bin()
+        .current_dir(&dir)
+        .env("ELBOW_TEST_SIGNAL_AT", "commit")
+        .args([
+            "simulate",
+            "new.toml",
+            "--out",
+            "out",
+            "--quiet",
+            "--no-plots",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    let summary = whole_run_without_pictures(&o, 0.3);
+    assert!(
+        (summary["final_state"]["t"].as_f64().unwrap() - 0.3).abs() < 1e-9,
+        "the new run's"
+    );
+
+    // A run stopped by a first signal, then two more at its commit.
+    let out = elbow_in(&dir, &old);
+    assert!(out.status.success());
+    std::fs::write(dir.join("long.toml"), passive("10000.0")).unwrap();
+    let mut child = spawn_piped(
+        bin()
+            .current_dir(&dir)
+            .env("ELBOW_TEST_SIGNAL_AT", "commit")
+            .args(["simulate", "long.toml", "--out", "out"]),
+    );
+    wait_writing(&mut child, &o, Duration::from_millis(500));
+    let out = interrupt(child, "INT");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    let summary = whole_run_without_pictures(&o, 10000.0);
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+    assert!(summary["rows"].as_u64().unwrap() > 2, "the rows are kept");
+}

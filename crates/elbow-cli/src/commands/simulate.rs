@@ -185,7 +185,19 @@ pub fn run(ctx: &Context, a: &Args) -> CliResult<()> {
     let mut recorded = recorded;
     let (report, pictures) = write_outputs(ctx, a, &sc, &mut recorded, out, stop)?;
     print_report(ctx, a, &sc, &report, pictures);
-    outcome_result(&label, a, &recorded.run)
+    outcome_result(&label, a, &recorded.run)?;
+    // A signal during the commit: the run had finished and its files are whole, but it was
+    // asked to stop, so it ends as a stopped one does.
+    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(CliError::new(
+            crate::error::ErrorKind::Interrupted,
+            format!(
+                "interrupted while writing {}; the run had finished, and its files are whole",
+                a.out.display()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The scenario file `path` (absent: the built-in default) as read and built, with the
@@ -344,8 +356,14 @@ fn write_outputs(
     let mut pictures = 0;
     if !a.no_plots {
         crate::signals::test_signal_at("pictures");
-        pictures = put_pictures(sc, &r.kept, &mut out)?;
+        // A stopped run writes its rows and summary at once: drawing would keep a user who
+        // wants out waiting, and a second signal would find it drawing.
+        if !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            pictures = put_pictures(sc, &r.kept, &mut out)?;
+        }
     }
+    // From here to the commit's end a second signal waits (a few writes and renames).
+    let _busy = elbow_scenario::output::Busy::enter();
     // A signal after the last step (while drawing) still stops the run: it ends
     // `interrupted` with 130, as one a step earlier would, its rows and summary kept.
     if stop.load(std::sync::atomic::Ordering::Relaxed) && r.run.outcome == Outcome::Completed {

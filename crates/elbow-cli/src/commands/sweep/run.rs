@@ -253,6 +253,8 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
     if work.show {
         let _ = writeln!(std::io::stderr());
     }
+    // The CSV and its study record are one: a second signal waits for both.
+    let busy = elbow_scenario::output::Busy::enter();
     let tally = work.finish()?;
     let seconds = started.elapsed().as_secs_f64();
     let record = super::study::Study {
@@ -263,6 +265,7 @@ pub fn run(plan: &Plan, s: &Settings) -> CliResult<()> {
         complete: !tally.interrupted,
     };
     super::study::write(&s.out, &record)?;
+    drop(busy);
     let picture = if tally.interrupted {
         None
     } else {

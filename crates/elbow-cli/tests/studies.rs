@@ -239,3 +239,105 @@ fn merge_takes_shards_larger_than_an_input_file() {
         40001
     );
 }
+
+/// A shard file `name` of `rows` (header first), with its study record: shard `k`/`n` of
+/// `points` points.
+fn write_shard(dir: &Path, name: &str, header: &str, rows: &[String], [k, n, points]: [u64; 3]) {
+    let mut text = String::with_capacity(rows.len() * 256);
+    text.push_str(header);
+    text.push('\n');
+    for r in rows {
+        text.push_str(r);
+        text.push('\n');
+    }
+    std::fs::write(dir.join(name), text).unwrap();
+    std::fs::write(
+        dir.join(format!("{name}.study.json")),
+        format!(
+            "{{\"study\":\"0123456789abcdef\",\"shard\":[{k},{n}],\"points\":{points},\"rows\":{},\"complete\":true}}\n",
+            rows.len()
+        ),
+    )
+    .unwrap();
+}
+
+/// `sweep merge` streams (issue 18, item 11): a 64 MiB study merges with a peak memory far
+/// below its size, and the output is byte for byte the rows in index order, from one shard
+/// or from three.
+#[test]
+fn merge_streams_shards_of_any_size_in_flat_memory() {
+    let dir = fresh_dir("study-stream");
+    std::fs::write(dir.join("swing.toml"), swing("1.0")).unwrap();
+    std::fs::write(dir.join("spec.toml"), spec("swing.toml", "0.2")).unwrap();
+    ok(
+        &dir,
+        &["sweep", "spec.toml", "--out", "seed.csv", "--quiet"],
+    );
+    let seed = std::fs::read_to_string(dir.join("seed.csv")).unwrap();
+    let mut lines = seed.lines();
+    let header = lines.next().unwrap().to_string();
+    let template = lines.next().unwrap().split_once(',').unwrap().1.to_string();
+    let points = (64u64 << 20) / (template.len() as u64 + 3) + 1;
+    let rows: Vec<String> = (0..points).map(|i| format!("{i},{template}")).collect();
+    write_shard(&dir, "one.csv", &header, &rows, [1, 1, points]);
+    let size = std::fs::metadata(dir.join("one.csv")).unwrap().len();
+    assert!(size >= 64 << 20, "{size}");
+    for k in 1..=3u64 {
+        let part: Vec<String> = rows
+            .iter()
+            .skip(k as usize - 1)
+            .step_by(3)
+            .cloned()
+            .collect();
+        write_shard(
+            &dir,
+            &format!("part{k}.csv"),
+            &header,
+            &part,
+            [k, 3, points],
+        );
+    }
+    drop(rows);
+    let merge_peak = |files: &[&str], out: &str| -> Option<f64> {
+        let mut child = bin()
+            .current_dir(&dir)
+            .args(["sweep", "merge"])
+            .args(files)
+            .args(["--out", out])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let (status, peak) = wait_with_peak_rss(&mut child);
+        assert!(status.success(), "{files:?}: {status:?}");
+        peak
+    };
+    let peak = merge_peak(&["one.csv"], "all.csv");
+    assert!(
+        std::fs::read(dir.join("all.csv")).unwrap() == std::fs::read(dir.join("one.csv")).unwrap(),
+        "one sorted shard merges to itself, byte for byte"
+    );
+    let peak3 = merge_peak(&["part3.csv", "part1.csv", "part2.csv"], "all3.csv");
+    assert!(
+        std::fs::read(dir.join("all3.csv")).unwrap() == std::fs::read(dir.join("one.csv")).unwrap(),
+        "three shards merge to the rows in index order, byte for byte"
+    );
+    if let (Some(peak), Some(peak3)) = (peak, peak3) {
+        eprintln!("peak RSS merging 64 MiB: {peak:.1} MB (one shard), {peak3:.1} MB (three)");
+        assert!(
+            peak < 16.0 && peak3 < 16.0,
+            "{peak:.1} MB, {peak3:.1} MB for a 64 MiB study"
+        );
+    }
+    // Rows out of index order were edited: refused, naming the line.
+    let mut swapped: Vec<String> = seed.lines().map(str::to_string).collect();
+    swapped.swap(1, 2);
+    let rows: Vec<String> = swapped[1..].to_vec();
+    write_shard(&dir, "swapped.csv", &header, &rows, [1, 1, 3]);
+    refused(
+        &dir,
+        &["sweep", "merge", "swapped.csv", "--out", "s.csv"],
+        "swapped.csv:3:1: point 0 comes after point 1",
+    );
+    assert!(!dir.join("s.csv").exists());
+}

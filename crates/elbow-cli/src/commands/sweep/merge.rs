@@ -1,16 +1,24 @@
 //! Stage 3 of a sweep: merging shard files.
+//!
+//! Streamed, so memory stays flat whatever the shards' size: each shard is read twice, line
+//! by line, first to check every row, then to merge the shards in index order into the
+//! output (a sweep writes a shard's rows in index order; a shard whose rows are not in
+//! order was edited, and is refused). The output appears only when every check passed.
 
+use super::study::Study;
 use crate::error::{CliError, CliResult};
+use elbow_scenario::output::OutFile;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
-
-/// One row of a shard file: its index and its line.
-type Row = (u64, String);
-
-/// A row as read: which file (its position in the list), its index and its line.
-type ShardRow = (usize, u64, String);
 
 /// The statuses a sweep writes.
 const STATUSES: [&str; 4] = ["completed", "diverged", "controller_failed", "invalid"];
+
+/// A sweep row is a few hundred bytes; a longer line is not one (and is not held).
+const MAX_LINE: u64 = 1 << 20;
 
 /// Combine shard outputs: same header, rows sorted by index, no duplicates.
 pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> CliResult<()> {
@@ -21,118 +29,289 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
     }
     // Held from the start: a merge into a file being written is refused before any work.
     let _lock = elbow_scenario::output::Lock::for_file(out)?;
-    let (header, shard_rows) = read_shards(files)?;
-    let mut rows: Vec<Row> = shard_rows.iter().map(|(_, i, l)| (*i, l.clone())).collect();
-    let gaps = check_rows(&mut rows, allow_gaps)?;
+    let mut header: Option<String> = None;
+    for file_no in 0..files.len() {
+        check_shard(files, file_no, &mut header)?;
+    }
+    let header = header.unwrap_or_default();
+    // The records as far as they can be read; check_merge below says what is wrong with
+    // the others, after the checks of the rows themselves.
+    let records: Vec<Option<Study>> = files
+        .iter()
+        .map(|f| super::study::read(f).ok().flatten())
+        .collect();
+    let mut merged = OutFile::create(out)?;
+    // Standard output or a device shows what is written at once: there the rows are
+    // checked in a pass of their own first.
+    let direct = !merged.is_atomic();
+    merged.write(header.as_bytes());
+    merged.write(b"\n");
+    let tally = merge_rows(files, &records, (!direct).then_some(&mut merged))?;
+    let gaps = check_rows(&tally, allow_gaps)?;
     // Then what the indices cannot show: other studies, a missing last shard, a cut one.
     let studies = super::study::check_merge(files, allow_gaps)?;
-    check_shard_rows(files, &studies, &shard_rows)?;
-    drop(shard_rows);
-    let mut text = header.unwrap_or_default();
-    text.push('\n');
-    for (_, r) in &rows {
-        text.push_str(r);
-        text.push('\n');
+    check_shard_rows(files, &studies, &records, &tally)?;
+    if direct {
+        merge_rows(files, &records, Some(&mut merged))?;
     }
-    elbow_scenario::output::write_file(out, text.as_bytes())?;
-    print_merged(files, out, rows.len(), gaps, json);
+    merged.commit()?;
+    print_merged(files, out, tally.rows as usize, gaps, json);
     Ok(())
 }
 
-/// The shard files' common header and all their rows, `(index, line)`, each row checked
-/// for its width and its index.
-fn read_shards(files: &[PathBuf]) -> CliResult<(Option<String>, Vec<ShardRow>)> {
-    let mut header: Option<String> = None;
-    let mut rows: Vec<ShardRow> = Vec::new();
-    for (file_no, f) in files.iter().enumerate() {
-        // Any size: a shard of a real study is easily more than an input file's 8 MiB.
-        elbow_scenario::output::note_input(f);
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| CliError::input(format!("cannot read {}: {e}", f.display())))?;
-        if !text.is_empty() && !text.ends_with('\n') {
-            return Err(CliError::input(format!(
-                "{}:{}:1: the last line is cut (no newline at its end): run its shard again with --resume",
-                f.display(),
-                text.lines().count()
-            )));
-        }
-        let mut lines = text.lines();
-        let Some(h) = lines
-            .next()
-            .filter(|h| h.starts_with("index,"))
-            .map(str::to_string)
-        else {
-            return Err(CliError::input(format!(
-                "{}: not a sweep CSV (its first line must be the header index,...)",
-                f.display()
-            )));
-        };
-        match &header {
-            None => header = Some(h),
-            Some(first) if *first != h => {
-                return Err(CliError::input(format!(
-                    "{}: its header differs from {}'s; these shards are from different sweeps",
-                    f.display(),
-                    files[0].display()
-                )))
-            }
-            _ => {}
-        }
-        let width = super::run::split_cells(header.as_deref().unwrap_or_default()).len();
-        for (n, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
-            let cells = super::run::split_cells(line).len();
-            if cells != width {
-                return Err(CliError::input(format!(
-                    "{}:{}:1: a row of {cells} cells under a header of {width}: the file is cut or damaged; run its shard again with --resume",
-                    f.display(),
-                    n + 2
-                )));
-            }
-            let idx = line
-                .split(',')
-                .next()
-                .and_then(|s| s.parse::<u64>().ok())
-                .ok_or_else(|| {
-                    CliError::input(format!(
-                        "{}:{}:1: a row must start with its index",
-                        f.display(),
-                        n + 2
-                    ))
-                })?;
-            check_cells(f, n + 2, header.as_deref().unwrap_or_default(), line)?;
-            rows.push((file_no, idx, line.to_string()));
-        }
-    }
-    Ok((header, rows))
+/// A shard file read line by line, each line at most [`MAX_LINE`] bytes.
+struct Lines {
+    path: PathBuf,
+    reader: BufReader<File>,
+    /// The last line read, without its line end.
+    line: String,
+    /// Its number (1-based).
+    number: usize,
 }
 
-/// Sort the rows by index; refuse a point given twice, no rows at all, and (unless
-/// allowed) gaps. Returns the number of gaps.
-fn check_rows(rows: &mut [Row], allow_gaps: bool) -> CliResult<usize> {
-    rows.sort_by_key(|r| r.0);
-    if let Some(w) = rows.windows(2).find(|w| w[0].0 == w[1].0) {
+impl Lines {
+    fn open(path: &Path) -> CliResult<Lines> {
+        let file = File::open(path).map_err(|e| cannot_read(path, &e))?;
+        Ok(Lines {
+            path: path.to_path_buf(),
+            reader: BufReader::with_capacity(1 << 16, file),
+            line: String::new(),
+            number: 0,
+        })
+    }
+
+    /// The next line (as `str::lines` gives it: without `\n` or `\r\n`), `None` at the end.
+    fn next_line(&mut self) -> CliResult<Option<&str>> {
+        self.line.clear();
+        let n = (&mut self.reader)
+            .take(MAX_LINE + 1)
+            .read_line(&mut self.line)
+            .map_err(|e| cannot_read(&self.path, &e))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.number += 1;
+        if !self.line.ends_with('\n') && n as u64 > MAX_LINE {
+            return Err(CliError::input(format!(
+                "{}:{}:1: a line longer than {} bytes: not a sweep CSV",
+                self.path.display(),
+                self.number,
+                MAX_LINE
+            )));
+        }
+        let end = self.line.trim_end_matches('\n').len();
+        let end = self.line[..end].strip_suffix('\r').map_or(end, str::len);
+        self.line.truncate(end);
+        Ok(Some(&self.line))
+    }
+}
+
+fn cannot_read(f: &Path, e: &std::io::Error) -> CliError {
+    CliError::input(format!("cannot read {}: {e}", f.display()))
+}
+
+/// Refuse a file whose last line has no line end (a cut write), naming that line.
+fn check_not_cut(f: &Path) -> CliResult<()> {
+    let mut file = File::open(f).map_err(|e| cannot_read(f, &e))?;
+    let len = file.metadata().map_err(|e| cannot_read(f, &e))?.len();
+    if len == 0 {
+        return Ok(());
+    }
+    let mut last = [0u8];
+    file.seek(SeekFrom::Start(len - 1))
+        .and_then(|_| file.read_exact(&mut last))
+        .map_err(|e| cannot_read(f, &e))?;
+    if last[0] == b'\n' {
+        return Ok(());
+    }
+    let mut lines = Lines::open(f)?;
+    while lines.next_line()?.is_some() {}
+    Err(CliError::input(format!(
+        "{}:{}:1: the last line is cut (no newline at its end): run its shard again with --resume",
+        f.display(),
+        lines.number
+    )))
+}
+
+/// The first pass over shard `file_no`: not cut, the common header, every row as wide as
+/// the header, starting with its index (in increasing order), with a status a sweep writes
+/// and numbers where numbers go.
+fn check_shard(files: &[PathBuf], file_no: usize, header: &mut Option<String>) -> CliResult<()> {
+    let f = &files[file_no];
+    // Any size: a shard of a real study is easily more than an input file's 8 MiB.
+    elbow_scenario::output::note_input(f);
+    check_not_cut(f)?;
+    let mut lines = Lines::open(f)?;
+    let Some(h) = lines.next_line()?.filter(|h| h.starts_with("index,")) else {
         return Err(CliError::input(format!(
-            "point {} appears twice; was a shard given twice?",
-            w[0].0
+            "{}: not a sweep CSV (its first line must be the header index,...)",
+            f.display()
+        )));
+    };
+    match header {
+        None => *header = Some(h.to_string()),
+        Some(first) if first != h => {
+            return Err(CliError::input(format!(
+                "{}: its header differs from {}'s; these shards are from different sweeps",
+                f.display(),
+                files[0].display()
+            )))
+        }
+        _ => {}
+    }
+    let header = header.as_deref().unwrap_or_default();
+    let width = super::run::split_cells(header).len();
+    let mut previous: Option<u64> = None;
+    while lines.next_line()?.is_some() {
+        let (line, at) = (lines.line.as_str(), lines.number);
+        if line.is_empty() {
+            continue;
+        }
+        let idx = row_index(f, at, width, line)?;
+        check_cells(f, at, header, line)?;
+        // An index twice is found by the merge (it names the point).
+        if let Some(p) = previous.filter(|p| idx < *p) {
+            return Err(CliError::input(format!(
+                "{}:{at}:1: point {idx} comes after point {p}; a sweep writes its rows in index order, so the file was edited or mixed: run its shard again",
+                f.display()
+            )));
+        }
+        previous = Some(idx);
+    }
+    Ok(())
+}
+
+/// A row's index, once the row has as many cells as the header.
+fn row_index(f: &Path, at: usize, width: usize, line: &str) -> CliResult<u64> {
+    let cells = super::run::split_cells(line).len();
+    if cells != width {
+        return Err(CliError::input(format!(
+            "{}:{at}:1: a row of {cells} cells under a header of {width}: the file is cut or damaged; run its shard again with --resume",
+            f.display(),
         )));
     }
-    let gaps = rows.windows(2).filter(|w| w[1].0 != w[0].0 + 1).count()
-        + rows.first().map_or(0, |r| usize::from(r.0 != 0));
-    if rows.is_empty() {
+    leading_index(line).ok_or_else(|| {
+        CliError::input(format!(
+            "{}:{at}:1: a row must start with its index",
+            f.display(),
+        ))
+    })
+}
+
+fn leading_index(line: &str) -> Option<u64> {
+    line.split(',').next().and_then(|s| s.parse::<u64>().ok())
+}
+
+/// What the merge saw, in index order.
+#[derive(Default)]
+struct Tally {
+    rows: u64,
+    /// The first point found twice.
+    twice: Option<u64>,
+    gaps: usize,
+    /// The point after the first gap between two rows (0 if none).
+    first_missing: u64,
+    /// Rows per file.
+    counts: Vec<u64>,
+    /// Per file, the first point that is not one of its shard's (per its record).
+    stray: Vec<Option<u64>>,
+}
+
+/// The second pass: every file's rows, merged in index order, into `out` (if any).
+fn merge_rows(
+    files: &[PathBuf],
+    records: &[Option<Study>],
+    mut out: Option<&mut OutFile>,
+) -> CliResult<Tally> {
+    let mut readers = Vec::with_capacity(files.len());
+    let mut next = BinaryHeap::new();
+    for (file_no, f) in files.iter().enumerate() {
+        let mut lines = Lines::open(f)?;
+        lines.next_line()?;
+        if let Some(idx) = next_row(&mut lines)? {
+            next.push(Reverse((idx, file_no)));
+        }
+        readers.push(lines);
+    }
+    let mut t = Tally {
+        counts: vec![0; files.len()],
+        stray: vec![None; files.len()],
+        ..Tally::default()
+    };
+    let mut last: Option<u64> = None;
+    while let Some(Reverse((idx, file_no))) = next.pop() {
+        match last {
+            Some(l) if l == idx => {
+                t.twice.get_or_insert(idx);
+            }
+            Some(l) if idx != l + 1 => {
+                if t.gaps == 0 {
+                    t.first_missing = l + 1;
+                }
+                t.gaps += 1;
+            }
+            None if idx != 0 => t.gaps += 1,
+            _ => {}
+        }
+        last = Some(idx);
+        t.rows += 1;
+        t.counts[file_no] += 1;
+        if let Some(s) = &records[file_no] {
+            let [k, n] = s.shard;
+            if idx % n != k - 1 || idx >= s.points {
+                t.stray[file_no].get_or_insert(idx);
+            }
+        }
+        let lines = &mut readers[file_no];
+        if let Some(out) = out.as_deref_mut() {
+            out.write(lines.line.as_bytes());
+            out.write(b"\n");
+        }
+        if let Some(idx) = next_row(lines)? {
+            next.push(Reverse((idx, file_no)));
+        }
+    }
+    Ok(t)
+}
+
+/// The next row's index (its line stays in `lines.line`), skipping empty lines.
+fn next_row(lines: &mut Lines) -> CliResult<Option<u64>> {
+    while lines.next_line()?.is_some() {
+        if lines.line.is_empty() {
+            continue;
+        }
+        return match leading_index(&lines.line) {
+            Some(idx) => Ok(Some(idx)),
+            None => Err(CliError::input(format!(
+                "{}:{}:1: the file changed while it was merged; merge again",
+                lines.path.display(),
+                lines.number
+            ))),
+        };
+    }
+    Ok(None)
+}
+
+/// Refuse a point given twice, no rows at all, and (unless allowed) gaps. Returns the
+/// number of gaps.
+fn check_rows(t: &Tally, allow_gaps: bool) -> CliResult<usize> {
+    if let Some(idx) = t.twice {
+        return Err(CliError::input(format!(
+            "point {idx} appears twice; was a shard given twice?"
+        )));
+    }
+    if t.rows == 0 {
         return Err(CliError::input(
             "the shard files hold no rows; run the sweep first",
         ));
     }
-    if gaps > 0 && !allow_gaps {
-        let first = rows
-            .windows(2)
-            .find(|w| w[1].0 != w[0].0 + 1)
-            .map_or(0, |w| w[0].0 + 1);
+    if t.gaps > 0 && !allow_gaps {
         return Err(CliError::input(format!(
-            "{gaps} gaps in the indices (the first missing point is {first}): a shard is missing or unfinished; add it, finish it with --resume, or accept gaps with --allow-gaps"
+            "{} gaps in the indices (the first missing point is {}): a shard is missing or unfinished; add it, finish it with --resume, or accept gaps with --allow-gaps",
+            t.gaps, t.first_missing
         )));
     }
-    Ok(gaps)
+    Ok(t.gaps)
 }
 
 /// The command's summary line (or JSON object).
@@ -186,26 +365,31 @@ fn check_cells(f: &Path, line_no: usize, header: &str, line: &str) -> CliResult<
     Ok(())
 }
 
-/// Each file's rows are its shard's (`index = K − 1 + N·j`) and as many as its record says
-/// (one pass over the rows, whatever the number of shards).
+/// Each file's rows are its shard's (`index = K − 1 + N·j`) and as many as its record says.
 fn check_shard_rows(
     files: &[PathBuf],
-    studies: &[super::study::Study],
-    rows: &[ShardRow],
+    studies: &[Study],
+    records: &[Option<Study>],
+    t: &Tally,
 ) -> CliResult<()> {
-    let mut counts = vec![0u64; files.len()];
-    for &(file_no, idx, _) in rows {
+    for (file_no, f) in files.iter().enumerate() {
         let [k, n] = studies[file_no].shard;
-        if idx % n != k - 1 || idx >= studies[file_no].points {
+        // The merge checked against the record it read, which check_merge read the same.
+        if records[file_no].as_ref() != Some(&studies[file_no]) {
             return Err(CliError::input(format!(
-                "{}: point {idx} is not one of shard {k}/{n}'s; the file was edited or mixed",
-                files[file_no].display()
+                "{}: its study record changed while it was merged; merge again",
+                f.display()
             )));
         }
-        counts[file_no] += 1;
+        if let Some(idx) = t.stray[file_no] {
+            return Err(CliError::input(format!(
+                "{}: point {idx} is not one of shard {k}/{n}'s; the file was edited or mixed",
+                f.display()
+            )));
+        }
     }
-    for ((f, s), count) in files.iter().zip(studies).zip(counts) {
-        if count != s.rows {
+    for ((f, s), count) in files.iter().zip(studies).zip(&t.counts) {
+        if *count != s.rows {
             return Err(CliError::input(format!(
                 "{}: {count} rows, but its study record says {}; the file was cut or edited: run its shard again with --resume",
                 f.display(),

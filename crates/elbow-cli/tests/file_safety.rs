@@ -334,3 +334,47 @@ fn the_out_folder_is_replaced_as_a_set_whatever_step_the_commit_stops_at() {
         );
     }
 }
+
+/// A `.elbow-commit` that elbow did not write (not such a record, a record that renames
+/// anything but elbow's temporaries, a symlink) is neither acted on nor removed: the run
+/// stops with one line saying to move it away, and changes nothing.
+#[test]
+fn a_commit_journal_elbow_did_not_write_is_left_alone() {
+    let dir = fresh_dir("safety-journal");
+    std::fs::write(dir.join("swing.toml"), short_swing()).unwrap();
+    let run = [
+        "simulate",
+        "swing.toml",
+        "--out",
+        "out",
+        "--quiet",
+        "--no-plots",
+    ];
+    ok(&dir, &run);
+    let out = dir.join("out");
+    std::fs::write(dir.join("precious.txt"), b"keep me").unwrap();
+    let journal = out.join(".elbow-commit");
+    let foreign = r#"{"format":"elbow-commit 1","renames":[["../precious.txt","timeseries.csv"]],"remove":[]}"#;
+    for text in ["my notes", foreign, ""] {
+        if text.is_empty() {
+            std::fs::remove_file(&journal).unwrap();
+            symlink(dir.join("precious.txt"), &journal).unwrap();
+        } else {
+            std::fs::write(&journal, text).unwrap();
+        }
+        let before = snapshot(&dir);
+        let r = elbow_in(&dir, &run);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success(), "{text:?}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+        assert!(
+            err.contains(".elbow-commit") && err.contains("move it away"),
+            "{err}"
+        );
+        let mut after = snapshot(&dir);
+        after.remove(Path::new("out/.elbow.lock"));
+        let mut before = before;
+        before.remove(Path::new("out/.elbow.lock"));
+        assert!(after == before, "{text:?}: the folder changed");
+    }
+}

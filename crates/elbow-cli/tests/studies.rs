@@ -329,6 +329,27 @@ fn merge_streams_shards_of_any_size_in_flat_memory() {
             "{peak:.1} MB, {peak3:.1} MB for a 64 MiB study"
         );
     }
+    // More shards than files a process may open at once.
+    let n = 403u64;
+    let mut names = Vec::new();
+    let mut expected = format!("{header}\n");
+    for i in 0..2 * n {
+        expected.push_str(&format!("{i},{template}\n"));
+    }
+    for k in 1..=n {
+        let part = [
+            format!("{},{template}", k - 1),
+            format!("{},{template}", k - 1 + n),
+        ];
+        let name = format!("many{k}.csv");
+        write_shard(&dir, &name, &header, &part, [k, n, 2 * n]);
+        names.push(name);
+    }
+    let mut args = vec!["sweep", "merge"];
+    args.extend(names.iter().rev().map(String::as_str));
+    args.extend(["--out", "many.csv"]);
+    ok(&dir, &args);
+    assert!(std::fs::read_to_string(dir.join("many.csv")).unwrap() == expected);
     // Rows out of index order were edited: refused, naming the line.
     let mut swapped: Vec<String> = seed.lines().map(str::to_string).collect();
     swapped.swap(1, 2);

@@ -29,30 +29,31 @@ pub fn merge(files: &[PathBuf], out: &Path, allow_gaps: bool, json: bool) -> Cli
     }
     // Held from the start: a merge into a file being written is refused before any work.
     let _lock = elbow_scenario::output::Lock::for_file(out)?;
-    let mut header: Option<String> = None;
-    for file_no in 0..files.len() {
-        check_shard(files, file_no, &mut header)?;
-    }
-    let header = header.unwrap_or_default();
     // The records as far as they can be read; check_merge below says what is wrong with
     // the others, after the checks of the rows themselves.
     let records: Vec<Option<Study>> = files
         .iter()
         .map(|f| super::study::read(f).ok().flatten())
         .collect();
+    let mut header: Option<String> = None;
+    let mut shards = Vec::with_capacity(files.len());
+    for file_no in 0..files.len() {
+        shards.push(check_shard(files, file_no, &mut header, &records)?);
+    }
+    let header = header.unwrap_or_default();
     let mut merged = OutFile::create(out)?;
     // Standard output or a device shows what is written at once: there the rows are
     // checked in a pass of their own first.
     let direct = !merged.is_atomic();
     merged.write(header.as_bytes());
     merged.write(b"\n");
-    let tally = merge_rows(files, &records, (!direct).then_some(&mut merged))?;
+    let tally = merge_all(files, (!direct).then_some(&mut merged))?;
     let gaps = check_rows(&tally, allow_gaps)?;
     // Then what the indices cannot show: other studies, a missing last shard, a cut one.
     let studies = super::study::check_merge(files, allow_gaps)?;
-    check_shard_rows(files, &studies, &records, &tally)?;
+    check_shard_rows(files, &studies, &records, &shards)?;
     if direct {
-        merge_rows(files, &records, Some(&mut merged))?;
+        merge_all(files, Some(&mut merged))?;
     }
     merged.commit()?;
     print_merged(files, out, tally.rows as usize, gaps, json);
@@ -136,8 +137,14 @@ fn check_not_cut(f: &Path) -> CliResult<()> {
 /// The first pass over shard `file_no`: not cut, the common header, every row as wide as
 /// the header, starting with its index (in increasing order), with a status a sweep writes
 /// and numbers where numbers go.
-fn check_shard(files: &[PathBuf], file_no: usize, header: &mut Option<String>) -> CliResult<()> {
+fn check_shard(
+    files: &[PathBuf],
+    file_no: usize,
+    header: &mut Option<String>,
+    records: &[Option<Study>],
+) -> CliResult<ShardRows> {
     let f = &files[file_no];
+    let mut shard = ShardRows::default();
     // Any size: a shard of a real study is easily more than an input file's 8 MiB.
     elbow_scenario::output::note_input(f);
     check_not_cut(f)?;
@@ -177,8 +184,23 @@ fn check_shard(files: &[PathBuf], file_no: usize, header: &mut Option<String>) -
             )));
         }
         previous = Some(idx);
+        shard.count += 1;
+        if let Some(r) = &records[file_no] {
+            let [k, n] = r.shard;
+            if idx % n != k - 1 || idx >= r.points {
+                shard.stray.get_or_insert(idx);
+            }
+        }
     }
-    Ok(())
+    Ok(shard)
+}
+
+/// A shard's rows as its record sees them: how many, and the first point that is not one
+/// of its shard's.
+#[derive(Default)]
+struct ShardRows {
+    count: u64,
+    stray: Option<u64>,
 }
 
 /// A row's index, once the row has as many cells as the header.
@@ -211,18 +233,44 @@ struct Tally {
     gaps: usize,
     /// The point after the first gap between two rows (0 if none).
     first_missing: u64,
-    /// Rows per file.
-    counts: Vec<u64>,
-    /// Per file, the first point that is not one of its shard's (per its record).
-    stray: Vec<Option<u64>>,
 }
 
+/// At most this many files are read at once (a process may open about a thousand); more
+/// shards are merged in groups into temporary files first.
+const MAX_OPEN: usize = 200;
+
 /// The second pass: every file's rows, merged in index order, into `out` (if any).
-fn merge_rows(
-    files: &[PathBuf],
-    records: &[Option<Study>],
-    mut out: Option<&mut OutFile>,
-) -> CliResult<Tally> {
+fn merge_all(files: &[PathBuf], out: Option<&mut OutFile>) -> CliResult<Tally> {
+    if files.len() <= MAX_OPEN {
+        return merge_rows(files, out);
+    }
+    let mut parts = Parts(Vec::new());
+    for group in files.chunks(MAX_OPEN) {
+        static PARTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = PARTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path = std::env::temp_dir().join(format!("elbow-merge-{}-{n}.csv", std::process::id()));
+        let mut part = OutFile::create(&path)?;
+        parts.0.push(path);
+        part.write(b"index\n");
+        merge_rows(group, Some(&mut part))?;
+        part.commit()?;
+    }
+    merge_all(&parts.0, out)
+}
+
+/// Temporary files of a merge in groups, removed when done.
+struct Parts(Vec<PathBuf>);
+
+impl Drop for Parts {
+    fn drop(&mut self) {
+        for p in &self.0 {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// The files' rows (at most [`MAX_OPEN`] files), merged in index order into `out`.
+fn merge_rows(files: &[PathBuf], mut out: Option<&mut OutFile>) -> CliResult<Tally> {
     let mut readers = Vec::with_capacity(files.len());
     let mut next = BinaryHeap::new();
     for (file_no, f) in files.iter().enumerate() {
@@ -233,11 +281,7 @@ fn merge_rows(
         }
         readers.push(lines);
     }
-    let mut t = Tally {
-        counts: vec![0; files.len()],
-        stray: vec![None; files.len()],
-        ..Tally::default()
-    };
+    let mut t = Tally::default();
     let mut last: Option<u64> = None;
     while let Some(Reverse((idx, file_no))) = next.pop() {
         match last {
@@ -255,13 +299,6 @@ fn merge_rows(
         }
         last = Some(idx);
         t.rows += 1;
-        t.counts[file_no] += 1;
-        if let Some(s) = &records[file_no] {
-            let [k, n] = s.shard;
-            if idx % n != k - 1 || idx >= s.points {
-                t.stray[file_no].get_or_insert(idx);
-            }
-        }
         let lines = &mut readers[file_no];
         if let Some(out) = out.as_deref_mut() {
             out.write(lines.line.as_bytes());
@@ -370,29 +407,31 @@ fn check_shard_rows(
     files: &[PathBuf],
     studies: &[Study],
     records: &[Option<Study>],
-    t: &Tally,
+    shards: &[ShardRows],
 ) -> CliResult<()> {
     for (file_no, f) in files.iter().enumerate() {
         let [k, n] = studies[file_no].shard;
-        // The merge checked against the record it read, which check_merge read the same.
+        // The rows were checked against the record read then, which check_merge read the
+        // same.
         if records[file_no].as_ref() != Some(&studies[file_no]) {
             return Err(CliError::input(format!(
                 "{}: its study record changed while it was merged; merge again",
                 f.display()
             )));
         }
-        if let Some(idx) = t.stray[file_no] {
+        if let Some(idx) = shards[file_no].stray {
             return Err(CliError::input(format!(
                 "{}: point {idx} is not one of shard {k}/{n}'s; the file was edited or mixed",
                 f.display()
             )));
         }
     }
-    for ((f, s), count) in files.iter().zip(studies).zip(&t.counts) {
-        if *count != s.rows {
+    for ((f, s), shard) in files.iter().zip(studies).zip(shards) {
+        if shard.count != s.rows {
             return Err(CliError::input(format!(
-                "{}: {count} rows, but its study record says {}; the file was cut or edited: run its shard again with --resume",
+                "{}: {} rows, but its study record says {}; the file was cut or edited: run its shard again with --resume",
                 f.display(),
+                shard.count,
                 s.rows
             )));
         }

@@ -13,6 +13,11 @@
 //!   old entry is removed only where every component of its path is a real folder or file
 //!   inside the output folder, and a manifest that is a symlink is neither trusted nor written
 //!   through (it is replaced by a regular file).
+//! - The set is replaced as a whole ([`OutputDir::commit`]; the protocol is in `commit.rs`): a
+//!   journal (`.elbow-commit`) renamed into place is the commit point; an interruption
+//!   before it leaves the old set, one after it is completed by the next run's claim, so
+//!   the folder never holds a mix. A second signal waits for a commit to end
+//!   ([`exit_when_idle`]).
 //! - A replaced file keeps its permission bits (a `0600` file stays `0600`, a `0444` file
 //!   stays read-only). Replacing is a rename: a file with other hard links gets a new inode
 //!   under this name, and its other names keep the old contents.
@@ -472,7 +477,8 @@ impl OutputDir {
     /// Make this run's files visible and the previous run's files that this one does not
     /// write go, as one step: after an interruption at any point the folder holds the old
     /// set or (once the next run has rolled the commit forward) the new one, never a mix.
-    /// See [`commit`] for the protocol. Returns the files written (relative paths).
+    /// The protocol is in `output/commit.rs` (and `docs/cli.md`). Returns the files written
+    /// (relative paths).
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let files = std::mem::take(&mut self.files);
         commit::commit(&self.dir, files)

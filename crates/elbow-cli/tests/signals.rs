@@ -434,4 +434,39 @@ fn a_second_signal_finishes_the_commit() {
     let summary = whole_run_without_pictures(&o, 10000.0);
     assert_eq!(summary["status"], "interrupted", "{summary}");
     assert!(summary["rows"].as_u64().unwrap() > 2, "the rows are kept");
+
+    // Ctrl-C twice, by hand: the second lands while the stopped run writes its files (or
+    // after it ended); either way the rows and the summary are kept whole.
+    let out = elbow_in(&dir, &old);
+    assert!(out.status.success());
+    let mut child = spawn(&dir, &["simulate", "long.toml", "--out", "out"]);
+    wait_writing(&mut child, &o, Duration::from_millis(500));
+    signal(&child, "INT");
+    std::thread::sleep(Duration::from_millis(20));
+    // The run may have ended already: then there is nothing to signal.
+    let _ = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let out = interrupt_wait(child);
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = whole_run_without_pictures(&o, 10000.0);
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+}
+
+/// Wait (at most a minute) for a child already signalled.
+fn interrupt_wait(mut child: Child) -> std::process::Output {
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the run did not stop"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.wait_with_output().unwrap()
 }

@@ -353,6 +353,10 @@ fn write_outputs(
         out.commit()?;
         return Err(CliError::io("cannot write timeseries.csv"));
     }
+    // A stopped run's wrap-up is short (no pictures): a second signal waits for all of it.
+    let _stopped = stop
+        .load(std::sync::atomic::Ordering::Relaxed)
+        .then(elbow_scenario::output::Busy::enter);
     let mut pictures = 0;
     if !a.no_plots {
         crate::signals::test_signal_at("pictures");

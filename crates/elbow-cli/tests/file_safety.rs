@@ -9,6 +9,7 @@ use common::*;
 use std::collections::BTreeMap;
 use std::os::unix::fs::{symlink, MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn ok(dir: &Path, args: &[&str]) {
     let out = elbow_in(dir, args);
@@ -223,12 +224,88 @@ fn which_set(
     (now == *old || now == *new).then_some(now == *new)
 }
 
+/// A run into `dir/out` whose commit the fault injector stops (`fault`), from the folder as
+/// `old` had it.
+fn faulted_run(dir: &Path, old: &BTreeMap<PathBuf, Vec<u8>>, run: &[&str], fault: &str) -> Output {
+    restore(&dir.join("out"), old);
+    bin()
+        .current_dir(dir)
+        .env("ELBOW_TEST_COMMIT_FAULT", fault)
+        .args(run)
+        .output()
+        .unwrap()
+}
+
+/// The next run's recovery alone (it stops right after its claim of the folder); then the
+/// folder must hold one whole set, no temporary and no journal. Returns whether it is the
+/// new one.
+fn recovered_set(
+    dir: &Path,
+    sets: [&BTreeMap<PathBuf, Vec<u8>>; 2],
+    run: &[&str],
+    what: &str,
+) -> bool {
+    let out = dir.join("out");
+    let r = bin()
+        .current_dir(dir)
+        .env("ELBOW_TEST_COMMIT_FAULT", "claim")
+        .args(run)
+        .output()
+        .unwrap();
+    assert_eq!(
+        r.status.code(),
+        Some(99),
+        "{what}: the recovery stops after its claim"
+    );
+    assert!(
+        temporaries(&out).is_empty(),
+        "{what}: {:?}",
+        temporaries(&out)
+    );
+    assert!(
+        !out.join(".elbow-commit").exists(),
+        "{what}: the journal is gone"
+    );
+    which_set(&out, sets[0], sets[1])
+        .unwrap_or_else(|| panic!("{what}: a mix after recovery: {:?}", snapshot(&out).keys()))
+}
+
+/// From the folder as `old` had it, the run `run` (which makes `new`) killed after each
+/// step of its commit, until the commit has no such step: after recovery the old set until
+/// the commit point, the new one from there on. Returns the number of steps and the
+/// commit point.
+fn killed_at_every_step(
+    dir: &Path,
+    old: &BTreeMap<PathBuf, Vec<u8>>,
+    new: &BTreeMap<PathBuf, Vec<u8>>,
+    run: &[&str],
+) -> (usize, usize) {
+    let mut first_new = None;
+    for k in 1.. {
+        let r = faulted_run(dir, old, run, &k.to_string());
+        if r.status.code() != Some(99) {
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+            assert_eq!(which_set(&dir.join("out"), old, new), Some(true));
+            let commit_point = first_new.expect("a commit killed late completes");
+            eprintln!("{} steps, the commit point at step {commit_point}", k - 1);
+            return (k - 1, commit_point);
+        }
+        let is_new = recovered_set(dir, [old, new], run, &format!("killed after step {k}"));
+        match first_new {
+            None if is_new => first_new = Some(k),
+            Some(_) => assert!(is_new, "killed after step {k}: back to the old set"),
+            None => {}
+        }
+    }
+    unreachable!()
+}
+
 /// The out folder is replaced as a set (issue 18, item 2): the fault injector stops the
 /// commit after each of its steps, as a kill would (nothing cleaned up) and as a full disk
 /// would (the step fails). After the next run's recovery the folder holds exactly the old
 /// set or exactly the new one (after a full disk at once), the old set until the commit
 /// point and the new one from there on; never a mix, never a temporary, the user's own file
-/// kept.
+/// kept. Both ways: a set with pictures replaced by one without, and back.
 #[test]
 fn the_out_folder_is_replaced_as_a_set_whatever_step_the_commit_stops_at() {
     let dir = fresh_dir("safety-commit");
@@ -236,8 +313,8 @@ fn the_out_folder_is_replaced_as_a_set_whatever_step_the_commit_stops_at() {
     std::fs::write(dir.join("old.toml"), short_swing()).unwrap();
     let longer = short_swing().replace("duration = 0.05", "duration = 0.07");
     std::fs::write(dir.join("new.toml"), longer).unwrap();
-    // The old set has pictures, the new one none: the commit renames and removes.
-    ok(&dir, &["simulate", "old.toml", "--out", "out", "--quiet"]);
+    let with_pictures = ["simulate", "old.toml", "--out", "out", "--quiet"];
+    ok(&dir, &with_pictures);
     std::fs::write(out.join("notes.txt"), b"the user's own").unwrap();
     let old = folder_set(&out);
     let new_run = [
@@ -252,67 +329,16 @@ fn the_out_folder_is_replaced_as_a_set_whatever_step_the_commit_stops_at() {
     let new = folder_set(&out);
     assert!(old.keys().any(|p| p.starts_with("plots")));
     assert!(!new.keys().any(|p| p.starts_with("plots")));
+    assert!(new.contains_key(Path::new("notes.txt")));
     assert_ne!(
         old.get(Path::new("summary.json")),
         new.get(Path::new("summary.json"))
     );
-    let faulted = |fault: &str| {
-        restore(&out, &old);
-        bin()
-            .current_dir(&dir)
-            .env("ELBOW_TEST_COMMIT_FAULT", fault)
-            .args(new_run)
-            .output()
-            .unwrap()
-    };
-    let recover_and_check = |what: &str| -> bool {
-        let r = bin()
-            .current_dir(&dir)
-            .env("ELBOW_TEST_COMMIT_FAULT", "claim")
-            .args(new_run)
-            .output()
-            .unwrap();
-        assert_eq!(
-            r.status.code(),
-            Some(99),
-            "{what}: the recovery run stops after its claim"
-        );
-        assert!(
-            temporaries(&out).is_empty(),
-            "{what}: {:?}",
-            temporaries(&out)
-        );
-        assert!(
-            !out.join(".elbow-commit").exists(),
-            "{what}: the journal is gone"
-        );
-        which_set(&out, &old, &new)
-            .unwrap_or_else(|| panic!("{what}: a mix after recovery: {:?}", snapshot(&out).keys()))
-    };
-    // A kill after step k, for every k until the commit has no step k.
-    let mut steps = 0;
-    let mut first_new = None;
-    for k in 1.. {
-        let r = faulted(&k.to_string());
-        if r.status.code() != Some(99) {
-            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-            assert_eq!(which_set(&out, &old, &new), Some(true));
-            break;
-        }
-        steps = k;
-        let is_new = recover_and_check(&format!("killed after step {k}"));
-        match first_new {
-            None if is_new => first_new = Some(k),
-            Some(_) => assert!(is_new, "killed after step {k}: back to the old set"),
-            None => {}
-        }
-    }
+    let (steps, commit_point) = killed_at_every_step(&dir, &old, &new, &new_run);
     assert!(steps >= 10, "the commit has its steps: {steps}");
-    let commit_point = first_new.expect("a commit killed late completes");
-    eprintln!("{steps} steps, the commit point at step {commit_point}");
     // A full disk at step k: the run itself leaves one whole set.
     for k in 1..=steps {
-        let r = faulted(&format!("{k}:enospc"));
+        let r = faulted_run(&dir, &old, &new_run, &format!("{k}:enospc"));
         let err = String::from_utf8_lossy(&r.stderr);
         let now = which_set(&out, &old, &new);
         assert!(now.is_some(), "no space at step {k}: a mix: {err}");
@@ -328,11 +354,14 @@ fn the_out_folder_is_replaced_as_a_set_whatever_step_the_commit_stops_at() {
         } else {
             assert!(k >= commit_point && r.status.success(), "step {k}: {err}");
         }
+        let what = format!("no space at step {k}");
         assert_eq!(
-            recover_and_check(&format!("no space at step {k}")),
+            recovered_set(&dir, [&old, &new], &new_run, &what),
             now == Some(true)
         );
     }
+    // And back: the set without pictures replaced by one with them (renames into plots/).
+    killed_at_every_step(&dir, &new, &old, &with_pictures);
 }
 
 /// A `.elbow-commit` that elbow did not write (not such a record, a record that renames

@@ -32,6 +32,7 @@ import scipy.linalg as sla
 TOLERANCE = 1e-9
 
 SPONG = {"m": (1.0, 1.0), "l": (1.0, 2.0), "lc": (0.5, 1.0), "i": (0.083, 0.33)}
+DEFAULT = {"m": (1.0, 1.0), "l": (1.0, 1.0), "lc": (0.5, 0.5), "i": (1.0 / 12, 1.0 / 12)}
 LUMPY = {"m": (2.3, 0.7), "l": (0.9, 1.4), "lc": (0.21, 1.05), "i": (0.031, 0.46)}
 
 
@@ -115,7 +116,15 @@ CASES = [
     ("lumpy full at (0.3, 0.2)", LUMPY, 9.81, (0.3, 0.12), (True, True), (0.3, 0.2), (5, 1, 0.5, 2), (0.7, 3.0), None),
     ("lumpy full dt=0.02", LUMPY, 9.81, (0.3, 0.12), (True, True), (0.3, 0.2), (5, 1, 0.5, 2), (0.7, 3.0), 0.02),
     ("acrobot other equilibrium", SPONG, 9.81, (0.1, 0.1), (False, True), (math.pi / 2, math.pi), (10, 10, 1, 1), (1.0,), None),
+    # issue 18, item 9: damped arms, expensive torque, lc2 = 0
+    ("acrobot friction [0, 5]", SPONG, 9.81, (0.0, 5.0), (False, True), UP, (10, 10, 1, 1), (1.0,), None),
+    ("pendubot friction [10, 10]", SPONG, 9.81, (10.0, 10.0), (True, False), UP, (10, 10, 1, 1), (1.0,), None),
+    ("swing-up arm, elbow damping 10", SPONG, 9.81, (0.1, 10.0), (False, True), UP, (10, 10, 1, 1), (1.0,), None),
+    ("acrobot lc2 = 0", dict(SPONG, lc=(0.5, 0.0)), 9.81, (0.0, 0.0), (False, True), UP, (10, 10, 1, 1), (1.0,), None),
+    ("default arm r = 1e6", DEFAULT, 9.81, (0.0, 0.0), (True, True), UP, (10, 10, 1, 1), (1e6,), None),
 ]
+# SciPy's own relative residual for r = 1e6 is 4e-9 (elbow's 6e-15): agreement to 1e-7 there.
+LOOSER = {"default arm r = 1e6": 1e-7}
 
 
 def scipy_cases(binary):
@@ -162,7 +171,8 @@ def main():
     opts = ap.parse_args()
     bad = False
     for name, rk, rs in scipy_cases(opts.elbow):
-        ok = rk < TOLERANCE and rs < TOLERANCE
+        tol = LOOSER.get(name, TOLERANCE)
+        ok = rk < tol and rs < tol
         bad |= not ok
         print(f"{'ok ' if ok else 'BAD'} scipy  {name:<28} K {rk:.1e}  S {rs:.1e}")
     d = drake_case(opts.elbow)

@@ -426,3 +426,175 @@ fn lqr_reads_the_equilibrium_in_the_users_units_and_convention() {
         assert_eq!(v["S"], base["S"], "{args:?}");
     }
 }
+
+/// An arm file with Spong's links (or `lc2` in place of link 2's 1 m), the given joint
+/// damping and motors, as `validation/lqr.py` writes them.
+fn spong_file(name: &str, friction: [f64; 2], actuated: [bool; 2], lc2: f64) -> PathBuf {
+    temp(
+        name,
+        &format!(
+            "gravity = 9.81\nfriction = [{:?}, {:?}]\nactuated = [{}, {}]\n\
+             [link1]\nmass = 1.0\nlength = 1.0\ncom = 0.5\ninertia = 0.083\n\
+             [link2]\nmass = 1.0\nlength = 2.0\ncom = {lc2:?}\ninertia = 0.33\n",
+            friction[0], friction[1], actuated[0], actuated[1]
+        ),
+    )
+}
+
+/// Issue 18, item 9: damped arms, expensive torque and an acrobot with lc2 = 0 are solvable.
+/// The oracle is SciPy 1.17.1's `solve_continuous_are` on the linearisation written out by
+/// hand (`validation/lqr.py`, which checks the same cases); for r = 1e6 SciPy's own relative
+/// residual is 4e-9 (elbow's 6e-15), so the gains agree to 1e-7 there and 1e-9 elsewhere.
+#[test]
+fn damped_expensive_and_lc2_zero_designs_match_scipy() {
+    let cases: [(&str, Vec<&str>, Vec<Vec<f64>>, f64); 5] = [
+        (
+            "acrobot, friction [0, 5]",
+            vec![],
+            vec![vec![
+                -411.45374203465667,
+                -165.4958641568178,
+                -178.3393964436022,
+                -87.82405956508347,
+            ]],
+            1e-9,
+        ),
+        (
+            "pendubot, friction [10, 10]",
+            vec![],
+            vec![vec![
+                94.7016855533237,
+                95.36625723136186,
+                34.817960995529994,
+                18.491610125664735,
+            ]],
+            1e-9,
+        ),
+        (
+            "shipped acrobot swing-up, elbow damping 10",
+            vec![],
+            vec![vec![
+                -658.7829150373594,
+                -264.4275333580567,
+                -284.80536660597255,
+                -141.2814799805568,
+            ]],
+            1e-9,
+        ),
+        (
+            "default arm, --r 1e6",
+            vec!["--r", "1e6"],
+            vec![
+                vec![
+                    39.58970596000065,
+                    10.214445971035445,
+                    14.544506812666466,
+                    4.33882349802221,
+                ],
+                vec![
+                    8.10098078121129,
+                    9.369061484222046,
+                    3.6199527137937477,
+                    2.1082527045128967,
+                ],
+            ],
+            1e-7,
+        ),
+        (
+            "acrobot, lc2 = 0",
+            vec![],
+            vec![vec![
+                -109.16812099565108,
+                -3.162277660168106,
+                -35.702697613005455,
+                -3.7943070930205156,
+            ]],
+            1e-9,
+        ),
+    ];
+    let files = [
+        Some(spong_file(
+            "damped-acrobot.toml",
+            [0.0, 5.0],
+            [false, true],
+            1.0,
+        )),
+        Some(spong_file(
+            "damped-pendubot.toml",
+            [10.0, 10.0],
+            [true, false],
+            1.0,
+        )),
+        Some(spong_file("elbow-10.toml", [0.1, 10.0], [false, true], 1.0)),
+        None,
+        Some(spong_file("lc2-zero.toml", [0.0, 0.0], [false, true], 0.0)),
+    ];
+    for ((name, extra, want, tol), file) in cases.into_iter().zip(files) {
+        let mut args = vec!["lqr", "--json"];
+        let path = file.as_ref().map(|f| f.to_str().unwrap().to_string());
+        if let Some(p) = &path {
+            args.extend(["--arm", p.as_str()]);
+        }
+        args.extend(extra);
+        let v = json(&args);
+        let got: Vec<Vec<f64>> = matrix(&v["K"]);
+        let top = want.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let diff = got
+            .iter()
+            .flatten()
+            .zip(want.iter().flatten())
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert_eq!(got.len(), want.len(), "{name}");
+        assert!(
+            diff <= tol * top,
+            "{name}: K {got:?} against SciPy's {want:?}"
+        );
+        let eig = matrix(&v["closed_loop_eigenvalues"]);
+        assert!(eig.iter().all(|l| l[0] < 0.0), "{name}: {eig:?}");
+    }
+}
+
+/// Issue 18, item 9: sampled every π/ω, the hanging acrobot's mode of frequency ω maps to the
+/// double z = −1, which one motor cannot reach (the ZOH input of both of its directions is
+/// parallel). SciPy's `solve_discrete_are` "succeeds" there with a closed loop of |z| = 1;
+/// elbow refuses, naming the mode. ω is the larger root of det(G − ω² M) = 0 at q = (−π/2, 0)
+/// for Spong's links, from the mass and gravity-stiffness matrices written out here.
+#[test]
+fn a_mode_sent_to_z_minus_one_is_refused() {
+    let (m1, m2, l1, lc1, lc2, i1, i2, g): (f64, f64, f64, f64, f64, f64, f64, f64) =
+        (1.0, 1.0, 1.0, 0.5, 1.0, 0.083, 0.33, 9.81);
+    let a = i1 + i2 + m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2);
+    let b = m2 * l1 * lc2;
+    let d = i2 + m2 * lc2 * lc2;
+    let (m11, m12, m22) = (a + 2.0 * b, d + b, d);
+    let (g1, g2) = (g * (m1 * lc1 + m2 * l1), g * m2 * lc2);
+    let (k11, k12, k22) = (g1 + g2, g2, g2);
+    // det(K − w M) = 0: (m11 m22 − m12²) w² − (m11 k22 + m22 k11 − 2 m12 k12) w + det K = 0.
+    let qa = m11 * m22 - m12 * m12;
+    let qb = -(m11 * k22 + m22 * k11 - 2.0 * m12 * k12);
+    let qc = k11 * k22 - k12 * k12;
+    let w2 = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
+    let period = format!("{:?}", std::f64::consts::PI / w2.sqrt());
+    let hanging = format!("{:?},0", -std::f64::consts::FRAC_PI_2);
+    for (name, act) in [("acrobot", [false, true]), ("pendubot", [true, false])] {
+        let f = spong_file(&format!("hanging-{name}.toml"), [0.0, 0.0], act, 1.0);
+        let args = [
+            "lqr",
+            "--arm",
+            f.to_str().unwrap(),
+            "--at",
+            hanging.as_str(),
+            "--dt",
+            period.as_str(),
+        ];
+        let err = fails(&args);
+        assert!(
+            err.contains("cannot be stabilised") && err.contains("-1 + 0i"),
+            "{name}: {err}"
+        );
+        // A slightly different period reaches the mode again.
+        let near = format!("{:?}", 0.9 * std::f64::consts::PI / w2.sqrt());
+        let ok = elbow(&[&args[..5], &["--dt", near.as_str()]].concat());
+        assert!(ok.status.success(), "{name}: {ok:?}");
+    }
+}

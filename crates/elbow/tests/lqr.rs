@@ -664,6 +664,9 @@ fn damped_and_badly_scaled_arms_are_stabilised() {
             Weights::default(),
         ),
         ("Spong, r = 1e6", Arm::spong_acrobot(), expensive),
+        // `elbow lqr --r 1e6` (the default arm): the normal equations of the stable subspace
+        // squared a condition number of 1e9 and gave a non-stabilising S.
+        ("default arm, r = 1e6", Arm::default(), expensive),
     ];
     for (name, arm, w) in cases {
         let d = design(&arm, UPRIGHT, &w, None).unwrap_or_else(|e| panic!("{name}: {e}"));

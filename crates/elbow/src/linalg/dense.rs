@@ -176,6 +176,58 @@ pub(crate) fn eliminate<const N: usize, const C: usize>(
     Some((x, det))
 }
 
+/// Least squares by Householder QR: `X` minimising `‖A X − B‖_F` for a tall `A` (`R ≥ N`
+/// rows), or `None` when a column of `A` is (numerically exactly) dependent on the others.
+///
+/// `A = Q R` with `Q` orthogonal (a product of reflections `I − 2 v vᵀ / vᵀv`) and `R` upper
+/// triangular; then `R X = (Qᵀ B)[..N]` by back substitution. Unlike the normal equations
+/// `AᵀA X = Aᵀ B`, this does not square `A`'s condition number.
+pub(crate) fn least_squares<const R: usize, const N: usize, const C: usize>(
+    a: &[[f64; N]; R],
+    b: &[[f64; C]; R],
+) -> Option<[[f64; C]; N]> {
+    let mut m = *a;
+    let mut y = *b;
+    let size = frobenius(a);
+    for col in 0..N {
+        let norm = (col..R).map(|i| m[i][col] * m[i][col]).sum::<f64>().sqrt();
+        if !(norm > f64::MIN_POSITIVE * size) || !norm.is_finite() {
+            return None;
+        }
+        // v = x + sign(x₀) ‖x‖ e₀ (no cancellation); the reflection maps x to −sign(x₀) ‖x‖ e₀.
+        let alpha = if m[col][col] < 0.0 { norm } else { -norm };
+        let mut v = [0.0; R];
+        for i in col..R {
+            v[i] = m[i][col];
+        }
+        v[col] -= alpha;
+        let vv: f64 = (col..R).map(|i| v[i] * v[i]).sum();
+        for j in col..N {
+            let f = 2.0 * (col..R).map(|i| v[i] * m[i][j]).sum::<f64>() / vv;
+            for i in col..R {
+                m[i][j] -= f * v[i];
+            }
+        }
+        for j in 0..C {
+            let f = 2.0 * (col..R).map(|i| v[i] * y[i][j]).sum::<f64>() / vv;
+            for i in col..R {
+                y[i][j] -= f * v[i];
+            }
+        }
+    }
+    let mut x = [[0.0; C]; N];
+    for i in (0..N).rev() {
+        for j in 0..C {
+            let mut t = y[i][j];
+            for k in i + 1..N {
+                t -= m[i][k] * x[k][j];
+            }
+            x[i][j] = t / m[i][i];
+        }
+    }
+    Some(x)
+}
+
 /// The 4×4 matrix of a row-major 16-vector.
 pub(crate) fn unvec(x: &[[f64; 1]; 16]) -> Option<Mat4> {
     Some(std::array::from_fn(|i| {

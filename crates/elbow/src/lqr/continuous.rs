@@ -7,9 +7,9 @@ use super::checks::{check_inputs, check_stabilizable};
 use super::{refine, riccati_error, Mat4, Mat4x2, Riccati, MAX_ITERATIONS, RESIDUAL_TOLERANCE};
 use crate::error::Result;
 use crate::linalg::dense::{
-    add, frobenius, inverse, mul, scale, solve, sub, symmetrize, transpose, unvec,
+    add, frobenius, inverse, least_squares, mul, scale, solve, sub, symmetrize, transpose, unvec,
 };
-use crate::linalg::eigen::balancing_scales;
+use crate::linalg::eigen::{balancing_scales, symmetric_eigen};
 use crate::linalg::eigenvalues4;
 
 /// Solve the CARE `Aᵀ S + S A − S B R⁻¹ Bᵀ S + Q = 0` for its stabilising solution, and
@@ -212,7 +212,8 @@ fn sign_iteration(z: &mut [[f64; 8]; 8]) -> Result<usize> {
 
 /// The first estimate of `S` from `W = sign H`: the stable invariant subspace `[I; S]`
 /// satisfies `(W + I)[I; S] = 0`, i.e. `[W12; W22 + I] S = −[W11 + I; W21]`, solved in the
-/// least-squares sense.
+/// least-squares sense (normal equations where `[W12; W22 + I]` is well conditioned,
+/// Householder QR where it is not).
 fn stable_subspace(z: &[[f64; 8]; 8], iterations: usize) -> Result<Mat4> {
     let mut lhs = [[0.0; 4]; 8];
     let mut rhs = [[0.0; 4]; 8];
@@ -225,8 +226,23 @@ fn stable_subspace(z: &[[f64; 8]; 8], iterations: usize) -> Result<Mat4> {
             rhs[i + 4][j] = -z[i + 4][j];
         }
     }
+    // The normal equations square the condition number of L = [W12; W22 + I]. While
+    // cond(L)² < 1e12 they keep 4 digits or more, which the Newton steps then restore (the
+    // usual weights give 1e8 to 1e11), and they are kept there so the designs that worked keep
+    // their bits. Past that (expensive torque: r = 1e6 gives cond(L)² ~ 1e18, no digit left)
+    // Householder QR, which does not square it.
     let lt = transpose(&lhs);
-    solve(&mul(&lt, &lhs), &mul(&lt, &rhs)).ok_or_else(|| {
+    let gram = mul(&lt, &lhs);
+    let (vals, _) = symmetric_eigen(&gram);
+    let (lo, hi) = vals.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    });
+    let solved = if lo > 1e-12 * hi {
+        solve(&gram, &mul(&lt, &rhs))
+    } else {
+        least_squares(&lhs, &rhs)
+    };
+    solved.ok_or_else(|| {
         riccati_error(
             "continuous",
             "the stable invariant subspace has no graph form [I; S]",

@@ -183,46 +183,111 @@ impl Controller for GravityCompensation {
     }
 }
 
-/// Joint PD to a set-point: `τ = −Kp (q − q_d) − Kd q̇ [+ τ_g(q)]`, gains per joint
-/// (N·m/rad, N·m·s/rad).
+/// Joint PD to a set-point: `τ = −Kp (q − q_d) − Kd q̇ [+ τ_g(q)]` (N·m), with `Kp`
+/// (N·m/rad) and `Kd` (N·m·s/rad) symmetric positive semi-definite 2×2 matrices: diagonal
+/// (a gain per joint, [`JointPd::new`]) or full ([`JointPd::with_matrices`], coupling the
+/// joints).
 #[derive(Debug, Clone, Copy)]
 pub struct JointPd {
-    kp: Vec2,
-    kd: Vec2,
+    kp: Mat2,
+    kd: Mat2,
+    /// Whether either matrix has an off-diagonal entry; without one the law is evaluated per
+    /// joint, exactly as a diagonal gain always was (same bits).
+    coupled: bool,
     target: Vec2,
     gravity_compensation: bool,
 }
 
 impl JointPd {
+    /// Gains per joint, `Kp = diag(kp)`, `Kd = diag(kd)`.
+    ///
     /// Errors: negative or non-finite gains, non-finite target.
     pub fn new(kp: Vec2, kd: Vec2, target: Vec2, gravity_compensation: bool) -> Result<JointPd> {
         crate::error::check_finite("target", target)?;
+        let (kp, kd) = (gains2("kp", kp)?, gains2("kd", kd)?);
+        JointPd::build(
+            Mat2::diag(kp[0], kp[1]),
+            Mat2::diag(kd[0], kd[1]),
+            target,
+            gravity_compensation,
+        )
+    }
+
+    /// Full gain matrices. A diagonal matrix is checked as [`JointPd::new`] checks its
+    /// diagonal (and gives the same torques, bit for bit).
+    ///
+    /// Errors: [`Error::InvalidSetting`] for a negative or non-finite diagonal gain or a
+    /// non-finite target; [`Error::InvalidMatrix`] (quoting the matrix) for a matrix that is
+    /// not symmetric or not positive semi-definite.
+    pub fn with_matrices(
+        kp: Mat2,
+        kd: Mat2,
+        target: Vec2,
+        gravity_compensation: bool,
+    ) -> Result<JointPd> {
+        crate::error::check_finite("target", target)?;
+        let check = |name: &'static str, m: Mat2| -> Result<Mat2> {
+            if m.0[0][1] == 0.0 && m.0[1][0] == 0.0 {
+                let d = gains2(name, [m.0[0][0], m.0[1][1]])?;
+                Ok(Mat2::diag(d[0], d[1]))
+            } else {
+                gain_matrix(name, m, false)
+            }
+        };
+        JointPd::build(
+            check("kp", kp)?,
+            check("kd", kd)?,
+            target,
+            gravity_compensation,
+        )
+    }
+
+    fn build(kp: Mat2, kd: Mat2, target: Vec2, gravity_compensation: bool) -> Result<JointPd> {
+        let off = |m: &Mat2| m.0[0][1] != 0.0 || m.0[1][0] != 0.0;
         Ok(JointPd {
-            kp: gains2("kp", kp)?,
-            kd: gains2("kd", kd)?,
+            coupled: off(&kp) || off(&kd),
+            kp,
+            kd,
             target,
             gravity_compensation,
         })
+    }
+
+    /// `−Kp e − Kd q̇` (N·m), `e = q − q_d`.
+    #[inline]
+    fn feedback(&self, e: Vec2, qd: Vec2) -> Vec2 {
+        let (p, d) = (&self.kp.0, &self.kd.0);
+        if self.coupled {
+            let (pe, dq) = (self.kp.mul_vec(e), self.kd.mul_vec(qd));
+            [-pe[0] - dq[0], -pe[1] - dq[1]]
+        } else {
+            [
+                -p[0][0] * e[0] - d[0][0] * qd[0],
+                -p[1][1] * e[1] - d[1][1] * qd[1],
+            ]
+        }
     }
 }
 
 impl Controller for JointPd {
     fn torque(&self, arm: &Arm, _: f64, x: &State, _: Vec2) -> Result<Vec2> {
-        let e = sub(x.q, self.target);
-        let tau = [
-            -self.kp[0] * e[0] - self.kd[0] * x.qd[0],
-            -self.kp[1] * e[1] - self.kd[1] * x.qd[1],
-        ];
+        let tau = self.feedback(sub(x.q, self.target), x.qd);
         Ok(if self.gravity_compensation {
             add(tau, gravity(arm, x.q))
         } else {
             tau
         })
     }
-    /// The joint springs `½ Σ kp_i e_i²`, and with gravity compensation also `−V(q)`.
+    /// The joint springs `½ eᵀ Kp e` (`½ Σ kp_i e_i²` for diagonal gains), and with gravity
+    /// compensation also `−V(q)`.
     fn stored_energy(&self, arm: &Arm, _: f64, x: &State) -> Option<f64> {
         let e = sub(x.q, self.target);
-        let spring = 0.5 * (self.kp[0] * e[0] * e[0] + self.kp[1] * e[1] * e[1]);
+        let p = &self.kp.0;
+        let spring = if self.coupled {
+            0.5 * (p[0][0] * e[0] * e[0] + 2.0 * p[0][1] * e[0] * e[1] + p[1][1] * e[1] * e[1])
+        } else {
+            0.5 * (p[0][0] * e[0] * e[0] + p[1][1] * e[1] * e[1])
+        };
         Some(if self.gravity_compensation {
             spring - crate::dynamics::potential_energy(arm, x.q)
         } else {

@@ -225,6 +225,9 @@ impl Params<'_> {
     fn gain2(&self, key: &str) -> Result<Vec2> {
         self.loc.gain2(&self.key(key), self.need(key)?)
     }
+    fn joint_gain(&self, key: &str) -> Result<Mat2> {
+        self.loc.joint_gain(&self.key(key), self.need(key)?)
+    }
     fn matrix(&self, key: &str) -> Result<Option<Mat2>> {
         self.get(key)
             .map(|v| self.loc.gain_matrix(&self.key(key), v))
@@ -360,11 +363,14 @@ fn names() -> String {
 }
 
 fn pd(p: &Params) -> Result<Built> {
-    let (kp, kd, target) = (p.gain2("kp")?, p.gain2("kd")?, p.angles("target")?);
+    // Gains as docs/scenarios.md allows them: a number, a diagonal [a, b] or a full
+    // symmetric [[a, b], [c, d]] (a diagonal gives the per-joint law's bits).
+    let (kp, kd) = (p.joint_gain("kp")?, p.joint_gain("kd")?);
+    let target = p.angles("target")?;
     let gc = p.flag("gravity_compensation", false)?;
     Built::of(
         p.loc
-            .lib(p.span_of("kp"), JointPd::new(kp, kd, target, gc))?,
+            .lib(p.span_of("kp"), JointPd::with_matrices(kp, kd, target, gc))?,
     )
 }
 

@@ -203,6 +203,22 @@ impl Locator<'_> {
         }
     }
 
+    /// A joint gain: a number (both joints) or `[a, b]` (one per joint), read as [`Self::gain2`]
+    /// reads them (same checks, same messages), or a full `[[a, b], [c, d]]` read as
+    /// [`Self::gain_matrix`] reads it.
+    pub fn joint_gain(&self, key: &str, v: &Spanned<toml::Value>) -> Result<Mat2, Error> {
+        let per_joint = number(v.get_ref()).is_some()
+            || v.get_ref()
+                .as_array()
+                .is_some_and(|a| a.iter().all(|x| number(x).is_some()));
+        if per_joint {
+            let [a, b] = self.gain2(key, v)?;
+            Ok(Mat2::diag(a, b))
+        } else {
+            self.gain_matrix(key, v)
+        }
+    }
+
     /// A gain matrix: a number `k` (`k I`), a diagonal `[a, b]` or a full `[[a, b], [c, d]]`;
     /// a negative diagonal or an overflowing determinant is refused here, in the words the
     /// user wrote (the library would report the determinant, not the value).

@@ -5,7 +5,7 @@ use crate::scenario::Scenario;
 use crate::text::{no_negative_zero, num, sig};
 use elbow::kinematics::jacobian;
 use elbow::sim::{Divergence, Outcome, Run, RunSummary, Sample, SimConfig};
-use elbow::{dynamics, Arm, Vec2};
+use elbow::{dynamics, Arm, Integrator, Vec2};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -114,6 +114,25 @@ pub struct EnergyReport {
     /// `T + V + stored`, which an undamped spring conserves.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closed_loop: Option<ClosedLoopReport>,
+    /// Present only when `|balance_error|` exceeds [`EnergyReport::BALANCE_TOLERANCE`] of the
+    /// run's energy scale: the step is too coarse for the run (a stiff wall, say), and a step
+    /// that would meet it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_too_coarse: Option<CoarseStepReport>,
+}
+
+/// `energy.step_too_coarse`: the balance a run missed, and the step that would meet it.
+#[derive(Debug, Clone, Serialize)]
+pub struct CoarseStepReport {
+    /// The bound the balance error missed (J): [`EnergyReport::BALANCE_TOLERANCE`] times the
+    /// energy scale `max(|E0|, |E1 − E0|, |W_motor|, |W_contact|, |W_friction|)`.
+    pub tolerance: f64,
+    /// A fixed step (s) that would meet it,
+    /// `dt · (tolerance / |balance_error|)^(1/p) / 2` rounded down to 1, 2 or 5 × 10^k, with
+    /// `p` the integrator's order (1 for the Euler steppers, 4 for RK4; the extra halving
+    /// because a stiff contact is resolved only near that step, where the error starts to fall
+    /// as `dt^p`). `None` for the adaptive Dormand–Prince, whose `rtol` is what to tighten.
+    pub suggested_dt: Option<f64>,
 }
 
 /// The closed loop's energy (J) at the start and the end.
@@ -388,7 +407,7 @@ impl RunReport {
             initial_state: units.state(&s.initial),
             final_state: units.state(&s.last),
             tracking_error: TrackingReport::of(s),
-            energy: EnergyReport::of(s),
+            energy: EnergyReport::of(s, f.config),
             contact: f.has_wall.then(|| ContactReport::of(f, s)),
             switched_at: f.switched_at,
             balance: s.balance.map(|b| BalanceReport {
@@ -527,6 +546,18 @@ impl RunReport {
                 f(c.r#final)
             );
         }
+        if let Some(c) = &e.step_too_coarse {
+            let advice = c.suggested_dt.map_or_else(
+                || "tighten rtol".to_string(),
+                |h| format!("dt = {} s would meet it", f(h)),
+            );
+            let _ = writeln!(
+                t,
+                "  warning: the balance error is above {} J (1e-6 of the energy scale): the step dt = {} s is too coarse for this run; {advice}",
+                format_args!("{:.3e}", c.tolerance),
+                f(self.dt),
+            );
+        }
     }
 
     /// The contact with the wall, the hand-over to the LQR and the balance.
@@ -649,7 +680,11 @@ impl TrackingReport {
 }
 
 impl EnergyReport {
-    fn of(s: &RunSummary) -> EnergyReport {
+    /// The balance every run should meet, relative to its energy scale (the shipped
+    /// scenarios meet it at RK4, 1 ms; `tests/energy_account.rs`).
+    pub const BALANCE_TOLERANCE: f64 = 1e-6;
+
+    fn of(s: &RunSummary, config: &SimConfig) -> EnergyReport {
         let (last, e0) = (&s.last, s.initial.energy);
         let w = last.work;
         let closed_loop = match (s.initial.controller_energy, last.controller_energy) {
@@ -667,8 +702,52 @@ impl EnergyReport {
             friction_work: w.friction,
             balance_error: last.energy - e0 - w.total(),
             closed_loop,
+            step_too_coarse: None,
         }
+        .with_step_check(config)
     }
+
+    /// [`EnergyReport::step_too_coarse`] filled in when the balance misses its tolerance.
+    fn with_step_check(mut self, config: &SimConfig) -> EnergyReport {
+        let scale = [self.actuator_work, self.contact_work, self.friction_work]
+            .iter()
+            .fold(
+                self.initial.abs().max((self.r#final - self.initial).abs()),
+                |m, w| m.max(w.abs()),
+            );
+        let tolerance = Self::BALANCE_TOLERANCE * scale;
+        let err = self.balance_error.abs();
+        // A non-finite account (a diverged run) is the outcome's to report, not the step's.
+        if !(err > tolerance && err.is_finite() && tolerance > 0.0) {
+            return self;
+        }
+        let order = match config.integrator {
+            Integrator::Euler | Integrator::SemiImplicitEuler => Some(1.0),
+            Integrator::Rk4 => Some(4.0),
+            Integrator::DormandPrince45(_) => None,
+        };
+        let suggested_dt =
+            order.map(|p| round_down_125(config.dt * (tolerance / err).powf(1.0 / p) / 2.0));
+        self.step_too_coarse = Some(CoarseStepReport {
+            tolerance,
+            suggested_dt,
+        });
+        self
+    }
+}
+
+/// The largest of 1, 2 or 5 × 10^k not above `x > 0`.
+fn round_down_125(x: f64) -> f64 {
+    let decade = 10f64.powf(x.log10().floor());
+    let m = x / decade;
+    let lead = if m >= 5.0 {
+        5.0
+    } else if m >= 2.0 {
+        2.0
+    } else {
+        1.0
+    };
+    lead * decade
 }
 
 impl ContactReport {

@@ -24,7 +24,7 @@
 //! Unknown keys are errors; every error names the file, line and column.
 
 use crate::error::{Error, Result};
-use crate::text::{line_col, num, toml_error, Pair};
+use crate::text::{line_col, num, toml_error, Flags, Pair};
 use elbow::{Arm, Inertia, Link};
 use serde::Deserialize;
 use std::ops::Range;
@@ -57,7 +57,7 @@ pub struct ArmSpec {
     /// Symmetric joint torque limits (N·m).
     pub torque_limit: Option<Spanned<Pair>>,
     /// Which joints have a motor, default both (`[false, true]`: acrobot).
-    pub actuated: Option<Spanned<[bool; 2]>>,
+    pub actuated: Option<Spanned<Flags>>,
     /// Coulomb friction sizes `c` (N·m).
     pub coulomb: Option<Spanned<Pair>>,
     /// Coulomb speed scale `v` (rad/s), default 0.01.
@@ -125,7 +125,7 @@ impl ArmSpec {
             })
             .and_then(|a| a.with_torque_limits(self.torque_limit.as_ref().map(z2)))
             .and_then(|a| match &self.actuated {
-                Some(v) => a.with_actuated(*v.get_ref()),
+                Some(v) => a.with_actuated(v.get_ref().0),
                 None => Ok(a),
             })
             .and_then(|a| match (&self.coulomb, &self.coulomb_speed) {

@@ -25,6 +25,26 @@ impl<'de> Deserialize<'de> for Pair {
     }
 }
 
+/// Exactly two flags `[a, b]` in a file (one per joint); three or one is an error, never cut
+/// (serde's `[bool; 2]` ignored a third).
+#[derive(Debug, Clone, Copy)]
+pub struct Flags(pub [bool; 2]);
+
+impl<'de> Deserialize<'de> for Flags {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Flags, D::Error> {
+        use serde::de::Error;
+        let v: Vec<bool> = Vec::deserialize(d)
+            .map_err(|_| D::Error::custom("expected two flags [a, b] (true or false)"))?;
+        match v[..] {
+            [a, b] => Ok(Flags([a, b])),
+            _ => Err(D::Error::custom(format!(
+                "invalid length {}, expected an array of length 2",
+                v.len()
+            ))),
+        }
+    }
+}
+
 /// Where in a text a byte offset is, as 1-based line and column.
 pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];

@@ -229,17 +229,15 @@ impl CartesianPath {
     /// Check the whole path lies in the workspace, or say where it leaves it.
     pub fn check(&self, arm: &Arm) -> Result<()> {
         let ws = Workspace::of(arm);
-        let leave = |p: Vec2, what: &str| {
-            Error::Trajectory {
+        let leave = |p: Vec2, what: &str| Error::Trajectory {
             reason: format!(
-                "{what} ({:.4}, {:.4}) is {:.4} m from the base, outside the workspace {:.4}..{:.4} m",
-                p[0],
-                p[1],
-                p[0].hypot(p[1]),
-                ws.inner,
-                ws.outer
+                "{what} ({}, {}) is {} m from the base, outside the workspace {}..{} m",
+                crate::error::num(p[0]),
+                crate::error::num(p[1]),
+                crate::error::num(p[0].hypot(p[1])),
+                crate::error::num(ws.inner),
+                crate::error::num(ws.outer)
             ),
-        }
         };
         match *self {
             CartesianPath::Line { from, to, duration } => {
@@ -275,7 +273,9 @@ impl CartesianPath {
                 if !(radius.is_finite() && radius > 0.0 && period.is_finite() && period != 0.0) {
                     return Err(Error::Trajectory {
                         reason: format!(
-                            "circle needs radius > 0 and period != 0, got {radius}, {period}"
+                            "circle needs radius > 0 and period != 0, got {}, {}",
+                            crate::error::num(radius),
+                            crate::error::num(period)
                         ),
                     });
                 }

@@ -5,11 +5,21 @@
 //! (`warning: ...`) and in the JSON's `warnings`, and does not refuse it.
 
 use crate::context::{sig, Context};
-use crate::error::CliResult;
+use crate::error::{CliError, CliResult};
 use elbow::Workspace;
 use serde_json::json;
 
 pub fn run(ctx: &Context) -> CliResult<()> {
+    // The reach's area is π (outer² − inner²): lengths near 1e154 and above overflow it, and
+    // an answer with no finite value to print is an input error, not a `null`.
+    let w = Workspace::of(&ctx.arm);
+    if !w.area().is_finite() {
+        return Err(CliError::input(format!(
+            "link lengths {} m and {} m: the workspace's area overflows; give lengths of a physical size",
+            elbow_scenario::text::num(ctx.arm.link1().length),
+            elbow_scenario::text::num(ctx.arm.link2().length)
+        )));
+    }
     if ctx.json {
         print_json(ctx);
         return Ok(());

@@ -433,7 +433,19 @@ fn wall(loc: &Locator, s: &ScenarioSpec<()>) -> Result<Option<Wall>> {
                 ws.damping.as_ref().map_or(0.0, |d| *d.get_ref()),
                 ws.friction.as_ref().map_or(0.0, |d| *d.get_ref()),
             );
-            loc.lib(w.span(), r)
+            // An error points at the key it is about, not at the table.
+            let span = match &r {
+                Err(elbow::Error::InvalidSetting { name, .. }) => match *name {
+                    "wall.point" => Some(ws.point.span()),
+                    "wall.normal" => Some(ws.normal.span()),
+                    "wall.stiffness" => Some(ws.stiffness.span()),
+                    "wall.damping" => ws.damping.as_ref().map(Spanned::span),
+                    "wall.friction" => ws.friction.as_ref().map(Spanned::span),
+                    _ => None,
+                },
+                _ => None,
+            };
+            loc.lib(span.unwrap_or_else(|| w.span()), r)
         })
         .transpose()
 }

@@ -4,6 +4,7 @@
 
 use super::spec::{Locator, ScenarioSpec};
 use crate::error::Result;
+use crate::text::num;
 use elbow::{Integrator, SimConfig};
 use toml::Spanned;
 
@@ -71,7 +72,7 @@ pub(super) fn config(loc: &Locator, s: &ScenarioSpec<()>) -> Result<SimConfig> {
     let positive = |v: &Spanned<f64>, key: &str| {
         loc.at(
             v.span(),
-            format!("{key} = {}: must be a finite number > 0", v.get_ref()),
+            format!("{key} = {}: must be a finite number > 0", num(*v.get_ref())),
         )
     };
     let (dt, duration) = (config.dt, config.duration);
@@ -79,7 +80,8 @@ pub(super) fn config(loc: &Locator, s: &ScenarioSpec<()>) -> Result<SimConfig> {
         ("dt", ..) if dt.is_finite() && dt > 0.0 => loc.at(
             s.dt.span(),
             format!(
-                "dt = {dt} gives {:.1e} steps; use a larger dt",
+                "dt = {} gives {:.1e} steps; use a larger dt",
+                num(dt),
                 duration / dt
             ),
         ),

@@ -447,7 +447,9 @@ fn spong_file(name: &str, friction: [f64; 2], actuated: [bool; 2], lc2: f64) -> 
 /// residual is 4e-9 (elbow's 6e-15), so the gains agree to 1e-7 there and 1e-9 elsewhere.
 #[test]
 fn damped_expensive_and_lc2_zero_designs_match_scipy() {
-    let cases: [(&str, Vec<&str>, Vec<Vec<f64>>, f64); 5] = [
+    // (name, extra arguments, SciPy's K, relative tolerance)
+    type Case = (&'static str, Vec<&'static str>, Vec<Vec<f64>>, f64);
+    let cases: [Case; 5] = [
         (
             "acrobot, friction [0, 5]",
             vec![],

@@ -347,10 +347,15 @@ fn _simulate<'py>(
 
 /// A controller written in Python: `tau = f(t, q, qd)` with `t` (s), `q` (rad) and `qd`
 /// (rad/s) as float64 arrays of 2; returns two joint torques (N·m). An exception, or a result
-/// that is not two finite numbers, fails the run with [`Error::Controller`]. A
-/// `BaseException` that is not an `Exception` (KeyboardInterrupt, SystemExit) is kept in
-/// `raised`, for the caller to raise: it ends the run, but never as a controller failure
-/// alone.
+/// that is not two finite numbers, fails the run with [`Error::Controller`].
+///
+/// A `BaseException` that is not an `Exception` (KeyboardInterrupt from Ctrl-C, SystemExit
+/// from a signal handler) is kept in `raised`, for the caller to raise once the step is
+/// whole, and the call is made once more with the same arguments: a signal cut it short,
+/// and the torque it owed is still needed, so that the step in progress ends as it would
+/// have and the run can go on afterwards (as a Python loop goes on after a caught
+/// KeyboardInterrupt). A controller that raises again (one that calls `sys.exit()` or raises
+/// KeyboardInterrupt itself) fails the run, as above.
 struct PyController {
     f: Py<PyAny>,
     raised: Raised,
@@ -359,15 +364,33 @@ struct PyController {
 /// The `BaseException` a Python controller raised, shared with its [`PySimulation`].
 type Raised = std::sync::Arc<std::sync::Mutex<Option<PyErr>>>;
 
+impl PyController {
+    /// `f(t, q, qd)` as two numbers, or the Python error.
+    fn call(&self, py: Python<'_>, t: f64, x: &State) -> PyResult<[f64; 2]> {
+        let q = PyArray1::from_slice(py, &x.q);
+        let qd = PyArray1::from_slice(py, &x.qd);
+        self.f
+            .call1(py, (t, q, qd))
+            .and_then(|r| r.extract::<[f64; 2]>(py))
+    }
+
+    /// Keep `e` for the caller to raise (the first one only: the one the user saw first).
+    fn keep(&self, e: PyErr) {
+        let mut slot = self.raised.lock().unwrap_or_else(|p| p.into_inner());
+        slot.get_or_insert(e);
+    }
+}
+
 impl Controller for PyController {
     fn torque(&self, _arm: &Arm, t: f64, x: &State, _contact: Vec2) -> elbow::Result<Vec2> {
         Python::attach(|py| {
-            let q = PyArray1::from_slice(py, &x.q);
-            let qd = PyArray1::from_slice(py, &x.qd);
-            let r = self
-                .f
-                .call1(py, (t, q, qd))
-                .and_then(|r| r.extract::<[f64; 2]>(py));
+            let r = match self.call(py, t, x) {
+                Err(e) if !e.is_instance_of::<pyo3::exceptions::PyException>(py) => {
+                    self.keep(e);
+                    self.call(py, t, x)
+                }
+                r => r,
+            };
             match r {
                 Ok(tau) if tau[0].is_finite() && tau[1].is_finite() => Ok(tau),
                 Ok(tau) => Err(Error::Controller {
@@ -376,8 +399,7 @@ impl Controller for PyController {
                 Err(e) => {
                     let reason = e.to_string();
                     if !e.is_instance_of::<pyo3::exceptions::PyException>(py) {
-                        let mut slot = self.raised.lock().unwrap_or_else(|p| p.into_inner());
-                        slot.get_or_insert(e);
+                        self.keep(e);
                     }
                     Err(Error::Controller { reason })
                 }

@@ -162,6 +162,51 @@ def test_base_exceptions_in_the_controller_propagate(exc):
         elbow.Simulation(PASSIVE, controller=lambda t, q, qd: (_ for _ in ()).throw(exc()))
 
 
+def _pd(t, q, qd):
+    """A controller that is a function of its arguments only (PD about q = 0)."""
+    return (-2.0 * q[0] - 0.5 * qd[0], -1.0 * q[1] - 0.2 * qd[1])
+
+
+def _same_run(sim, ref):
+    np.testing.assert_array_equal(sim.state[0], ref.state[0])
+    np.testing.assert_array_equal(sim.state[1], ref.state[1])
+    a, b = sim.summary(), ref.summary()
+    assert a["steps"] == b["steps"] and a["final"] == b["final"] and a["energy"] == b["energy"]
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, SystemExit])
+@pytest.mark.parametrize("how", ["run_until", "step"])
+def test_a_run_goes_on_after_an_interrupt_inside_the_controller(exc, how):
+    """A signal handler's exception (Ctrl-C: KeyboardInterrupt; a SIGTERM handler calling
+    sys.exit: SystemExit) arrives once, in the middle of a step's controller calls. It is
+    raised; the state up to there is kept, every step whole; the run then goes on exactly as
+    one that was never interrupted."""
+    calls = [0]
+
+    def interrupted(t, q, qd):
+        calls[0] += 1
+        if calls[0] == 502:  # an inner RK4 stage of step 126
+            raise exc()
+        return _pd(t, q, qd)
+
+    sim = elbow.Simulation(PASSIVE, controller=interrupted)
+    ref = elbow.Simulation(PASSIVE, controller=_pd)
+    with pytest.raises(exc):
+        if how == "run_until":
+            sim.run_until(1.0)
+        else:
+            while sim.step() is None:
+                pass
+    t = sim.time
+    assert sim.outcome is None and 0.1 < t < 0.2
+    assert ref.run_until(t) is None and ref.time == t
+    _same_run(sim, ref)
+    assert sim.run_until(2.0) is None and ref.run_until(2.0) is None
+    _same_run(sim, ref)
+    assert sim.run_until(20.0) == "completed" == ref.run_until(20.0)
+    _same_run(sim, ref)
+
+
 def test_an_exception_in_the_controller_is_still_an_outcome():
     sim = elbow.Simulation(PASSIVE, controller=lambda t, q, qd: 1 / 0 if t > 0.1 else (0, 0))
     assert sim.run_until(1.0) == "controller_failed"

@@ -34,16 +34,16 @@ def long_scenario(duration: float, record_every: int | None = None) -> str:
     return text
 
 
-def interrupted_child(body: str) -> dict:
-    """Run `body` (which sets `result`, a dict) in a child that gets SIGINT 0.5 s after the
-    start of its last line; the child's JSON line and its stderr."""
+def interrupted_child(body: str, sig: str = "SIGINT") -> dict:
+    """Run `body` (which sets `result`, a dict) in a child that gets signal `sig` 0.5 s after
+    the start of its last line; the child's JSON line and its stderr."""
     code = f"""
 import json, os, signal, sys, threading, time
 import elbow
 SCENARIO = {long_scenario(1e6, 10000)!r}
 def later():
     time.sleep(0.5)
-    os.kill(os.getpid(), signal.SIGINT)
+    os.kill(os.getpid(), signal.{sig})
 threading.Thread(target=later, daemon=True).start()
 {body}
 print(json.dumps(result))
@@ -104,6 +104,36 @@ except KeyboardInterrupt:
     assert got["raised"] == "KeyboardInterrupt"
     assert 0 < got["t"] < 1e6 and got["outcome"] is None
     assert got["step"] is None and got["after"] > got["t"]  # still running, one step on
+
+
+@pytest.mark.parametrize("sig, raised", [("SIGINT", "KeyboardInterrupt"), ("SIGTERM", "SystemExit")])
+def test_a_signal_inside_a_python_controller_and_the_run_goes_on(sig, raised):
+    """Ctrl-C (or a SIGTERM handler that calls sys.exit) while a Python controller runs: the
+    exception is raised by run_until, the state up to there is kept (equal to an
+    uninterrupted run's at that time), and the run goes on from there, as a Python loop
+    would."""
+    got = interrupted_child("""
+signal.signal(signal.SIGTERM, lambda *a: sys.exit(3))
+def pd(t, q, qd):
+    return (-2.0 * q[0] - 0.5 * qd[0], -1.0 * q[1] - 0.2 * qd[1])
+def same(a, b):
+    return a.time == b.time and all(bool((x == y).all()) for x, y in zip(a.state, b.state))
+sim = elbow.Simulation(SCENARIO, controller=pd)
+try:
+    sim.run_until(1e6)
+    result = {"raised": None}
+except BaseException as e:
+    t = sim.time
+    ref = elbow.Simulation(SCENARIO, controller=pd)
+    ref.run_until(t)
+    result = {"raised": type(e).__name__, "t": t, "outcome": sim.outcome, "same": same(sim, ref)}
+    result["status"] = sim.run_until(t + 0.05)
+    ref.run_until(t + 0.05)
+    result["after"], result["same_after"] = sim.time, same(sim, ref)
+""", sig)
+    assert got["raised"] == raised
+    assert 0 < got["t"] < 1e6 and got["outcome"] is None and got["same"]
+    assert got["status"] is None and got["after"] > got["t"] and got["same_after"]
 
 
 def test_an_interrupted_run_is_not_a_sweep_row():

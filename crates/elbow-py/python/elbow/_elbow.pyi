@@ -223,8 +223,8 @@ class Simulation:
     def step(self) -> str | None:
         """One dt; None while running, else the outcome's status."""
     def run_until(self, t: float) -> str | None:
-        """Advance to time t (s); Ctrl-C raises KeyboardInterrupt, the run left where it got to
-        (also when raised inside the controller, which then ends the run)."""
+        """Advance to time t (s); Ctrl-C raises KeyboardInterrupt, the run left where it got to,
+        every step whole, and ready to go on (also when it arrives inside the controller)."""
     @property
     def time(self) -> float:
         """Simulated time (s)."""

@@ -168,14 +168,13 @@ fn regressor<'py>(
     let (q, qd, qdd) = (input("q", &q)?, input("qd", &qd)?, input("qdd", &qdd)?);
     let (q, qd, qdd) = (q.as_array(), qd.as_array(), qdd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("qdd", &qdd)])?;
-    let buf = p.run::<18, _>(py, |x| {
+    p.run::<18, _>(py, &[2, 9], |x| {
         let y = regressor_rows(&known, x[0], x[1], x[2]);
         let mut row = [0.0; 18];
         row[..9].copy_from_slice(&y[0]);
         row[9..].copy_from_slice(&y[1]);
         Ok(row)
-    })?;
-    p.output(py, buf, &[2, 9])
+    })
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -17,8 +17,8 @@ use crate::parallel;
 use crate::value_error;
 use elbow::batch::Batch;
 use elbow::{Error, Vec2};
-use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
-use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use numpy::ndarray::{ArrayViewD, IxDyn};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -92,11 +92,13 @@ pub(crate) fn try_zeroed<T: Clone + Default>(count: usize, what: &str) -> PyResu
     Ok(v)
 }
 
-/// The number of elements of an array of `shape`, or ValueError when it overflows.
+/// The number of elements of an array of `shape`, or ValueError when it overflows `isize`
+/// (NumPy's and ndarray's limit on an array's size).
 pub(crate) fn checked_size(shape: &[usize]) -> PyResult<usize> {
     shape
         .iter()
         .try_fold(1usize, |a, &d| a.checked_mul(d))
+        .filter(|&n| isize::try_from(n).is_ok())
         .ok_or_else(|| value_error(format!("shape {} is too large", shape_str(shape))))
 }
 /// The error of flat row `i` of a batch of leading shape `lead`: the library's message,
@@ -243,110 +245,130 @@ impl<'a> Prepared<'a> {
         row_error(&self.lead, i, e)
     }
 
-    /// `f(row)` for every row into an `n × W` buffer, GIL released, threads above the threshold.
-    pub(crate) fn run<const W: usize, F>(&self, py: Python<'_>, f: F) -> PyResult<Vec<f64>>
+    /// `f(row)` for every row into a new array of shape `lead + dims` (`W` values per row,
+    /// `dims` their shape), GIL released, threads above the threshold.
+    pub(crate) fn run<'py, const W: usize, F>(
+        &self,
+        py: Python<'py>,
+        dims: &[usize],
+        f: F,
+    ) -> PyResult<Out<'py>>
     where
         F: Fn(&[Vec2; 3]) -> Result<[f64; W], Error> + Sync,
     {
-        let n = self.n;
-        let mut out = self.buffer(W)?;
-        let res = py.detach(|| {
-            let chunk = |start: usize, buf: &mut [f64]| -> Option<(usize, Error)> {
-                for (j, o) in buf.chunks_exact_mut(W).enumerate() {
-                    let i = start + j;
-                    match self.row(i).and_then(|x| f(&x)) {
-                        Ok(v) => o.copy_from_slice(&v),
-                        Err(e) => return Some((i, e)),
+        let out = self.alloc(py, dims, W)?;
+        {
+            let mut guard = out.try_readwrite().map_err(|_| busy("the output"))?;
+            let buf = guard.as_slice_mut().map_err(value_error)?;
+            let n = self.n;
+            let err = py.detach(|| {
+                let chunk = |start: usize, buf: &mut [f64]| -> Option<(usize, Error)> {
+                    for (j, o) in buf.chunks_exact_mut(W).enumerate() {
+                        let i = start + j;
+                        match self.row(i).and_then(|x| f(&x)) {
+                            Ok(v) => o.copy_from_slice(&v),
+                            Err(e) => return Some((i, e)),
+                        }
                     }
+                    None
+                };
+                if n < PARALLEL_MIN {
+                    chunk(0, buf)
+                } else {
+                    parallel::install(|| {
+                        buf.par_chunks_mut(CHUNK * W)
+                            .enumerate()
+                            .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
+                            .min_by_key(|(i, _)| *i)
+                    })
                 }
-                None
-            };
-            let err = if n < PARALLEL_MIN {
-                chunk(0, &mut out)
-            } else {
-                parallel::install(|| {
-                    out.par_chunks_mut(CHUNK * W)
-                        .enumerate()
-                        .filter_map(|(c, buf)| chunk(c * CHUNK, buf))
-                        .min_by_key(|(i, _)| *i)
-                })
-            };
-            match err {
-                None => Ok(out),
-                Some(e) => Err(e),
+            });
+            if let Some((i, e)) = err {
+                return Err(self.error(i, &e));
             }
-        });
-        res.map_err(|(i, e)| self.error(i, &e))
+        }
+        Ok(out)
     }
 
-    /// A zeroed `n × width` output buffer (MemoryError/ValueError when it cannot be had).
-    fn buffer(&self, width: usize) -> PyResult<Vec<f64>> {
-        let mut shape = self.lead.clone();
-        shape.push(width);
-        let count = checked_size(&shape)?;
-        try_zeroed(count, &format!("an output of shape {}", shape_str(&shape)))
-    }
-
-    /// The buffer as an array of shape `lead + dims`.
-    pub(crate) fn output<'py>(
-        &self,
-        py: Python<'py>,
-        buf: Vec<f64>,
-        dims: &[usize],
-    ) -> PyResult<Out<'py>> {
+    /// A new float64 array of shape `lead + dims` (`width` values per row) for an output to
+    /// fill, every element written before it is returned. Made by NumPy (`numpy.empty`):
+    /// a large one comes from the system untouched and marked for huge pages, as NumPy's own
+    /// outputs are, so no pass zeroes it and its pages are faulted in by the threads that
+    /// fill them. Sizes are checked first (ValueError when they overflow); memory that cannot
+    /// be had is NumPy's MemoryError.
+    fn alloc<'py>(&self, py: Python<'py>, dims: &[usize], width: usize) -> PyResult<Out<'py>> {
+        debug_assert_eq!(dims.iter().product::<usize>(), width);
         let mut shape = self.lead.clone();
         shape.extend_from_slice(dims);
-        let a = ArrayD::from_shape_vec(IxDyn(&shape), buf).map_err(value_error)?;
-        Ok(a.into_pyarray(py))
+        let count = checked_size(&shape)?;
+        if count > isize::MAX as usize / std::mem::size_of::<f64>() {
+            return Err(value_error(format!(
+                "shape {} is too large",
+                shape_str(&shape)
+            )));
+        }
+        let shape = pyo3::types::PyTuple::new(py, &shape)?;
+        Ok(py
+            .import("numpy")?
+            .call_method1("empty", (shape,))?
+            .cast_into::<PyArrayDyn<f64>>()?)
     }
 
-    /// `f(row)` for every row into two buffers, `n × A` and `n × B`: the outputs of a
-    /// two-output function written where they stay (no split copy afterwards), as [`run`].
-    fn run2<const A: usize, const B: usize, F>(
+    /// `f(row)` for every row into two new arrays, `lead + da` (`A` values per row) and
+    /// `lead + db` (`B`): both allocated once and filled in one pass over the rows, each
+    /// value written where it stays (no copies afterwards), as [`Prepared::run`].
+    fn run2<'py, const A: usize, const B: usize, F>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
+        (da, db): (&[usize], &[usize]),
         f: F,
-    ) -> PyResult<(Vec<f64>, Vec<f64>)>
+    ) -> PyResult<(Out<'py>, Out<'py>)>
     where
         F: Fn(&[Vec2; 3]) -> Result<([f64; A], [f64; B]), Error> + Sync,
     {
-        let n = self.n;
-        let (mut a, mut b) = (self.buffer(A)?, self.buffer(B)?);
-        let (out_a, out_b) = (&mut a, &mut b);
-        let res = py.detach(|| {
-            let chunk = |start: usize, ba: &mut [f64], bb: &mut [f64]| -> Option<(usize, Error)> {
-                let rows = ba.chunks_exact_mut(A).zip(bb.chunks_exact_mut(B));
-                for (j, (oa, ob)) in rows.enumerate() {
-                    let i = start + j;
-                    match self.row(i).and_then(|x| f(&x)) {
-                        Ok((va, vb)) => {
-                            oa.copy_from_slice(&va);
-                            ob.copy_from_slice(&vb);
+        let (a, b) = (self.alloc(py, da, A)?, self.alloc(py, db, B)?);
+        {
+            let mut ga = a.try_readwrite().map_err(|_| busy("the output"))?;
+            let mut gb = b.try_readwrite().map_err(|_| busy("the output"))?;
+            let out_a = ga.as_slice_mut().map_err(value_error)?;
+            let out_b = gb.as_slice_mut().map_err(value_error)?;
+            let n = self.n;
+            let err = py.detach(|| {
+                let chunk =
+                    |start: usize, ba: &mut [f64], bb: &mut [f64]| -> Option<(usize, Error)> {
+                        let rows = ba.chunks_exact_mut(A).zip(bb.chunks_exact_mut(B));
+                        for (j, (oa, ob)) in rows.enumerate() {
+                            let i = start + j;
+                            match self.row(i).and_then(|x| f(&x)) {
+                                Ok((va, vb)) => {
+                                    oa.copy_from_slice(&va);
+                                    ob.copy_from_slice(&vb);
+                                }
+                                Err(e) => return Some((i, e)),
+                            }
                         }
-                        Err(e) => return Some((i, e)),
-                    }
+                        None
+                    };
+                if n < PARALLEL_MIN {
+                    chunk(0, out_a, out_b)
+                } else {
+                    parallel::install(|| {
+                        (
+                            out_a.par_chunks_mut(CHUNK * A),
+                            out_b.par_chunks_mut(CHUNK * B),
+                        )
+                            .into_par_iter()
+                            .enumerate()
+                            .filter_map(|(c, (ba, bb))| chunk(c * CHUNK, ba, bb))
+                            .min_by_key(|(i, _)| *i)
+                    })
                 }
-                None
-            };
-            if n < PARALLEL_MIN {
-                chunk(0, out_a, out_b)
-            } else {
-                parallel::install(|| {
-                    (
-                        out_a.par_chunks_mut(CHUNK * A),
-                        out_b.par_chunks_mut(CHUNK * B),
-                    )
-                        .into_par_iter()
-                        .enumerate()
-                        .filter_map(|(c, (ba, bb))| chunk(c * CHUNK, ba, bb))
-                        .min_by_key(|(i, _)| *i)
-                })
+            });
+            if let Some((i, e)) = err {
+                return Err(self.error(i, &e));
             }
-        });
-        match res {
-            None => Ok((a, b)),
-            Some((i, e)) => Err(self.error(i, &e)),
         }
+        Ok((a, b))
     }
 }
 
@@ -367,11 +389,10 @@ fn forward_kinematics<'py>(
     let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
-    let (elbows, tips) = p.run2::<2, 2, _>(py, |x| {
+    p.run2::<2, 2, _>(py, (&[2], &[2]), |x| {
         let pose = elbow::forward_kinematics(arm, x[0]);
         Ok((pose.elbow, pose.tip))
-    })?;
-    Ok((p.output(py, elbows, &[2])?, p.output(py, tips, &[2])?))
+    })
 }
 
 /// Tip Jacobian `J = ∂tip/∂q` (m/rad), shape `(..., 2, 2)`, rows x and y.
@@ -380,8 +401,7 @@ fn jacobian<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult
     let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
-    let buf = p.run::<4, _>(py, |x| Ok(flat2(elbow::jacobian(arm, x[0]))))?;
-    p.output(py, buf, &[2, 2])
+    p.run::<4, _>(py, &[2, 2], |x| Ok(flat2(elbow::jacobian(arm, x[0]))))
 }
 
 fn parse_branch(branch: &str) -> PyResult<elbow::ElbowBranch> {
@@ -433,8 +453,9 @@ fn ik<'py>(
     let target = input("target", &target)?;
     let (arm, t) = (&arm.inner, target.as_array());
     let p = Prepared::new(&[("target", &t)])?;
-    let buf = p.run::<2, _>(py, |x| nan_if_unreachable(elbow::ik(arm, x[0], b), nan))?;
-    p.output(py, buf, &[2])
+    p.run::<2, _>(py, &[2], |x| {
+        nan_if_unreachable(elbow::ik(arm, x[0], b), nan)
+    })
 }
 
 /// Both inverse-kinematics solutions, shape `(..., 2, 2)`: `[..., 0, :]` the elbow-up and
@@ -452,7 +473,7 @@ fn ik_all<'py>(
     let target = input("target", &target)?;
     let (arm, t) = (&arm.inner, target.as_array());
     let p = Prepared::new(&[("target", &t)])?;
-    let buf = p.run::<4, _>(py, |x| {
+    p.run::<4, _>(py, &[2, 2], |x| {
         nan_if_unreachable(
             elbow::ik_all(arm, x[0]).map(|s| {
                 let s = s.as_slice();
@@ -461,8 +482,7 @@ fn ik_all<'py>(
             }),
             nan,
         )
-    })?;
-    p.output(py, buf, &[2, 2])
+    })
 }
 
 /// Joint torques (N·m) that hold pose `q` while the tip exerts `force` (N) on its
@@ -480,10 +500,9 @@ fn joint_torques<'py>(
     let force = input("force", &force)?;
     let (arm, q, f) = (&arm.inner, q.as_array(), force.as_array());
     let p = Prepared::new(&[("q", &q), ("force", &f)])?;
-    let buf = p.run::<2, _>(py, |x| {
+    p.run::<2, _>(py, &[2], |x| {
         elbow::statics::joint_torques(arm, x[0], x[1], with_gravity)
-    })?;
-    p.output(py, buf, &[2])
+    })
 }
 
 /// Joint-space mass matrix `M(q)` (kg·m²), shape `(..., 2, 2)`.
@@ -492,8 +511,9 @@ fn mass_matrix<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyRes
     let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
-    let buf = p.run::<4, _>(py, |x| Ok(flat2(elbow::dynamics::mass_matrix(arm, x[0]))))?;
-    p.output(py, buf, &[2, 2])
+    p.run::<4, _>(py, &[2, 2], |x| {
+        Ok(flat2(elbow::dynamics::mass_matrix(arm, x[0])))
+    })
 }
 
 /// Coriolis and centrifugal torques `C(q, q̇) q̇` (N·m), shape `(..., 2)`.
@@ -508,8 +528,7 @@ fn coriolis<'py>(
     let qd = input("qd", &qd)?;
     let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
-    let buf = p.run::<2, _>(py, |x| Ok(elbow::dynamics::coriolis(arm, x[0], x[1])))?;
-    p.output(py, buf, &[2])
+    p.run::<2, _>(py, &[2], |x| Ok(elbow::dynamics::coriolis(arm, x[0], x[1])))
 }
 
 /// Gravity torques `g(q)` (N·m), shape `(..., 2)`: what the joints must supply to hold `q`.
@@ -518,8 +537,7 @@ fn gravity<'py>(py: Python<'py>, arm: PyRef<'_, PyArm>, q: In<'py>) -> PyResult<
     let q = input("q", &q)?;
     let (arm, q) = (&arm.inner, q.as_array());
     let p = Prepared::new(&[("q", &q)])?;
-    let buf = p.run::<2, _>(py, |x| Ok(elbow::dynamics::gravity(arm, x[0])))?;
-    p.output(py, buf, &[2])
+    p.run::<2, _>(py, &[2], |x| Ok(elbow::dynamics::gravity(arm, x[0])))
 }
 
 /// Reusable buffers of one batch chunk (struct of arrays).
@@ -616,32 +634,40 @@ fn forward_dynamics<'py>(
     let tau = input("tau", &tau)?;
     let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
-    let n = p.n;
-    let mut out = p.buffer(2)?;
-    let res = py.detach(|| {
-        let err = if n < PARALLEL_MIN {
-            let mut s = FdScratch::new();
-            out.chunks_mut(2 * FD_CHUNK)
-                .enumerate()
-                .find_map(|(c, buf)| s.forward_dynamics(arm, &p, c * FD_CHUNK, buf))
-        } else {
-            parallel::install(|| {
-                out.par_chunks_mut(2 * FD_CHUNK)
-                    .enumerate()
-                    .map_init(FdScratch::new, |s, (c, buf)| {
-                        s.forward_dynamics(arm, &p, c * FD_CHUNK, buf)
-                    })
-                    .flatten()
-                    .min_by_key(|(i, _)| *i)
-            })
-        };
-        match err {
-            None => Ok(out),
-            Some(e) => Err(e),
+    let out = p.alloc(py, &[2], 2)?;
+    {
+        let mut guard = out.try_readwrite().map_err(|_| busy("the output"))?;
+        let buf = guard.as_slice_mut().map_err(value_error)?;
+        if let Some((i, e)) = py.detach(|| forward_dynamics_into(arm, &p, buf)) {
+            return Err(p.error(i, &e));
         }
-    });
-    let buf = res.map_err(|(i, e)| p.error(i, &e))?;
-    p.output(py, buf, &[2])
+    }
+    Ok(out)
+}
+
+/// Forward dynamics of every row of `p` into `out` (`n × 2`), in batch chunks, on threads
+/// above the threshold; the first bad row's index and error otherwise.
+fn forward_dynamics_into(
+    arm: &elbow::Arm,
+    p: &Prepared<'_>,
+    out: &mut [f64],
+) -> Option<(usize, Error)> {
+    if p.n < PARALLEL_MIN {
+        let mut s = FdScratch::new();
+        out.chunks_mut(2 * FD_CHUNK)
+            .enumerate()
+            .find_map(|(c, buf)| s.forward_dynamics(arm, p, c * FD_CHUNK, buf))
+    } else {
+        parallel::install(|| {
+            out.par_chunks_mut(2 * FD_CHUNK)
+                .enumerate()
+                .map_init(FdScratch::new, |s, (c, buf)| {
+                    s.forward_dynamics(arm, p, c * FD_CHUNK, buf)
+                })
+                .flatten()
+                .min_by_key(|(i, _)| *i)
+        })
+    }
 }
 
 /// Inverse dynamics `τ = M q̈ + C q̇ + g + b ⊙ q̇` (N·m), shape `(..., 2)`, from `q` (rad),
@@ -659,10 +685,9 @@ fn inverse_dynamics<'py>(
     let qdd = input("qdd", &qdd)?;
     let (arm, q, qd, qdd) = (&arm.inner, q.as_array(), qd.as_array(), qdd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("qdd", &qdd)])?;
-    let buf = p.run::<2, _>(py, |x| {
+    p.run::<2, _>(py, &[2], |x| {
         elbow::dynamics::inverse_dynamics(arm, x[0], x[1], x[2])
-    })?;
-    p.output(py, buf, &[2])
+    })
 }
 
 /// Energies (J): `(kinetic, potential)`, each of the leading shape. `T = ½ q̇ᵀ M q̇`,
@@ -678,11 +703,10 @@ fn energy<'py>(
     let qd = input("qd", &qd)?;
     let (arm, q, qd) = (&arm.inner, q.as_array(), qd.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd)])?;
-    let (kinetic, potential) = p.run2::<1, 1, _>(py, |x| {
+    p.run2::<1, 1, _>(py, (&[], &[]), |x| {
         let e = elbow::dynamics::energy(arm, x[0], x[1]);
         Ok(([e.kinetic], [e.potential]))
-    })?;
-    Ok((p.output(py, kinetic, &[])?, p.output(py, potential, &[])?))
+    })
 }
 
 /// Linearisation of `ẋ = f(x, τ)`, `x = (q1, q2, q̇1, q̇2)`, about `(q, qd, tau)`:
@@ -701,7 +725,7 @@ fn linearize<'py>(
     let tau = input("tau", &tau)?;
     let (arm, q, qd, tau) = (&arm.inner, q.as_array(), qd.as_array(), tau.as_array());
     let p = Prepared::new(&[("q", &q), ("qd", &qd), ("tau", &tau)])?;
-    let (a, b) = p.run2::<16, 8, _>(py, |x| {
+    p.run2::<16, 8, _>(py, (&[4, 4], &[4, 2]), |x| {
         let l = elbow::statespace::linearize(arm, &elbow::State::new(x[0], x[1]), x[2])?;
         let (mut a, mut b) = ([0.0; 16], [0.0; 8]);
         for r in 0..4 {
@@ -709,8 +733,7 @@ fn linearize<'py>(
             b[2 * r..2 * r + 2].copy_from_slice(&l.b[r]);
         }
         Ok((a, b))
-    })?;
-    Ok((p.output(py, a, &[4, 4])?, p.output(py, b, &[4, 2])?))
+    })
 }
 
 /// Seconds per call of the library's own batch loop, [`elbow::batch::forward_dynamics`], on

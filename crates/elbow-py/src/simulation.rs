@@ -111,7 +111,8 @@ fn missing_file_type(py: Python<'_>) -> PyResult<&Bound<'_, pyo3::types::PyType>
         .map(|t| t.bind(py))
 }
 
-fn missing_file(py: Python<'_>, message: String) -> PyErr {
+/// `elbow.MissingFileError(message)`.
+pub(crate) fn missing_file(py: Python<'_>, message: String) -> PyErr {
     match missing_file_type(py) {
         Ok(t) => PyErr::from_type(t.clone(), message),
         Err(e) => e,

@@ -108,7 +108,8 @@ fn options(
 /// (lengths, gravity, masses, gear ratios, driven joints). `convention`: `"dfki"` (q1 from
 /// hanging) or `"elbow"` (from +x); default each log's own. `model`: `"rigid"`, `"viscous"`,
 /// `"coulomb"`, `"rotor"` (default the richest the runs identify). `holdout`: runs evaluated
-/// but not fitted. Bad input raises `ValueError` with the CLI's message. The GIL is released.
+/// but not fitted. Bad input raises `ValueError` with the CLI's message (a log that is not
+/// there `elbow.MissingFileError`, also a `FileNotFoundError`). The GIL is released.
 #[pyfunction]
 #[pyo3(signature = (paths, *, arm, convention=None, model=None, holdout=None, columns=None, gear=None, leave_one_out=false))]
 #[allow(clippy::too_many_arguments)]
@@ -129,8 +130,28 @@ fn identify(
     let base = arm.inner.clone();
     let inner = py
         .detach(|| identify_runs(&FileSystem, &runs, &held, &base, &o))
-        .map_err(py_error)?;
+        .map_err(|e| missing_run(py, &runs, &held, e))?;
     Ok(PyIdentification { inner })
+}
+
+/// The error of a fit as Python's: `elbow.MissingFileError` (a FileNotFoundError) when it
+/// is about a log that is not there, else by its kind ([`py_error`]).
+fn missing_run(
+    py: Python<'_>,
+    runs: &[PathBuf],
+    held: &[PathBuf],
+    e: elbow_scenario::Error,
+) -> PyErr {
+    let message = e.to_string();
+    let gone = |p: &&PathBuf| {
+        message.contains(&p.display().to_string())
+            && matches!(std::fs::metadata(p), Err(io) if io.kind() == std::io::ErrorKind::NotFound)
+    };
+    if runs.iter().chain(held).any(|p| gone(&p)) {
+        crate::simulation::missing_file(py, message)
+    } else {
+        py_error(e)
+    }
 }
 
 /// The regressor `Y(q, q̇, q̈)` of `τ = Y θ`, shape `(..., 2, 9)`: row `j` gives joint `j`'s

@@ -441,6 +441,49 @@ def test_missing_files_raise_file_not_found(tmp_path):
     assert issubclass(elbow.MissingFileError, FileNotFoundError)
 
 
+def test_missing_measured_runs_raise_file_not_found(tmp_path):
+    """identify's logs too (as runs or held out), with the command's message."""
+    missing = tmp_path / "missing.csv"
+    arm = elbow.Arm.preset("dfki-acrobot")
+    for call in (lambda: elbow.identify(missing, arm=arm),
+                 lambda: elbow.identify([missing], arm=arm),
+                 lambda: elbow.identify(ROOT / "examples" / "sysid" / "nothing.csv", arm=arm,
+                                        holdout=missing)):
+        with pytest.raises(FileNotFoundError, match="cannot read .*missing.csv|nothing.csv"):
+            call()
+
+
+@pytest.mark.parametrize("bad", [
+    np.zeros((3, 2), dtype=complex),
+    np.zeros((3, 2)).astype(str),
+    np.zeros((3, 2)).astype(bytes),
+    np.zeros((3, 2), dtype="datetime64[s]"),
+    np.zeros((3, 2), dtype="timedelta64[s]"),
+    np.array([[object()] * 2] * 3),
+], ids=["complex", "str", "bytes", "datetime64", "timedelta64", "object"])
+@pytest.mark.parametrize("task", [ReachVectorEnv, WallPushVectorEnv])
+def test_arm_task_actions_must_be_real_numbers(task, bad):
+    """Item 26's class for the envs' actions: torques that are not real numbers raise
+    TypeError (they were cast: complex parts dropped, strings parsed); real ones of any
+    dtype, strides and byte order act as their float64 values."""
+    env = task(num_envs=3)
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="real numbers"):
+        env.step(bad)
+    single = gym.make(f"elbow/{'Reach-v0' if task is ReachVectorEnv else 'WallPush-v0'}")
+    single.reset(seed=0)
+    with pytest.raises(TypeError, match="real numbers"):
+        single.step(bad[0])
+    ref = task(num_envs=3)
+    ref.reset(seed=0)
+    env.reset(seed=0)
+    want = ref.step(np.full((3, 2), 1.0))[0]
+    for a in (np.ones((3, 2), dtype=np.float32), np.ones((3, 2), dtype=">i2"),
+              np.ones((3, 4))[:, ::2], [[1, 1]] * 3, np.ones((3, 2), dtype=bool)):
+        env.reset(seed=0)
+        np.testing.assert_array_equal(env.step(a)[0], want)
+
+
 @pytest.mark.parametrize("kwargs", [
     {"effort": np.nan}, {"effort": -1.0}, {"max_episode_steps": -5}, {"max_episode_steps": 0},
     {"max_episode_steps": 2.5}, {"max_rate": 0.0}, {"max_rate": np.nan},

@@ -28,6 +28,7 @@ and reward are those of that state). One env's failure never raises for the othe
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -52,6 +53,19 @@ def _arm(arm: Arm | str | None) -> Arm:
     if isinstance(arm, Arm):
         return arm
     raise TypeError(f"arm must be an elbow.Arm, a preset name or None, got {type(arm).__name__}")
+
+
+def real_float64(x, name: str) -> np.ndarray:
+    """`x` as a float64 array, if it holds real numbers (NumPy dtype kinds float, integer,
+    unsigned, bool, or objects that are all ``numbers.Real``), as the package's functions
+    take them; torques given as complex numbers, strings, bytes or dates raise TypeError
+    rather than being cast (which dropped imaginary parts and parsed strings)."""
+    a = np.asarray(x)
+    real = a.dtype.kind in "fiub" or (
+        a.dtype.kind == "O" and all(isinstance(v, numbers.Real) for v in a.flat))
+    if not real:
+        raise TypeError(f"{name} must hold real numbers, got an array of dtype {a.dtype}")
+    return a.astype(np.float64, copy=False)
 
 
 class _Task:
@@ -230,7 +244,7 @@ class _ArmVector(BatchedVectorEnv):
         return tuple(frames)
 
     def _check_actions(self, actions):
-        a = np.asarray(actions, dtype=np.float64)
+        a = real_float64(actions, "actions")
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
         return np.ascontiguousarray(np.clip(a, -self.max_torque, self.max_torque))
@@ -305,7 +319,7 @@ class _ArmSingle(Env):
         return obs[0], {}
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(1, 2)
+        a = real_float64(action, "action").reshape(1, 2)
         self._v._autoreset_envs[:] = False
         obs, r, term, trunc, infos = self._v.step(a)
         info = {"diverged": True} if "diverged" in infos else {}

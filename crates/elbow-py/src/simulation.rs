@@ -427,7 +427,8 @@ fn reraise(raised: &Raised) -> PyResult<()> {
 ///
 /// Any thread may use it (one call at a time: a call while another thread's runs raises
 /// RuntimeError). A KeyboardInterrupt or SystemExit raised by the Python controller is
-/// raised by the call that ran it (`step`, `run_until`, `set_state`, the constructor).
+/// raised by the call that ran it (`step`, `run_until`, `set_state`, the constructor) once
+/// its step is whole; the run goes on afterwards ([`PyController`]).
 #[pyclass(module = "elbow", name = "Simulation")]
 pub struct PySimulation {
     /// Behind a mutex so that the object may move between Python threads (the simulation is

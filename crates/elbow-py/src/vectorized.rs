@@ -17,8 +17,8 @@ use crate::parallel;
 use crate::value_error;
 use elbow::batch::Batch;
 use elbow::{Error, Vec2};
-use numpy::ndarray::{ArrayViewD, IxDyn};
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -123,6 +123,10 @@ pub(crate) type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
 pub const PARALLEL_MIN: usize = 1 << 14;
 /// States per parallel task.
 pub(crate) const CHUNK: usize = 4096;
+/// Outputs of at least this many elements (256 KiB) are made by `numpy.empty`.
+const LARGE_OUTPUT: usize = 1 << 15;
+/// `numpy.empty`, looked up once.
+static NUMPY_EMPTY: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
 /// States per batch call of forward dynamics: its eight arrays (64 KiB) stay in L1/L2.
 const FD_CHUNK: usize = 1024;
 
@@ -290,12 +294,10 @@ impl<'a> Prepared<'a> {
         Ok(out)
     }
 
-    /// A new float64 array of shape `lead + dims` (`width` values per row) for an output to
-    /// fill, every element written before it is returned. Made by NumPy (`numpy.empty`):
-    /// a large one comes from the system untouched and marked for huge pages, as NumPy's own
-    /// outputs are, so no pass zeroes it and its pages are faulted in by the threads that
-    /// fill them. Sizes are checked first (ValueError when they overflow); memory that cannot
-    /// be had is NumPy's MemoryError.
+    /// A new float64 array of shape `lead + dims` (`width` values per row) to fill whole.
+    /// A large one by `numpy.empty`, as NumPy's outputs (untouched pages marked for huge
+    /// pages, faulted in by the filling threads; no zeroing pass; NumPy's MemoryError), a
+    /// small one a zeroed buffer. ValueError when the size overflows.
     fn alloc<'py>(&self, py: Python<'py>, dims: &[usize], width: usize) -> PyResult<Out<'py>> {
         debug_assert_eq!(dims.iter().product::<usize>(), width);
         let mut shape = self.lead.clone();
@@ -307,10 +309,18 @@ impl<'a> Prepared<'a> {
                 shape_str(&shape)
             )));
         }
+        if count < LARGE_OUTPUT {
+            let buf = try_zeroed::<f64>(count, "an output")?;
+            let a = ArrayD::from_shape_vec(IxDyn(&shape), buf).map_err(value_error)?;
+            return Ok(a.into_pyarray(py));
+        }
+        let empty = NUMPY_EMPTY.get_or_try_init(py, || {
+            py.import("numpy")?.getattr("empty").map(Bound::unbind)
+        })?;
         let shape = pyo3::types::PyTuple::new(py, &shape)?;
-        Ok(py
-            .import("numpy")?
-            .call_method1("empty", (shape,))?
+        Ok(empty
+            .bind(py)
+            .call1((shape,))?
             .cast_into::<PyArrayDyn<f64>>()?)
     }
 

@@ -1,26 +1,35 @@
 #!/usr/bin/env python3
-"""One swing-up problem solved by `elbow plan`, crocoddyl's box-FDDP and Drake's
-DirectCollocation: final cost and solve time.
+"""One swing-up problem solved by `elbow plan`, crocoddyl and Drake's DirectCollocation:
+final cost and solve time, every plan scored by one common evaluator.
 
 Run from the repository root in the peers' environment (`bash benches/peers/run_optim.sh`
-makes it and runs this):
-    python validation/peers_plan.py [--elbow target/release/elbow] [--repeats 5] [--json]
+makes it, builds benches/peers/crocoddyl_plan.cpp and runs this):
+    python validation/peers_plan.py --elbow target/release/elbow --crocoddyl BIN [--skip-drake]
 
-The problem: DFKI's acrobot as its URDF holds it (link 2's negative inertia about its COM
-raised to 1e-12, `peers_derivatives.dfki_as_exported`), exported with `elbow export urdf` and
-loaded by Pinocchio (crocoddyl) and by Drake's MultibodyPlant; hanging at rest to upright,
-3 s in 300 knots of 0.01 s, the elbow's torque within ±6 N·m, the shoulder passive (exactly 0),
-cost `Σ dt (eᵀ Q e + τᵀ R τ) + e_Nᵀ Q_f e_N` with Q = diag(1, 1, 0.1, 0.1), R = 0.1 I,
-Q_f = diag(1000, 1000, 100, 100), no terminal constraint, every solver from zero torques.
+The problem (elbow's, `crates/elbow/src/plan/problem.rs`): DFKI's acrobot as its URDF holds it
+(link 2's negative inertia about its COM raised to 1e-12, `peers_derivatives.dfki_as_exported`),
+exported with `elbow export urdf` and loaded by Pinocchio (crocoddyl) and by Drake's
+MultibodyPlant; hanging at rest to upright, 3 s in N = 300 knots of dt = 0.01 s, the elbow's
+torque within ±6 N·m, the shoulder passive (exactly 0), cost
+    J = Σ_{k<N} dt (e_kᵀ Q e_k + τ_kᵀ R τ_k) + e_Nᵀ Q_f e_N,   e = x − goal, angles wrapped,
+Q = diag(1, 1, 0.1, 0.1), R = 0.1 I, Q_f = diag(1000, 1000, 100, 100), no terminal constraint.
 
-Each solver minimises that cost in its own discretisation: elbow at the knots through RK4;
-crocoddyl through RK4 as well (Pinocchio's ABA), but with the running cost integrated by RK4's
-quadrature over the stages; Drake by Hermite–Simpson collocation with the running cost by the
-trapezoid rule. So each plan's torques are also replayed through elbow's RK4 and scored with
-elbow's cost (`cost_replayed`): for crocoddyl that is the same dynamics, for Drake's
-first-order-hold inputs a zero-order-hold replay of an unstable system, which drifts.
-Solve times are the median of `--repeats` solves (Python call overhead included for the peers,
-`solve_time_s` of plan.json for elbow).
+- elbow: `elbow plan` (RK4 shooting, box-DDP), from zero torques.
+- crocoddyl: the same discrete problem exactly (crocoddyl_plan.cpp: RK4 through Pinocchio's
+  ABA, the state cost at the knots, a one-input actuation), from zero torques, with
+  SolverBoxFDDP and SolverBoxDDP started from their rollout (`init rollout`, elbow's start), and
+  SolverBoxFDDP from the start state at every knot (`init x0`, crocoddyl's default: infeasible,
+  its gaps closed as it goes).
+- Drake: DirectCollocation is Hermite–Simpson collocation of the continuous dynamics (cubic
+  states, piecewise-linear torque), so its problem is the continuous one on the same 301 knots
+  with the same knot-sum cost and the same box; fixed steps (min = max = dt).
+
+The common evaluator (`replayed`): each plan's knot torques replayed from the start through
+elbow's RK4 (zero-order hold, as elbow's problem defines them) and scored with elbow's J, so an
+unclosed gap (FDDP) or a different discretisation (collocation) cannot hide. For Drake's
+piecewise-linear torque also `replayed_foh`: the same replay with 20 RK4 substeps per knot and
+the torque interpolated. Solve times: the median of `--repeats` solves (crocoddyl timed in its
+C++ program around `solve()`, elbow by plan.json's `solve_time_s`, Drake around `Solve()`).
 """
 import argparse
 import json
@@ -48,29 +57,51 @@ START, GOAL = np.array([-math.pi / 2, 0.0, 0.0, 0.0]), np.array([math.pi / 2, 0.
 LIMIT = 6.0
 
 
-def problem_toml(arm_file):
+def problem_toml(arm_file, max_iterations):
     f = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"
     return (f'arm = "{arm_file}"\ndt = {DT}\nduration = {DURATION}\nintegrator = "rk4"\n'
             f"[start]\nq = {f(START[:2])}\nqd = [0.0, 0.0]\n[goal]\nq = {f(GOAL[:2])}\nqd = [0.0, 0.0]\n"
             f"[cost]\nstate = {f(Q)}\ntorque = {f(R)}\nfinal = {f(QF)}\n"
-            "[solver]\nmax_iterations = 500\n")
+            f"[solver]\nmax_iterations = {max_iterations}\n")
 
 
-def wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
+def wrapped_error(x):
+    e = np.array(x, dtype=float) - GOAL
+    e[:2] = (e[:2] + math.pi) % (2 * math.pi) - math.pi
+    return e
 
 
-def elbow_cost(arm, us):
-    """elbow's objective of the torques `us` (N, 2), replayed through elbow's RK4."""
-    x, J = START.copy(), 0.0
-    for u in us:
-        e = x - GOAL
-        e[:2] = [wrap(e[0]), wrap(e[1])]
-        J += DT * (float(Q @ e**2) + float(R @ np.asarray(u) ** 2))
-        x = elbow.step(arm, x, u, DT)
-    e = x - GOAL
-    e[:2] = [wrap(e[0]), wrap(e[1])]
-    return J + float(QF @ e**2), float(np.linalg.norm(e))
+def knot_cost(xs, us):
+    """elbow's J of states `xs` (N+1, 4) and torques `us` (N, 2)."""
+    run_cost = sum(DT * (float(Q @ wrapped_error(x) ** 2) + float(R @ np.asarray(u) ** 2)) for x, u in zip(xs, us))
+    return run_cost + float(QF @ wrapped_error(xs[-1]) ** 2)
+
+
+def replay(arm, us, substeps=1, u_next=None):
+    """States from START under torques `us` through elbow's RK4; with `substeps` > 1 each knot
+    interval is split and the torque interpolated linearly towards `u_next[k]` (first-order hold)."""
+    xs = [START.copy()]
+    for k, u in enumerate(us):
+        x = xs[-1]
+        for s in range(substeps):
+            w = (s + 0.5) / substeps
+            uk = u if u_next is None else (1 - w) * np.asarray(u) + w * np.asarray(u_next[k])
+            x = elbow.step(arm, x, np.asarray(uk, dtype=float), DT / substeps)
+        xs.append(np.asarray(x))
+    return np.array(xs)
+
+
+def score(arm, r):
+    """The common evaluator's numbers for result `r` (which holds `us`, and maybe `xs`)."""
+    us = np.asarray(r["us"])
+    xs = replay(arm, us)
+    r["replayed"], r["final_error_replayed"] = knot_cost(xs, us), float(np.linalg.norm(wrapped_error(xs[-1])))
+    r["shoulder_max_abs"] = float(np.max(np.abs(us[:, 0])))
+    r["elbow_max_abs"] = float(np.max(np.abs(us[:, 1])))
+    if "xs" in r:   # the solver's own states: largest defect of one elbow RK4 step (gaps)
+        own = np.asarray(r["xs"])
+        r["max_defect"] = float(max(np.max(np.abs(wrapped_error(elbow.step(arm, own[k], us[k], DT)) - wrapped_error(own[k + 1])))
+                                    for k in range(N)))
 
 
 def solve_elbow(binary, tmp, repeats):
@@ -82,117 +113,161 @@ def solve_elbow(binary, tmp, repeats):
         times.append(report["solve_time_s"])
     rows = np.loadtxt(tmp / "plan0" / "trajectory.csv", delimiter=",", skiprows=1)
     return {"cost": report["cost"], "iterations": report["iterations"], "converged": report["converged"],
-            "final_error": report["final_error"], "solve_time_s": statistics.median(times),
-            "torques": rows[:-1, 5:7]}
+            "solve_time_s": statistics.median(times), "times_s": times,
+            "us": rows[:-1, 5:7], "xs": rows[:, 1:5]}
 
 
-def solve_crocoddyl(urdf, gravity, repeats):
-    import crocoddyl
-    import pinocchio as pin
-    model = pin.buildModelFromUrdf(str(urdf))
-    model.gravity.linear = np.array([0.0, 0.0, -gravity])
-    state = crocoddyl.StateMultibody(model)
-    actuation = crocoddyl.ActuationModelFull(state)
-    to_pin = lambda s: np.array([math.cos(s[0]), math.sin(s[0]), math.cos(s[1]), math.sin(s[1]), s[2], s[3]])
-    x_goal, x0 = to_pin(GOAL), to_pin(START)
-
-    def costs(wx, wu):
-        c = crocoddyl.CostModelSum(state, actuation.nu)
-        # ActivationModelWeightedQuad is ½ Σ w r²: w = 2 × elbow's weight.
-        c.addCost("x", crocoddyl.CostModelResidual(state, crocoddyl.ActivationModelWeightedQuad(2 * wx),
-                                                   crocoddyl.ResidualModelState(state, x_goal, actuation.nu)), 1.0)
-        if wu is not None:
-            c.addCost("u", crocoddyl.CostModelResidual(state, crocoddyl.ActivationModelWeightedQuad(2 * wu),
-                                                       crocoddyl.ResidualModelControl(state, actuation.nu)), 1.0)
-        return c
-
-    def dam(c):
-        return crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, c)
-
-    running = crocoddyl.IntegratedActionModelRK(dam(costs(Q, R)), crocoddyl.RKType.four, DT)
-    running.u_lb, running.u_ub = np.array([0.0, -LIMIT]), np.array([0.0, LIMIT])
-    terminal = crocoddyl.IntegratedActionModelRK(dam(costs(QF, None)), crocoddyl.RKType.four, 0.0)
-    times, solver = [], None
-    for _ in range(repeats):
-        problem = crocoddyl.ShootingProblem(x0, [running] * N, terminal)
-        solver = crocoddyl.SolverBoxFDDP(problem)
-        t0 = time.perf_counter()
-        converged = solver.solve([], [], 500)
-        times.append(time.perf_counter() - t0)
-    return {"cost": float(solver.cost), "iterations": int(solver.iter), "converged": bool(converged),
-            "solve_time_s": statistics.median(times), "torques": np.array(solver.us)}
+def solve_crocoddyl(program, urdf, gravity, tmp, solver, init, repeats, max_iterations):
+    numbers = [gravity, DT, N, LIMIT, *START, *GOAL, *Q, *R, *QF] + [0.0] * N   # warm start: zero torques
+    (tmp / "crocoddyl.txt").write_text(" ".join(repr(float(v)) for v in numbers))
+    out = subprocess.run([program, str(urdf), str(tmp / "crocoddyl.txt"), solver, str(max_iterations), str(repeats), init],
+                         check=True, capture_output=True, text=True)
+    r = json.loads(out.stdout)
+    us = np.column_stack([np.zeros(N), r["us"]])
+    return {"cost": r["cost"], "iterations": r["iterations"], "converged": r["converged"],
+            "solve_time_s": statistics.median(r["solve_time_s"]), "times_s": r["solve_time_s"],
+            "us": us, "xs": np.array(r["xs"])}
 
 
-def solve_drake(urdf, gravity, repeats):
-    from pydrake.all import (DirectCollocation, MultibodyPlant, Parser, PiecewisePolynomial, SnoptSolver,
-                             IpoptSolver)
+def drake_plant(urdf, gravity):
+    from pydrake.all import MultibodyPlant, Parser
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModels(str(urdf))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
     plant.AddJointActuator("elbow", plant.GetJointByName("joint2"))
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -gravity])
     plant.Finalize()
-    solver = SnoptSolver() if SnoptSolver().available() else IpoptSolver()
+    return plant
+
+
+def drake_agreement(plant, arm, states=50, seed=3):
+    """Largest |q̈_Drake − q̈_elbow| over random states (rad/s²): the same arm on both sides."""
+    rng = np.random.default_rng(seed)
+    context, worst = plant.CreateDefaultContext(), 0.0
+    for _ in range(states):
+        x, tau = rng.uniform(-3, 3, 4), rng.uniform(-6, 6)
+        plant.SetPositionsAndVelocities(context, x)
+        plant.get_actuation_input_port().FixValue(context, [tau])
+        qdd = plant.EvalTimeDerivatives(context).CopyToVector()[2:]
+        mine = elbow.forward_dynamics(arm, x[:2], x[2:], np.array([0.0, tau]))
+        worst = max(worst, float(np.max(np.abs(qdd - np.asarray(mine)))))
+    return worst
+
+
+def drake_program(plant, init):
+    from pydrake.all import DirectCollocation, PiecewisePolynomial
+    context = plant.CreateDefaultContext()
+    dircol = DirectCollocation(plant, context, num_time_samples=N + 1, minimum_time_step=DT, maximum_time_step=DT,
+                               input_port_index=plant.get_actuation_input_port().get_index())
+    prog = dircol.prog()
+    dircol.AddEqualTimeIntervalsConstraints()
+    dircol.AddConstraintToAllKnotPoints(dircol.input()[0] <= LIMIT)
+    dircol.AddConstraintToAllKnotPoints(dircol.input()[0] >= -LIMIT)
+    prog.AddBoundingBoxConstraint(START, START, dircol.initial_state())
+    for k in range(N):   # elbow's knot sum (DirectCollocation's AddRunningCost would be the trapezoid rule)
+        prog.AddQuadraticErrorCost(np.diag(DT * Q), GOAL, dircol.state(k))
+        prog.AddQuadraticErrorCost(np.diag([DT * R[1]]), [0.0], dircol.input(k))
+    prog.AddQuadraticErrorCost(np.diag(QF), GOAL, dircol.final_state())
+    times = np.arange(N + 1) * DT
+    if init == "elbow":
+        xs, us = init_plan
+        dircol.SetInitialTrajectory(PiecewisePolynomial.FirstOrderHold(times, np.vstack([us[:, 1:], us[-1:, 1:]]).T),
+                                    PiecewisePolynomial.CubicShapePreserving(times, xs.T))
+    else:   # the straight line from start to goal, zero torque
+        dircol.SetInitialTrajectory(PiecewisePolynomial(),
+                                    PiecewisePolynomial.FirstOrderHold([0.0, DURATION], np.column_stack([START, GOAL])))
+    return dircol, prog
+
+
+init_plan = None   # elbow's (xs, us), for Drake's "elbow" initial trajectory
+
+
+def solve_drake(plant, solver_name, init, repeats, time_limit):
+    from pydrake.all import IpoptSolver, SnoptSolver, SolverOptions
+    solver = SnoptSolver() if solver_name == "snopt" else IpoptSolver()
+    options = SolverOptions()
+    if solver_name == "snopt":
+        options.SetOption(solver.solver_id(), "Major iterations limit", 3000)
+        options.SetOption(solver.solver_id(), "Iterations limit", 10**7)
+        options.SetOption(solver.solver_id(), "Time limit", float(time_limit))
+    else:
+        options.SetOption(solver.solver_id(), "max_wall_time", float(time_limit))
+        options.SetOption(solver.solver_id(), "max_iter", 3000)
+        options.SetOption(solver.solver_id(), "print_level", 0)
     times, result, dircol = [], None, None
     for _ in range(repeats):
-        context = plant.CreateDefaultContext()
-        dircol = DirectCollocation(plant, context, num_time_samples=N + 1, minimum_time_step=DT,
-                                   maximum_time_step=DT,
-                                   input_port_index=plant.get_actuation_input_port().get_index())
-        prog = dircol.prog()
-        dircol.AddEqualTimeIntervalsConstraints()
-        u, x = dircol.input(), dircol.state()
-        dircol.AddConstraintToAllKnotPoints(u[0] <= LIMIT)
-        dircol.AddConstraintToAllKnotPoints(u[0] >= -LIMIT)
-        prog.AddBoundingBoxConstraint(START, START, dircol.initial_state())
-        e = x - GOAL
-        dircol.AddRunningCost(sum(Q[i] * e[i] ** 2 for i in range(4)) + R[1] * u[0] ** 2)
-        ef = dircol.final_state() - GOAL
-        dircol.AddFinalCost(sum(QF[i] * ef[i] ** 2 for i in range(4)))
-        dircol.SetInitialTrajectory(PiecewisePolynomial(),
-                                    PiecewisePolynomial.FirstOrderHold([0.0, DURATION], np.column_stack([START, START])))
+        dircol, prog = drake_program(plant, init)
         t0 = time.perf_counter()
-        result = solver.Solve(prog)
+        result = solver.Solve(prog, None, options)
         times.append(time.perf_counter() - t0)
+    details = result.get_solver_details()
+    status = getattr(details, "info", None) if solver_name == "snopt" else getattr(details, "status", None)
     u_traj = dircol.ReconstructInputTrajectory(result)
-    us = np.array([[0.0, float(u_traj.value(k * DT)[0, 0])] for k in range(N)])
-    xf = dircol.ReconstructStateTrajectory(result).value(DURATION).ravel()
+    knots = [float(u_traj.value(k * DT)[0, 0]) for k in range(N + 1)]
+    xs = np.array([result.GetSolution(dircol.state(k)) for k in range(N + 1)])
     return {"cost": float(result.get_optimal_cost()), "converged": bool(result.is_success()),
-            "solver": result.get_solver_id().name(), "solve_time_s": statistics.median(times),
-            "final_error": float(np.linalg.norm(xf - GOAL)), "torques": us}
+            "status": str(status), "solve_time_s": statistics.median(times), "times_s": times,
+            "us": np.column_stack([np.zeros(N), knots[:N]]), "u_next": np.column_stack([np.zeros(N), knots[1:]]),
+            "knot_cost_own_states": knot_cost(xs, np.column_stack([np.zeros(N), knots[:N]])),
+            "final_error_own": float(np.linalg.norm(wrapped_error(xs[-1])))}
+
+
+def print_table(results):
+    print(f"{'solver':<34}{'own cost':>11}{'replayed':>11}{'final err':>10}{'iters':>6}{'solve ms':>11}{'/ elbow':>9}")
+    for name, r in results.items():
+        print(f"{name:<34}{r['cost']:>11.4f}{r['replayed']:>11.4f}{r['final_error_replayed']:>10.2e}"
+              f"{str(r.get('iterations', '-')):>6}{r['solve_time_s'] * 1e3:>11.1f}{r['time_ratio_vs_elbow']:>8.1f}x")
+    for name, r in results.items():
+        extra = {k: r[k] for k in ("converged", "status", "max_defect", "shoulder_max_abs", "elbow_max_abs",
+                                   "replayed_foh", "knot_cost_own_states", "final_error_own", "times_s") if k in r}
+        print(f"  {name}: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in extra.items()))
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--elbow", default="target/release/elbow")
+    ap.add_argument("--crocoddyl", required=True, help="the built benches/peers/crocoddyl_plan.cpp")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--max-iterations", type=int, default=1000, help="elbow's and crocoddyl's iteration limit")
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--skip-drake", action="store_true",
-                    help="leave Drake out (its solve took over 10 minutes on the loaded 2-core VM)")
+    ap.add_argument("--skip-drake", action="store_true")
+    ap.add_argument("--drake-solvers", default="snopt:line,snopt:elbow,ipopt:line",
+                    help="comma-separated SOLVER:INIT, SOLVER snopt|ipopt, INIT line|elbow")
+    ap.add_argument("--drake-time-limit", type=float, default=600.0, help="seconds per Drake solve")
+    ap.add_argument("--drake-repeats", type=int, default=1)
     opts = ap.parse_args()
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="elbow-peers-plan-"))
     arm_file = dfki_as_exported(opts.elbow, tmp)
-    (tmp / "problem.toml").write_text(problem_toml(arm_file.name))
+    (tmp / "problem.toml").write_text(problem_toml(arm_file.name, opts.max_iterations))
     urdf = tmp / "arm.urdf"
     run(opts.elbow, "export", "urdf", "--arm", str(arm_file), "--out", str(urdf))
     gravity = json.loads(run(opts.elbow, "info", "--arm", str(arm_file), "--json"))["gravity"]
     arm = elbow.Arm.from_file(arm_file)
-    results = {"elbow": solve_elbow(opts.elbow, tmp, opts.repeats),
-               "crocoddyl_box_fddp": solve_crocoddyl(urdf, gravity, opts.repeats)}
+    results = {"elbow plan": solve_elbow(opts.elbow, tmp, opts.repeats)}
+    global init_plan
+    init_plan = (results["elbow plan"]["xs"], results["elbow plan"]["us"])
+    for solver, init in (("boxfddp", "rollout"), ("boxddp", "rollout"), ("boxfddp", "x0")):
+        results[f"crocoddyl {solver}, init {init}"] = solve_crocoddyl(opts.crocoddyl, urdf, gravity, tmp, solver, init,
+                                                                      opts.repeats, opts.max_iterations)
+    agreement = None
     if not opts.skip_drake:
-        results["drake_direct_collocation"] = solve_drake(urdf, gravity, max(1, opts.repeats // 5))
+        plant = drake_plant(urdf, gravity)
+        agreement = drake_agreement(plant, arm)
+        for spec in opts.drake_solvers.split(","):
+            solver, init = spec.split(":")
+            r = solve_drake(plant, solver, init, opts.drake_repeats, opts.drake_time_limit)
+            xs = replay(arm, r["us"], substeps=20, u_next=r.pop("u_next"))
+            r["replayed_foh"] = knot_cost(xs, r["us"])
+            results[f"drake dircol {solver}, init {init}"] = r
     for r in results.values():
-        r["cost_replayed"], r["final_error_replayed"] = elbow_cost(arm, r.pop("torques"))
-    base = results["elbow"]
-    for name, r in results.items():
-        r["time_ratio_vs_elbow"] = r["solve_time_s"] / base["solve_time_s"]
+        score(arm, r)
+        r["time_ratio_vs_elbow"] = r["solve_time_s"] / results["elbow plan"]["solve_time_s"]
     if opts.json:
-        print(json.dumps(results))
+        print(json.dumps({k: {a: b for a, b in r.items() if a not in ("us", "xs")} for k, r in results.items()}))
         return 0
-    print(f"{'solver':<26}{'own cost':>10}{'elbow cost':>12}{'final err':>11}{'iters':>7}{'solve ms':>10}{'x elbow':>9}")
-    for name, r in results.items():
-        print(f"{name:<26}{r['cost']:>10.4f}{r['cost_replayed']:>12.4f}{r['final_error_replayed']:>11.2e}"
-              f"{r.get('iterations', '-'):>7}{r['solve_time_s'] * 1e3:>10.1f}{r['time_ratio_vs_elbow']:>8.1f}x")
+    if agreement is not None:
+        print(f"Drake's q̈ against elbow's, 50 random states: largest difference {agreement:.2e} rad/s²")
+    print_table(results)
     return 0
 
 

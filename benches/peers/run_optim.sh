@@ -10,8 +10,11 @@
 #   2. per call: `elbow bench`'s dynamics_derivatives against a C++ program timing
 #      Pinocchio's computeABADerivatives (built against the pip wheel's headers and library),
 #      on the same exported URDF (Spong's acrobot), each over 4096 random states;
-#   3. validation/peers_plan.py: one swing-up by `elbow plan`, crocoddyl's box-FDDP and
-#      Drake's DirectCollocation: costs and solve times.
+#   3. validation/peers_plan.py: one swing-up by `elbow plan`, crocoddyl (box-FDDP and box-DDP,
+#      crocoddyl_plan.cpp against the wheel's library) and Drake's DirectCollocation (SNOPT,
+#      IPOPT): costs by one common evaluator and solve times. Options after the script's name go
+#      to peers_plan.py: --skip-drake (Drake's solves take minutes), --drake-time-limit S,
+#      --drake-solvers snopt:line,snopt:elbow,ipopt:line, --repeats N.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -65,5 +68,13 @@ a = statistics.median(x["step_derivatives_rk4"] for x in e)
 print(f"{'step_derivatives_rk4':<24}{a:>9.1f}{'-':>11}{'-':>11}")
 PY
 
-echo "== 3. one swing-up: elbow plan vs crocoddyl box-FDDP vs Drake DirectCollocation"
-"$py" validation/peers_plan.py --elbow "$elbow" "$@"     # e.g. --skip-drake
+echo "== 3. one swing-up: elbow plan vs crocoddyl vs Drake DirectCollocation"
+# crocoddyl's headers want Pinocchio's v2 compatibility (as its CMake target says); RPATH (not
+# RUNPATH) so that the wheel's libraries find each other.
+g++ -O3 -std=c++17 -DNDEBUG -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+  -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DPINOCCHIO_WITH_URDFDOM -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION \
+  -DPINOCCHIO_ENABLE_COMPATIBILITY_WITH_VERSION_2 "$here/crocoddyl_plan.cpp" -o "$work/crocoddyl_plan" \
+  -I"$cmeel/include" -I"$cmeel/include/pinocchio/deprecated" -I/usr/include/eigen3 -I/usr/include/urdfdom_headers \
+  -L"$cmeel/lib" -Wl,--disable-new-dtags,-rpath,"$cmeel/lib" \
+  -lcrocoddyl -lpinocchio_default -lpinocchio_parsers -lurdfdom_model -lboost_filesystem -w
+"$py" validation/peers_plan.py --elbow "$elbow" --crocoddyl "$work/crocoddyl_plan" "$@"

@@ -14,7 +14,9 @@ torque within ±6 N·m, the shoulder passive (exactly 0), cost
     J = Σ_{k<N} dt (e_kᵀ Q e_k + τ_kᵀ R τ_k) + e_Nᵀ Q_f e_N,   e = x − goal, angles wrapped,
 Q = diag(1, 1, 0.1, 0.1), R = 0.1 I, Q_f = diag(1000, 1000, 100, 100), no terminal constraint.
 
-- elbow: `elbow plan` (RK4 shooting, box-DDP), from zero torques.
+- elbow: `elbow plan` (RK4 shooting, box-DDP), from zero torques; and once more warm-started
+  (`--init`) from the torques of crocoddyl's lowest-cost plan, to see whether elbow's solver
+  also stops there (the same stationary point of the same problem).
 - crocoddyl: the same discrete problem exactly (crocoddyl_plan.cpp: RK4 through Pinocchio's
   ABA, the state cost at the knots, a one-input actuation), from zero torques, with
   SolverBoxFDDP and SolverBoxDDP started from their rollout (`init rollout`, elbow's start), and
@@ -104,14 +106,20 @@ def score(arm, r):
                                     for k in range(N)))
 
 
-def solve_elbow(binary, tmp, repeats):
+def solve_elbow(binary, tmp, repeats, init_us=None, tag="plan"):
+    """`elbow plan` `repeats` times; `init_us` (N, 2) a warm start through `--init`."""
+    init = []
+    if init_us is not None:
+        rows = np.column_stack([np.arange(N) * DT, np.zeros((N, 4)), init_us])
+        np.savetxt(tmp / f"{tag}-init.csv", rows, delimiter=",", header="t,q1,q2,qd1,qd2,tau1,tau2", comments="")
+        init = ["--init", str(tmp / f"{tag}-init.csv")]
     times, report = [], None
     for i in range(repeats):
-        out = subprocess.run([binary, "plan", str(tmp / "problem.toml"), "--out", str(tmp / f"plan{i}"), "--json"],
+        out = subprocess.run([binary, "plan", str(tmp / "problem.toml"), "--out", str(tmp / f"{tag}{i}"), "--json", *init],
                              capture_output=True, text=True)
         report = json.loads(out.stdout)
         times.append(report["solve_time_s"])
-    rows = np.loadtxt(tmp / "plan0" / "trajectory.csv", delimiter=",", skiprows=1)
+    rows = np.loadtxt(tmp / f"{tag}0" / "trajectory.csv", delimiter=",", skiprows=1)
     return {"cost": report["cost"], "iterations": report["iterations"], "converged": report["converged"],
             "solve_time_s": statistics.median(times), "times_s": times,
             "us": rows[:-1, 5:7], "xs": rows[:, 1:5]}
@@ -205,11 +213,24 @@ def solve_drake(plant, solver_name, init, repeats, time_limit):
     u_traj = dircol.ReconstructInputTrajectory(result)
     knots = [float(u_traj.value(k * DT)[0, 0]) for k in range(N + 1)]
     xs = np.array([result.GetSolution(dircol.state(k)) for k in range(N + 1)])
-    return {"cost": float(result.get_optimal_cost()), "converged": bool(result.is_success()),
+    us = np.column_stack([np.zeros(N), knots])
+    return {"cost": float(result.get_optimal_cost()), "converged": bool(result.is_success()), "xs_own": xs,
             "status": str(status), "solve_time_s": statistics.median(times), "times_s": times,
-            "us": np.column_stack([np.zeros(N), knots[:N]]), "u_next": np.column_stack([np.zeros(N), knots[1:]]),
-            "knot_cost_own_states": knot_cost(xs, np.column_stack([np.zeros(N), knots[:N]])),
+            "us": us[:N], "u_next": us[1:], "knot_cost_own_states": knot_cost(xs, us[:N]),
             "final_error_own": float(np.linalg.norm(wrapped_error(xs[-1])))}
+
+
+def foh_defect(arm, xs, us, u_next, substeps=20):
+    """Largest gap between a knot state and the previous knot's state carried over one interval
+    by elbow's RK4 (`substeps` substeps, the torque interpolated): collocation's local error."""
+    worst = 0.0
+    for k in range(N):
+        x = xs[k]
+        for s in range(substeps):
+            w = (s + 0.5) / substeps
+            x = elbow.step(arm, x, (1 - w) * us[k] + w * u_next[k], DT / substeps)
+        worst = max(worst, float(np.max(np.abs(wrapped_error(x) - wrapped_error(xs[k + 1])))))
+    return worst
 
 
 def print_table(results):
@@ -219,7 +240,7 @@ def print_table(results):
               f"{str(r.get('iterations', '-')):>6}{r['solve_time_s'] * 1e3:>11.1f}{r['time_ratio_vs_elbow']:>8.1f}x")
     for name, r in results.items():
         extra = {k: r[k] for k in ("converged", "status", "max_defect", "shoulder_max_abs", "elbow_max_abs",
-                                   "replayed_foh", "knot_cost_own_states", "final_error_own", "times_s") if k in r}
+                                   "replayed_foh", "max_defect_foh", "knot_cost_own_states", "final_error_own", "times_s") if k in r}
         print(f"  {name}: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in extra.items()))
 
 
@@ -233,7 +254,7 @@ def main():
     ap.add_argument("--skip-drake", action="store_true")
     ap.add_argument("--drake-solvers", default="snopt:line,snopt:elbow,ipopt:line",
                     help="comma-separated SOLVER:INIT, SOLVER snopt|ipopt, INIT line|elbow")
-    ap.add_argument("--drake-time-limit", type=float, default=600.0, help="seconds per Drake solve")
+    ap.add_argument("--drake-time-limit", type=float, default=300.0, help="seconds per Drake solve")
     ap.add_argument("--drake-repeats", type=int, default=1)
     opts = ap.parse_args()
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="elbow-peers-plan-"))
@@ -249,6 +270,8 @@ def main():
     for solver, init in (("boxfddp", "rollout"), ("boxddp", "rollout"), ("boxfddp", "x0")):
         results[f"crocoddyl {solver}, init {init}"] = solve_crocoddyl(opts.crocoddyl, urdf, gravity, tmp, solver, init,
                                                                       opts.repeats, opts.max_iterations)
+    best = min((r for k, r in results.items() if k.startswith("crocoddyl")), key=lambda r: r["cost"])
+    results["elbow plan, init crocoddyl's best"] = solve_elbow(opts.elbow, tmp, opts.repeats, best["us"], "warm")
     agreement = None
     if not opts.skip_drake:
         plant = drake_plant(urdf, gravity)
@@ -256,8 +279,9 @@ def main():
         for spec in opts.drake_solvers.split(","):
             solver, init = spec.split(":")
             r = solve_drake(plant, solver, init, opts.drake_repeats, opts.drake_time_limit)
-            xs = replay(arm, r["us"], substeps=20, u_next=r.pop("u_next"))
-            r["replayed_foh"] = knot_cost(xs, r["us"])
+            u_next = r.pop("u_next")
+            r["replayed_foh"] = knot_cost(replay(arm, r["us"], substeps=20, u_next=u_next), r["us"])
+            r["max_defect_foh"] = foh_defect(arm, r.pop("xs_own"), r["us"], u_next)
             results[f"drake dircol {solver}, init {init}"] = r
     for r in results.values():
         score(arm, r)

@@ -28,8 +28,11 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/requirements-peers.txt"
-PATH="$venv/bin:$PATH" "$venv/bin/python" -m pip install -q --disable-pip-version-check \
-  --no-build-isolation "$root/crates/elbow-py"
+# ELBOW_PEERS_KEEP_PACKAGE=1 keeps an `elbow` package already built into the venv (saves a build).
+if [ "${ELBOW_PEERS_KEEP_PACKAGE:-0}" != 1 ] || ! "$venv/bin/python" -c "import elbow" 2> /dev/null; then
+  PATH="$venv/bin:$PATH" "$venv/bin/python" -m pip install -q --disable-pip-version-check \
+    --no-build-isolation "$root/crates/elbow-py"
+fi
 py="$venv/bin/python"
 
 cd "$root"

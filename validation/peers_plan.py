@@ -213,7 +213,7 @@ def solve_drake(plant, solver_name, init, repeats, time_limit):
     u_traj = dircol.ReconstructInputTrajectory(result)
     knots = [float(u_traj.value(k * DT)[0, 0]) for k in range(N + 1)]
     xs = np.array([result.GetSolution(dircol.state(k)) for k in range(N + 1)])
-    us = np.column_stack([np.zeros(N), knots])
+    us = np.column_stack([np.zeros(N + 1), knots])
     return {"cost": float(result.get_optimal_cost()), "converged": bool(result.is_success()), "xs_own": xs,
             "status": str(status), "solve_time_s": statistics.median(times), "times_s": times,
             "us": us[:N], "u_next": us[1:], "knot_cost_own_states": knot_cost(xs, us[:N]),
@@ -233,7 +233,14 @@ def foh_defect(arm, xs, us, u_next, substeps=20):
     return worst
 
 
-def print_table(results):
+def finish(arm, results):
+    for r in results.values():
+        if "replayed" not in r:
+            score(arm, r)
+            r["time_ratio_vs_elbow"] = r["solve_time_s"] / results["elbow plan"]["solve_time_s"]
+
+
+def print_table(results, flush=False):
     print(f"{'solver':<34}{'own cost':>11}{'replayed':>11}{'final err':>10}{'iters':>6}{'solve ms':>11}{'/ elbow':>9}")
     for name, r in results.items():
         print(f"{name:<34}{r['cost']:>11.4f}{r['replayed']:>11.4f}{r['final_error_replayed']:>10.2e}"
@@ -242,6 +249,7 @@ def print_table(results):
         extra = {k: r[k] for k in ("converged", "status", "max_defect", "shoulder_max_abs", "elbow_max_abs",
                                    "replayed_foh", "max_defect_foh", "knot_cost_own_states", "final_error_own", "times_s") if k in r}
         print(f"  {name}: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in extra.items()))
+    print(flush=flush)
 
 
 def main():
@@ -273,6 +281,9 @@ def main():
     best = min((r for k, r in results.items() if k.startswith("crocoddyl")), key=lambda r: r["cost"])
     results["elbow plan, init crocoddyl's best"] = solve_elbow(opts.elbow, tmp, opts.repeats, best["us"], "warm")
     agreement = None
+    if not opts.skip_drake and not opts.json:   # the shooting solvers' table first (Drake takes minutes)
+        finish(arm, results)
+        print_table(results, flush=True)
     if not opts.skip_drake:
         plant = drake_plant(urdf, gravity)
         agreement = drake_agreement(plant, arm)
@@ -283,9 +294,7 @@ def main():
             r["replayed_foh"] = knot_cost(replay(arm, r["us"], substeps=20, u_next=u_next), r["us"])
             r["max_defect_foh"] = foh_defect(arm, r.pop("xs_own"), r["us"], u_next)
             results[f"drake dircol {solver}, init {init}"] = r
-    for r in results.values():
-        score(arm, r)
-        r["time_ratio_vs_elbow"] = r["solve_time_s"] / results["elbow plan"]["solve_time_s"]
+    finish(arm, results)
     if opts.json:
         print(json.dumps({k: {a: b for a, b in r.items() if a not in ("us", "xs")} for k, r in results.items()}))
         return 0

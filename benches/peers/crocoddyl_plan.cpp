@@ -7,13 +7,13 @@
 //   * the differential model's cost is the torque term only, constant over a step (τ held),
 //     which RK4's quadrature integrates exactly (dt/6 (1 + 2 + 2 + 1) τᵀRτ = dt τᵀRτ);
 //   * KnotRK4 adds the state term dt e_kᵀ Q e_k at the knot x_k, with its gradient and
-//     Gauss–Newton Hessian (what crocoddyl's own quadratic residual costs use);
+//     Hessian (exact here: the difference of SO(2) angles has a unit Jacobian);
 //   * ElbowOnly is a one-input actuation (τ = [0, u]): the shoulder is exactly zero.
 // The torque box is the action model's u_lb/u_ub, used by SolverBoxFDDP and SolverBoxDDP.
 //
 // usage: crocoddyl_plan ARM.urdf PROBLEM.txt SOLVER MAXITER REPEATS INIT [verbose]
 //   PROBLEM.txt: whitespace-separated numbers gravity dt N limit start(4) goal(4) Q(4) R(2) Qf(4) and
-//   then N initial torques of the elbow (the warm start; the states are its rollout).
+//   then N initial torques of the elbow (the warm start).
 //   SOLVER: boxfddp | boxddp | fddp | ddp. INIT: the initial states, `rollout` of the torques,
 //   `x0` (the start everywhere) or `line` (start to goal).
 // Prints one JSON object: cost, iterations, converged, solve_time_s (each repeat), xs, us.
@@ -37,7 +37,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <iostream>
 #include <memory>
 #include <string>
 #include <vector>

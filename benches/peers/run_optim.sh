@@ -15,6 +15,7 @@
 #      IPOPT): costs by one common evaluator and solve times. Options after the script's name go
 #      to peers_plan.py: --skip-drake (Drake's solves take minutes), --drake-time-limit S,
 #      --drake-solvers snopt:line,snopt:elbow,ipopt:line, --repeats N.
+# ELBOW_PEERS_KEEP_PACKAGE=1 reuses an `elbow` package already in the venv (no rebuild).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)

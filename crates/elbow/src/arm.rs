@@ -204,6 +204,10 @@ pub(crate) struct Coefficients {
     pub g2: f64,
     /// `(2/π) c_i`, the Coulomb torque's scale (N·m); `[0, 0]` without Coulomb friction.
     pub coulomb: Vec2,
+    /// Whether the friction is viscous only (no Coulomb term, no Coulomb time): the
+    /// dynamics kernels test this one flag to take their straight-line path (one
+    /// predictable branch per call, no out-of-line friction code in the inlined stages).
+    pub viscous_only: bool,
 }
 
 impl Coefficients {
@@ -217,6 +221,7 @@ impl Coefficients {
         g1: 0.0,
         g2: 0.0,
         coulomb: [0.0, 0.0],
+        viscous_only: true,
     };
 
     fn new(arm: &Arm) -> Coefficients {
@@ -246,6 +251,7 @@ impl Coefficients {
             g1: g * (m1 * lc1 + m2 * l1.length),
             g2: g * m2 * lc2,
             coulomb: arm.coulomb.map(|c| c * std::f64::consts::FRAC_2_PI),
+            viscous_only: arm.coulomb == [0.0, 0.0] && arm.coulomb_time == 0.0,
         }
     }
 

@@ -145,6 +145,17 @@ pub fn forward_dynamics(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Result<Vec2>
 /// is solved by Newton's method from the `κ = 0` solution (unique: [`Arm::with_coulomb_time`]).
 #[inline]
 pub fn forward_dynamics_unchecked(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
+    if arm.k.viscous_only {
+        let b = arm.friction();
+        return forward_dynamics_with_friction(arm, q, qd, tau, [b[0] * qd[0], b[1] * qd[1]]);
+    }
+    forward_dynamics_nonviscous(arm, q, qd, tau)
+}
+
+/// [`forward_dynamics_unchecked`] with Coulomb friction, rate-only or widened by `κ`: out of
+/// line, so that the viscous path inlined into every integrator stage stays straight-line.
+#[inline(never)]
+fn forward_dynamics_nonviscous(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
     if arm.coulomb_time() > 0.0 {
         return forward_dynamics_widened(arm, q, qd, tau);
     }
@@ -181,15 +192,20 @@ fn forward_dynamics_widened(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
 /// [`forward_dynamics_unchecked`] with the rate-only friction `F(q̇)` (`κ = 0`).
 #[inline(always)]
 fn forward_dynamics_rate_law(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
+    forward_dynamics_with_friction(arm, q, qd, tau, friction(arm, qd))
+}
+
+/// `q̈ = M⁻¹ (τ − C q̇ − g − f)` for a given friction torque `f` (N·m).
+#[inline(always)]
+fn forward_dynamics_with_friction(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2, f: Vec2) -> Vec2 {
     let k = &arm.k;
-    let f = friction(arm, qd);
     let (s1, c1) = sin_cos(q[0]);
     let (s2, c2) = sin_cos(q[1]);
     // cos(q1 + q2) from the two pairs: one trigonometric evaluation fewer.
     let c12 = c1 * c2 - s1 * s2;
     let h = k.b * s2;
     let bc = k.b * c2;
-    // Right-hand side τ − C q̇ − g − F(q̇).
+    // Right-hand side τ − C q̇ − g − f.
     let t2g = k.g2 * c12;
     let r1 = tau[0] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) - k.g1 * c1 - t2g - f[0];
     let r2 = tau[1] - h * qd[0] * qd[0] - t2g - f[1];

@@ -424,17 +424,24 @@ fn solve_momentum_step(
         ]);
         let Some(mut dv) = jac.solve(r) else { break };
         let mut next = [v[0] - dv[0], v[1] - dv[1]];
-        let mut r_next = residual(next);
-        let mut halvings = 0;
-        while safeguarded && size(r_next) > size(r) && halvings < 40 {
-            dv = [0.5 * dv[0], 0.5 * dv[1]];
-            next = [v[0] - dv[0], v[1] - dv[1]];
-            r_next = residual(next);
-            halvings += 1;
+        if safeguarded {
+            let mut r_next = residual(next);
+            let mut halvings = 0;
+            while size(r_next) > size(r) && halvings < 40 {
+                dv = [0.5 * dv[0], 0.5 * dv[1]];
+                next = [v[0] - dv[0], v[1] - dv[1]];
+                r_next = residual(next);
+                halvings += 1;
+            }
+            r = r_next;
         }
-        (v, r) = (next, r_next);
+        v = next;
         if dv[0].abs() + dv[1].abs() <= 1e-15 * (1.0 + v[0].abs() + v[1].abs()) {
             break;
+        }
+        // Without the safeguard the residual is needed only by the next iteration.
+        if !safeguarded {
+            r = residual(v);
         }
     }
     v

@@ -72,6 +72,7 @@ impl Arm {
             });
         }
         self.coulomb_time = kappa;
+        self.k.viscous_only = self.coulomb == [0.0, 0.0] && kappa == 0.0;
         self.check_coulomb_time()?;
         Ok(self)
     }

@@ -137,7 +137,8 @@ class BatchedVectorEnv(VectorEnv):
         infos: dict[str, Any] = {}
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             skip = self._autoreset_envs
-            infos.update(self._advance(a, skip) or {})
+            if extra := self._advance(a, skip):
+                infos.update(extra)
             idx = np.flatnonzero(skip)
             if idx.size:
                 self._reset_rows(idx, None)
@@ -147,7 +148,8 @@ class BatchedVectorEnv(VectorEnv):
                 self._steps[idx] = 0
             np.logical_or(self._terminations, self._truncations, out=self._autoreset_envs)
         elif self.autoreset_mode == AutoresetMode.SAME_STEP:
-            infos.update(self._advance(a, self._no_skip) or {})
+            if extra := self._advance(a, self._no_skip):
+                infos.update(extra)
             idx = np.flatnonzero(self._terminations | self._truncations)
             if idx.size:
                 final = self._obs[idx].copy()
@@ -161,7 +163,8 @@ class BatchedVectorEnv(VectorEnv):
                     "autoreset is disabled and some envs are done: reset them with "
                     "reset(options={'reset_mask': mask}) first"
                 )
-            infos.update(self._advance(a, self._no_skip) or {})
+            if extra := self._advance(a, self._no_skip):
+                infos.update(extra)
             np.logical_or(self._terminations, self._truncations, out=self._autoreset_envs)
         return (
             self._obs.copy() if self.copy else self._obs,

@@ -26,6 +26,9 @@ from elbow._elbow import AcrobotDynamics, render_arms
 from elbow.envs._render import RENDER_MODES, SCREEN_DIM, check_render_mode, warn_no_render_mode
 from elbow.envs._vector import BatchedVectorEnv
 
+# The native int64 dtype: actions of exactly this dtype (and C order) need no conversion.
+_NATIVE_INT64 = np.dtype(np.int64)
+
 
 class _Settings:
     """Gymnasium's ``AcrobotEnv`` class attributes (the same names and values)."""
@@ -235,11 +238,16 @@ class AcrobotVectorEnv(_Settings, BatchedVectorEnv):
         a = np.asarray(actions)
         if a.shape != (self.num_envs,):
             raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
+        # The step reads one C-contiguous native int64 array. The common case (already
+        # one) is told by identity and a flag, which costs far less per step than a
+        # conversion call that would return the same array.
+        if a.dtype is _NATIVE_INT64 and a.flags.c_contiguous:
+            return a
         if a.dtype != np.int64:
             if not np.issubdtype(a.dtype, np.integer):
                 raise ValueError(f"actions must be integers 0, 1 or 2, got dtype {a.dtype}")
             a = a.astype(np.int64)
-        # Any strides or byte order: the step reads one C-contiguous native int64 array.
+        # Any strides or byte order.
         return np.ascontiguousarray(a, dtype=np.int64)
 
     def _advance(self, a: np.ndarray, skip: np.ndarray) -> None:

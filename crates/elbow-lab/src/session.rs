@@ -231,7 +231,7 @@ async fn on_message(
             Err(Gone::Closed)
         }
         Some(Ok(Message::Text(t))) => {
-            for reply in s.handle(t.as_str()) {
+            for reply in s.handle(t.as_str()).await {
                 link.send(reply).await?;
             }
             Ok(())
@@ -349,7 +349,7 @@ async fn next_frame(frames: &mut Option<watch::Receiver<Option<Frame>>>) -> Opti
 
 impl Session {
     /// Answer one text message: the replies, in order.
-    fn handle(&mut self, text: &str) -> Vec<String> {
+    async fn handle(&mut self, text: &str) -> Vec<String> {
         if !self.bucket.take() {
             let (id, _) = protocol::parse(text);
             return vec![error_json(id, "rate limit exceeded; message dropped")];
@@ -357,8 +357,20 @@ impl Session {
         let (id, cmd) = protocol::parse(text);
         match cmd {
             Err(e) => vec![error_json(id, e)],
+            Ok(Command::Describe { scenario }) => vec![self.describe(scenario, id).await],
             Ok(c) => self.command(c, id),
         }
+    }
+
+    /// `describe` parses the scenario, and a `tvlqr` or `mpc` scenario plans as it is read
+    /// (seconds for a long plan): on the blocking pool, so that the runtime's few worker
+    /// threads keep serving every other session meanwhile.
+    async fn describe(&self, scenario: String, id: Option<Value>) -> String {
+        let arm = self.arm.clone();
+        let asked = id.clone();
+        tokio::task::spawn_blocking(move || crate::describe::describe(&scenario, &arm, asked))
+            .await
+            .unwrap_or_else(|_| error_json(id, "describe failed inside the server; try again"))
     }
 
     fn new(arm: Arm) -> Session {
@@ -446,6 +458,7 @@ impl Session {
                     Err(e) => vec![error_json(id, format!("cannot start a simulation: {e}"))],
                 }
             }
+            // Answered by `handle` (off the runtime's worker threads); here for completeness.
             Command::Describe { scenario } => {
                 vec![crate::describe::describe(&scenario, &self.arm, id)]
             }

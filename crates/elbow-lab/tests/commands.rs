@@ -383,3 +383,40 @@ fn an_arm_with_coulomb_time_carries_it() {
         "the form reads and writes coulomb_time"
     );
 }
+
+/// A `describe` that plans (a `tvlqr` scenario plans as it is read: about a second for the
+/// RealAIGym acrobot) runs off the runtime's worker threads. With two such describes in
+/// flight, as many as the test server has workers, a third session's `pose` is answered
+/// first; answered on the workers, it would wait for both plans.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_planning_describe_does_not_stall_other_sessions() {
+    let s = Lab::start();
+    let (mut a, mut b, mut c) = (s.client().await, s.client().await, s.client().await);
+    let text = common::shipped("realaigym/acrobot.toml");
+    let describe = json!({"cmd":"describe","scenario":text,"id":1});
+    a.send(describe.clone()).await;
+    b.send(describe).await;
+    let order = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let (oa, ob, oc) = (order.clone(), order.clone(), order.clone());
+    let planned = |mut client: common::Client,
+                   order: std::sync::Arc<std::sync::Mutex<Vec<_>>>,
+                   who| async move {
+        let d = client.reply(1).await;
+        assert_eq!(d["type"], "scenario", "{d}");
+        assert_eq!(d["controller"]["kind"], "tvlqr", "{d}");
+        order.lock().unwrap().push(who);
+    };
+    let (ta, tb) = (
+        tokio::spawn(planned(a, oa, "a")),
+        tokio::spawn(planned(b, ob, "b")),
+    );
+    // Let both describes reach the server and start planning.
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    let st = c.ask(json!({"cmd":"pose","q":[0.1, 0.2]}), 2).await;
+    assert_eq!(st["type"], "state", "{st}");
+    oc.lock().unwrap().push("c");
+    ta.await.unwrap();
+    tb.await.unwrap();
+    let order = order.lock().unwrap().clone();
+    assert_eq!(order[0], "c", "{order:?}");
+}

@@ -21,6 +21,8 @@
 //! max_iterations = 300
 //! tolerance = 1e-7              # relative cost decrease that counts as converged
 //! goal_tolerance = 0.01         # ‖e_N‖ within which the goal counts as reached
+//! regularisation = "control"    # control | crocoddyl (μ also on V_xx, lowered after full steps)
+//! regularisation_start = 1.0    # crocoddyl only: the first iteration's μ
 //! ```
 //!
 //! A plan is written as `trajectory.csv` ([`trajectory_csv`]: `t,q1,q2,qd1,qd2,tau1,tau2`,
@@ -33,7 +35,7 @@ use crate::error::{Error as CliError, Result as CliResult};
 use crate::parse_arm;
 use crate::source::read_text;
 use elbow::integrate::Integrator;
-use elbow::plan::{CostWeights, Options, Problem, Solution};
+use elbow::plan::{CostWeights, Options, Problem, Regularisation, Solution};
 use elbow::{Arm, State, Vec2};
 use serde::Deserialize;
 use serde_json::json;
@@ -75,6 +77,8 @@ struct SolverSpec {
     max_iterations: Option<usize>,
     tolerance: Option<f64>,
     goal_tolerance: Option<f64>,
+    regularisation: Option<String>,
+    regularisation_start: Option<f64>,
 }
 
 /// The problem file's text `text` (named `name` in messages; an `arm = "FILE"` is read
@@ -210,8 +214,29 @@ fn build(name: &str, s: &ProblemSpec, arm: Arm) -> CliResult<(Problem, Options)>
                 *slot = v;
             }
         }
+        options.regularisation = regularisation(sv).map_err(bad)?;
     }
     Ok((problem, options))
+}
+
+/// `[solver] regularisation` and `regularisation_start` as the solver's scheme.
+fn regularisation(sv: &SolverSpec) -> std::result::Result<Regularisation, String> {
+    let start = sv.regularisation_start.unwrap_or(1.0);
+    if !(start.is_finite() && start >= 0.0) {
+        return Err(format!(
+            "solver.regularisation_start = {start}: must be finite and >= 0"
+        ));
+    }
+    match (sv.regularisation.as_deref(), sv.regularisation_start) {
+        (None | Some("control"), None) => Ok(Regularisation::Control),
+        (Some("crocoddyl"), _) => Ok(Regularisation::Crocoddyl { start }),
+        (None | Some("control"), Some(_)) => {
+            Err("solver.regularisation_start needs solver.regularisation = \"crocoddyl\"".into())
+        }
+        (Some(other), _) => Err(format!(
+            "solver.regularisation = \"{other}\": use \"control\" or \"crocoddyl\""
+        )),
+    }
 }
 
 /// The CSV of a plan (module docs for the columns).

@@ -17,7 +17,8 @@
 //! further (far from a minimum the Gauss–Newton model underestimates the decrease: the
 //! 300-knot swing-ups take a quarter fewer iterations). `μ` (Levenberg–Marquardt) falls after an accepted step
 //! and grows tenfold after a failed one; past [`Options::max_regularisation`] the solver
-//! stops. The derivatives of `Φ` are exact ([`crate::derivatives::step`]). A passive joint
+//! stops. [`Regularisation::Crocoddyl`] applies and schedules `μ` as crocoddyl's `SolverDDP`
+//! does instead (`μ` also on `V_xx`, lowered only after full steps). The derivatives of `Φ` are exact ([`crate::derivatives::step`]). A passive joint
 //! has the bounds `[0, 0]`: its torque is exactly 0 in every rollout.
 
 // Index loops mirror the matrix formulas they compute.
@@ -49,6 +50,30 @@ pub struct Options {
     /// Extend a full step that beats the model's predicted decrease (`α = 2, 4, 8, 16`).
     /// Off by default: it changes which local minimum a solve ends in.
     pub extend_steps: bool,
+    /// Where `μ` is added and how it changes between iterations.
+    pub regularisation: Regularisation,
+}
+
+/// How the Levenberg–Marquardt term `μ` is applied and scheduled. Both floor `μ` at
+/// [`Options::initial_regularisation`] and grow it tenfold after a failed line search. The
+/// scheme decides which local minimum a solve from a poor guess ends in: on the 300-knot
+/// DFKI acrobot swing-up from zero torques (docs/performance.md) `Control` ends at
+/// `J = 27.40`, `Crocoddyl` at `23.26`, crocoddyl's own box-DDP's minimum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Regularisation {
+    /// `Q_uu + μ I` only; `μ` starts at [`Options::initial_regularisation`] and falls tenfold
+    /// after every accepted step. The default.
+    Control,
+    /// crocoddyl's `SolverDDP` scheme: `Q_uu + μ I` and `V_xx + μ I` at every knot (the
+    /// terminal one too), the value update and the predicted decrease taken with the
+    /// regularised `Q_uu`; `μ` starts at `start`, falls tenfold only after a full step
+    /// (`α = 1`), grows tenfold after an accepted `α ≤ 0.01`, and else stays. A large `start`
+    /// (crocoddyl reaches 1 after its first rejected steps) makes the first steps short,
+    /// gradient-like ones.
+    Crocoddyl {
+        /// The first iteration's `μ` (≥ 0).
+        start: f64,
+    },
 }
 
 impl Default for Options {
@@ -60,6 +85,7 @@ impl Default for Options {
             initial_regularisation: 1e-6,
             max_regularisation: 1e10,
             extend_steps: false,
+            regularisation: Regularisation::Control,
         }
     }
 }
@@ -179,6 +205,8 @@ pub struct Solver {
     fu: Vec<Mat4x2>,
     kff: Vec<Vec2>,
     gain: Vec<Mat2x4>,
+    /// Whether `μ` is also added to `V_xx` (and the value update uses `Q_uu + μ I`).
+    state_regularised: bool,
 }
 
 impl Solver {
@@ -245,7 +273,12 @@ impl Solver {
         if !cost.is_finite() {
             return Ok(self.report(problem, cost, 0, Stop::NonFinite));
         }
-        let mut mu = options.initial_regularisation;
+        let floor = options.initial_regularisation;
+        let mut mu = match options.regularisation {
+            Regularisation::Control => floor,
+            Regularisation::Crocoddyl { start } => start.max(floor),
+        };
+        self.state_regularised = matches!(options.regularisation, Regularisation::Crocoddyl { .. });
         let mut iterations = 0;
         // Whether fx, fu belong to the current trajectory (a rejected step keeps them).
         let mut linearised = false;
@@ -262,13 +295,13 @@ impl Solver {
                 break Stop::Stalled;
             };
             match self.line_search(problem, cost, expected, options.extend_steps)? {
-                Some(new_cost) => {
+                Some((new_cost, alpha)) => {
                     let drop = cost - new_cost;
                     std::mem::swap(&mut self.xs, &mut self.xs_new);
                     std::mem::swap(&mut self.us, &mut self.us_new);
                     linearised = false;
                     cost = new_cost;
-                    mu = (mu * 0.1).max(options.initial_regularisation);
+                    mu = next_regularisation(options, mu, alpha);
                     if drop <= options.tolerance * cost.max(f64::MIN_POSITIVE) {
                         break self.judge(problem, options);
                     }
@@ -289,6 +322,8 @@ impl Solver {
         if !linearised {
             self.linearise(problem)?;
         }
+        // The gains belong to the unregularised value (state regularisation is a solver aid).
+        self.state_regularised = false;
         let mut mu_final = options.initial_regularisation;
         let _ = self.backward_until_definite(problem, &mut mu_final, options);
         Ok(self.report(problem, cost, iterations, stop))
@@ -381,7 +416,8 @@ impl Solver {
         let w = problem.cost();
         let e = problem.error(&self.xs[n]);
         let mut vx: [f64; 4] = std::array::from_fn(|i| 2.0 * w.terminal[i] * e[i]);
-        let mut vxx: Mat4 = diag4(std::array::from_fn(|i| 2.0 * w.terminal[i]));
+        let mu_x = if self.state_regularised { mu } else { 0.0 };
+        let mut vxx: Mat4 = diag4(std::array::from_fn(|i| 2.0 * w.terminal[i] + mu_x));
         let (mut dv1, mut dv2) = (0.0, 0.0);
         for k in (0..n).rev() {
             let (a, b) = (&self.fx[k], &self.fu[k]);
@@ -412,6 +448,7 @@ impl Solver {
             self.kff[k] = d;
             self.gain[k] = kk;
             dv1 += d[0] * qu[0] + d[1] * qu[1];
+            let quu = if self.state_regularised { quu_reg } else { quu };
             let qd = quu.mul_vec(d);
             dv2 += 0.5 * (d[0] * qd[0] + d[1] * qd[1]);
             // V_x = Q_x + Kᵀ Q_uu d + Kᵀ Q_u + Q_uxᵀ d;  V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K.
@@ -435,12 +472,15 @@ impl Solver {
                 }
             }
             symmetrize(&mut vxx);
+            for i in 0..4 {
+                vxx[i][i] += mu_x;
+            }
         }
         Some((dv1, dv2))
     }
 
-    /// Backtracking over `α`; the new cost when a step is accepted (the new trajectory is in
-    /// `xs_new`, `us_new`). With `extend`, a full step that does better than the model
+    /// Backtracking over `α`; the new cost and the accepted `α` (before any extension) when a
+    /// step is accepted (the new trajectory is in `xs_new`, `us_new`). With `extend`, a full step that does better than the model
     /// predicted is extended (`α = 2, 4, 8, 16`) while that keeps lowering the cost.
     fn line_search(
         &mut self,
@@ -448,7 +488,7 @@ impl Solver {
         cost: f64,
         dv: (f64, f64),
         extend: bool,
-    ) -> Result<Option<f64>> {
+    ) -> Result<Option<(f64, f64)>> {
         let mut alpha = 1.0;
         for _ in 0..12 {
             let new_cost = self.rollout(problem, alpha, false)?;
@@ -457,11 +497,12 @@ impl Solver {
             if new_cost.is_finite() && actual > 0.0 && (expected <= 0.0 || actual >= 0.1 * expected)
             {
                 let better = extend && alpha == 1.0 && actual > EXTEND_RATIO * expected;
-                return Ok(Some(if better {
+                let new_cost = if better {
                     self.extend(problem, new_cost)?
                 } else {
                     new_cost
-                }));
+                };
+                return Ok(Some((new_cost, alpha)));
             }
             alpha *= 0.5;
         }
@@ -509,6 +550,17 @@ impl Solver {
             xs_out[k + 1] = advance(arm, integ, &xs_out[k], u, dt)?;
         }
         Ok(new_cost + problem.final_cost(&xs_out[n]))
+    }
+}
+
+/// `μ` after an accepted step of length `alpha` ([`Regularisation`]).
+fn next_regularisation(options: &Options, mu: f64, alpha: f64) -> f64 {
+    let floor = options.initial_regularisation;
+    match options.regularisation {
+        Regularisation::Control => (mu * 0.1).max(floor),
+        Regularisation::Crocoddyl { .. } if alpha >= 1.0 => (mu * 0.1).max(floor),
+        Regularisation::Crocoddyl { .. } if alpha <= 0.01 => mu * 10.0,
+        Regularisation::Crocoddyl { .. } => mu,
     }
 }
 

@@ -20,5 +20,5 @@ mod boxqp;
 mod ilqr;
 mod problem;
 
-pub use ilqr::{solve, Options, Solution, Solver, Stop, Tracking};
+pub use ilqr::{solve, Options, Regularisation, Solution, Solver, Stop, Tracking};
 pub use problem::{AbsCost, CostWeights, HeightCost, HeightShape, Problem, MAX_KNOTS};

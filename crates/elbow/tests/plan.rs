@@ -6,7 +6,7 @@
 mod dfki;
 
 use elbow::integrate::Integrator;
-use elbow::plan::{solve, CostWeights, Options, Problem, Stop};
+use elbow::plan::{solve, CostWeights, Options, Problem, Regularisation, Stop};
 use elbow::{Arm, State};
 use std::f64::consts::FRAC_PI_2;
 
@@ -97,6 +97,35 @@ fn dfki_acrobot_and_pendubot_swing_up() {
             plan.cost
         );
     }
+}
+
+/// crocoddyl 3.2.1's box-DDP and box-FDDP, on this very problem from the zero-torque rollout
+/// (validation/peers_plan.py, docs/performance.md), end at J = 23.2642. With crocoddyl's
+/// regularisation scheme elbow's box-DDP reaches that cost or lower from the same start.
+#[test]
+fn crocoddyl_regularisation_reaches_crocoddyls_minimum() {
+    let dfki = dfki::dfki_arm("acrobot");
+    // As its URDF holds it (what crocoddyl ran): link 2's inertia about its COM 1e-12.
+    let link2 = elbow::Link {
+        inertia: elbow::Inertia::AboutCom(1e-12),
+        ..*dfki.link2()
+    };
+    let arm = Arm::new(*dfki.link1(), link2, dfki.gravity())
+        .unwrap()
+        .with_actuated([false, true])
+        .unwrap()
+        .with_torque_limits(Some([6.0, 6.0]))
+        .unwrap();
+    let problem = Problem::new(arm, Integrator::Rk4, 0.01, 300, DOWN, UP, cost()).unwrap();
+    let options = Options {
+        max_iterations: 1000,
+        regularisation: Regularisation::Crocoddyl { start: 1.0 },
+        ..Options::default()
+    };
+    let plan = solve(&problem, None, &options).unwrap();
+    assert!(plan.converged(), "{}", plan.stop.reason());
+    replays_exactly(&problem, &plan);
+    assert!(plan.cost <= 23.2642, "cost {} above crocoddyl's 23.2642", plan.cost);
 }
 
 /// A converged plan is a local minimum: feasible perturbations of its torques (rolled out

@@ -14,7 +14,9 @@ torque within ±6 N·m, the shoulder passive (exactly 0), cost
     J = Σ_{k<N} dt (e_kᵀ Q e_k + τ_kᵀ R τ_k) + e_Nᵀ Q_f e_N,   e = x − goal, angles wrapped,
 Q = diag(1, 1, 0.1, 0.1), R = 0.1 I, Q_f = diag(1000, 1000, 100, 100), no terminal constraint.
 
-- elbow: `elbow plan` (RK4 shooting, box-DDP), from zero torques; and once more warm-started
+- elbow: `elbow plan` (RK4 shooting, box-DDP), from zero torques, with `[solver] regularisation =
+  "crocoddyl"` (crocoddyl's regularisation scheme; the row every time ratio is taken against) and
+  with elbow's default `"control"` (which ends in another local minimum); and once more warm-started
   (`--init`) from the torques of crocoddyl's lowest-cost plan, to see whether elbow's solver
   also stops there (the same stationary point of the same problem).
 - crocoddyl: the same discrete problem exactly (crocoddyl_plan.cpp: RK4 through Pinocchio's
@@ -59,12 +61,14 @@ START, GOAL = np.array([-math.pi / 2, 0.0, 0.0, 0.0]), np.array([math.pi / 2, 0.
 LIMIT = 6.0
 
 
-def problem_toml(arm_file, max_iterations):
+def problem_toml(arm_file, max_iterations, regularisation="crocoddyl"):
+    """The problem file; `regularisation` the solver's scheme ("crocoddyl": crocoddyl's own, which
+    finds crocoddyl's minimum; "control": elbow's default)."""
     f = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"
     return (f'arm = "{arm_file}"\ndt = {DT}\nduration = {DURATION}\nintegrator = "rk4"\n'
             f"[start]\nq = {f(START[:2])}\nqd = [0.0, 0.0]\n[goal]\nq = {f(GOAL[:2])}\nqd = [0.0, 0.0]\n"
             f"[cost]\nstate = {f(Q)}\ntorque = {f(R)}\nfinal = {f(QF)}\n"
-            f"[solver]\nmax_iterations = {max_iterations}\n")
+            f'[solver]\nmax_iterations = {max_iterations}\nregularisation = "{regularisation}"\n')
 
 
 def wrapped_error(x):
@@ -106,7 +110,7 @@ def score(arm, r):
                                     for k in range(N)))
 
 
-def solve_elbow(binary, tmp, repeats, init_us=None, tag="plan"):
+def solve_elbow(binary, tmp, repeats, init_us=None, tag="plan", problem="problem.toml"):
     """`elbow plan` `repeats` times; `init_us` (N, 2) a warm start through `--init`."""
     init = []
     if init_us is not None:
@@ -115,7 +119,7 @@ def solve_elbow(binary, tmp, repeats, init_us=None, tag="plan"):
         init = ["--init", str(tmp / f"{tag}-init.csv")]
     times, report = [], None
     for i in range(repeats):
-        out = subprocess.run([binary, "plan", str(tmp / "problem.toml"), "--out", str(tmp / f"{tag}{i}"), "--json", *init],
+        out = subprocess.run([binary, "plan", str(tmp / problem), "--out", str(tmp / f"{tag}{i}"), "--json", *init],
                              capture_output=True, text=True)
         report = json.loads(out.stdout)
         times.append(report["solve_time_s"])
@@ -268,11 +272,14 @@ def main():
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="elbow-peers-plan-"))
     arm_file = dfki_as_exported(opts.elbow, tmp)
     (tmp / "problem.toml").write_text(problem_toml(arm_file.name, opts.max_iterations))
+    (tmp / "problem-control.toml").write_text(problem_toml(arm_file.name, opts.max_iterations, "control"))
     urdf = tmp / "arm.urdf"
     run(opts.elbow, "export", "urdf", "--arm", str(arm_file), "--out", str(urdf))
     gravity = json.loads(run(opts.elbow, "info", "--arm", str(arm_file), "--json"))["gravity"]
     arm = elbow.Arm.from_file(arm_file)
-    results = {"elbow plan": solve_elbow(opts.elbow, tmp, opts.repeats)}
+    results = {"elbow plan": solve_elbow(opts.elbow, tmp, opts.repeats),
+               "elbow plan, regularisation control": solve_elbow(opts.elbow, tmp, opts.repeats, tag="control",
+                                                                 problem="problem-control.toml")}
     global init_plan
     init_plan = (results["elbow plan"]["xs"], results["elbow plan"]["us"])
     for solver, init in (("boxfddp", "rollout"), ("boxddp", "rollout"), ("boxfddp", "x0")):

@@ -157,3 +157,45 @@ fn impossible_problems_exit_3_with_a_reason() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `[solver] regularisation = "crocoddyl"` is read (a converged plan), and a bad value or a
+/// start without that scheme is refused in one line naming the key.
+#[test]
+fn the_regularisation_key_is_read_and_checked() {
+    let dir = temp_dir("reg");
+    let croc = PROBLEM.to_string()
+        + "[solver]\nregularisation = \"crocoddyl\"\nregularisation_start = 1.0\n";
+    std::fs::write(dir.join("croc.toml"), croc).unwrap();
+    let out = common::elbow_in(&dir, &["plan", "croc.toml", "--out", "croc", "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["converged"], true);
+    for (tail, key) in [
+        ("regularisation = \"tikhonov\"\n", "solver.regularisation"),
+        (
+            "regularisation_start = 1.0\n",
+            "solver.regularisation_start",
+        ),
+        (
+            "regularisation = \"crocoddyl\"\nregularisation_start = -1.0\n",
+            "solver.regularisation_start",
+        ),
+    ] {
+        std::fs::write(
+            dir.join("bad.toml"),
+            PROBLEM.to_string() + "[solver]\n" + tail,
+        )
+        .unwrap();
+        let out = common::elbow_in(&dir, &["plan", "bad.toml", "--out", "bad"]);
+        assert_eq!(out.status.code(), Some(2), "{tail}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(key), "{tail}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -125,7 +125,11 @@ fn crocoddyl_regularisation_reaches_crocoddyls_minimum() {
     let plan = solve(&problem, None, &options).unwrap();
     assert!(plan.converged(), "{}", plan.stop.reason());
     replays_exactly(&problem, &plan);
-    assert!(plan.cost <= 23.2642, "cost {} above crocoddyl's 23.2642", plan.cost);
+    assert!(
+        plan.cost <= 23.2642,
+        "cost {} above crocoddyl's 23.2642",
+        plan.cost
+    );
 }
 
 /// A converged plan is a local minimum: feasible perturbations of its torques (rolled out

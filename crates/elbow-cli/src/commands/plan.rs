@@ -21,6 +21,8 @@
 //! max_iterations = 300
 //! tolerance = 1e-7              # relative cost decrease that counts as converged
 //! goal_tolerance = 0.01         # ‖e_N‖ within which the goal counts as reached
+//! regularisation = "control"    # control | crocoddyl (crocoddyl's μ scheme; below)
+//! regularisation_start = 1.0    # crocoddyl only: the first iteration's μ
 //! ```
 //!
 //! Writes `DIR/trajectory.csv` (`t,q1,q2,qd1,qd2,tau1,tau2`, then the gains

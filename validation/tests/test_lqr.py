@@ -30,7 +30,10 @@ def rows(binary):
 @pytest.mark.parametrize("case", range(len(lqr.CASES)), ids=[c[0] for c in lqr.CASES])
 def test_k_and_s_match_scipy(rows, case):
     name, rk, rs = rows[case]
-    assert rk < lqr.TOLERANCE and rs < lqr.TOLERANCE, (name, rk, rs)
+    # A case where SciPy itself is the less accurate side (its residual, lqr.LOOSER) is
+    # held to its own accuracy, as `python validation/lqr.py` holds it.
+    tol = lqr.LOOSER.get(name, lqr.TOLERANCE)
+    assert rk < tol and rs < tol, (name, rk, rs, tol)
 
 
 def test_k_and_s_match_drake(binary):

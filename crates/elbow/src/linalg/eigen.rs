@@ -6,10 +6,15 @@
 
 use super::complex::{cadd, cdiv, cmul, csub, Complex};
 use super::dense::{eye, mul, Mat4};
+use super::qr_eigen::qr_eigenvalues;
 use std::f64::consts::PI;
 
 /// The most sweeps any iteration here takes (Jacobi, Aberth–Ehrlich, balancing).
 pub(crate) const MAX_SWEEPS: usize = 200;
+
+/// The largest ratio `max|λ| / min|λ|` for which the polynomial's roots are kept (1e6: ten
+/// digits of the smallest left).
+const POLYNOMIAL_SPAN: f64 = 1e6;
 
 /// Eigenvalues and eigenvectors (columns) of a symmetric 4×4 matrix, by cyclic Jacobi
 /// rotations until the off-diagonal part vanishes (at most [`MAX_SWEEPS`] sweeps).
@@ -78,7 +83,33 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
         *o = polish_root(&c, n, *zi, sigma);
     }
     pair_conjugates(&mut out, n);
-    out
+    if roots_trustworthy(&out, n) {
+        return out;
+    }
+    match qr_eigenvalues(&m, n) {
+        Some(l) => l.map(|v| [v[0] * sigma, v[1] * sigma]),
+        None => out,
+    }
+}
+
+/// Whether the characteristic polynomial's roots can be trusted: all finite, and their
+/// magnitudes within [`POLYNOMIAL_SPAN`] of each other. The coefficients `c_k` are sums of
+/// products of eigenvalues, so a root `|λ| ≪ max|λ|` lives in the round-off of the large
+/// ones (a relative error ~ `ε max|λ| / |λ|`): past that span the QR algorithm
+/// ([`qr_eigenvalues`]) is used instead. Below it the polynomial route is kept, so that the
+/// designs computed before keep their bits.
+fn roots_trustworthy(l: &[Complex; 4], n: usize) -> bool {
+    let mut lo = f64::INFINITY;
+    let mut hi = 0.0f64;
+    for v in l.iter().take(n) {
+        let size = v[0].hypot(v[1]);
+        if !size.is_finite() {
+            return false;
+        }
+        lo = lo.min(size);
+        hi = hi.max(size);
+    }
+    hi <= POLYNOMIAL_SPAN * lo
 }
 
 /// The top-left `n×n` block over its largest entry `σ`, balanced, and `σ` (the eigenvalues
@@ -209,19 +240,20 @@ fn pair_conjugates(out: &mut [Complex; 4], n: usize) {
     }
 }
 
-/// The diagonal `d` (powers of two) for which `D⁻¹ A D` is [`balance`]d, `D = diag(d)`:
+/// The diagonal `d` (powers of two) for which `D⁻¹ A D` is [`balance`]d, `D = diag(d)`
+/// (`A` is `N×N`):
 /// a change of state units that evens out rows and columns (a milligram arm's accelerations
 /// are 1e4 times its angles). `A` itself is left as it is.
-pub(crate) fn balancing_scales(a: &Mat4) -> [f64; 4] {
+pub(crate) fn balancing_scales<const N: usize>(a: &[[f64; N]; N]) -> [f64; N] {
     let mut m = *a;
-    let mut d = [1.0; 4];
+    let mut d = [1.0; N];
     for _ in 0..MAX_SWEEPS {
         let mut changed = false;
-        for i in 0..4 {
-            if let Some(f) = balance_factor(&m, 4, i) {
+        for i in 0..N {
+            if let Some(f) = balance_factor(&m, N, i) {
                 changed = true;
                 d[i] *= f;
-                for j in 0..4 {
+                for j in 0..N {
                     m[i][j] /= f;
                     m[j][i] *= f;
                 }
@@ -236,7 +268,7 @@ pub(crate) fn balancing_scales(a: &Mat4) -> [f64; 4] {
 
 /// The power of two by which row `i` is divided and column `i` multiplied to even them out,
 /// or `None` when that would not shrink their sum by 5 %.
-fn balance_factor(m: &Mat4, n: usize, i: usize) -> Option<f64> {
+fn balance_factor<const N: usize>(m: &[[f64; N]; N], n: usize, i: usize) -> Option<f64> {
     let c: f64 = (0..n).filter(|j| *j != i).map(|j| m[j][i].abs()).sum();
     let r: f64 = (0..n).filter(|j| *j != i).map(|j| m[i][j].abs()).sum();
     if c == 0.0 || r == 0.0 {

@@ -11,6 +11,7 @@
 pub(crate) mod complex;
 pub(crate) mod dense;
 pub(crate) mod eigen;
+pub(crate) mod qr_eigen;
 
 pub use complex::Complex;
 pub use eigen::eigenvalues4;

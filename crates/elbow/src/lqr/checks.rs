@@ -5,7 +5,7 @@
 
 use super::{Mat4, Mat4x2};
 use crate::error::{Error, Result};
-use crate::linalg::dense::{mul, transpose};
+use crate::linalg::dense::{add, frobenius, mul, scale, transpose};
 use crate::linalg::eigen::{eigenvalues, symmetric_eigen};
 
 pub(super) fn check_inputs(
@@ -124,4 +124,52 @@ pub(super) fn check_stabilizable(a: &Mat4, b: &Mat4x2, discrete: bool) -> Result
         }
     }
     Ok(())
+}
+
+/// The Lyapunov certificate that the closed loop `Ac` is stable, for when its eigenvalues
+/// span so many decades (a milligram arm: 3 to 1.5e13) that the smallest one's sign cannot
+/// be read to the margin the eigenvalue test asks. With the Riccati solution `S`:
+/// continuous, `Acᵀ S + S Ac = −W`; discrete, `Acᵀ S Ac − S = −W`. If `S ≻ 0` and `W ≻ 0`
+/// then `V(x) = xᵀ S x` decreases along every trajectory, so `Ac` is Hurwitz (Schur).
+///
+/// `W` is formed from `S` and `Ac` (not taken from `Q + …`), and each definiteness is judged
+/// after the congruence `D M D`, `D = diag(1/√M_ii)` (which keeps the sign of every
+/// eigenvalue and evens out the units): `λ_min(D S D) > 0` and `λ_min(D W D)` above the
+/// Frobenius norm of `D F D`, `F = 8 ε (|Acᵀ| |S| + |S| |Ac|)` (or `8 ε |Acᵀ| |S| |Ac|`) the
+/// bound on the round-off in forming `W`.
+pub(super) fn lyapunov_certificate(ac: &Mat4, s: &Mat4, discrete: bool) -> bool {
+    let act = transpose(ac);
+    let abs = |m: &Mat4| m.map(|row| row.map(f64::abs));
+    let (w, f): (Mat4, Mat4) = if discrete {
+        let sa = mul(&mul(&act, s), ac);
+        let f = mul(&mul(&abs(&act), &abs(s)), &abs(ac));
+        (
+            std::array::from_fn(|i| std::array::from_fn(|j| s[i][j] - sa[i][j])),
+            f,
+        )
+    } else {
+        let (l, r) = (mul(&act, s), mul(s, ac));
+        let f = add(&mul(&abs(&act), &abs(s)), &mul(&abs(s), &abs(ac)));
+        (
+            std::array::from_fn(|i| std::array::from_fn(|j| -(l[i][j] + r[i][j]))),
+            f,
+        )
+    };
+    let w: Mat4 = std::array::from_fn(|i| std::array::from_fn(|j| 0.5 * (w[i][j] + w[j][i])));
+    let bound = scale(&f, 8.0 * f64::EPSILON);
+    positive_definite(s, &[[0.0; 4]; 4]) && positive_definite(&w, &bound)
+}
+
+/// `λ_min(D M D) > ‖D F D‖_F` with `D = diag(1/√M_ii)`; false when a diagonal entry of `M`
+/// is not positive.
+fn positive_definite(m: &Mat4, f: &Mat4) -> bool {
+    if !(0..4).all(|i| m[i][i] > 0.0 && m[i][i].is_finite()) {
+        return false;
+    }
+    let d: [f64; 4] = std::array::from_fn(|i| 1.0 / m[i][i].sqrt());
+    let dm: Mat4 = std::array::from_fn(|i| std::array::from_fn(|j| d[i] * m[i][j] * d[j]));
+    let df: Mat4 = std::array::from_fn(|i| std::array::from_fn(|j| d[i] * f[i][j] * d[j]));
+    let (vals, _) = symmetric_eigen(&dm);
+    let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+    lo > frobenius(&df)
 }

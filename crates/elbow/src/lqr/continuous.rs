@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
-use super::checks::{check_inputs, check_stabilizable};
+use super::checks::{check_inputs, check_stabilizable, lyapunov_certificate};
 use super::{refine, riccati_error, Mat4, Mat4x2, Riccati, MAX_ITERATIONS, RESIDUAL_TOLERANCE};
 use crate::error::Result;
 use crate::linalg::dense::{
@@ -32,10 +32,36 @@ pub fn care(a: &Mat4, b: &Mat4x2, q: &Mat4, r: &[[f64; 2]; 2]) -> Result<Riccati
         None => solve_care(a, b, q, &rinv),
         Some(d) => solve_in_units(a, b, q, &rinv, &d),
     };
+    // A failure is tried once more in the Hamiltonian's own balanced units, which weigh G and
+    // Q as well as A (a milligram arm: ‖G‖ ~ 1e24 against ‖A‖ ~ 1e4). Only then, so that the
+    // designs the first solve finds keep their bits.
+    let solved = solved.or_else(|e| match hamiltonian_units(a, b, q, &rinv) {
+        Some(d) => solve_in_units(a, b, q, &rinv, &d).map_err(|_| e),
+        None => Err(e),
+    });
     solved.or_else(|e| {
         check_stabilizable(a, b, false)?;
         Err(e)
     })
+}
+
+/// Benner's symplectic balancing of the Hamiltonian (as SciPy's
+/// `solve_continuous_are(balanced=True)`): the Parlett–Reinsch scales `t` of `|H|` (its
+/// diagonal left out), made symplectic as `T = diag(D, D⁻¹)` with
+/// `d_i = 2^(−round((log₂ t_{i+4} − log₂ t_i) / 2))`; `T⁻¹ H T` is the Hamiltonian of the
+/// same CARE in the state units `x = D x'`. `None` when `D = I`.
+fn hamiltonian_units(a: &Mat4, b: &Mat4x2, q: &Mat4, rinv: &[[f64; 2]; 2]) -> Option<[f64; 4]> {
+    let g = mul(&mul(b, rinv), &transpose(b));
+    let mut m = hamiltonian(a, &g, q);
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = if i == j { 0.0 } else { v.abs() };
+        }
+    }
+    let t = balancing_scales(&m);
+    let d: [f64; 4] =
+        std::array::from_fn(|i| 2f64.powf(-((t[i + 4].log2() - t[i].log2()) / 2.0).round()));
+    d.iter().any(|v| *v != 1.0).then_some(d)
 }
 
 /// The balancing scales of `A` (`x = D x'`) when they span more than `2^6`, else `None`:
@@ -131,7 +157,13 @@ fn solve_care(a: &Mat4, b: &Mat4x2, q: &Mat4, rinv: &[[f64; 2]; 2]) -> Result<Ri
     // it comes out as ±1e-16 either side, so "stable" needs a margin of a few ulps of the
     // spectrum's size.
     let size = eig.iter().map(|l| l[0].hypot(l[1])).fold(0.0, f64::max);
-    if let Some(l) = eig.iter().find(|l| !(l[0] < -1e-12 * size)) {
+    // A spectrum spanning many decades (a milligram arm's) reads its smallest eigenvalues to
+    // less than that margin; then the Lyapunov certificate `S ≻ 0`, `−(Acᵀ S + S Ac) ≻ 0`
+    // decides.
+    let unstable = eig.iter().find(|l| !(l[0] < -1e-12 * size));
+    let unstable =
+        unstable.filter(|l| !(l[0] < 0.0 && lyapunov_certificate(&sub(a, &mul(b, &k)), &s, false)));
+    if let Some(l) = unstable {
         return Err(riccati_error(
             "continuous",
             &format!(

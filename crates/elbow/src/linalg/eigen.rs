@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::complex::{cadd, cdiv, cmul, csub, Complex};
-use super::dense::{eye, mul, Mat4};
+use super::dense::{eye, inverse, mul, Mat4};
 use super::qr_eigen::qr_eigenvalues;
 use std::f64::consts::PI;
 
@@ -15,6 +15,9 @@ pub(crate) const MAX_SWEEPS: usize = 200;
 /// The largest ratio `max|λ| / min|λ|` for which the polynomial's roots are kept (1e6: ten
 /// digits of the smallest left).
 const POLYNOMIAL_SPAN: f64 = 1e6;
+
+/// The ratio `max|λ| / min|λ|` below which the polynomial's roots are kept unchecked (1e4).
+const PRODUCT_CHECK_SPAN: f64 = 1e4;
 
 /// Eigenvalues and eigenvectors (columns) of a symmetric 4×4 matrix, by cyclic Jacobi
 /// rotations until the off-diagonal part vanishes (at most [`MAX_SWEEPS`] sweeps).
@@ -83,7 +86,7 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
         *o = polish_root(&c, n, *zi, sigma);
     }
     pair_conjugates(&mut out, n);
-    if roots_trustworthy(&out, n) {
+    if roots_trustworthy(&m, &out, n, sigma) {
         return out;
     }
     match qr_eigenvalues(&m, n) {
@@ -92,13 +95,16 @@ pub(crate) fn eigenvalues(a: &Mat4, n: usize) -> [Complex; 4] {
     }
 }
 
-/// Whether the characteristic polynomial's roots can be trusted: all finite, and their
-/// magnitudes within [`POLYNOMIAL_SPAN`] of each other. The coefficients `c_k` are sums of
-/// products of eigenvalues, so a root `|λ| ≪ max|λ|` lives in the round-off of the large
-/// ones (a relative error ~ `ε max|λ| / |λ|`): past that span the QR algorithm
-/// ([`qr_eigenvalues`]) is used instead. Below it the polynomial route is kept, so that the
-/// designs computed before keep their bits.
-fn roots_trustworthy(l: &[Complex; 4], n: usize) -> bool {
+/// Whether the characteristic polynomial's roots `λ` (of `σ M`) can be trusted: all
+/// finite, and their magnitudes within [`POLYNOMIAL_SPAN`] of each other, or within
+/// [`PRODUCT_CHECK_SPAN`] and with `Π λ/σ = det M` to 1e-6 (`det` by elimination, which keeps
+/// a graded matrix's small factors). The coefficients `c_k` are sums of products of
+/// eigenvalues, so a root `|λ| ≪ max|λ|` lives in the round-off of the large ones: lost, `k`
+/// of them come out as a cluster of size `~ε^(1/k) max|λ|` (so the span alone can look
+/// ordinary, 5e5 for a diagonal of 1e13, 1e6, 1, 1e-3) but their product is wrong. Then the
+/// QR algorithm ([`qr_eigenvalues`]) is used instead; otherwise the polynomial route is kept,
+/// so that the designs computed before keep their bits.
+fn roots_trustworthy(m: &Mat4, l: &[Complex; 4], n: usize, sigma: f64) -> bool {
     let mut lo = f64::INFINITY;
     let mut hi = 0.0f64;
     for v in l.iter().take(n) {
@@ -109,7 +115,24 @@ fn roots_trustworthy(l: &[Complex; 4], n: usize) -> bool {
         lo = lo.min(size);
         hi = hi.max(size);
     }
-    hi <= POLYNOMIAL_SPAN * lo
+    if hi <= PRODUCT_CHECK_SPAN * lo {
+        return true;
+    }
+    if hi > POLYNOMIAL_SPAN * lo {
+        return false;
+    }
+    let mut padded = eye::<4>();
+    for i in 0..n {
+        for j in 0..n {
+            padded[i][j] = m[i][j];
+        }
+    }
+    let det = inverse(&padded).map_or(0.0, |(_, d)| d);
+    let product = l
+        .iter()
+        .take(n)
+        .fold([1.0, 0.0], |p, v| cmul(p, [v[0] / sigma, v[1] / sigma]));
+    det == 0.0 || (product[0] - det).abs() <= 1e-6 * det.abs()
 }
 
 /// The top-left `n×n` block over its largest entry `σ`, balanced, and `σ` (the eigenvalues

@@ -270,3 +270,131 @@ fn reflect(h: &mut [[f64; 5]; 5], k: usize, l: usize, nn: usize, pqr: [f64; 3], 
         h[i][k] -= pp;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::eigen::eigenvalues4;
+    use super::*;
+
+    /// The companion matrix of the monic polynomial with the given roots (real, or a pair
+    /// `a ± bi` as the quadratic `λ² − 2aλ + a² + b²`), coefficients by expanding the product.
+    fn companion(factors: &[&[f64]]) -> Mat4 {
+        let mut c = vec![1.0];
+        for f in factors {
+            // f = [1, f1] or [1, f1, f2]: multiply c by λ² + f1 λ + f2 (or λ + f1).
+            let mut next = vec![0.0; c.len() + f.len() - 1];
+            for (i, ci) in c.iter().enumerate() {
+                for (j, fj) in f.iter().enumerate() {
+                    next[i + j] += ci * fj;
+                }
+            }
+            c = next;
+        }
+        // c = [1, c3, c2, c1, c0] (descending): first row −c, ones below the diagonal.
+        let mut m = [[0.0; 4]; 4];
+        for j in 0..4 {
+            m[0][j] = -c[j + 1];
+        }
+        for i in 1..4 {
+            m[i][i - 1] = 1.0;
+        }
+        m
+    }
+
+    /// Every expected eigenvalue is matched by a found one within `tol` of its own size.
+    fn assert_spectrum(found: &[Complex; 4], expected: &[Complex; 4], tol: f64, what: &str) {
+        for e in expected {
+            let best = found
+                .iter()
+                .map(|f| (f[0] - e[0]).hypot(f[1] - e[1]))
+                .fold(f64::INFINITY, f64::min);
+            let size = e[0].hypot(e[1]);
+            assert!(
+                best <= tol * size,
+                "{what}: {e:?} missed by {best:e} (relative {:e}); found {found:?}",
+                best / size
+            );
+        }
+    }
+
+    fn spectra() -> Vec<(&'static str, Mat4, [Complex; 4])> {
+        let d: [f64; 4] = [1e13, 1e6, 1.0, 1e-3];
+        let mut diag = [[0.0; 4]; 4];
+        for i in 0..4 {
+            diag[i][i] = -d[i];
+        }
+        // Upper triangular with a graded diagonal: eigenvalues exactly the diagonal.
+        let mut tri = diag;
+        for i in 0..4 {
+            for j in i + 1..4 {
+                tri[i][j] = (d[i] * d[j]).sqrt();
+            }
+        }
+        vec![
+            ("graded diagonal", diag, d.map(|v| [-v, 0.0])),
+            ("graded triangular", tri, d.map(|v| [-v, 0.0])),
+            (
+                "companion, real roots 1e-3..1e13",
+                companion(&[&[1.0, 1e13], &[1.0, 1e6], &[1.0, 1.0], &[1.0, 1e-3]]),
+                d.map(|v| [-v, 0.0]),
+            ),
+            (
+                "companion, a pair -1 ± 2i and 1e6, 1e13",
+                companion(&[&[1.0, 1e13], &[1.0, 1e6], &[1.0, 2.0, 5.0]]),
+                [[-1e13, 0.0], [-1e6, 0.0], [-1.0, 2.0], [-1.0, -2.0]],
+            ),
+            (
+                "companion, a small pair 1e-3 (-1 ± i) and 1e13 (-1 ± i)",
+                companion(&[&[1.0, 2e13, 2e26], &[1.0, 2e-3, 2e-6]]),
+                [[-1e13, 1e13], [-1e13, -1e13], [-1e-3, 1e-3], [-1e-3, -1e-3]],
+            ),
+        ]
+    }
+
+    /// QR alone is backward stable in norm: on the unbalanced companion matrices (first row
+    /// 1e19) it keeps only the large eigenvalues, so those go through the balancing of the
+    /// public route below.
+    #[test]
+    fn qr_finds_spectra_spanning_sixteen_decades() {
+        for (what, m, expected) in spectra()
+            .into_iter()
+            .filter(|c| !c.0.starts_with("companion"))
+        {
+            let found = qr_eigenvalues(&m, 4).unwrap_or_else(|| panic!("{what}: no convergence"));
+            assert_spectrum(&found, &expected, 1e-9, what);
+        }
+    }
+
+    /// The public route (polynomial roots, QR past a span of 1e6): before the QR fallback the
+    /// graded spectra lost their small eigenvalues.
+    #[test]
+    fn eigenvalues_keep_the_small_ones_of_a_graded_spectrum() {
+        for (what, m, expected) in spectra() {
+            assert_spectrum(&eigenvalues4(&m), &expected, 1e-9, what);
+        }
+    }
+
+    /// An ordinary matrix (the Spong acrobot's closed loop size): QR and the roots agree.
+    #[test]
+    fn qr_matches_the_polynomial_on_a_well_scaled_matrix() {
+        let m = [
+            [0.5, -1.0, 2.0, 0.25],
+            [3.0, -2.0, 0.5, 1.0],
+            [-1.0, 0.75, -3.0, 2.0],
+            [0.0, 1.5, -0.5, -1.0],
+        ];
+        let found = qr_eigenvalues(&m, 4).unwrap_or_else(|| panic!("no convergence"));
+        assert_spectrum(&found, &eigenvalues4(&m), 1e-12, "well scaled");
+        // Smaller blocks, too.
+        let found = qr_eigenvalues(&m, 3).unwrap_or_else(|| panic!("no convergence"));
+        let mut m3 = [[0.0; 4]; 4];
+        for i in 0..3 {
+            for j in 0..3 {
+                m3[i][j] = m[i][j];
+            }
+        }
+        let mut poly = super::super::eigen::eigenvalues(&m3, 3);
+        poly[3] = [0.0, 0.0];
+        assert_spectrum(&found, &poly, 1e-12, "3x3 block");
+    }
+}

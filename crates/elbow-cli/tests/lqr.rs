@@ -600,3 +600,26 @@ fn a_mode_sent_to_z_minus_one_is_refused() {
         assert!(ok.status.success(), "{name}: {ok:?}");
     }
 }
+
+/// Issue 18, item 9: `elbow lqr --arm FILE.toml` for a milligram arm (both links 1e-6 kg,
+/// 1e-3 m, both motors) exits 0 with a stabilising design; SciPy's `solve_continuous_are`
+/// gives `K[0][0] = 3.1622787181416827` (√10 to 1e-6) and closed-loop eigenvalues
+/// −1.5e13, −3.4e11, −3.16, −3.16 (see `crates/elbow/tests/lqr_milli.rs`).
+#[test]
+fn a_milligram_arm_file_gets_its_design() {
+    let file = temp(
+        "milli.toml",
+        "gravity = 9.81\nactuated = [true, true]\n\
+         [link1]\nmass = 1e-6\nlength = 1e-3\ncom = 5e-4\ninertia = 8.333333333333333e-14\n\
+         [link2]\nmass = 1e-6\nlength = 1e-3\ncom = 5e-4\ninertia = 8.333333333333333e-14\n",
+    );
+    let v = json(&["lqr", "--arm", file.to_str().unwrap(), "--json"]);
+    let k = matrix(&v["K"]);
+    assert!(
+        (k[0][0] - 3.1622787181416827).abs() <= 1e-5 * 3.17,
+        "K = {k:?}"
+    );
+    let eig = matrix(&v["closed_loop_eigenvalues"]);
+    assert_eq!(eig.len(), 4);
+    assert!(eig.iter().all(|l| l.len() == 2 && l[0] < -3.0), "{eig:?}");
+}

@@ -160,9 +160,10 @@ fn solve_care(a: &Mat4, b: &Mat4x2, q: &Mat4, rinv: &[[f64; 2]; 2]) -> Result<Ri
     // A spectrum spanning many decades (a milligram arm's) reads its smallest eigenvalues to
     // less than that margin; then the Lyapunov certificate `S ≻ 0`, `−(Acᵀ S + S Ac) ≻ 0`
     // decides.
-    let unstable = eig.iter().find(|l| !(l[0] < -1e-12 * size));
-    let unstable =
-        unstable.filter(|l| !(l[0] < 0.0 && lyapunov_certificate(&sub(a, &mul(b, &k)), &s, false)));
+    let unstable = eig.iter().find(|l| !(l[0] < 0.0)).or_else(|| {
+        let marginal = eig.iter().find(|l| !(l[0] < -1e-12 * size));
+        marginal.filter(|_| !lyapunov_certificate(&sub(a, &mul(b, &k)), &s, false))
+    });
     if let Some(l) = unstable {
         return Err(riccati_error(
             "continuous",

@@ -272,6 +272,7 @@ fn reflect(h: &mut [[f64; 5]; 5], k: usize, l: usize, nn: usize, pqr: [f64; 3], 
 }
 
 #[cfg(test)]
+#[allow(clippy::panic)]
 mod tests {
     use super::super::eigen::eigenvalues4;
     use super::*;

@@ -77,3 +77,20 @@ fn a_tiny_torque_weight_is_not_called_zero() {
         .to_string();
     assert!(e.contains("R = [[-1e-300, 0], [0, 1]]"), "{e}");
 }
+
+/// Issue 18, item 14: `lqr --r 1e-300` on the default arm fails in the sign iteration, and
+/// the message says what to change (the weights' relative size), not only that it failed.
+#[test]
+fn a_riccati_equation_too_ill_conditioned_to_solve_says_to_bring_the_weights_closer() {
+    let arm = elbow::Arm::default();
+    let up = [std::f64::consts::FRAC_PI_2, 0.0];
+    let w = elbow::lqr::Weights::for_arm(&arm, [10.0, 10.0, 1.0, 1.0], &[1e-300]).unwrap();
+    let e = elbow::lqr::design(&arm, up, &w, None)
+        .err()
+        .expect("R = 1e-300 is past what the sign iteration can solve")
+        .to_string();
+    assert!(
+        e.contains("sign iteration") && e.contains("closer in size"),
+        "{e}"
+    );
+}

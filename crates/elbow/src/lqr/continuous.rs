@@ -237,7 +237,9 @@ fn sign_iteration(z: &mut [[f64; 8]; 8]) -> Result<usize> {
     }
     Err(riccati_error(
         "continuous",
-        "the sign iteration did not converge",
+        "the sign iteration did not converge: the Hamiltonian is too ill-conditioned, as with \
+         torque weights R many orders of magnitude away from the state weights Q; give weights \
+         closer in size",
         iterations,
         f64::NAN,
     ))

@@ -2,7 +2,7 @@
 //! difference of two of its entries or its determinant alone; tiny and huge numbers in
 //! their short form, never as hundreds of digits; and a tiny torque weight is judged as
 //! itself, not as the zero its determinant underflows to.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use elbow::control::CartesianStiffness;
 use elbow::lqr::{care, Mat4};
@@ -85,10 +85,10 @@ fn a_riccati_equation_too_ill_conditioned_to_solve_says_to_bring_the_weights_clo
     let arm = elbow::Arm::default();
     let up = [std::f64::consts::FRAC_PI_2, 0.0];
     let w = elbow::lqr::Weights::for_arm(&arm, [10.0, 10.0, 1.0, 1.0], &[1e-300]).unwrap();
-    let e = elbow::lqr::design(&arm, up, &w, None)
-        .err()
-        .expect("R = 1e-300 is past what the sign iteration can solve")
-        .to_string();
+    let Err(e) = elbow::lqr::design(&arm, up, &w, None) else {
+        panic!("R = 1e-300 is past what the sign iteration can solve")
+    };
+    let e = e.to_string();
     assert!(
         e.contains("sign iteration") && e.contains("closer in size"),
         "{e}"

@@ -33,7 +33,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::arm::Arm;
-use crate::dynamics::{forward_dynamics_unchecked, friction, mass_matrix};
+use crate::dynamics::{acceleration_from_sines, forward_dynamics_unchecked, friction, mass_matrix};
 use crate::error::{Error, Result};
 use crate::integrate::{semi_implicit_euler, Integrator};
 use crate::linalg::{Mat2, Vec2};
@@ -119,33 +119,15 @@ pub fn acceleration(arm: &Arm, x: &State, tau: Vec2) -> AccelerationJacobians {
     fused(arm, x, tau)
 }
 
-/// [`acceleration`] for the rate-only friction law: `q̈ = M⁻¹ (τ − C q̇ − g − F(q̇))` with the
-/// operations of `dynamics::forward_dynamics_unchecked` in its order (so the value is the
+/// [`acceleration`] for the rate-only friction law: `q̈ = M⁻¹ (τ − C q̇ − g − F(q̇))` by the
+/// forward dynamics' own formula (`dynamics::acceleration_from_sines`, so the value is the
 /// same to the bit: `fused_acceleration_is_the_forward_dynamics_bit_for_bit`), then the
 /// derivatives from the same `sin`/`cos`.
 #[inline(always)]
 fn fused(arm: &Arm, x: &State, tau: Vec2) -> AccelerationJacobians {
-    let k = &arm.k;
-    let qd = x.qd;
-    let f = friction(arm, qd);
-    let (s1, c1) = sin_cos(x.q[0]);
-    let (s2, c2) = sin_cos(x.q[1]);
-    let c12 = c1 * c2 - s1 * s2;
-    let h = k.b * s2;
-    let bc = k.b * c2;
-    // Right-hand side τ − C q̇ − g − F(q̇), then M⁻¹ by Cramer with det M = p1 d − (b c2 + r)².
-    let t2g = k.g2 * c12;
-    let r1 = tau[0] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) - k.g1 * c1 - t2g - f[0];
-    let r2 = tau[1] - h * qd[0] * qd[0] - t2g - f[1];
-    let m11 = k.a + 2.0 * bc;
-    let m12 = k.e + bc;
-    let m12_abs = bc + k.r;
-    let inv_det = 1.0 / (k.p1 * k.d - m12_abs * m12_abs);
-    let qdd = [
-        (k.d * r1 - m12 * r2) * inv_det,
-        (m11 * r2 - m12 * r1) * inv_det,
-    ];
-    derivatives_at(arm, x, qdd, (s1, c1), (s2, c2))
+    let (sc1, sc2) = (sin_cos(x.q[0]), sin_cos(x.q[1]));
+    let qdd = acceleration_from_sines(arm, sc1, sc2, x.qd, tau, friction(arm, x.qd));
+    derivatives_at(arm, x, qdd, sc1, sc2)
 }
 
 /// `P`, `V`, `M⁻¹` at `x` given `q̈` and the sines and cosines of `q1`, `q2`.

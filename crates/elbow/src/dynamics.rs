@@ -198,9 +198,22 @@ fn forward_dynamics_rate_law(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2) -> Vec2 {
 /// `q̈ = M⁻¹ (τ − C q̇ − g − f)` for a given friction torque `f` (N·m).
 #[inline(always)]
 fn forward_dynamics_with_friction(arm: &Arm, q: Vec2, qd: Vec2, tau: Vec2, f: Vec2) -> Vec2 {
+    acceleration_from_sines(arm, sin_cos(q[0]), sin_cos(q[1]), qd, tau, f)
+}
+
+/// `q̈ = M⁻¹ (τ − C q̇ − g − f)` (rad/s²) from `(sin q1, cos q1)`, `(sin q2, cos q2)`, the
+/// rates, the torques and the friction torque `f` (N·m): the one formula behind
+/// [`forward_dynamics_unchecked`], shared with the derivatives, which reuse the sines.
+#[inline(always)]
+pub(crate) fn acceleration_from_sines(
+    arm: &Arm,
+    (s1, c1): (f64, f64),
+    (s2, c2): (f64, f64),
+    qd: Vec2,
+    tau: Vec2,
+    f: Vec2,
+) -> Vec2 {
     let k = &arm.k;
-    let (s1, c1) = sin_cos(q[0]);
-    let (s2, c2) = sin_cos(q[1]);
     // cos(q1 + q2) from the two pairs: one trigonometric evaluation fewer.
     let c12 = c1 * c2 - s1 * s2;
     let h = k.b * s2;

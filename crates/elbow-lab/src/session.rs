@@ -357,8 +357,7 @@ impl Session {
         let (id, cmd) = protocol::parse(text);
         match cmd {
             Err(e) => vec![error_json(id, e)],
-            Ok(Command::Describe { scenario }) => vec![self.describe(scenario, id).await],
-            Ok(c) => self.command(c, id),
+            Ok(c) => self.command(c, id).await,
         }
     }
 
@@ -421,7 +420,7 @@ impl Session {
         self.running = false;
     }
 
-    fn command(&mut self, c: Command, id: Option<Value>) -> Vec<String> {
+    async fn command(&mut self, c: Command, id: Option<Value>) -> Vec<String> {
         match c {
             Command::Arm { toml } => match crate::inputs::arm(&toml) {
                 Ok(arm) => {
@@ -458,10 +457,7 @@ impl Session {
                     Err(e) => vec![error_json(id, format!("cannot start a simulation: {e}"))],
                 }
             }
-            // Answered by `handle` (off the runtime's worker threads); here for completeness.
-            Command::Describe { scenario } => {
-                vec![crate::describe::describe(&scenario, &self.arm, id)]
-            }
+            Command::Describe { scenario } => vec![self.describe(scenario, id).await],
             Command::Speed { factor } => {
                 self.speed = factor;
                 match &self.live {

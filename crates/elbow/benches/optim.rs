@@ -41,10 +41,8 @@ fn step_jacobians(b: divan::Bencher, integrator: &str) {
     });
 }
 
-/// A 300-knot swing-up from hanging to upright (dt = 0.01 s, 3 s; RK4; the torque limit
-/// 6 N·m of the leaderboard on the one motor) of DFKI's arms, solved from zero torques.
-#[divan::bench(args = ["acrobot", "pendubot"], sample_count = 5, sample_size = 1)]
-fn swing_up_300_knots(b: divan::Bencher, robot: &str) {
+/// The 300-knot swing-up problem of the benches below.
+fn swing_up_problem(robot: &str) -> Problem {
     let arm = dfki::dfki_arm(robot);
     let cost = CostWeights {
         state: [1.0, 1.0, 0.1, 0.1],
@@ -53,7 +51,14 @@ fn swing_up_300_knots(b: divan::Bencher, robot: &str) {
     };
     let down = State::new([-FRAC_PI_2, 0.0], [0.0; 2]);
     let up = State::new([FRAC_PI_2, 0.0], [0.0; 2]);
-    let problem = Problem::new(arm, Integrator::Rk4, 0.01, 300, down, up, cost).unwrap();
+    Problem::new(arm, Integrator::Rk4, 0.01, 300, down, up, cost).unwrap()
+}
+
+/// A 300-knot swing-up from hanging to upright (dt = 0.01 s, 3 s; RK4; the torque limit
+/// 6 N·m of the leaderboard on the one motor) of DFKI's arms, solved from zero torques.
+#[divan::bench(args = ["acrobot", "pendubot"], sample_count = 5, sample_size = 1)]
+fn swing_up_300_knots(b: divan::Bencher, robot: &str) {
+    let problem = swing_up_problem(robot);
     let plan = solve(&problem, None, &Options::default()).unwrap();
     assert!(plan.converged(), "{robot}: {}", plan.stop.reason());
     b.bench(|| solve(black_box(&problem), None, &Options::default()).unwrap());
@@ -63,15 +68,7 @@ fn swing_up_300_knots(b: divan::Bencher, robot: &str) {
 /// prediction extended to α = 2, 4, 8, 16).
 #[divan::bench(args = ["acrobot", "pendubot"], sample_count = 5, sample_size = 1)]
 fn swing_up_300_knots_extended_steps(b: divan::Bencher, robot: &str) {
-    let arm = dfki::dfki_arm(robot);
-    let cost = CostWeights {
-        state: [1.0, 1.0, 0.1, 0.1],
-        torque: [0.1, 0.1],
-        terminal: [1e3, 1e3, 1e2, 1e2],
-    };
-    let down = State::new([-FRAC_PI_2, 0.0], [0.0; 2]);
-    let up = State::new([FRAC_PI_2, 0.0], [0.0; 2]);
-    let problem = Problem::new(arm, Integrator::Rk4, 0.01, 300, down, up, cost).unwrap();
+    let problem = swing_up_problem(robot);
     let options = Options {
         extend_steps: true,
         ..Options::default()

@@ -33,9 +33,12 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::arm::Arm;
-use crate::dynamics::{acceleration_from_sines, forward_dynamics_unchecked, friction, mass_matrix};
+use crate::dynamics::{
+    acceleration_from_sines, forward_dynamics_unchecked, friction, mass_matrix,
+    mass_matrix_from_cos,
+};
 use crate::error::{Error, Result};
-use crate::integrate::{semi_implicit_euler, Integrator};
+use crate::integrate::{axpy, rk4, semi_implicit_euler, Integrator};
 use crate::linalg::{Mat2, Vec2};
 use crate::lqr::{Mat4, Mat4x2};
 use crate::statespace::State;
@@ -170,14 +173,11 @@ fn mass_inverse(arm: &Arm, q: Vec2) -> Mat2 {
     mass_inverse_at(arm, sin_cos(q[1]).1)
 }
 
-/// [`mass_inverse`] from `cos q2`: `M = [[a + 2 b c2, e + b c2], [e + b c2, d]]`, the entries
-/// of [`mass_matrix`] in its operation order.
+/// [`mass_inverse`] from `cos q2` (`M` by `dynamics::mass_matrix_from_cos`, the one
+/// formula [`mass_matrix`] uses).
 #[inline(always)]
 fn mass_inverse_at(arm: &Arm, c2: f64) -> Mat2 {
-    let k = &arm.k;
-    let bc = k.b * c2;
-    let m12 = k.e + bc;
-    let m = [[k.a + 2.0 * bc, m12], [m12, k.d]];
+    let m = mass_matrix_from_cos(arm, c2).0;
     let inv_det = 1.0 / (m[0][0] * m[1][1] - m[0][1] * m[1][0]);
     Mat2([
         [m[1][1] * inv_det, -m[0][1] * inv_det],
@@ -257,12 +257,6 @@ fn euler_step(arm: &Arm, x: &State, tau: Vec2, dt: f64) -> (State, Jacobians) {
     (State::from_array(next), Jacobians { a, b })
 }
 
-/// `y + h k`, in the operation order of the integrators' own `axpy`.
-#[inline]
-fn axpy(y: &[f64; 4], h: f64, k: &[f64; 4]) -> [f64; 4] {
-    std::array::from_fn(|i| y[i] + h * k[i])
-}
-
 /// One RK4 stage: `k = f(x_s, τ)` and `∂k/∂x = A_s Sx`, `∂k/∂τ = A_s Su + B_s`, where
 /// `Sx, Su` are the stage state's derivatives.
 #[inline]
@@ -336,30 +330,12 @@ pub(crate) fn advance_held(
 ) -> Result<State> {
     if let Integrator::Rk4 = integrator {
         if arm.coulomb_time() == 0.0 {
-            return Ok(rk4_value(arm, x, tau, dt));
+            let mut qdd = |_, s: &State| forward_dynamics_unchecked(arm, s.q, s.qd, tau);
+            return Ok(rk4(&mut qdd, 0.0, x, dt));
         }
     }
     let mut hint = dt;
     integrator.advance(arm, |_, _| Ok(tau), 0.0, x, dt, &mut hint)
-}
-
-/// The RK4 step's value: `integrate::rk4`'s stages and weights in its operation order.
-#[inline(always)]
-fn rk4_value(arm: &Arm, x: &State, tau: Vec2, dt: f64) -> State {
-    let f = |y: &[f64; 4]| {
-        let a = forward_dynamics_unchecked(arm, [y[0], y[1]], [y[2], y[3]], tau);
-        [y[2], y[3], a[0], a[1]]
-    };
-    let y = x.to_array();
-    let h2 = 0.5 * dt;
-    let k1 = f(&y);
-    let k2 = f(&axpy(&y, h2, &k1));
-    let k3 = f(&axpy(&y, h2, &k2));
-    let k4 = f(&axpy(&y, dt, &k3));
-    let w = dt / 6.0;
-    State::from_array(std::array::from_fn(|i| {
-        y[i] + w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
-    }))
 }
 
 /// `(∂M/∂q2) v = −b s2 [2 v1 + v2, v1]`.

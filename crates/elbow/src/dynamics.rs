@@ -27,8 +27,15 @@ use crate::trig::sin_cos;
 /// Mass (inertia) matrix `M(q)` (kg·m²), symmetric positive definite.
 #[inline]
 pub fn mass_matrix(arm: &Arm, q: Vec2) -> Mat2 {
+    mass_matrix_from_cos(arm, sin_cos(q[1]).1)
+}
+
+/// [`mass_matrix`] from `c2 = cos q2`: `[[a + 2 b c2, e + b c2], [e + b c2, d]]` (kg·m²), for
+/// callers that already have the cosine.
+#[inline(always)]
+pub(crate) fn mass_matrix_from_cos(arm: &Arm, c2: f64) -> Mat2 {
     let k = &arm.k;
-    let bc = k.b * sin_cos(q[1]).1;
+    let bc = k.b * c2;
     let m12 = k.e + bc;
     Mat2([[k.a + 2.0 * bc, m12], [m12, k.d]])
 }

@@ -325,8 +325,9 @@ fn deriv<E, F: FnMut(f64, &State) -> std::result::Result<Vec2, E>>(
     Ok([x[2], x[3], a[0], a[1]])
 }
 
+/// `x + h k` (the stages' states; also the step derivatives' stages, in this order).
 #[inline]
-fn axpy<const N: usize>(x: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
+pub(crate) fn axpy<const N: usize>(x: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
     let mut out = *x;
     for i in 0..N {
         out[i] += h * k[i];

@@ -72,7 +72,8 @@ impl Arm {
             });
         }
         self.coulomb_time = kappa;
-        self.k.viscous_only = self.coulomb == [0.0, 0.0] && kappa == 0.0;
+        // The coefficients hold the friction law's flag: made again, in their one place.
+        self.k = super::Coefficients::new(&self);
         self.check_coulomb_time()?;
         Ok(self)
     }
